@@ -1,0 +1,56 @@
+"""The ``fmireach`` command: argument parsing and exit codes, nothing else.
+
+Exit codes (../DESIGN §4): 0 holds / success, 1 violated, 2 bad input,
+3 unknown, 4 internal error, 130 interrupted (Ctrl-C).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+import fmireach
+from fmireach.errors import FmireachError
+
+EXIT_INTERRUPTED = 130
+
+#: Modules that each define ``add_parser(subparsers)``: the parser it adds sets
+#: ``handler``, a function of the parsed arguments returning the exit code.
+#: Each command lives beside the layer it drives; this table is the only wiring.
+COMMANDS: tuple[str, ...] = ()
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Return the argument parser with one sub-parser per command."""
+    parser = argparse.ArgumentParser(
+        prog="fmireach",
+        description="Sound reachability of closed-loop systems: an FMU plant driven by an ONNX controller.",
+    )
+    parser.add_argument("--version", action="version", version=f"fmireach {fmireach.__version__}")
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for module in COMMANDS:
+        importlib.import_module(module).add_parser(subparsers)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command line and return its exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    handler = getattr(args, "handler", None)
+    if handler is None:
+        parser.print_help()
+        return 2
+    try:
+        return int(handler(args))
+    except FmireachError as exc:
+        print(f"fmireach: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        print("fmireach: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+if __name__ == "__main__":
+    sys.exit(main())
