@@ -1,0 +1,240 @@
+"""The problem-file expression language: a whitelisted reader of Python's ``ast``, never ``eval``.
+
+Accepted: numbers (int and float literals, kept exact), names, ``name[int]``
+(network outputs ``y[0]``, FMU array elements), dotted FMU names when they are
+among the known ``names``, ``+ - * / **``, unary ``- +``, parentheses, and calls
+of ``FUNCTIONS``. Conditions (``parse_condition``) add comparisons and ``and``.
+Everything else is refused with an ``ExpressionError`` giving the text, the
+column (1-based) and what was expected.
+"""
+
+from __future__ import annotations
+
+import ast
+import difflib
+from dataclasses import dataclass
+from typing import Collection
+
+from fmireach.errors import ExpressionError
+from fmireach.expr.nodes import FUNCTIONS, NON_SMOOTH, Expr, add, call, const, div, mul, neg, power, sub, var
+
+#: Longest expression text accepted.
+MAX_LENGTH = 10_000
+#: Deepest nesting accepted: calls, powers, signs and right operands each add a level; grouping
+#: parentheses and the left operands of a chain ``a + b - c`` do not.
+MAX_DEPTH = 100
+
+_BINARY = {ast.Add: add, ast.Sub: sub, ast.Mult: mul, ast.Div: div, ast.Pow: power}
+_CHAIN = (ast.Add, ast.Sub, ast.Mult, ast.Div)
+_OPERATOR_HINT = {
+    ast.BitXor: "'^' is not a power here; use '**' (e.g. x**2)",
+    ast.FloorDiv: "'//' is not allowed; use '/'",
+    ast.Mod: "'%' is not allowed",
+    ast.MatMult: "'@' is not allowed",
+    ast.LShift: "'<<' is not allowed", ast.RShift: "'>>' is not allowed",
+    ast.BitAnd: "'&' is not allowed; use 'and' between conditions",
+    ast.BitOr: "'|' is not allowed",
+}
+
+
+@dataclass(frozen=True)
+class Inequality:
+    """``expr >= 0`` (``strict=False``) or ``expr > 0`` (``strict=True``)."""
+
+    expr: Expr
+    strict: bool
+
+    def to_string(self) -> str:
+        """Return the inequality in the problem-file language."""
+        return f"{self.expr.to_string()} {'>' if self.strict else '>='} 0"
+
+
+@dataclass(frozen=True)
+class Condition:
+    """A conjunction of inequalities, each normalised to ``g(x) >= 0`` or ``g(x) > 0``."""
+
+    inequalities: tuple[Inequality, ...]
+    text: str
+
+    def variables(self) -> frozenset[str]:
+        """Return the names of the variables the condition depends on (exact)."""
+        return frozenset().union(*(q.expr.variables() for q in self.inequalities))
+
+    def to_string(self) -> str:
+        """Return the normalised condition in the problem-file language."""
+        return " and ".join(q.to_string() for q in self.inequalities)
+
+
+class _Reader:
+    def __init__(self, text: str, names: Collection[str] | None, what: str):
+        self.text = text
+        self.names = None if names is None else set(names)
+        self.what = what
+        self.lead = len(text) - len(text.lstrip()) if isinstance(text, str) else 0
+
+    def fail(self, node: ast.AST | None, message: str) -> ExpressionError:
+        where = f" at column {node.col_offset + self.lead + 1}" if node is not None and hasattr(node, "col_offset") else ""
+        return ExpressionError(f"{self.what} {self.text!r}{where}: {message}")
+
+    def tree(self) -> ast.expr:
+        if not isinstance(self.text, str):
+            raise ExpressionError(f"{self.what} {self.text!r}: expected a string")
+        if not self.text.strip():
+            raise ExpressionError(f"{self.what} {self.text!r}: empty; expected an expression such as 'x + 1'")
+        if len(self.text) > MAX_LENGTH:
+            raise ExpressionError(f"{self.what} of {len(self.text)} characters: too long; "
+                                  f"at most {MAX_LENGTH} characters are accepted")
+        try:
+            return ast.parse(self.text.strip(), mode="eval").body
+        except SyntaxError as exc:
+            col = f" at column {exc.offset + self.lead}" if exc.offset else ""
+            if "nested" in str(exc.msg):
+                raise ExpressionError(f"{self.what} {self.text!r}{col}: nested too deeply; "
+                                      f"at most {MAX_DEPTH} levels are accepted") from None
+            raise ExpressionError(f"{self.what} {self.text!r}{col}: syntax error ({exc.msg}); "
+                                  "expected numbers, names, + - * / **, parentheses and function calls") from None
+        except (RecursionError, MemoryError):
+            raise ExpressionError(f"{self.what} {self.text[:60]!r}...: nested too deeply; "
+                                  f"at most {MAX_DEPTH} levels are accepted") from None
+
+    def expr(self, node: ast.AST, depth: int) -> Expr:
+        if depth > MAX_DEPTH:
+            raise self.fail(node, f"nested too deeply; at most {MAX_DEPTH} levels are accepted")
+        if isinstance(node, ast.BinOp) and isinstance(node.op, _CHAIN):
+            # Walk the left spine iteratively: a long sum is one level, not thousands.
+            spine = []
+            while isinstance(node, ast.BinOp) and isinstance(node.op, _CHAIN):
+                spine.append(node)
+                node = node.left
+            result = self.expr(node, depth + 1)
+            for b in reversed(spine):
+                result = self.binary(b, result, self.expr(b.right, depth + 1))
+            return result
+        if isinstance(node, ast.BinOp):
+            left = self.expr(node.left, depth + 1)
+            return self.binary(node, left, self.expr(node.right, depth + 1))
+        if isinstance(node, ast.UnaryOp):
+            if isinstance(node.op, ast.USub):
+                return neg(self.expr(node.operand, depth + 1))
+            if isinstance(node.op, ast.UAdd):
+                return self.expr(node.operand, depth + 1)
+            if isinstance(node.op, ast.Not):
+                raise self.fail(node, "'not' is not allowed; write the opposite inequality")
+            raise self.fail(node, "'~' is not allowed")
+        if isinstance(node, ast.Constant):
+            return self.number(node)
+        if isinstance(node, ast.Name):
+            return self.name(node, node.id)
+        if isinstance(node, ast.Call):
+            return self.call(node, depth)
+        if isinstance(node, ast.Subscript):
+            return self.subscript(node)
+        if isinstance(node, ast.Attribute):
+            dotted = _dotted(node)
+            if dotted is not None and self.names is not None and dotted in self.names:
+                return var(dotted)
+            raise self.fail(node, "attribute access is not allowed; expected a variable name"
+                            + (f" (no variable {dotted!r} is known)" if dotted else ""))
+        if isinstance(node, (ast.Compare, ast.BoolOp)):
+            raise self.fail(node, "a comparison or 'and' is not an expression here; "
+                            "conditions are only accepted where a condition is expected")
+        if isinstance(node, ast.IfExp):
+            raise self.fail(node, "conditional expressions are not supported yet (non-smooth)")
+        raise self.fail(node, f"{type(node).__name__.lower()} is not allowed; expected numbers, names, "
+                        "+ - * / **, parentheses and function calls")
+
+    def binary(self, node: ast.BinOp, left: Expr, right: Expr) -> Expr:
+        op = _BINARY.get(type(node.op))
+        if op is None:
+            raise self.fail(node, _OPERATOR_HINT.get(type(node.op), "operator not allowed"))
+        try:
+            return op(left, right)
+        except ExpressionError as exc:
+            raise self.fail(node, str(exc)) from None
+
+    def number(self, node: ast.Constant) -> Expr:
+        value = node.value
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.fail(node, f"{value!r} is not a real number; expected a number such as 2 or 0.5")
+        if isinstance(value, float) and value in (float("inf"), float("-inf")):
+            raise self.fail(node, f"number out of range (overflows to infinity); expected a finite number")
+        return const(value)
+
+    def name(self, node: ast.AST, name: str) -> Expr:
+        if self.names is not None and name not in self.names:
+            close = difflib.get_close_matches(name, sorted(self.names), n=1)
+            hint = f"did you mean {close[0]!r}?" if close else \
+                f"known names: {', '.join(sorted(self.names)[:20]) or '(none)'}"
+            raise self.fail(node, f"unknown name {name!r}; {hint}")
+        return var(name)
+
+    def call(self, node: ast.Call, depth: int) -> Expr:
+        fname = node.func.id if isinstance(node.func, ast.Name) else None
+        if fname is None:
+            raise self.fail(node, "only calls of " + ", ".join(FUNCTIONS) + " are allowed")
+        if fname in NON_SMOOTH:
+            raise self.fail(node, f"{fname} is not supported yet (non-smooth); "
+                            f"supported functions: {', '.join(FUNCTIONS)}")
+        if fname not in FUNCTIONS:
+            close = difflib.get_close_matches(fname, FUNCTIONS, n=1)
+            hint = f"did you mean {close[0]!r}? " if close else ""
+            raise self.fail(node, f"unknown function {fname!r}; {hint}supported functions: {', '.join(FUNCTIONS)}")
+        if node.keywords or len(node.args) != 1:
+            raise self.fail(node, f"{fname} takes exactly one argument")
+        try:
+            return call(fname, self.expr(node.args[0], depth + 1))
+        except ExpressionError as exc:
+            if str(exc).startswith(self.what):
+                raise
+            raise self.fail(node, str(exc)) from None
+
+    def subscript(self, node: ast.Subscript) -> Expr:
+        index = node.slice
+        if isinstance(node.value, ast.Name) and isinstance(index, ast.Constant) \
+                and type(index.value) is int and index.value >= 0:
+            return self.name(node, f"{node.value.id}[{index.value}]")
+        raise self.fail(node, "subscripts are only allowed as name[integer], e.g. y[0]")
+
+    def condition(self, node: ast.AST) -> list[Inequality]:
+        if isinstance(node, ast.BoolOp):
+            if not isinstance(node.op, ast.And):
+                raise self.fail(node, "'or' is not allowed; a condition is a conjunction joined by 'and'")
+            return [q for value in node.values for q in self.condition(value)]
+        if not isinstance(node, ast.Compare):
+            raise self.fail(node, "expected an inequality such as 'x >= 1' (conjunctions with 'and')")
+        sides = [self.expr(node.left, 1)] + [self.expr(c, 1) for c in node.comparators]
+        out = []
+        for op, lhs, rhs in zip(node.ops, sides, sides[1:]):
+            if isinstance(op, (ast.GtE, ast.Gt)):
+                g = sub(lhs, rhs)
+            elif isinstance(op, (ast.LtE, ast.Lt)):
+                g = sub(rhs, lhs)
+            else:
+                raise self.fail(node, "only <=, <, >=, > are allowed in a condition"
+                                + ("; '==' cannot be decided on sets, use a pair of inequalities"
+                                   if isinstance(op, (ast.Eq, ast.NotEq)) else ""))
+            out.append(Inequality(g, isinstance(op, (ast.Gt, ast.Lt))))
+        return out
+
+
+def _dotted(node: ast.AST) -> str | None:
+    parts = []
+    while isinstance(node, ast.Attribute):
+        parts.append(node.attr)
+        node = node.value
+    if not isinstance(node, ast.Name):
+        return None
+    parts.append(node.id)
+    return ".".join(reversed(parts))
+
+
+def parse(text: str, names: Collection[str] | None = None) -> Expr:
+    """Return the expression of ``text``; with ``names``, every variable must be one of them."""
+    reader = _Reader(text, names, "expression")
+    return reader.expr(reader.tree(), 0)
+
+
+def parse_condition(text: str, names: Collection[str] | None = None) -> Condition:
+    """Return the conjunction of inequalities of ``text`` (``a >= b and c < d``, chains ``a <= x <= b``)."""
+    reader = _Reader(text, names, "condition")
+    return Condition(tuple(reader.condition(reader.tree())), text)

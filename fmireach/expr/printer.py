@@ -1,0 +1,61 @@
+"""Printing expressions in the problem-file language, so that ``parse(e.to_string()) is e``.
+
+Parentheses follow Python's precedence and associativity exactly as the parser
+reads them back: ``a - (b + c)`` keeps its parentheses, ``a - b + c`` needs none.
+Constants print as integers, as the shortest decimal that is the same float when
+the value is a float, and as ``(p/q)`` otherwise, so no digit is lost.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+from fmireach.errors import ExpressionError
+from fmireach.expr.nodes import _MAX_TEXT, Expr, transform
+
+_ADD, _MUL, _NEG, _POW, _ATOM = 1, 2, 3, 4, 5
+_SYMBOL = {"add": "+", "sub": "-", "mul": "*", "div": "/"}
+_LEVEL = {"add": _ADD, "sub": _ADD, "mul": _MUL, "div": _MUL}
+
+
+def format_constant(value: Fraction) -> str:
+    """Return the text of a constant that parses back to exactly ``value``."""
+    if value.denominator == 1:
+        text = str(value.numerator)
+    elif Fraction(float(value)) == value:
+        text = repr(float(value))
+    else:
+        return f"({value.numerator}/{value.denominator})"
+    return f"({text})" if value < 0 else text
+
+
+def _wrap(part: tuple[str, int], level: int) -> str:
+    text, prec = part
+    return text if prec >= level else f"({text})"
+
+
+def _print(node: Expr, args: tuple) -> tuple[str, int]:
+    kind = node.kind
+    if kind == "const":
+        text = format_constant(node.value)
+        return text, _ATOM
+    if kind == "var":
+        return node.value, _ATOM
+    if kind in _SYMBOL:
+        level = _LEVEL[kind]
+        text = f"{_wrap(args[0], level)} {_SYMBOL[kind]} {_wrap(args[1], level + 1)}"
+    elif kind == "neg":
+        text, level = "-" + _wrap(args[0], _NEG), _NEG
+    elif kind == "pow":
+        text, level = f"{_wrap(args[0], _ATOM)} ** {format_constant(node.value)}", _POW
+    else:
+        text, level = f"{kind}({args[0][0]})", _ATOM
+    if len(text) > _MAX_TEXT:
+        raise ExpressionError(f"expression with {len(text)}+ characters: too large to print "
+                              "(shared sub-expressions are expanded in text)")
+    return text, level
+
+
+def to_string(expr: Expr) -> str:
+    """Return ``expr`` in the problem-file language (exact: parsing it gives ``expr`` back)."""
+    return transform([expr], _print)[0][0]
