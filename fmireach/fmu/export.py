@@ -1,0 +1,354 @@
+"""The Modelica-subset exporter: a ``.mo`` model into a source-code FMU (FMI 2.0 or 3.0).
+
+The FMU offers model exchange and co-simulation and carries:
+
+- ``sources/``: ``config.h`` (``MODEL_IDENTIFIER``, ``INSTANTIATION_TOKEN``,
+  ``NX``, ``FIXED_SOLVER_STEP``, the ``ValueReference`` enum, the ``ModelData``
+  struct) and ``model.c`` (``setStartValues``, ``calculateValues``,
+  ``getFloat64``/``setFloat64`` by value reference, ``getContinuousStates``,
+  ``setContinuousStates``, ``getDerivatives``), generated per model in the
+  layout of the Modelica Association's Reference FMUs; the shared framework
+  ``model.h`` (instance, ``M(v)`` accessor), ``cosimulation.c`` and
+  ``fmi2Functions.c`` or ``fmi3Functions.c`` (package data, ``templates/``);
+  for FMI 3 also ``buildDescription.xml``;
+- a linux64 binary compiled with ``gcc -shared -fPIC -O2 -ffp-contract=off``
+  (no fused multiply-add, so the binary computes exactly the C expressions);
+- ``modelDescription.xml``.
+
+Every value of ``calculateValues`` is one plain C assignment ``M(v) = expr;``
+whose expression is fully parenthesised, reads ``M(name)`` accesses, writes
+literals with ``%.17g`` (round-trip exact) and calls ``<math.h>`` functions
+(``^`` becomes ``pow``). Co-simulation integrates with classic RK4 at a fixed
+internal step of at most ``solver_step`` (see ``templates/cosimulation.c``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+import uuid
+import zipfile
+from pathlib import Path
+
+import fmpy
+from lxml import etree
+
+import fmireach
+from fmireach.errors import FMUError, InputError
+from fmireach.fmu import modelica
+from fmireach.fmu.modelica import Binary, Call, Expr, Model, Name, Neg, Number
+
+#: Default largest internal step of the co-simulation RK4 integrator (seconds).
+SOLVER_STEP = 1e-3
+
+_TEMPLATES = Path(__file__).with_name("templates")
+_FMI_HEADERS = Path(fmpy.__file__).with_name("c-code")
+_PLATFORM_FOLDER = {"2": "linux64", "3": "x86_64-linux"}
+_CFLAGS = ["-shared", "-fPIC", "-O2", "-ffp-contract=off", "-std=c99"]
+# Fixed member timestamp: re-exporting a model gives the same archive.
+_ZIP_DATE = (1980, 1, 1, 0, 0, 0)
+
+
+def c_literal(value: float) -> str:
+    """Return ``value`` as a C double literal that reads back exactly (``%.17g``)."""
+    text = "%.17g" % value
+    if not any(ch in text for ch in ".en"):
+        text += ".0"
+    return text
+
+
+def c_expression(expr: Expr) -> str:
+    """Return the fully parenthesised C expression of a model expression over ``M(name)``."""
+    if isinstance(expr, Number):
+        return c_literal(expr.value)
+    if isinstance(expr, Name):
+        return f"M({expr.name})"
+    if isinstance(expr, Neg):
+        return f"(-{c_expression(expr.arg)})"
+    if isinstance(expr, Call):
+        return f"{expr.func}({c_expression(expr.arg)})"
+    if expr.op == "^":
+        return f"pow({c_expression(expr.left)}, {c_expression(expr.right)})"
+    return f"({c_expression(expr.left)} {expr.op} {c_expression(expr.right)})"
+
+
+class _Layout:
+    """Value references and C members of a model: time first, each state followed by its derivative."""
+
+    def __init__(self, model: Model) -> None:
+        if not model.states:
+            raise InputError(f"model {model.name}: no der(x) equation; the exporter needs at least one state")
+        # (FMI name, C member, declaration or None for time and derivatives)
+        declared = {d.name for d in model.declarations}
+        clashes = sorted(f"der_{x}" for x in model.states if f"der_{x}" in declared)
+        if clashes:
+            raise InputError(f"model {model.name}: {clashes[0]!r} clashes with the C name of a derivative; rename it")
+        self.entries: list[tuple[str, str, modelica.Declaration | None]] = [("time", "time", None)]
+        for d in model.declarations:
+            self.entries.append((d.name, d.name, d))
+            if d.kind == "state":
+                self.entries.append((f"der({d.name})", f"der_{d.name}", None))
+        self.vr = {name: i for i, (name, _, _) in enumerate(self.entries)}
+        self.member = {name: member for name, member, _ in self.entries}
+
+
+def _config_h(model: Model, layout: _Layout, guid: str, solver_step: float) -> str:
+    enum = ",\n".join(f"    vr_{member} = {i}" for i, (_, member, _) in enumerate(layout.entries))
+    members = "\n".join(f"    double {member};" for _, member, _ in layout.entries[1:])
+    return (
+        "#ifndef config_h\n#define config_h\n\n"
+        f"#define MODEL_IDENTIFIER {model.name}\n"
+        f'#define INSTANTIATION_TOKEN "{guid}"\n\n'
+        "#define CO_SIMULATION\n#define MODEL_EXCHANGE\n\n"
+        f"#define NX {len(model.states)}\n#define NZ 0\n\n"
+        "#define GET_FLOAT64\n#define SET_FLOAT64\n\n"
+        f"#define FIXED_SOLVER_STEP {c_literal(solver_step)}\n\n"
+        f"typedef enum {{\n{enum}\n}} ValueReference;\n\n"
+        f"typedef struct {{\n{members}\n}} ModelData;\n\n"
+        "#endif /* config_h */\n"
+    )
+
+
+def _model_c(model: Model, layout: _Layout) -> str:
+    starts = "\n".join(
+        f"    M({d.name}) = {c_literal(0.0 if d.start is None else d.start)};"
+        for d in model.declarations
+        if d.kind in ("parameter", "input", "state")
+    )
+    values = [f"    M({eq.target}) = {c_expression(eq.rhs)};" for eq in model.algebraic]
+    values += [f"    M(der_{x}) = {c_expression(rhs)};" for x, rhs in model.derivatives.items()]
+    get_cases = "\n".join(
+        f"        case vr_{member}:\n            *value = {'comp->time' if member == 'time' else f'M({member})'};\n"
+        "            return OK;"
+        for _, member, _ in layout.entries
+    )
+    settable = [member for _, member, d in layout.entries if d is not None and d.kind in ("parameter", "input", "state")]
+    set_cases = "\n".join(f"        case vr_{m}:\n            M({m}) = value;\n            return OK;" for m in settable)
+    states = model.states
+    get_x = "\n".join(f"    x[{i}] = M({x});" for i, x in enumerate(states))
+    set_x = "\n".join(f"    M({x}) = x[{i}];" for i, x in enumerate(states))
+    get_dx = "\n".join(f"    dx[{i}] = M(der_{x});" for i, x in enumerate(states))
+    return (
+        f"/* {model.name}: generated by fmireach {fmireach.__version__} from the Modelica model. */\n"
+        "#include <math.h>\n\n#include \"config.h\"\n#include \"model.h\"\n\n"
+        f"void setStartValues(ModelInstance *comp) {{\n{starts}\n}}\n\n"
+        "void calculateValues(ModelInstance *comp) {\n" + "\n".join(values) + "\n}\n\n"
+        "Status getFloat64(ModelInstance *comp, ValueReference vr, double *value) {\n"
+        f"    switch (vr) {{\n{get_cases}\n        default:\n            return Error;\n    }}\n}}\n\n"
+        "Status setFloat64(ModelInstance *comp, ValueReference vr, double value) {\n"
+        f"    switch (vr) {{\n{set_cases}\n        default:\n            return Error;\n    }}\n}}\n\n"
+        "void getContinuousStates(ModelInstance *comp, double x[], size_t nx) {\n"
+        f"    (void)nx;\n{get_x}\n}}\n\n"
+        "void setContinuousStates(ModelInstance *comp, const double x[], size_t nx) {\n"
+        f"    (void)nx;\n{set_x}\n}}\n\n"
+        "void getDerivatives(ModelInstance *comp, double dx[], size_t nx) {\n"
+        f"    (void)nx;\n    calculateValues(comp);\n{get_dx}\n}}\n"
+    )
+
+
+def _source_names(fmi_version: str) -> list[str]:
+    """Return the C files compiled into the binary, in build order."""
+    return ["model.c", "cosimulation.c", f"fmi{fmi_version}Functions.c"]
+
+
+def generate_sources(model: Model, fmi_version: str = "2", solver_step: float = SOLVER_STEP) -> dict[str, str]:
+    """Return the ``sources/`` files of the FMU (name -> text), exact and deterministic."""
+    _check_version(fmi_version)
+    layout = _Layout(model)
+    guid = instantiation_token(model)
+    files = {
+        "config.h": _config_h(model, layout, guid, solver_step),
+        "model.c": _model_c(model, layout),
+    }
+    for name in ("model.h", "cosimulation.c", f"fmi{fmi_version}Functions.c"):
+        files[name] = (_TEMPLATES / name).read_text(encoding="utf-8")
+    return files
+
+
+def instantiation_token(model: Model) -> str:
+    """Return the GUID of a model: a name-based UUID of its content, so re-exports agree."""
+    digest = hashlib.sha256(repr(model).encode()).hexdigest()
+    return "{" + str(uuid.uuid5(uuid.NAMESPACE_OID, digest)) + "}"
+
+
+def _check_version(fmi_version: str) -> None:
+    if fmi_version not in ("2", "3"):
+        raise InputError(f"FMI version {fmi_version!r} is not supported; use 2 or 3")
+
+
+def _xml_number(value: float) -> str:
+    return repr(float(value))
+
+
+def _units(model: Model) -> list[str]:
+    return sorted({d.unit for d in model.declarations if d.unit})
+
+
+def model_description(model: Model, fmi_version: str = "2") -> bytes:
+    """Return the ``modelDescription.xml`` of the exported FMU (UTF-8 bytes)."""
+    _check_version(fmi_version)
+    layout = _Layout(model)
+    root = etree.Element("fmiModelDescription")
+    root.set("fmiVersion", "2.0" if fmi_version == "2" else "3.0")
+    root.set("modelName", model.name)
+    root.set("guid" if fmi_version == "2" else "instantiationToken", instantiation_token(model))
+    if model.description:
+        root.set("description", model.description)
+    root.set("generationTool", f"fmireach {fmireach.__version__}")
+    root.set("variableNamingConvention", "flat")
+    if fmi_version == "2":
+        root.set("numberOfEventIndicators", "0")
+    for tag in ("ModelExchange", "CoSimulation"):
+        interface = etree.SubElement(root, tag, modelIdentifier=model.name)
+        if tag == "CoSimulation":
+            interface.set("canHandleVariableCommunicationStepSize", "true")
+        if fmi_version == "2":
+            files = etree.SubElement(interface, "SourceFiles")
+            for name in _source_names("2"):
+                etree.SubElement(files, "File", name=name)
+    if _units(model):
+        units = etree.SubElement(root, "UnitDefinitions")
+        for unit in _units(model):
+            etree.SubElement(units, "Unit", name=unit)
+    etree.SubElement(root, "DefaultExperiment", startTime="0.0", stopTime="1.0")
+    variables = etree.SubElement(root, "ModelVariables")
+    for name, _, d in layout.entries:
+        attributes = _variable_attributes(name, d, layout)
+        if fmi_version == "2":
+            real = {k: attributes.pop(k) for k in ("start", "derivative", "unit") if k in attributes}
+            if "derivative" in real:
+                real["derivative"] = str(layout.vr[real["derivative"]] + 1)
+            element = etree.SubElement(variables, "ScalarVariable", **attributes)
+            etree.SubElement(element, "Real", **real)
+        else:
+            if "derivative" in attributes:
+                attributes["derivative"] = str(layout.vr[attributes["derivative"]])
+            etree.SubElement(variables, "Float64", **attributes)
+    _model_structure(etree.SubElement(root, "ModelStructure"), model, layout, fmi_version)
+    return etree.tostring(root, xml_declaration=True, encoding="UTF-8", pretty_print=True)
+
+
+def _variable_attributes(name: str, d: modelica.Declaration | None, layout: _Layout) -> dict[str, str]:
+    """Return the FMI attributes of one variable; ``derivative`` still names the state."""
+    attributes = {"name": name, "valueReference": str(layout.vr[name])}
+    if d is None and name == "time":
+        attributes.update(causality="independent", variability="continuous")
+        return attributes
+    if d is None:
+        attributes.update(causality="local", variability="continuous", initial="calculated")
+        attributes["derivative"] = name[4:-1]
+        return attributes
+    if d.description:
+        attributes["description"] = d.description
+    start = _xml_number(0.0 if d.start is None else d.start)
+    if d.kind == "parameter":
+        attributes.update(causality="parameter", variability="fixed", initial="exact", start=start)
+    elif d.kind == "input":
+        attributes.update(causality="input", variability="continuous", start=start)
+    elif d.kind == "state":
+        attributes.update(causality="local", variability="continuous", initial="exact", start=start)
+    else:
+        attributes.update(causality=d.kind, variability="continuous", initial="calculated")
+    if d.unit:
+        attributes["unit"] = d.unit
+    return attributes
+
+
+def _model_structure(structure: etree._Element, model: Model, layout: _Layout, fmi_version: str) -> None:
+    outputs = [d.name for d in model.of_kind("output")]
+    derivatives = [f"der({x})" for x in model.states]
+    initial = sorted(outputs + derivatives, key=layout.vr.__getitem__)
+    if fmi_version == "2":
+        for tag, names in (("Outputs", outputs), ("Derivatives", derivatives), ("InitialUnknowns", initial)):
+            if names:
+                group = etree.SubElement(structure, tag)
+                for name in names:
+                    etree.SubElement(group, "Unknown", index=str(layout.vr[name] + 1))
+        return
+    for tag, names in (("Output", outputs), ("ContinuousStateDerivative", derivatives), ("InitialUnknown", initial)):
+        for name in names:
+            etree.SubElement(structure, tag, valueReference=str(layout.vr[name]))
+
+
+def build_description(model: Model) -> bytes:
+    """Return the FMI 3 ``sources/buildDescription.xml`` (UTF-8 bytes)."""
+    root = etree.Element("fmiBuildDescription", fmiVersion="3.0")
+    configuration = etree.SubElement(root, "BuildConfiguration", modelIdentifier=model.name)
+    file_set = etree.SubElement(configuration, "SourceFileSet", language="C99")
+    for name in _source_names("3"):
+        etree.SubElement(file_set, "SourceFile", name=name)
+    return etree.tostring(root, xml_declaration=True, encoding="UTF-8", pretty_print=True)
+
+
+def _compile(sources: Path, fmi_version: str, target: Path) -> None:
+    """Compile the sources into the shared library ``target``; FMUError with gcc's message on failure."""
+    compiler = shutil.which("gcc")
+    if compiler is None:
+        raise FMUError("gcc not found on PATH; the exporter compiles the FMU's linux64 binary with it")
+    command = [compiler, *_CFLAGS, "-I", str(sources), "-I", str(_FMI_HEADERS), "-o", str(target)]
+    command += [str(sources / name) for name in _source_names(fmi_version)] + ["-lm"]
+    result = subprocess.run(command, capture_output=True, text=True, check=False)
+    if result.returncode != 0:
+        first = (result.stderr.strip().splitlines() or ["(no message)"])[0]
+        raise FMUError(f"compiling the FMU binary failed: {first}")
+
+
+def export(model: Model, out: str | Path, fmi_version: str = "2", solver_step: float = SOLVER_STEP) -> Path:
+    """Return ``out`` after writing the model as a source-code FMU with a compiled linux64 binary."""
+    _check_version(fmi_version)
+    if not solver_step > 0:
+        raise InputError(f"co-simulation step {solver_step!r} must be positive")
+    out = Path(out)
+    members: dict[str, bytes] = {"modelDescription.xml": model_description(model, fmi_version)}
+    sources = generate_sources(model, fmi_version, solver_step)
+    members.update({f"sources/{name}": text.encode() for name, text in sources.items()})
+    if fmi_version == "3":
+        members["sources/buildDescription.xml"] = build_description(model)
+    with tempfile.TemporaryDirectory(prefix="fmireach-export-") as work:
+        work_path = Path(work)
+        for name, text in sources.items():
+            (work_path / name).write_text(text, encoding="utf-8")
+        library = work_path / f"{model.name}.so"
+        _compile(work_path, fmi_version, library)
+        members[f"binaries/{_PLATFORM_FOLDER[fmi_version]}/{model.name}.so"] = library.read_bytes()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    partial = out.with_name(out.name + ".partial")
+    with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as archive:
+        for name in sorted(members):
+            info = zipfile.ZipInfo(name, date_time=_ZIP_DATE)
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.external_attr = 0o644 << 16
+            archive.writestr(info, members[name])
+    os.replace(partial, out)
+    return out
+
+
+def export_file(source: str | Path, out: str | Path, fmi_version: str = "2", solver_step: float = SOLVER_STEP) -> Path:
+    """Return ``out`` after exporting the ``.mo`` file ``source`` (see ``export``)."""
+    return export(modelica.read(source), out, fmi_version, solver_step)
+
+
+def _run(args: argparse.Namespace) -> int:
+    out = export_file(args.model, args.output, args.fmi, args.step)
+    print(f"wrote {out}")
+    return 0
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``export`` command: a Modelica-subset model into a source-code FMU."""
+    parser = subparsers.add_parser(
+        "export",
+        help="export a flat Modelica-subset model (.mo) as a source-code FMU",
+        description="Export a flat Modelica-subset model as an FMU with model exchange, co-simulation "
+        "(fixed-step RK4), C sources and a linux64 binary.",
+    )
+    parser.add_argument("model", help="the .mo file")
+    parser.add_argument("-o", "--output", required=True, help="the .fmu file to write")
+    parser.add_argument("--fmi", choices=("2", "3"), default="2", help="FMI version (default 2)")
+    parser.add_argument("--step", type=float, default=SOLVER_STEP,
+                        help=f"largest internal step of the co-simulation RK4 integrator (default {SOLVER_STEP})")
+    parser.set_defaults(handler=_run)
