@@ -1,0 +1,77 @@
+"""Symbolic derivatives: exact on polynomials, equal to 50-digit numerical derivatives elsewhere."""
+
+from fractions import Fraction
+
+import mpmath
+from expr_trees import NAMES, Undefined, mp_eval, trees
+from hypothesis import assume, given, settings, strategies as st
+
+from fmireach.expr import Domain, call, compile, const, derivative, gradient, postorder, var
+
+x, y = var("x"), var("y")
+
+
+class FractionDomain(Domain):
+    """Exact evaluation of rational programs."""
+
+    def constant(self, value):
+        return Fraction(value)
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.dictionaries(st.tuples(st.integers(0, 4), st.integers(0, 4)),
+                       st.fractions(-5, 5, max_denominator=9), min_size=1, max_size=6),
+       st.fractions(-2, 2, max_denominator=7), st.fractions(-2, 2, max_denominator=7))
+def test_polynomial_derivatives_are_exact(coeffs, xv, yv):
+    p = const(0)
+    for (i, j), c in coeffs.items():
+        p = p + c * x ** i * y ** j
+    dx, dy = gradient(p, ["x", "y"])
+    got = compile([dx, dy], ["x", "y"]).evaluate([xv, yv], FractionDomain())
+    want_dx = sum((c * i * xv ** (i - 1) * yv ** j for (i, j), c in coeffs.items() if i), Fraction(0))
+    want_dy = sum((c * j * xv ** i * yv ** (j - 1) for (i, j), c in coeffs.items() if j), Fraction(0))
+    assert got == [want_dx, want_dy]
+
+
+@settings(max_examples=150, deadline=None)
+@given(trees(max_leaves=8), st.lists(st.floats(-2, 2), min_size=3, max_size=3), st.sampled_from(NAMES))
+def test_derivatives_match_50_digit_numerical_differentiation(e, pts, name):
+    d = derivative(e, name)
+    with mpmath.workdps(50):
+        point = {n: mpmath.mpf(v) for n, v in zip(NAMES, pts)}
+
+        def f(t):
+            return mp_eval(e, {**point, name: t})
+
+        try:
+            exact = mp_eval(d, point)
+            # the function must be defined on a neighbourhood for the numerical derivative
+            for h in (-1e-10, 1e-10):
+                f(point[name] + h)
+            numeric = mpmath.diff(f, point[name], h=mpmath.mpf(10) ** -20)
+        except (Undefined, ZeroDivisionError, ValueError):
+            assume(False)
+        assume(abs(exact) < 1e12)
+        assert abs(exact - numeric) <= mpmath.mpf(10) ** -12 * (1 + abs(exact)), (e.to_string(), name)
+
+
+def test_simple_rules_and_simplification():
+    assert derivative(x, "x") is const(1)
+    assert derivative(x, "y") is const(0)
+    assert derivative(x ** 3, "x") is 3 * x ** 2
+    assert derivative(x * y, "x") is y
+    assert derivative(call("exp", x), "x") is call("exp", x)
+    assert derivative(call("sin", 2 * x), "x") is call("cos", 2 * x) * 2
+    s = call("sigmoid", x * y)
+    assert derivative(s + x ** 2, "y") is s * (1 - s) * x
+    assert derivative(x / y, "y") is -(x / y) / y
+    assert derivative(call("log", x) - call("sqrt", y), "y") is -(1 / (2 * call("sqrt", y)))
+
+
+def test_gradient_shares_the_original_nodes():
+    e = call("exp", x * y) + call("tanh", x)
+    (row,) = gradient([e], ["x", "y"])
+    nodes = {id(n) for n in postorder([e])}
+    assert any(id(n) in nodes and n.kind == "exp" for n in postorder(row))
+    assert len(gradient([e, x], ["x", "y", "z"])) == 2
+    assert gradient([e, x], ["z"]) == [[const(0)], [const(0)]]

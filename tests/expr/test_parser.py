@@ -1,0 +1,136 @@
+"""The problem-file language: what is accepted, what is refused and how the refusal reads."""
+
+import operator
+from fractions import Fraction
+
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from fmireach.errors import ExpressionError
+from fmireach.expr import MAX_DEPTH, MAX_LENGTH, call, const, parse, parse_condition, var
+
+x, y = var("x"), var("y")
+
+
+def test_accepted_forms():
+    assert parse("x**2 + 3*sin(y) - exp(-x)/2") is x ** 2 + 3 * call("sin", y) - call("exp", -x) / 2
+    assert parse("  +x  ") is x
+    assert parse("0.1").value == Fraction(0.1)
+    assert parse("1/3").value == Fraction(1, 3)
+    assert parse("y[0] * 2 + y[12]") is var("y[0]") * 2 + var("y[12]")
+    assert parse("sigmoid(tanh(atan(tan(cos(log(sqrt(x)))))))").kind == "sigmoid"
+    assert parse("body.v + 1", names={"body.v"}) is var("body.v") + 1
+    assert parse("x ** y") is call("exp", y * call("log", x))
+    long_sum = " + ".join(["x"] * 2000)
+    assert parse(long_sum).kind == "add"
+
+
+@pytest.mark.parametrize("text, message", [
+    ("x ^ 2", r"at column 1: '\^' is not a power here; use '\*\*'"),
+    ("x // 2", "'//' is not allowed; use '/'"),
+    ("x % 2", "'%' is not allowed"),
+    ("x.real", "attribute access is not allowed"),
+    ("__import__('os').system('true')", "only calls of sqrt"),
+    ("().__class__", "attribute access is not allowed"),
+    ("eval('1')", "unknown function 'eval'"),
+    ("abs(x)", "abs is not supported yet"),
+    ("max(x, y)", "max is not supported yet"),
+    ("x if y else 1", "conditional expressions are not supported yet"),
+    ("sin(x, y)", "sin takes exactly one argument"),
+    ("sin(x=1)", "sin takes exactly one argument"),
+    ("sine(x)", "unknown function 'sine'; did you mean 'sin'"),
+    ("x[y]", r"subscripts are only allowed as name\[integer\]"),
+    ("x[-1]", r"subscripts are only allowed"),
+    ("'a'", "not a real number"),
+    ("True", "not a real number"),
+    ("1j", "not a real number"),
+    ("1e400", "overflows to infinity"),
+    ("[x]", "list is not allowed"),
+    ("lambda: 0", "lambda is not allowed"),
+    ("x < 1", "a comparison or 'and' is not an expression here"),
+    ("x +", "syntax error"),
+    ("x = 1", "syntax error"),
+    ("", "empty"),
+    ("   ", "empty"),
+    ("x / 0", "division by the constant zero"),
+    ("sqrt(-1)", "square root of a negative constant"),
+    ("not x", "'not' is not allowed"),
+])
+def test_refusals_name_text_position_and_expectation(text, message):
+    with pytest.raises(ExpressionError, match=message) as info:
+        parse(text)
+    assert str(info.value).startswith("expression ")
+
+
+def test_error_positions_are_columns_of_the_text():
+    with pytest.raises(ExpressionError, match="at column 11: unknown name 'vv'"):
+        parse("  x + 1 * vv", names={"x", "v"})
+
+
+def test_unknown_names_get_the_nearest_valid_name():
+    with pytest.raises(ExpressionError, match="unknown name 'v_eg'; did you mean 'v_ego'"):
+        parse("x_lead - v_eg", names={"x_lead", "v_ego", "x_ego"})
+    with pytest.raises(ExpressionError, match="unknown name 'qqq'; known names: a, b"):
+        parse("qqq", names={"a", "b"})
+    with pytest.raises(ExpressionError, match=r"unknown name 'y\[2\]'; did you mean .y\[1\]."):
+        parse("y[2]", names={"y[0]", "y[1]"})
+
+
+def test_limits_on_length_and_depth():
+    with pytest.raises(ExpressionError, match=f"too long; at most {MAX_LENGTH}"):
+        parse("x" + " + x" * (MAX_LENGTH // 4))
+    deep = "sin(" * (MAX_DEPTH + 1) + "x" + ")" * (MAX_DEPTH + 1)
+    with pytest.raises(ExpressionError, match=f"nested too deeply; at most {MAX_DEPTH}"):
+        parse(deep)
+    with pytest.raises(ExpressionError, match="nested too deeply"):
+        parse("-" * 3000 + "x")
+    with pytest.raises(ExpressionError, match="nested too deeply"):
+        parse("(" * 300 + "x" + ")" * 300)
+    ok = "sin(" * (MAX_DEPTH - 1) + "x" + ")" * (MAX_DEPTH - 1)
+    assert parse(ok).kind == "sin"
+
+
+_OPS = {">=": operator.ge, ">": operator.gt, "<=": operator.le, "<": operator.lt}
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.sampled_from(sorted(_OPS)), min_size=1, max_size=3),
+       st.lists(st.fractions(-3, 3, max_denominator=8), min_size=4, max_size=4),
+       st.fractions(-3, 3, max_denominator=8))
+def test_condition_normal_form_agrees_with_the_comparison(ops, coefs, value):
+    # sides c_i * x, chained: c0*x op0 c1*x op1 c2*x ...
+    sides = [f"{c.numerator}/{c.denominator} * x" for c in coefs[: len(ops) + 1]]
+    text = sides[0] + "".join(f" {op} {s}" for op, s in zip(ops, sides[1:]))
+    cond = parse_condition(text)
+    assert len(cond.inequalities) == len(ops)
+    expected = all(_OPS[op](coefs[i] * value, coefs[i + 1] * value) for i, op in enumerate(ops))
+    got = True
+    for q in cond.inequalities:
+        g = q.expr.substitute({"x": value})
+        assert g.is_const
+        got = got and (g.value > 0 if q.strict else g.value >= 0)
+    assert got == expected
+    assert parse_condition(cond.to_string()).inequalities == cond.inequalities
+
+
+def test_conditions():
+    c = parse_condition("x >= 1 and y < x**2 and 0 <= y <= 2", names={"x", "y"})
+    assert [(q.expr, q.strict) for q in c.inequalities] == [
+        (x - 1, False), (x ** 2 - y, True), (y - 0, False), (2 - y, False)]
+    assert c.variables() == {"x", "y"}
+    assert c.text == "x >= 1 and y < x**2 and 0 <= y <= 2"
+
+
+@pytest.mark.parametrize("text, message", [
+    ("x >= 1 or y > 2", "'or' is not allowed"),
+    ("x == 1", "'==' cannot be decided on sets"),
+    ("x != 1", "only <=, <, >=, > are allowed"),
+    ("x + 1", "expected an inequality"),
+    ("not x > 1", "expected an inequality"),
+    ("x >= 1 and (x > 2 and y ^ 2 > 1)", r"'\^' is not a power here"),
+    ("x >= sqrt(zz)", "unknown name 'zz'"),
+])
+def test_condition_refusals(text, message):
+    with pytest.raises(ExpressionError, match=message) as info:
+        parse_condition(text, names={"x", "y"})
+    assert str(info.value).startswith("condition ")

@@ -1,0 +1,130 @@
+"""Straight-line programs: shared work done once, float results equal to numpy, rigorous enclosures."""
+
+from fractions import Fraction
+
+import mpmath
+import numpy as np
+import pytest
+from expr_trees import NAMES, Undefined, mp_eval, numpy_eval, trees
+from hypothesis import assume, given, settings, strategies as st
+
+from fmireach.errors import DomainError, ExpressionError
+from fmireach.expr import Domain, Op, RIGOROUS, call, compile, const, evaluate, parse, postorder, var
+from fmireach.expr.program import KINDS
+
+Interval = pytest.importorskip("fmireach.arith").Interval
+
+x, y = var("x"), var("y")
+
+
+def test_ops_layout_and_common_subexpressions():
+    s = x * y
+    e1 = call("sin", s) + call("exp", s)
+    e2 = s ** 3 - Fraction(1, 3) + x ** 0.5 + y ** 1.5
+    p = compile([e1, e2, x], ["x", "y"])
+    assert p.inputs == ("x", "y")
+    nodes = [n for n in postorder([e1, e2]) if n.kind != "var"]
+    assert len(p.ops) == len(nodes)  # each distinct node once
+    assert sum(op.kind == "mul" for op in p.ops) == 1
+    assert p.outputs[2] == 0
+    for i, op in enumerate(p.ops):
+        assert op.kind in KINDS and all(a < 2 + i for a in op.args)
+    assert Op("powi", (2,), 3) in p.ops
+    assert Op("powr", (1,), 1.5) in p.ops
+    assert Op("sqrt", (0,)) in p.ops
+    assert Op("const", (), Fraction(1, 3)) in p.ops
+    assert Op("const", (), 2.0) not in p.ops
+
+
+def test_compile_errors():
+    with pytest.raises(ExpressionError, match="'z' is not among the inputs"):
+        compile([x + var("z")], ["x"])
+    with pytest.raises(ExpressionError, match="repeated name"):
+        compile([x], ["x", "x"])
+    p = compile([x + y], ["x", "y"])
+    with pytest.raises(ExpressionError, match="1 values for 2 inputs"):
+        p.evaluate([1.0])
+    with pytest.raises(ExpressionError, match="no value for 'y'"):
+        p.evaluate({"x": 1.0})
+    with pytest.raises(ExpressionError, match="no value for variable 'y'"):
+        evaluate(x + y, {"x": 1.0})
+
+
+@settings(max_examples=150, deadline=None)
+@given(trees(), st.lists(st.floats(-3, 3), min_size=3 * 4, max_size=3 * 4))
+def test_float_evaluation_equals_direct_numpy(e, pts):
+    env = {n: np.array(pts[4 * i: 4 * i + 4]) for i, n in enumerate(NAMES)}
+    with np.errstate(all="ignore"):
+        got = compile([e], NAMES).evaluate([env[n] for n in NAMES])[0]
+        want = np.broadcast_to(numpy_eval(e, env), (4,))
+        single = evaluate(e, env)
+    np.testing.assert_array_equal(got, want)
+    np.testing.assert_array_equal(np.broadcast_to(single, (4,)), want)
+    assert got.shape == (4,)
+
+
+def test_float_outputs_broadcast_and_mappings():
+    p = compile([const(2), x], ["x", "y"])
+    c, xs = p.evaluate({"x": np.arange(3.0), "y": 1.0})
+    np.testing.assert_array_equal(c, [2.0, 2.0, 2.0])
+    np.testing.assert_array_equal(xs, [0.0, 1.0, 2.0])
+
+
+def _mp(v: float):
+    return mpmath.mpf(v)
+
+
+@settings(max_examples=200, deadline=None)
+@given(trees(), st.lists(st.tuples(st.floats(-3, 3), st.floats(0, 0.5)), min_size=3, max_size=3),
+       st.lists(st.floats(0, 1), min_size=3 * 5, max_size=3 * 5))
+def test_interval_evaluation_contains_true_values(e, boxes, fractions):
+    box = [Interval(c, c + w) for c, w in boxes]
+    try:
+        r = compile([e], NAMES).evaluate(box)[0]
+    except DomainError:
+        assume(False)
+    lo, hi = (r, r) if isinstance(r, float) else (float(r.lo), float(r.hi))
+    with mpmath.workdps(50):
+        for k in range(5):
+            point = {n: _mp(c) + _mp(w) * _mp(fractions[3 * k + i]) for i, (n, (c, w)) in enumerate(zip(NAMES, boxes))}
+            try:
+                v = mp_eval(e, point)
+            except Undefined:
+                continue
+            assert _mp(lo) <= v <= _mp(hi), (e.to_string(), point, lo, hi, v)
+
+
+def test_fraction_constants_are_enclosed_not_rounded():
+    third = RIGOROUS.constant(Fraction(1, 3))
+    assert isinstance(third, Interval)
+    lo, hi = float(third.lo), float(third.hi)
+    assert Fraction(lo) < Fraction(1, 3) < Fraction(hi) and np.nextafter(lo, 1.0) == hi
+    assert RIGOROUS.constant(Fraction(3, 4)) == 0.75
+    r = compile([x * Fraction(1, 10)], ["x"]).evaluate([Interval(10.0)])[0]
+    assert float(r.lo) < 1.0 < float(r.hi)
+    # a non-float real exponent goes through exp(c log x), enclosing the true cube root
+    r = compile([x ** Fraction(1, 3)], ["x"]).evaluate([Interval(8.0)])[0]
+    assert float(r.lo) <= 2.0 <= float(r.hi)
+    # constants alone are evaluated rigorously too
+    r = evaluate(call("exp", const(1)) * 1, {}, RIGOROUS)
+    with mpmath.workdps(50):
+        assert _mp(float(r.lo)) <= mpmath.e <= _mp(float(r.hi))
+
+
+class FractionDomain(Domain):
+    """Exact rational evaluation of rational programs (a domain written outside the package)."""
+
+    def constant(self, value):
+        return Fraction(value)
+
+    def apply(self, kind, args, value):
+        if kind not in ("add", "sub", "mul", "div", "neg", "powi"):
+            raise ValueError(kind)
+        return super().apply(kind, args, value)
+
+
+def test_a_user_domain_evaluates_exactly():
+    e = parse("(x - 1/3)**3 / (y + 2) - x * y / 7")
+    got = compile([e], ["x", "y"]).evaluate([Fraction(2, 5), Fraction(-1, 9)], FractionDomain())[0]
+    xv, yv = Fraction(2, 5), Fraction(-1, 9)
+    assert got == (xv - Fraction(1, 3)) ** 3 / (yv + 2) - xv * yv / 7
