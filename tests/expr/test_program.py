@@ -78,7 +78,8 @@ def _mp(v: float):
 @given(trees(), st.lists(st.tuples(st.floats(-3, 3), st.floats(0, 0.5)), min_size=3, max_size=3),
        st.lists(st.floats(0, 1), min_size=3 * 5, max_size=3 * 5))
 def test_interval_evaluation_contains_true_values(e, boxes, fractions):
-    box = [Interval(c, c + w) for c, w in boxes]
+    ends = [(c, c + w) for c, w in boxes]
+    box = [Interval(a, b) for a, b in ends]
     try:
         r = compile([e], NAMES).evaluate(box)[0]
     except DomainError:
@@ -86,7 +87,8 @@ def test_interval_evaluation_contains_true_values(e, boxes, fractions):
     lo, hi = (r, r) if isinstance(r, float) else (float(r.lo), float(r.hi))
     with mpmath.workdps(50):
         for k in range(5):
-            point = {n: _mp(c) + _mp(w) * _mp(fractions[3 * k + i]) for i, (n, (c, w)) in enumerate(zip(NAMES, boxes))}
+            point = {n: _mp(a) + (_mp(b) - _mp(a)) * _mp(fractions[3 * k + i])
+                     for i, (n, (a, b)) in enumerate(zip(NAMES, ends))}
             try:
                 v = mp_eval(e, point)
             except Undefined:
