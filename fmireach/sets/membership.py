@@ -1,0 +1,262 @@
+"""Rigorous point membership in a zonotope: +1 proved inside, -1 proved outside, 0 undecided.
+
+Decision procedure for ``Z = {c + G xi : |xi|_inf <= 1}`` and points ``x``:
+
+1. Interval hull: a point outside the outward-rounded hull is outside (-1).
+2. Dimension ``n <= 3`` (and at most ``MAX_FACETS`` facet candidates): the
+   half-space representation. Every facet normal of a full-dimensional
+   zonotope is the generalised cross product ``a`` of ``n - 1`` generators, and
+   ``Z = {x : |a.(x - c)| <= h(a) = sum_j |a.g_j|  for every such a != 0}``.
+   The normals are computed exactly (integer arithmetic on the float64
+   entries), then rounded to float64 with a known error; ``a.(x - c)`` and
+   ``h(a)`` are enclosed with rigorous error bounds (:mod:`._bounds`). A point
+   is inside if every constraint holds on the bounds, outside if one fails on
+   them. Margin: a point is undecided only if, for some facet, the slack
+   ``h(a) - |a.(x - c)|`` is below ``(n + 4) u (|a|.|x - c| + h(a))``
+   (``u = 2**-53``), i.e. within a few ulps of a facet's hyperplane.
+3. Higher dimension: per point, a coefficient vector ``xi`` (the minimum-norm
+   solution, else a linear program ``min |xi|_inf  s.t.  G xi = x - c``) is
+   *verified*: with a basis ``B`` of ``n`` generator columns, an approximate
+   inverse ``R`` and ``alpha >= |I - R B|_inf < 1`` (which proves ``B``
+   invertible), the exact residual ``r = x - c - G xi`` is corrected by
+   ``B^-1 r``, of norm at most ``|R r|_inf / (1 - alpha)``; ``x`` is inside if
+   ``|xi|_inf`` plus that bound is at most 1. Outside is proved by a separating
+   direction ``d`` (the linear program's dual, or the least-squares residual
+   when ``x - c`` leaves the column space of ``G``), checked rigorously:
+   ``|d.(x - c)| > sum_j |d.g_j|`` on outward bounds. Margin: undecided only
+   when the gauge ``min |xi|_inf`` is within about ``n cond(B) u`` of 1.
+
+A zonotope that is not proved full-dimensional has no interior: its points are
+never proved inside (0), only proved outside.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import scipy.linalg
+import scipy.optimize
+
+from fmireach.arith.rounding import ETA, U, add_up, div_up, gamma_up, mul_up, sub_down
+from fmireach.sets._bounds import (
+    add_tight_up,
+    matmul_with_error,
+    nonneg_dot_up,
+    row_abs_sum_up,
+    row_sum_down,
+    sub_tight_down,
+)
+
+#: Largest number of facet candidates for the half-space method (else linear programs).
+MAX_FACETS = 20_000
+#: Entries of one point-by-facet block evaluated at once (bounds memory).
+_BLOCK = 2_000_000
+
+
+def membership(center: np.ndarray, generators: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Return +1 (proved inside), -1 (proved outside) or 0 (undecided) per row of ``points``."""
+    result = np.zeros(points.shape[0], dtype=np.int8)
+    finite = np.all(np.isfinite(points), axis=1)
+    center, gens, points, off_flat = _drop_flat_rows(center, generators, points)
+    n = center.shape[0]
+    radius = row_abs_sum_up(gens)
+    lo = sub_tight_down(center, radius)
+    hi = add_tight_up(center, radius)
+    outside_hull = np.any((points < lo) | (points > hi), axis=1) | off_flat
+    result[outside_hull & finite] = -1
+    todo = np.flatnonzero((result == 0) & finite)
+    if todo.size == 0:
+        return result
+    if n == 0:
+        # every coordinate is fixed and the point matches them all
+        result[todo] = 1
+    elif n <= 3 and math.comb(gens.shape[1], n - 1) <= MAX_FACETS:
+        result[todo] = _by_facets(center, gens, points[todo])
+    else:
+        result[todo] = _by_coefficients(center, gens, points[todo])
+    return result
+
+
+def verify_coefficients(center: np.ndarray, generators: np.ndarray, points: np.ndarray, xi: np.ndarray) -> np.ndarray:
+    """Return, per point, whether it is proved inside using ``xi`` (rows, |xi| < 1) as approximate coefficients."""
+    center, gens, points, off_flat = _drop_flat_rows(center, generators, points, drop_columns=False)
+    if center.shape[0] == 0:
+        return ~off_flat
+    with np.errstate(over="ignore", invalid="ignore"):
+        y = points - center
+        y_err = mul_up(2 * U, np.abs(y))
+    return _verify_inside(gens, _Basis(gens), y, y_err, xi) & ~off_flat
+
+
+def _drop_flat_rows(center, generators, points, drop_columns=True):
+    """Return the problem without the coordinates every generator leaves fixed, and who leaves them.
+
+    Along such a coordinate the set is the single float64 ``center[i]``, so the
+    test there is an exact comparison; zero generator columns are dropped unless told not to.
+    """
+    flat = ~np.any(generators != 0.0, axis=1)
+    off_flat = np.any(points[:, flat] != center[flat], axis=1)
+    gens = generators[~flat]
+    if drop_columns:
+        gens = gens[:, np.any(gens != 0.0, axis=0)]
+    return center[~flat], gens, points[:, ~flat], off_flat
+
+
+# ---------------------------------------------------------------- facets (n <= 3)
+
+
+def _exact_normals(gens: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Return ``(A, EA)``: float64 facet-normal candidates and bounds of their distance to exact normals."""
+    n, p = gens.shape
+    if n == 1:
+        return np.ones((1, 1)), np.zeros((1, 1))
+    if n == 2:
+        # rotating by 90 degrees is exact in floating point
+        return np.stack([-gens[1], gens[0]], axis=1), np.zeros((p, 2))
+    ints = _to_integers(gens)
+    rows = []
+    for i, j in itertools.combinations(range(p), 2):
+        gi, gj = ints[i], ints[j]
+        a = (gi[1] * gj[2] - gi[2] * gj[1], gi[2] * gj[0] - gi[0] * gj[2], gi[0] * gj[1] - gi[1] * gj[0])
+        if any(a):
+            shift = max(abs(v).bit_length() for v in a)
+            rows.append([v / (1 << shift) for v in a])  # int / int is correctly rounded
+    normals = np.array(rows, dtype=np.float64).reshape(-1, 3)
+    # correct rounding: |exact - rounded| <= u |exact| <= 2u |rounded|, or ETA/2 when subnormal
+    return normals, add_up(mul_up(2 * U, np.abs(normals)), ETA)
+
+
+def _to_integers(gens: np.ndarray) -> list[list[int]]:
+    """Return the columns of ``gens`` as integer vectors, all scaled by one power of two (exact)."""
+    ratios = [[float(v).as_integer_ratio() for v in col] for col in gens.T]
+    scale = max(den for col in ratios for _, den in col)
+    return [[num * (scale // den) for num, den in col] for col in ratios]
+
+
+def _by_facets(center: np.ndarray, gens: np.ndarray, points: np.ndarray) -> np.ndarray:
+    n = center.shape[0]
+    normals, normal_err = _exact_normals(gens)
+    if normals.shape[0] == 0:
+        return _by_coefficients(center, gens, points)
+    q, q_err = matmul_with_error(normals, gens)
+    q_err = add_up(q_err, nonneg_dot_up(normal_err @ np.abs(gens), n))
+    abs_q = np.abs(q)
+    h_hi = row_abs_sum_up(add_up(abs_q, q_err))
+    h_lo = row_sum_down(np.maximum(sub_down(abs_q, q_err), 0.0))
+    if not np.any(h_lo > 0.0):
+        # not proved full-dimensional: no interior to prove, but the witnesses still prove outside
+        return _by_coefficients(center, gens, points)
+    # |a.y - fl(a~.y~)| <= |y~| . (ea (1 + 2u) + |a~| (2u + gamma_n)) + n ETA, with |y - y~| <= 2u |y~|
+    weight = add_up(mul_up(normal_err, 1.0 + 2 * U), mul_up(np.abs(normals), add_up(2 * U, gamma_up(n))))
+    out = np.zeros(points.shape[0], dtype=np.int8)
+    block = max(1, _BLOCK // normals.shape[0])
+    for start in range(0, points.shape[0], block):
+        with np.errstate(over="ignore", invalid="ignore"):
+            y = points[start : start + block] - center
+            v = np.abs(y @ normals.T)
+            err = add_up(nonneg_dot_up(np.abs(y) @ weight.T, n), n * ETA)
+            upper = add_up(v, err)
+            lower = sub_down(v, err)
+        ok = np.all(np.isfinite(upper), axis=1)
+        outside = np.any(lower > h_hi, axis=1) & ok
+        inside = np.all(upper <= h_lo, axis=1) & ok
+        out[start : start + block] = np.where(outside, -1, np.where(inside, 1, 0))
+    return out
+
+
+# ---------------------------------------------------------------- coefficient witnesses (any n)
+
+
+class _Basis:
+    """A verified basis of generator columns: ``R ~ B^-1`` and ``factor >= |B^-1 r|_inf / |R r|_inf``."""
+
+    def __init__(self, gens: np.ndarray):
+        n, p = gens.shape
+        self.inverse = None
+        if p < n:
+            return
+        _, _, perm = scipy.linalg.qr(gens, pivoting=True, mode="economic")
+        basis = gens[:, perm[:n]]
+        try:
+            inverse = np.linalg.inv(basis)
+        except np.linalg.LinAlgError:
+            return
+        prod, prod_err = matmul_with_error(inverse, basis)
+        eye = np.eye(n)
+        dist = np.maximum(add_tight_up(eye, -prod), add_tight_up(prod, -eye))
+        alpha = float(np.max(row_abs_sum_up(add_up(dist, prod_err))))
+        if not alpha < 1.0:
+            return
+        self.inverse = inverse
+        self.abs_inverse = np.abs(inverse)
+        self.factor = float(div_up(1.0, sub_down(1.0, alpha)))
+
+
+def _verify_inside(gens, basis: _Basis, y, y_err, xi) -> np.ndarray:
+    """Return, per row, whether ``y + [-y_err, y_err]`` is proved to equal ``G xi'`` with ``|xi'| <= 1``."""
+    if basis.inverse is None:
+        return np.zeros(y.shape[0], dtype=bool)
+    n = y.shape[1]
+    with np.errstate(over="ignore", invalid="ignore"):
+        image, image_err = matmul_with_error(xi, gens.T)
+        residual = y - image
+        residual_bound = add_up(
+            add_up(np.abs(residual), mul_up(2 * U, np.abs(residual))), add_up(y_err, image_err)
+        )
+        correction = nonneg_dot_up(residual_bound @ basis.abs_inverse.T, n)
+        total = add_up(np.max(np.abs(xi), axis=1), mul_up(basis.factor, np.max(correction, axis=1)))
+    return np.isfinite(total) & (total <= 1.0)
+
+
+def _verify_outside(gens, y, y_err, directions) -> np.ndarray:
+    """Return, per row, whether ``|d.y| > sum_j |d.g_j|`` holds for the row's direction ``d`` on outward bounds."""
+    n = y.shape[1]
+    with np.errstate(over="ignore", invalid="ignore"):
+        dot = np.abs(np.sum(directions * y, axis=1))
+        abs_d = np.abs(directions)
+        dot_err = add_up(
+            nonneg_dot_up(np.sum(abs_d * add_up(mul_up(gamma_up(n), np.abs(y)), y_err), axis=1), n), n * ETA
+        )
+        proj, proj_err = matmul_with_error(directions, gens)
+        support = row_abs_sum_up(add_up(np.abs(proj), proj_err))
+        lower = sub_down(dot, dot_err)
+    return np.isfinite(lower) & (lower > support)
+
+
+def _by_coefficients(center: np.ndarray, gens: np.ndarray, points: np.ndarray) -> np.ndarray:
+    with np.errstate(over="ignore", invalid="ignore"):
+        y = points - center
+        y_err = mul_up(2 * U, np.abs(y))
+    basis = _Basis(gens)
+    out = np.zeros(points.shape[0], dtype=np.int8)
+    pinv = np.linalg.pinv(gens)
+    xi = y @ pinv.T
+    out[_verify_inside(gens, basis, y, y_err, xi)] = 1
+    perp = y - xi @ gens.T
+    out[(out == 0) & _verify_outside(gens, y, y_err, perp)] = -1
+    for i in np.flatnonzero(out == 0):
+        out[i] = _by_linear_program(gens, basis, y[i : i + 1], y_err[i : i + 1])
+    return out
+
+
+def _by_linear_program(gens, basis: _Basis, y, y_err) -> int:
+    """Return +1/-1/0 for one point from ``min t  s.t.  G xi = y, -t <= xi_j <= t``, verified."""
+    n, p = gens.shape
+    cost = np.zeros(p + 1)
+    cost[-1] = 1.0
+    eye = np.eye(p)
+    a_ub = np.block([[eye, -np.ones((p, 1))], [-eye, -np.ones((p, 1))]])
+    a_eq = np.hstack([gens, np.zeros((n, 1))])
+    bounds = [(None, None)] * p + [(0.0, None)]
+    res = scipy.optimize.linprog(
+        cost, A_ub=a_ub, b_ub=np.zeros(2 * p), A_eq=a_eq, b_eq=y[0], bounds=bounds, method="highs"
+    )
+    if res.status != 0:
+        return 0
+    xi = res.x[:p]
+    if res.x[-1] <= 1.0:
+        return 1 if _verify_inside(gens, basis, y, y_err, np.clip(xi, -1.0, 1.0)[None, :])[0] else 0
+    direction = np.asarray(res.eqlin.marginals, dtype=np.float64)[None, :]
+    return -1 if _verify_outside(gens, y, y_err, direction)[0] else 0
