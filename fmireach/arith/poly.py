@@ -1,0 +1,296 @@
+"""Dense multivariate polynomials on [-1, 1]^n truncated at a total degree.
+
+A polynomial in ``n`` variables of degree at most ``d`` is a float64 array of
+coefficients, one per monomial, in graded order: degree 0, then the ``n``
+monomials of degree 1 (``x_0 .. x_{n-1}``), then degree 2, and so on; inside
+one degree the exponent vectors descend lexicographically (``x_0^2, x_0 x_1,
+..., x_1^2, ...``). Graded order makes truncation to a lower degree a prefix of
+the array and keeps each homogeneous part contiguous.
+
+The kernels here work on raw coefficient arrays and return their floating-point
+error bounds explicitly; ``taylor_model`` adds those bounds to its remainders.
+Every range bound is rigorous: sums are bounded with Higham's ``gamma(n-1)``
+(any summation order), products with ``nextafter``. ``MonomialTable`` holds
+the precomputed index tables; ``monomial_table(n, d)`` caches one per (n, d).
+"""
+
+from __future__ import annotations
+
+from functools import cached_property, lru_cache
+from itertools import combinations_with_replacement
+from math import comb
+
+import numpy as np
+
+from fmireach.arith.rounding import ETA, U, down, gamma_up, mul_down, mul_up, sum_up, up
+
+__all__ = [
+    "MonomialTable",
+    "monomial_table",
+    "imul",
+    "sum_bounds",
+    "homogeneous_bounds",
+    "range_bound",
+    "box_bounds",
+    "power_bounds",
+    "mul",
+    "rounding_bound",
+]
+
+
+class MonomialTable:
+    """Monomial tables of the polynomials in ``nvars`` variables of degree at most ``degree``."""
+
+    def __init__(self, nvars: int, degree: int):
+        if nvars < 0 or degree < 0:
+            raise ValueError(f"monomial table needs nvars >= 0 and degree >= 0, got {nvars}, {degree}")
+        self.nvars = nvars
+        self.degree = degree
+        #: ``starts[k]`` is the index of the first monomial of degree ``k``; ``starts[d+1]`` the size.
+        self.starts = np.array([comb(k + nvars - 1, nvars) if k else 0 for k in range(degree + 2)])
+        self.size = int(self.starts[-1])
+        self.exponents = self._exponents()
+        self.exponents.setflags(write=False)
+        self.degrees = self.exponents.sum(axis=1)
+        #: Monomials whose exponents are all even: their range over [-1, 1]^n is [0, 1] (1 for degree 0).
+        self.even = np.all(self.exponents % 2 == 0, axis=1)
+
+    def _exponents(self) -> np.ndarray:
+        # combinations with replacement of the variable indices come out in exactly the
+        # descending lexicographic order of the exponent vectors they count
+        out = np.zeros((self.size, self.nvars), dtype=np.int64)
+        row = 0
+        for k in range(self.degree + 1):
+            for combo in combinations_with_replacement(range(self.nvars), k):
+                for v in combo:
+                    out[row, v] += 1
+                row += 1
+        return out
+
+    def index(self, exponents) -> np.ndarray:
+        """Return the positions of the monomials with the given exponent rows (exact; shape (N,))."""
+        e = np.atleast_2d(np.asarray(exponents, dtype=np.int64))
+        n = self.nvars
+        k = e.sum(axis=1)
+        binom = self._binomials
+        rank = binom[k - 1 + n, n] if n else np.zeros(len(e), dtype=np.int64)
+        rank = np.where(k == 0, 0, rank)
+        rest = k.copy()
+        for i in range(n - 1):
+            q = n - i - 1
+            m = rest - e[:, i]
+            rank = rank + np.where(m > 0, binom[np.maximum(m - 1 + q, 0), q], 0)
+            rest = m
+        return rank
+
+    @cached_property
+    def _binomials(self) -> np.ndarray:
+        top = self.degree + self.nvars + 1
+        table = np.zeros((top + 1, self.nvars + 1), dtype=np.int64)
+        for a in range(top + 1):
+            for b in range(min(a, self.nvars) + 1):
+                table[a, b] = comb(a, b)
+        return table
+
+    def block(self, k: int) -> slice:
+        """Return the slice of the monomials of degree ``k``."""
+        return slice(int(self.starts[k]), int(self.starts[k + 1]))
+
+    @cached_property
+    def product(self):
+        """Return ``(I, J, K, gamma)``: monomial ``I[p]`` times ``J[p]`` is ``K[p]`` (degrees summing to at most d).
+
+        ``gamma[s]`` bounds Higham's ``gamma_m`` for the largest number ``m`` of pairs
+        that land on one monomial of degree ``s``.
+        """
+        d, starts = self.degree, self.starts
+        ii, jj = [], []
+        for a in range(d + 1):
+            ia = np.arange(starts[a], starts[a + 1])
+            for b in range(d - a + 1):
+                jb = np.arange(starts[b], starts[b + 1])
+                ii.append(np.repeat(ia, len(jb)))
+                jj.append(np.tile(jb, len(ia)))
+        i = np.concatenate(ii)
+        j = np.concatenate(jj)
+        k = self.index(self.exponents[i] + self.exponents[j])
+        mult = np.bincount(k, minlength=self.size)
+        mmax = np.array([mult[self.block(s)].max(initial=1) for s in range(d + 1)])
+        return i, j, k, gamma_up(mmax)
+
+    def raised(self, var: int) -> np.ndarray:
+        """Return, per monomial, the index of itself times ``x_var`` (-1 where the degree exceeds d)."""
+        return self._shifted(var, 1)
+
+    def lowered(self, var: int) -> np.ndarray:
+        """Return, per monomial, the index of itself divided by ``x_var`` (-1 where ``x_var`` is absent)."""
+        return self._shifted(var, -1)
+
+    def without(self, var: int) -> np.ndarray:
+        """Return, per monomial, the index of the monomial with the exponent of ``x_var`` set to 0."""
+        e = self.exponents.copy()
+        e[:, var] = 0
+        return self.index(e)
+
+    def _shifted(self, var: int, by: int) -> np.ndarray:
+        e = self.exponents.copy()
+        e[:, var] += by
+        ok = (e[:, var] >= 0) & (e.sum(axis=1) <= self.degree)
+        out = np.full(self.size, -1, dtype=np.int64)
+        out[ok] = self.index(e[ok])
+        return out
+
+
+@lru_cache(maxsize=64)
+def monomial_table(nvars: int, degree: int) -> MonomialTable:
+    """Return the (cached) monomial table for ``nvars`` variables and total degree ``degree``."""
+    return MonomialTable(nvars, degree)
+
+
+def imul(alo, ahi, blo, bhi):
+    """Return ``(lo, hi)`` enclosing the products of intervals [alo, ahi] * [blo, bhi] (elementwise).
+
+    A zero times an infinite end is taken as 0: the intervals hold reals, never infinity.
+    """
+    with np.errstate(invalid="ignore"):
+        cands_lo = np.stack([mul_down(alo, blo), mul_down(alo, bhi), mul_down(ahi, blo), mul_down(ahi, bhi)])
+        cands_hi = np.stack([mul_up(alo, blo), mul_up(alo, bhi), mul_up(ahi, blo), mul_up(ahi, bhi)])
+    return np.nanmin(_nan_to_zero(cands_lo), axis=0), np.nanmax(_nan_to_zero(cands_hi), axis=0)
+
+
+def _nan_to_zero(x):
+    return np.where(np.isnan(x), 0.0, x)
+
+
+def sum_bounds(x, axis=None):
+    """Return ``(lo, hi)`` enclosing the exact sum of the float array ``x`` (any summation order)."""
+    x = np.asarray(x, dtype=np.float64)
+    n = x.size if axis is None else x.shape[axis]
+    s = np.sum(x, axis=axis)
+    if n <= 1:
+        return s, s
+    err = up(gamma_up(n - 1) * sum_up(np.abs(x), axis=axis))
+    return down(s - err), up(s + err)
+
+
+def _block_sums_up(x, starts):
+    """Return upper bounds of the sums of the non-negative ``x`` over the blocks given by ``starts``."""
+    lengths = np.diff(starts)
+    sums = np.add.reduceat(x, starts[:-1], axis=-1) if x.shape[-1] else np.zeros(x.shape[:-1] + (len(lengths),))
+    sums = np.where(lengths > 0, sums, 0.0)
+    factor = up(1.0 + 2.0 * gamma_up(np.maximum(lengths - 1, 0)))
+    return np.where(lengths > 1, up(sums * factor), sums)
+
+
+def homogeneous_bounds(coeffs, table: MonomialTable):
+    """Return ``(lo, hi)`` of shape (d+1,): ranges over [-1, 1]^n of each homogeneous part.
+
+    Returns R_k such that {p_k(x) : x in [-1,1]^n} ⊆ R_k; monomials with only even
+    exponents range over [0, 1], the others over [-1, 1].
+    """
+    c = np.asarray(coeffs, dtype=np.float64)
+    even = table.even
+    pos = np.where(even, np.maximum(c, 0.0), np.abs(c))
+    neg = np.where(even, np.maximum(-c, 0.0), np.abs(c))
+    hi = _block_sums_up(pos, table.starts)
+    lo = -_block_sums_up(neg, table.starts)
+    lo[0] = hi[0] = c[0]
+    return lo, hi
+
+
+def range_bound(coeffs, table: MonomialTable):
+    """Return ``(lo, hi)`` such that {p(x) : x in [-1,1]^n} ⊆ [lo, hi]."""
+    lo, hi = homogeneous_bounds(coeffs, table)
+    return sum_bounds(lo)[0], sum_bounds(hi)[1]
+
+
+def power_bounds(lo, hi, degree: int):
+    """Return ``(plo, phi)`` of shape lo.shape + (degree+1,): enclosures of [lo, hi]^e for e = 0..degree.
+
+    Even powers are non-negative and exact at the tight ends (x^2 over [-1, 1] is [0, 1]).
+    Returns P_e such that {x^e : lo <= x <= hi} ⊆ P_e.
+    """
+    lo = np.asarray(lo, dtype=np.float64)
+    hi = np.asarray(hi, dtype=np.float64)
+    alo, ahi = np.abs(lo), np.abs(hi)
+    big, small = np.maximum(alo, ahi), np.minimum(alo, ahi)
+    small = np.where((lo <= 0) & (hi >= 0), 0.0, small)
+    shape = lo.shape + (degree + 1,)
+    pw = {name: np.ones(shape) for name in ("lo_dn", "lo_up", "hi_dn", "hi_up", "big_up", "small_dn")}
+    for e in range(1, degree + 1):
+        pw["lo_dn"][..., e] = mul_down(pw["lo_dn"][..., e - 1], alo)
+        pw["lo_up"][..., e] = mul_up(pw["lo_up"][..., e - 1], alo)
+        pw["hi_dn"][..., e] = mul_down(pw["hi_dn"][..., e - 1], ahi)
+        pw["hi_up"][..., e] = mul_up(pw["hi_up"][..., e - 1], ahi)
+        pw["big_up"][..., e] = mul_up(pw["big_up"][..., e - 1], big)
+        pw["small_dn"][..., e] = mul_down(pw["small_dn"][..., e - 1], small)
+    odd = (np.arange(degree + 1) % 2 == 1)
+    neg_lo, neg_hi = (lo < 0)[..., None], (hi < 0)[..., None]
+    odd_lo = np.where(neg_lo, -pw["lo_up"], pw["lo_dn"])
+    odd_hi = np.where(neg_hi, -pw["hi_dn"], pw["hi_up"])
+    plo = np.where(odd, odd_lo, pw["small_dn"])
+    phi = np.where(odd, odd_hi, pw["big_up"])
+    return plo, phi
+
+
+def box_bounds(coeffs, table: MonomialTable, lo, hi):
+    """Return ``(lo, hi)`` of shape (N,) such that p([lo_r, hi_r]) ⊆ [lo_r, hi_r] for each box row r.
+
+    ``lo`` and ``hi`` have shape (N, n): one sub-box of the domain per row (points when lo = hi).
+    Monomials are bounded as products of per-variable power enclosures.
+    """
+    lo = np.atleast_2d(np.asarray(lo, dtype=np.float64))
+    hi = np.atleast_2d(np.asarray(hi, dtype=np.float64))
+    plo, phi = power_bounds(lo, hi, table.degree)
+    nbox = lo.shape[0]
+    mlo = np.ones((nbox, table.size))
+    mhi = np.ones((nbox, table.size))
+    for v in range(table.nvars):
+        e = table.exponents[:, v]
+        if not e.any():
+            continue
+        mlo, mhi = imul(mlo, mhi, plo[:, v, e], phi[:, v, e])
+    c = np.asarray(coeffs, dtype=np.float64)
+    tlo, thi = imul(c, c, mlo, mhi)
+    return sum_bounds(tlo, axis=1)[0], sum_bounds(thi, axis=1)[1]
+
+
+def rounding_bound(values):
+    """Return an upper bound of the total rounding error of ``values``, each the result of one float operation.
+
+    One correctly rounded operation on exact inputs errs by at most ``u |fl(x)|``
+    (normal range) or ``ETA / 2`` (subnormal range); over [-1, 1]^n every monomial
+    is at most 1 in absolute value, so the polynomial errs by at most the sum.
+    """
+    v = np.asarray(values, dtype=np.float64)
+    return up(up(U * sum_up(np.abs(v))) + v.size * ETA)
+
+
+def mul(a, b, table: MonomialTable):
+    """Return ``(c, err, tlo, thi)``: the truncated product of two coefficient arrays with its error terms.
+
+    ``c`` is the float product of the terms of degree <= d; the exact product of the
+    kept terms differs from ``c`` by at most ``err`` over [-1,1]^n; the dropped terms
+    (degrees summing above d) range within [tlo, thi] (products of the homogeneous
+    parts' ranges).
+    """
+    i, j, k, gamma = table.product
+    c = np.bincount(k, weights=a[i] * b[j], minlength=table.size)
+    d, starts = table.degree, table.starts
+    sa = _block_sums_up(np.abs(a), starts)
+    sb = _block_sums_up(np.abs(b), starts)
+    deg_sum = np.add.outer(np.arange(d + 1), np.arange(d + 1))
+    kept = deg_sum <= d
+    # coefficient k of degree s is a sum of at most m_s products: Higham gives
+    # |error| <= gamma_{m_s} sum |a_i b_j| + m_s ETA; the pairs of degree blocks (p, q)
+    # with p + q = s contribute exactly sa_p * sb_q to that sum.
+    terms = mul_up(mul_up(sa[:, None], sb[None, :]), gamma[np.minimum(deg_sum, d)])
+    err = up(sum_up(np.where(kept, terms, 0.0)) + up(len(k) * ETA))
+    alo, ahi = homogeneous_bounds(a, table)
+    blo, bhi = homogeneous_bounds(b, table)
+    plo, phi = imul(alo[:, None], ahi[:, None], blo[None, :], bhi[None, :])
+    dropped = ~kept
+    tlo = sum_bounds(plo[dropped])[0] if dropped.any() else 0.0
+    thi = sum_bounds(phi[dropped])[1] if dropped.any() else 0.0
+    return c, err, tlo, thi
+

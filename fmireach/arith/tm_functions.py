@@ -1,0 +1,301 @@
+"""Elementary functions of Taylor models: a univariate expansion composed with a Taylor model.
+
+For f and a Taylor model T with constant term c and h = T - c (no constant term,
+so h^k has degree >= k), Taylor's theorem with the Lagrange remainder gives
+
+    f(c + h) = sum_{j <= d} f^(j)(c)/j! h^j + f^(d+1)(ξ)/(d+1)! h^(d+1),  ξ ∈ c + range(h).
+
+``series_*`` functions return enclosures of the normalised derivatives
+f^(j)(X)/j!, j = 0..n, valid for every point of an interval X (interval
+recurrences of automatic differentiation, Griewank and Walther, "Evaluating
+Derivatives", 2008, §13.2, or closed forms); they serve both the coefficients at
+the thin X = [c, c] and the Lagrange factor over X = c + range(h). ``compose``
+evaluates the expansion on h in Taylor-model arithmetic (Horner), so every
+truncation and rounding error lands in the remainder.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from fmireach.arith.interval import PI_HI, PI_LO, Interval
+from fmireach.errors import DomainError
+
+__all__ = ["compose", "reciprocal", "power", "sqrt", "exp", "log", "sin", "cos", "tan", "atan",
+           "tanh", "sigmoid", "series"]
+
+
+def compose(coefficients, remainder, tm):
+    """Return a TM of g(tm - c) + remainder, g(h) = sum_j coefficients[j] h^j, c = tm.constant_term.
+
+    ``coefficients`` are floats or an Interval array (each coefficient any value
+    inside its interval); the result encloses the expansion for every choice.
+    Returns T such that {g(h(x)) + r : r ∈ remainder} ⊆ T for every h in the model.
+    """
+    if isinstance(coefficients, Interval):
+        glo, ghi = np.atleast_1d(coefficients.lo), np.atleast_1d(coefficients.hi)
+    else:
+        glo = ghi = np.atleast_1d(np.asarray(coefficients, dtype=np.float64))
+    coef = Interval(glo, ghi)
+    mid = coef.mid()
+    rad = coef.rad()
+    h = tm.copy()
+    h.coeffs[0] = 0.0
+    hmag = float(h.bound().mag())
+    # a coefficient's deviation from its float times |h|^j, |h| <= hmag
+    dev = Interval(0.0)
+    for j in range(len(mid)):
+        if rad[j] != 0:
+            dev = dev + Interval(-rad[j], rad[j]) * Interval(-hmag, hmag) ** j
+    result = type(tm).constant(float(mid[-1]), tm.nvars, tm.order)
+    for j in range(len(mid) - 2, -1, -1):
+        result = result * h + float(mid[j])
+    return result + (dev + remainder)
+
+
+def _expand(tm, series_fn, check=None):
+    """Return the Taylor expansion of f(tm) of order tm.order with its Lagrange remainder."""
+    d = tm.order
+    c = tm.constant_term
+    h = tm.copy()
+    h.coeffs[0] = 0.0
+    hb = h.bound()
+    xi = hb + c
+    if check is not None:
+        check(xi)
+    coeffs = series_fn(Interval(c), d)
+    top = series_fn(xi, d + 1)[d + 1]
+    return compose(coeffs, top * hb ** (d + 1), tm)
+
+
+def _stack(items) -> Interval:
+    return Interval.stack(items)
+
+
+def _domain(name: str, xi: Interval, bad: bool, what: str) -> None:
+    if bad:
+        raise DomainError(f"{name}: the Taylor model's range [{float(xi.lo)!r}, {float(xi.hi)!r}] {what}; "
+                          f"{name} is undefined or unbounded there")
+
+
+# ---------------------------------------------------------------- normalised derivatives
+
+
+def series_exp(x: Interval, n: int) -> Interval:
+    """Return Z such that {exp^(j)(ξ)/j! : ξ ∈ x} ⊆ Z_j, j = 0..n."""
+    out = [x.exp()]
+    for j in range(1, n + 1):
+        out.append(out[-1] / j)
+    return _stack(out)
+
+
+def series_sin_cos(x: Interval, n: int):
+    """Return (S, C): enclosures of sin^(j)(ξ)/j! and cos^(j)(ξ)/j! over ξ ∈ x, j = 0..n."""
+    s, c = [x.sin()], [x.cos()]
+    for j in range(1, n + 1):
+        s.append(c[-1] / j)
+        c.append(-s[-2] / j)
+    return _stack(s), _stack(c)
+
+
+def series_log(x: Interval, n: int) -> Interval:
+    """Return Z such that {log^(j)(ξ)/j! : ξ ∈ x} ⊆ Z_j: (-1)^(j-1) / (j ξ^j) for j >= 1."""
+    out = [x.log()]
+    inv = 1.0 / x
+    p = Interval(1.0)
+    for j in range(1, n + 1):
+        p = p * inv
+        out.append(p / (j if j % 2 else -j))
+    return _stack(out)
+
+
+def series_reciprocal(x: Interval, n: int) -> Interval:
+    """Return Z such that {(1/ξ)^(j)/j! : ξ ∈ x} ⊆ Z_j: (-1)^j / ξ^(j+1)."""
+    inv = 1.0 / x
+    out = [inv]
+    for j in range(1, n + 1):
+        out.append(-(out[-1] * inv))
+    return _stack(out)
+
+
+def series_power(x: Interval, n: int, r: float) -> Interval:
+    """Return Z such that {(ξ^r)^(j)/j! : ξ ∈ x} ⊆ Z_j: binom(r, j) ξ^r / ξ^j (ξ > 0)."""
+    base = x.sqrt() if r == 0.5 else x ** r
+    out = [base]
+    binom = Interval(1.0)
+    inv = 1.0 / x
+    p = Interval(1.0)
+    for j in range(1, n + 1):
+        binom = binom * (Interval(r) - (j - 1)) / j
+        p = p * inv
+        out.append(binom * base * p)
+    return _stack(out)
+
+
+def _product_sum(v, m: int) -> Interval:
+    """Return an enclosure of sum_{i=0..m} v_i v_{m-i}, pairing equal products (squares stay >= 0)."""
+    total = Interval(0.0)
+    for i in range((m + 1) // 2):
+        total = total + 2.0 * (v[i] * v[m - i])
+    if m % 2 == 0:
+        total = total + v[m // 2].square()
+    return total
+
+
+def series_tan(x: Interval, n: int) -> Interval:
+    """Return Z such that {tan^(j)(ξ)/j! : ξ ∈ x} ⊆ Z_j, from tan' = 1 + tan^2."""
+    v = [x.tan()]
+    w = [1.0 + v[0].square()]
+    for j in range(1, n + 1):
+        v.append(w[j - 1] / j)
+        w.append(_product_sum(v, j))
+    return _stack(v)
+
+
+def series_tanh(x: Interval, n: int) -> Interval:
+    """Return Z such that {tanh^(j)(ξ)/j! : ξ ∈ x} ⊆ Z_j, from tanh' = 1 - tanh^2."""
+    v = [x.tanh()]
+    w = [1.0 - v[0].square()]
+    for j in range(1, n + 1):
+        v.append(w[j - 1] / j)
+        w.append(-_product_sum(v, j))
+    return _stack(v)
+
+
+def series_atan(x: Interval, n: int) -> Interval:
+    """Return Z such that {atan^(j)(ξ)/j! : ξ ∈ x} ⊆ Z_j.
+
+    Thin x: the Taylor coefficients w of 1/(1 + u^2), u = ξ + t, by series division,
+    atan_j = w_{j-1} / j. Wide x: the bound |atan^(j)(ξ)| <= (j-1)! (1 + ξ^2)^(-j/2),
+    from atan' = Im(1/(ξ - i)) and |ξ - i| = (1 + ξ^2)^(1/2).
+    """
+    out = [x.atan()]
+    if not bool(x.is_degenerate()):
+        q = (1.0 + x.square()).sqrt()
+        inv = 1.0 / q
+        p = Interval(1.0)
+        for j in range(1, n + 1):
+            p = p * inv
+            mag = float((p / j).hi)
+            out.append(Interval(-mag, mag))
+        return _stack(out)
+    q0, q1 = 1.0 + x.square(), 2.0 * x
+    w = [1.0 / q0]
+    for m in range(1, n):
+        acc = q1 * w[m - 1]
+        if m >= 2:
+            acc = acc + w[m - 2]
+        w.append(-(acc / q0))
+    for j in range(1, n + 1):
+        out.append(w[j - 1] / j)
+    return _stack(out)
+
+
+def series_sigmoid(x: Interval, n: int) -> Interval:
+    """Return Z such that {sigmoid^(j)(ξ)/j! : ξ ∈ x} ⊆ Z_j, from sigmoid(ξ) = (1 + tanh(ξ/2)) / 2."""
+    t = series_tanh(x * 0.5, n)
+    out = [x.sigmoid()]
+    scale = 0.5
+    for j in range(1, n + 1):
+        scale *= 0.5  # exact powers of two
+        out.append(t[j] * scale)
+    return _stack(out)
+
+
+def series(name: str, x: Interval, n: int) -> Interval:
+    """Return enclosures of f^(j)(ξ)/j! over ξ ∈ x, j = 0..n, for the function called ``name``."""
+    if name == "sin":
+        return series_sin_cos(x, n)[0]
+    if name == "cos":
+        return series_sin_cos(x, n)[1]
+    return _SERIES[name](x, n)
+
+
+_SERIES = {"exp": series_exp, "log": series_log, "reciprocal": series_reciprocal, "tan": series_tan,
+           "tanh": series_tanh, "atan": series_atan, "sigmoid": series_sigmoid,
+           "sqrt": lambda x, n: series_power(x, n, 0.5)}
+
+
+# ---------------------------------------------------------------- the functions
+
+
+def exp(tm):
+    """Return a TM of exp(tm)."""
+    return _expand(tm, series_exp)
+
+
+def sin(tm):
+    """Return a TM of sin(tm)."""
+    return _expand(tm, lambda x, n: series_sin_cos(x, n)[0])
+
+
+def cos(tm):
+    """Return a TM of cos(tm)."""
+    return _expand(tm, lambda x, n: series_sin_cos(x, n)[1])
+
+
+def log(tm):
+    """Return a TM of log(tm); raises DomainError if the range reaches 0 or below."""
+    return _expand(tm, series_log, lambda xi: _domain("log", xi, float(xi.lo) <= 0, "reaches 0 or below"))
+
+
+def reciprocal(tm):
+    """Return a TM of 1/tm; raises DomainError if the range reaches 0."""
+    return _expand(tm, series_reciprocal,
+                   lambda xi: _domain("reciprocal", xi, float(xi.lo) <= 0 <= float(xi.hi), "contains 0"))
+
+
+def sqrt(tm):
+    """Return a TM of sqrt(tm); raises DomainError if the range reaches below 0.
+
+    A range touching 0 has no bounded Lagrange remainder; the result is then the
+    constant enclosure [0, sqrt(sup)].
+    """
+    b = tm.bound()
+    _domain("sqrt", b, float(b.lo) < 0, "reaches below 0")
+    if float(b.lo) == 0:
+        return type(tm).constant(Interval(0.0, float(b.sqrt().hi)), tm.nvars, tm.order)
+    return _expand(tm, _SERIES["sqrt"])
+
+
+def power(tm, r):
+    """Return a TM of tm**r: integers by repeated squaring, other reals need a range > 0."""
+    r = float(r)
+    if r.is_integer() and abs(r) < 2**31:
+        return tm ** int(r)
+    return _expand(tm, lambda x, n: series_power(x, n, r),
+                   lambda xi: _domain(f"pow({r})", xi, float(xi.lo) <= 0, "reaches 0 or below"))
+
+
+def _tan_check(xi: Interval) -> None:
+    # a pole (k + 1/2) pi lies in xi unless xi fits strictly between two consecutive poles
+    lo, hi = float(xi.lo), float(xi.hi)
+    ok = math.isfinite(lo) and math.isfinite(hi)
+    if ok:
+        k = math.floor(lo / PI_LO + 0.5) if lo >= 0 else math.floor(lo / PI_HI + 0.5)
+        pole_lo = Interval(k - 0.5) * Interval(PI_LO, PI_HI)
+        pole_hi = Interval(k + 0.5) * Interval(PI_LO, PI_HI)
+        ok = float(pole_lo.hi) < lo and hi < float(pole_hi.lo)
+    _domain("tan", xi, not ok, "may contain a pole (k + 1/2) pi")
+
+
+def tan(tm):
+    """Return a TM of tan(tm); raises DomainError if the range may contain a pole."""
+    return _expand(tm, series_tan, _tan_check)
+
+
+def atan(tm):
+    """Return a TM of atan(tm)."""
+    return _expand(tm, series_atan)
+
+
+def tanh(tm):
+    """Return a TM of tanh(tm)."""
+    return _expand(tm, series_tanh)
+
+
+def sigmoid(tm):
+    """Return a TM of 1 / (1 + exp(-tm))."""
+    return _expand(tm, series_sigmoid)
