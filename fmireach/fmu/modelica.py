@@ -216,10 +216,10 @@ class _Parser:
         tokens = []
         pos, line, line_start = 0, 1, 0
         while pos < len(text):
+            if text.startswith("/*", pos) and text.find("*/", pos + 2) < 0:
+                self._fail_at(line, pos - line_start + 1, "an end of comment '*/'", "end of file")
             match = _TOKEN.match(text, pos)
             if match is None:
-                if text.startswith("/*", pos):
-                    self._fail_at(line, pos - line_start + 1, "an end of comment '*/'", "end of file")
                 self._fail_at(line, pos - line_start + 1, "a name, number, string or one of ( ) = , ; + - * / ^",
                               repr(text[pos]))
             kind = match.lastgroup
@@ -359,7 +359,7 @@ class _Parser:
         self.expect("=", "'=' in the equation")
         rhs = self.expression()
         self.expect(";", "an operator or ';' after the expression")
-        return target, Equation(target.text, rhs, is_derivative, first.line)
+        return first, Equation(target.text, rhs, is_derivative, first.line)
 
     def expression(self) -> Expr:
         if self.accept("-"):
