@@ -37,6 +37,15 @@ _INV_PI_HI = float(up(1.0 / PI_LO))
 _HALF_PI_HI = PI_HI / 2  # halving is exact
 
 
+def _quiet(f):
+    """Return ``f`` run with numpy's floating-point warnings off.
+
+    Kernels meet overflow, ``inf - inf`` and ``0 * inf`` on purpose and
+    resolve each case explicitly; the warnings would only be noise.
+    """
+    return np.errstate(all="ignore")(f)
+
+
 # ---------------------------------------------------------------- kernels on endpoint arrays
 
 
@@ -47,10 +56,9 @@ def _libm_bounds(r, ulps: int = LIBM_ULPS):
     ``+inf`` still bounds from above and ``MAX`` from below (and mirrored).
     """
     r = np.asarray(r, dtype=np.float64)
-    with np.errstate(invalid="ignore", over="ignore"):
-        step = ulps * np.spacing(np.abs(r))
-        lo = down(r - step)
-        hi = up(r + step)
+    step = ulps * np.spacing(np.abs(r))
+    lo = down(r - step)
+    hi = up(r + step)
     lo = np.where(r == _INF, MAX, np.where(r == -_INF, -_INF, lo))
     hi = np.where(r == _INF, _INF, np.where(r == -_INF, -MAX, hi))
     return lo, hi
@@ -64,19 +72,17 @@ def _two_sum_err(a, b, s):
 
 def _add(alo, ahi, blo, bhi):
     """Return bounds of ``[alo, ahi] + [blo, bhi]``; sums that are exact stay exact."""
-    with np.errstate(invalid="ignore", over="ignore"):
-        slo = alo + blo
-        shi = ahi + bhi
-        elo = _two_sum_err(alo, blo, slo)
-        ehi = _two_sum_err(ahi, bhi, shi)
+    slo = alo + blo
+    shi = ahi + bhi
+    elo = _two_sum_err(alo, blo, slo)
+    ehi = _two_sum_err(ahi, bhi, shi)
     # A NaN error term (infinite sum) fails both comparisons and steps outwards.
     return np.where(elo >= 0, slo, down(slo)), np.where(ehi <= 0, shi, up(shi))
 
 
 def _prod_bounds(a, b):
     """Return bounds of the exact ``a * b``; a zero factor gives exactly 0 (also against inf)."""
-    with np.errstate(invalid="ignore", over="ignore", under="ignore"):
-        p = a * b
+    p = a * b
     zero = (a == 0) | (b == 0)
     return np.where(zero, 0.0, down(p)), np.where(zero, 0.0, up(p))
 
@@ -100,8 +106,7 @@ def _quot_bounds(a, b):
     ``a / inf`` and ``inf / b`` are limits, used as they are; ``inf / inf``
     counts as 0, which the other end quotients of the hull make harmless.
     """
-    with np.errstate(invalid="ignore", over="ignore", under="ignore", divide="ignore"):
-        q = a / b
+    q = a / b
     exact = (a == 0) | np.isinf(b) | np.isinf(a)
     q = np.where(np.isnan(q), 0.0, q)
     return np.where(exact, q, down(q)), np.where(exact, q, up(q))
@@ -178,8 +183,7 @@ def _ipow(lo, hi, k: int):
 
 def _rpow_corner(x, y):
     """Return bounds of ``x ** y`` for ``x >= 0`` from libm's ``pow`` (exact where it must be)."""
-    with np.errstate(over="ignore", under="ignore", divide="ignore", invalid="ignore"):
-        r = np.power(x, y)
+    r = np.power(x, y)
     lo, hi = _libm_bounds(r)
     exact = (x == 1) | (y == 0) | np.isinf(x) | np.isinf(y) | (x == 0)
     return np.maximum(np.where(exact, r, lo), 0.0), np.where(exact, r, hi)
@@ -195,17 +199,14 @@ def _extrema_candidates(lo, hi, offset):
     llo, _ = _mul(lo, lo, _INV_PI_LO, _INV_PI_HI)
     _, uhi = _mul(hi, hi, _INV_PI_LO, _INV_PI_HI)
     if offset:
-        with np.errstate(invalid="ignore"):
-            llo, uhi = down(llo - offset), up(uhi - offset)
-    with np.errstate(invalid="ignore"):
-        first, last = np.ceil(llo), np.floor(uhi)
-        return first <= last, last > first, np.fmod(first, 2) == 0
+        llo, uhi = down(llo - offset), up(uhi - offset)
+    first, last = np.ceil(llo), np.floor(uhi)
+    return first <= last, last > first, np.fmod(first, 2) == 0
 
 
 def _narrower_than_pi(lo, hi):
     """Return where ``hi - lo < pi`` is certain."""
-    with np.errstate(invalid="ignore", over="ignore"):
-        return sub_up(hi, lo) < PI_LO
+    return sub_up(hi, lo) < PI_LO
 
 
 def _sign_bounds(r):
@@ -224,9 +225,8 @@ def _trig(lo, hi, f, df, offset):
     derivative ``df`` at both ends, which libm gives accurately even for huge
     arguments: a maximum needs ``df`` to go from + to -, a minimum from - to +.
     """
-    with np.errstate(invalid="ignore"):
-        flo, fhi = f(lo), f(hi)
-        dlo, dhi = df(lo), df(hi)
+    flo, fhi = f(lo), f(hi)
+    dlo, dhi = df(lo), df(hi)
     any_n, several, even = _extrema_candidates(lo, hi, offset)
     narrow = _narrower_than_pi(lo, hi)
     lpos, lneg = _sign_bounds(dlo)
@@ -247,18 +247,16 @@ def _neg_sin(x):
 
 def _monotone(f, lo, hi, lower=-_INF, upper=_INF):
     """Return bounds of an increasing libm function on ``[lo, hi]``, clamped to its range."""
-    with np.errstate(over="ignore", under="ignore", invalid="ignore", divide="ignore"):
-        rlo, _ = _libm_bounds(f(lo))
-        _, rhi = _libm_bounds(f(hi))
+    rlo, _ = _libm_bounds(f(lo))
+    _, rhi = _libm_bounds(f(hi))
     return np.clip(rlo, lower, upper), np.clip(rhi, lower, upper)
 
 
 def _sigmoid(lo, hi):
     """Return bounds of ``1 / (1 + exp(-x))`` on ``[lo, hi]``, inside ``[0, 1]``."""
     elo, ehi = _monotone(np.exp, -hi, -lo, lower=0.0)
-    with np.errstate(over="ignore", under="ignore", divide="ignore"):
-        rlo = down(1.0 / up(1.0 + ehi))
-        rhi = up(1.0 / down(1.0 + elo))
+    rlo = down(1.0 / up(1.0 + ehi))
+    rhi = up(1.0 / down(1.0 + elo))
     return np.clip(rlo, 0.0, 1.0), np.clip(rhi, 0.0, 1.0)
 
 
@@ -281,6 +279,7 @@ def _round_rational(v, upward: bool) -> float:
     return f if exact < v else float(down(f))
 
 
+@_quiet
 def _end(v, upward: bool) -> np.ndarray:
     """Return ``v`` as a float64 array; Python ints and fractions are rounded outwards."""
     if isinstance(v, numbers.Rational) and not isinstance(v, (bool, np.integer)):
@@ -386,24 +385,24 @@ class Interval:
 
     # -- measures and predicates
 
+    @_quiet
     def mid(self) -> np.ndarray:
         """Return a float array inside the interval, close to its midpoint (0 for the whole line)."""
         lo, hi = self.lo, self.hi
-        with np.errstate(over="ignore", invalid="ignore"):
-            m = np.where(np.isfinite(lo + hi), 0.5 * (lo + hi), 0.5 * lo + 0.5 * hi)
+        m = np.where(np.isfinite(lo + hi), 0.5 * (lo + hi), 0.5 * lo + 0.5 * hi)
         m = np.where(lo == -_INF, np.where(hi == _INF, 0.0, -MAX), np.where(hi == _INF, MAX, m))
         return np.clip(m, lo, hi)
 
+    @_quiet
     def rad(self) -> np.ndarray:
         """Return an upper bound ``r`` of the radius: ``[mid() - r, mid() + r]`` contains self."""
         m = self.mid()
-        with np.errstate(over="ignore", invalid="ignore"):
-            return np.maximum(sub_up(m, self.lo), sub_up(self.hi, m))
+        return np.maximum(sub_up(m, self.lo), sub_up(self.hi, m))
 
+    @_quiet
     def width(self) -> np.ndarray:
         """Return an upper bound of ``hi - lo``."""
-        with np.errstate(over="ignore", invalid="ignore"):
-            return sub_up(self.hi, self.lo)
+        return sub_up(self.hi, self.lo)
 
     def mag(self) -> np.ndarray:
         """Return ``max |x|`` over the interval (exact)."""
@@ -480,6 +479,7 @@ class Interval:
         """Return ``{|x|}`` (exact)."""
         return abs(self)
 
+    @_quiet
     def __add__(self, other):
         """Return Z such that ``{a + b} ⊆ Z``."""
         o = _coerce(other)
@@ -489,6 +489,7 @@ class Interval:
 
     __radd__ = __add__
 
+    @_quiet
     def __sub__(self, other):
         """Return Z such that ``{a - b} ⊆ Z``."""
         o = _coerce(other)
@@ -502,6 +503,7 @@ class Interval:
             return NotImplemented
         return o - self
 
+    @_quiet
     def __mul__(self, other):
         """Return Z such that ``{a * b} ⊆ Z``."""
         o = _coerce(other)
@@ -511,6 +513,7 @@ class Interval:
 
     __rmul__ = __mul__
 
+    @_quiet
     def __truediv__(self, other):
         """Return Z such that ``{a / b : b != 0} ⊆ Z``; raises DomainError for a divisor ``[0, 0]``."""
         o = _coerce(other)
@@ -528,6 +531,7 @@ class Interval:
             return NotImplemented
         return o / self
 
+    @_quiet
     def __pow__(self, other):
         """Return Z such that ``{x ** y} ⊆ Z``: integer, real (base >= 0) or interval exponents."""
         if isinstance(other, (numbers.Integral, np.integer)) and not isinstance(other, bool):
@@ -563,6 +567,7 @@ class Interval:
 
     # -- elementary functions (the protocol shared with TaylorModel and numpy)
 
+    @_quiet
     def square(self) -> Interval:
         """Return Z such that ``{x**2} ⊆ Z`` (non-negative, tight for ranges straddling 0)."""
         return Interval._raw(*_ipow(self.lo, self.hi, 2))
@@ -571,48 +576,56 @@ class Interval:
         """Return Z such that ``{x ** r} ⊆ Z`` (see ``__pow__``)."""
         return self ** r
 
+    @_quiet
     def sqrt(self) -> Interval:
         """Return Z such that ``{sqrt(x)} ⊆ Z``; raises DomainError if the interval reaches below 0."""
         self._require(self.lo < 0, "sqrt", "reaches below 0")
         return Interval._raw(sqrt_down(self.lo), sqrt_up(self.hi))
 
+    @_quiet
     def exp(self) -> Interval:
         """Return Z such that ``{exp(x)} ⊆ Z`` (overflow gives an upper end of inf)."""
         return Interval._raw(*_monotone(np.exp, self.lo, self.hi, lower=0.0))
 
+    @_quiet
     def log(self) -> Interval:
         """Return Z such that ``{log(x)} ⊆ Z``; raises DomainError if the interval reaches 0 or below."""
         self._require(self.lo <= 0, "log", "reaches 0 or below")
         return Interval._raw(*_monotone(np.log, self.lo, self.hi))
 
+    @_quiet
     def sin(self) -> Interval:
         """Return Z such that ``{sin(x)} ⊆ Z ⊆ [-1, 1]``."""
         return Interval._raw(*_trig(self.lo, self.hi, np.sin, np.cos, 0.5))
 
+    @_quiet
     def cos(self) -> Interval:
         """Return Z such that ``{cos(x)} ⊆ Z ⊆ [-1, 1]``."""
         return Interval._raw(*_trig(self.lo, self.hi, np.cos, _neg_sin, 0.0))
 
+    @_quiet
     def tan(self) -> Interval:
         """Return Z such that ``{tan(x)} ⊆ Z``; raises DomainError unless no pole can lie inside."""
         lo, hi = self.lo, self.hi
         any_pole, _, _ = _extrema_candidates(lo, hi, 0.5)
-        with np.errstate(invalid="ignore"):
-            lpos, lneg = _sign_bounds(np.cos(lo))
-            hpos, hneg = _sign_bounds(np.cos(hi))
+        lpos, lneg = _sign_bounds(np.cos(lo))
+        hpos, hneg = _sign_bounds(np.cos(hi))
         # Narrower than pi and cos of one certain sign at both ends: no zero of cos inside.
         no_pole = _narrower_than_pi(lo, hi) & ((lpos & hpos) | (lneg & hneg))
         self._require(any_pole & ~no_pole, "tan", "may contain a pole (pi/2 + n pi)")
         return Interval._raw(*_monotone(np.tan, lo, hi))
 
+    @_quiet
     def atan(self) -> Interval:
         """Return Z such that ``{atan(x)} ⊆ Z ⊆ [-pi/2, pi/2]`` (float bounds of pi/2)."""
         return Interval._raw(*_monotone(np.arctan, self.lo, self.hi, -_HALF_PI_HI, _HALF_PI_HI))
 
+    @_quiet
     def tanh(self) -> Interval:
         """Return Z such that ``{tanh(x)} ⊆ Z ⊆ [-1, 1]``."""
         return Interval._raw(*_monotone(np.tanh, self.lo, self.hi, -1.0, 1.0))
 
+    @_quiet
     def sigmoid(self) -> Interval:
         """Return Z such that ``{1 / (1 + exp(-x))} ⊆ Z ⊆ [0, 1]``."""
         return Interval._raw(*_sigmoid(self.lo, self.hi))

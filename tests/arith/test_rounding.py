@@ -1,0 +1,159 @@
+"""The outward-rounding primitives enclose exact results (Fraction / mpmath, zero slack)."""
+
+from fractions import Fraction
+
+import mpmath
+import numpy as np
+import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+
+from fmireach.arith import rounding as r
+
+FINITE = st.floats(allow_nan=False, allow_infinity=False)
+# Finite floats biased towards the hard places: huge, subnormal, near 1.
+ADVERSARIAL = st.one_of(
+    FINITE,
+    st.floats(-1e-300, 1e-300),
+    st.floats(min_value=1e300, max_value=r.MAX),
+    st.floats(min_value=-r.MAX, max_value=-1e300),
+    st.floats(0.5, 2.0),
+)
+
+
+def encloses(lo, exact, hi) -> bool:
+    """Whether the float bounds enclose the exact rational (infinite bounds allowed)."""
+    return float(lo) <= exact <= float(hi)
+
+
+BINARY = [
+    (r.add_down, r.add_up, lambda a, b: a + b),
+    (r.sub_down, r.sub_up, lambda a, b: a - b),
+    (r.mul_down, r.mul_up, lambda a, b: a * b),
+]
+
+
+@settings(max_examples=400, deadline=None)
+@given(ADVERSARIAL, ADVERSARIAL)
+def test_binary_primitives_enclose_exact(a, b):
+    fa, fb = Fraction(a), Fraction(b)
+    with np.errstate(over="ignore"):
+        for lo_f, hi_f, exact_f in BINARY:
+            assert encloses(lo_f(a, b), exact_f(fa, fb), hi_f(a, b))
+        if b != 0:
+            assert encloses(r.div_down(a, b), fa / fb, r.div_up(a, b))
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.floats(min_value=0.0, max_value=r.MAX))
+def test_sqrt_bounds_enclose_exact(a):
+    lo, hi = float(r.sqrt_down(a)), float(r.sqrt_up(a))
+    assert 0.0 <= lo
+    assert Fraction(lo) ** 2 <= Fraction(a)
+    assert hi == np.inf or Fraction(a) <= Fraction(hi) ** 2
+
+
+@settings(max_examples=300, deadline=None)
+@given(ADVERSARIAL)
+def test_down_up_are_the_neighbours(x):
+    assert r.down(x) < x < r.up(x)
+    assert np.nextafter(r.down(x), np.inf) == x == np.nextafter(r.up(x), -np.inf)
+
+
+def test_down_up_at_the_ends_of_the_range():
+    assert r.up(r.MAX) == np.inf and r.down(-r.MAX) == -np.inf
+    assert r.down(np.inf) == r.MAX and r.up(-np.inf) == -r.MAX
+    assert r.up(0.0) == r.ETA and r.down(0.0) == -r.ETA
+
+
+@settings(max_examples=300, deadline=None)
+@given(ADVERSARIAL, st.integers(1, 8))
+def test_widen_ulps_covers_the_stated_margin(x, ulps):
+    lo, hi = r.widen_ulps(x, ulps)
+    if abs(x) >= r.MAX / 2:
+        assume(np.isfinite(lo) and np.isfinite(hi))
+    margin = ulps * Fraction(float(np.spacing(abs(x))))
+    assert float(lo) <= Fraction(x) - margin
+    assert Fraction(x) + margin <= float(hi)
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 10, 1000, 2**20, 2**40, 2**51])
+def test_gamma_up_bounds_higham_gamma(n):
+    u = Fraction(r.U)
+    assert Fraction(float(r.gamma_up(n))) >= n * u / (1 - n * u)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.one_of(st.floats(0, 1e300), st.floats(0, 1.0), st.floats(0, 1e-300)),
+                min_size=0, max_size=60))
+def test_sum_up_bounds_exact_sums(xs):
+    x = np.array(xs, dtype=np.float64)
+    assert float(r.sum_up(x)) >= sum(map(Fraction, xs), Fraction(0))
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(st.floats(-1e10, 1e10), min_size=1, max_size=40), st.integers(1, 5))
+def test_sum_up_and_abs_sum_up_along_an_axis(xs, cols):
+    x = np.resize(np.array(xs), (len(xs), cols)) * np.arange(1, cols + 1)
+    bounds = r.abs_sum_up(x, axis=0)
+    for j in range(cols):
+        assert float(bounds[j]) >= sum(abs(Fraction(v)) for v in x[:, j])
+
+
+@settings(max_examples=400, deadline=None)
+@given(ADVERSARIAL, ADVERSARIAL)
+def test_two_sum_is_exact(a, b):
+    with np.errstate(over="ignore", invalid="ignore"):
+        s, e = r.two_sum(a, b)
+    assume(np.isfinite(s))
+    assert s == a + b
+    assert Fraction(s) + Fraction(e) == Fraction(a) + Fraction(b)
+
+
+# ---- LIBM_ULPS against mpmath: the margin interval arithmetic relies on.
+
+mpmath.mp.dps = 50
+_RNG = np.random.default_rng(20220228)
+
+
+def _log_uniform(lo_exp, hi_exp, n, signed=True):
+    x = 10.0 ** _RNG.uniform(lo_exp, hi_exp, n)
+    return x * _RNG.choice([-1.0, 1.0], n) if signed else x
+
+
+LIBM_CASES = {
+    "exp": (np.exp, mpmath.exp, [_RNG.uniform(-745, 709.7, 3000), _RNG.uniform(-1, 1, 1000),
+                                  _log_uniform(-300, 0, 500)]),
+    "log": (np.log, mpmath.log, [_log_uniform(-307, 308, 2000, signed=False),
+                                 _RNG.uniform(0.5, 2.0, 1500),
+                                 np.array([5e-324, 1e-310, r.MAX, 1.0 + 2**-52, 1.0 - 2**-53])]),
+    "sin": (np.sin, mpmath.sin, [_RNG.uniform(-10, 10, 1500), _log_uniform(0, 16, 1000),
+                                 _log_uniform(16, 308, 300), _log_uniform(-300, -1, 300)]),
+    "cos": (np.cos, mpmath.cos, [_RNG.uniform(-10, 10, 1500), _log_uniform(0, 16, 1000),
+                                 _log_uniform(16, 308, 300)]),
+    "tan": (np.tan, mpmath.tan, [_RNG.uniform(-10, 10, 1500), _log_uniform(0, 16, 800),
+                                 np.pi / 2 + _RNG.uniform(-1e-8, 1e-8, 500),
+                                 np.nextafter(np.pi / 2, np.inf) + np.arange(-4, 5) * 2**-52]),
+    "atan": (np.arctan, mpmath.atan, [_RNG.uniform(-10, 10, 1500), _log_uniform(-300, 300, 1000)]),
+    "tanh": (np.tanh, mpmath.tanh, [_RNG.uniform(-20, 20, 1500), _log_uniform(-300, 1, 1000)]),
+}
+
+
+@pytest.mark.parametrize("name", sorted(LIBM_CASES))
+def test_libm_ulps_covers_numpy_errors(name):
+    f_np, f_mp, batches = LIBM_CASES[name]
+    for x in batches:
+        for values in (f_np(x), np.array([f_np(np.float64(v)) for v in x[:200]])):
+            lo, hi = r.widen_ulps(values)
+            for xi, li, hi_i in zip(x, lo, hi):
+                exact = f_mp(mpmath.mpf(float(xi)))
+                assert mpmath.mpf(float(li)) <= exact <= mpmath.mpf(float(hi_i)), (name, xi)
+
+
+def test_libm_ulps_covers_numpy_power():
+    base = _log_uniform(-100, 100, 1500, signed=False)
+    expo = _RNG.uniform(-3, 3, 1500)
+    lo, hi = r.widen_ulps(np.power(base, expo))
+    for b, e, li, hi_i in zip(base, expo, lo, hi):
+        exact = mpmath.power(mpmath.mpf(float(b)), mpmath.mpf(float(e)))
+        assert mpmath.mpf(float(li)) <= exact <= mpmath.mpf(float(hi_i))
