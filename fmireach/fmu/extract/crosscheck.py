@@ -1,0 +1,249 @@
+"""The cross-check gate: the extracted right-hand side against the FMU binary's derivatives.
+
+The binary for this platform is loaded through fmpy, or compiled from the
+sources with gcc when the FMU ships none. It is instantiated for model
+exchange, given the parameter values, initialised and put in continuous-time
+mode; then at ``points`` random points (states from the region, widened by 10 %
+of its width on each side; inputs from theirs; time in [0, 1]) its derivatives
+are compared with the extracted expressions evaluated in float64. The error of
+component ``i`` at a point is ``|a - b| / max(|a|, |b|, s_i)``, ``s_i`` the root
+mean square of the binary's values of component ``i`` over all points, so that
+derivatives passing through zero are judged on their own scale rather than on
+cancellation noise. Where the FMU provides directional derivatives, they are
+compared with the symbolic Jacobian the same way.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import shutil
+import subprocess
+import sys
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from fmireach.errors import FMUError
+from fmireach.expr import compile as compile_program
+from fmireach.expr import derivative
+from fmireach.fmu import archive, read_model_description
+from fmireach.fmu.extract.ode import ExtractedODE
+from fmireach.fmu.extract.preprocess import FMI_HEADERS, include_dirs
+
+#: Largest accepted error (see the module docstring).
+TOLERANCE = 1e-9
+#: Points at which directional derivatives are compared (each costs one call per state).
+JACOBIAN_POINTS = 10
+PLATFORM = {"linux": "linux64", "darwin": "darwin64", "win32": "win64"}.get(sys.platform, "linux64")
+_SUFFIX = {"linux64": ".so", "darwin64": ".dylib", "win64": ".dll"}[PLATFORM]
+
+
+@dataclass(frozen=True)
+class CrossCheckResult:
+    """Return value of ``cross_check``: points compared, largest error, verdict, how the binary was had."""
+
+    points: int
+    max_rel_err: float
+    passed: bool
+    compiled: bool
+    jacobian_checked: bool
+    worst: dict[str, float] | None = None
+
+
+def default_region(ode: ExtractedODE, info) -> dict[str, tuple[float, float]]:
+    """Return a box around the start values: start ± (|start|/2 + 1/2) for states and inputs."""
+    region = {}
+    for name in ode.states + ode.inputs:
+        start = info.variable(name).start
+        c = float(start) if isinstance(start, (int, float)) else 0.0
+        r = abs(c) / 2 + 0.5
+        region[name] = (c - r, c + r)
+    return region
+
+
+def _compile(root: Path, info) -> None:
+    """Compile the FMU's sources into ``binaries/<platform>/<model_identifier>``."""
+    sources = root / "sources"
+    files = [sources / f for f in info.source_files if f.endswith(".c")] or sorted(sources.glob("*.c"))
+    target = root / "binaries" / PLATFORM / (info.model_identifiers["ModelExchange"] + _SUFFIX)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    gcc = shutil.which("gcc")
+    if gcc is None:
+        raise FMUError(f"{info.path}: no {PLATFORM} binary and no gcc to compile the sources")
+    command = [gcc, "-shared", "-fPIC", "-O1", "-DDISABLE_PREFIX"]
+    command += [f"-D{k}" if v is None else f"-D{k}={v}" for k, v in info.defines.items()]
+    for folder in include_dirs(sources, info.include_dirs):
+        command += ["-I", str(folder)]
+    command += ["-I", str(FMI_HEADERS)] + [str(f) for f in files] + ["-o", str(target), "-lm"]
+    done = subprocess.run(command, capture_output=True, text=True, check=False, timeout=300)
+    if done.returncode != 0:
+        first = next((ln for ln in done.stderr.splitlines() if "error" in ln), done.stderr.strip())
+        raise FMUError(f"{info.path}: no {PLATFORM} binary, and its sources do not compile: {first}")
+
+
+class _Binary:
+    """An FMU binary in continuous-time mode, for FMI 2 and 3 alike."""
+
+    def __init__(self, root: Path, info, parameters: dict[str, float]):
+        self.info = info
+        self.fmi3 = info.fmi_version.startswith("3")
+        if self.fmi3:
+            from fmpy.fmi3 import FMU3Model as Model
+        else:
+            from fmpy.fmi2 import FMU2Model as Model
+        self.model = Model(guid=info.guid, unzipDirectory=str(root),
+                           modelIdentifier=info.model_identifiers["ModelExchange"], instanceName="crosscheck")
+        self.model.instantiate()
+        vrs = [info.variable(n).value_reference for n in parameters]
+        if self.fmi3:
+            self.model.enterInitializationMode(startTime=0.0)
+            self._set(vrs, list(parameters.values()))
+            self.model.exitInitializationMode()
+            self.model.updateDiscreteStates()
+        else:
+            self.model.setupExperiment(startTime=0.0)
+            self._set(vrs, list(parameters.values()))
+            self.model.enterInitializationMode()
+            self.model.exitInitializationMode()
+            self.model.newDiscreteStates()
+        self.model.enterContinuousTimeMode()
+
+    def _set(self, vrs: list[int], values: list[float]) -> None:
+        if vrs:
+            (self.model.setFloat64 if self.fmi3 else self.model.setReal)(vrs, values)
+
+    def derivatives(self, t: float, x: np.ndarray, inputs: dict[str, float]) -> np.ndarray:
+        """Return the binary's derivatives at time ``t``, state ``x`` and the given inputs."""
+        self.model.setTime(t)
+        self._set([self.info.variable(n).value_reference for n in inputs], list(inputs.values()))
+        x = np.ascontiguousarray(x, dtype=np.float64)
+        dx = np.zeros_like(x)
+        pointer = ctypes.POINTER(ctypes.c_double)
+        self.model.setContinuousStates(x.ctypes.data_as(pointer), len(x))
+        if self.fmi3:
+            self.model.getContinuousStateDerivatives(dx.ctypes.data_as(pointer), len(x))
+        else:
+            self.model.getDerivatives(dx.ctypes.data_as(pointer), len(x))
+        return dx
+
+    def jacobian_column(self, state: str) -> np.ndarray:
+        """Return d(derivatives)/d(state) from the binary's directional derivative."""
+        unknown = [self.info.variable(self.info.derivatives[s]).value_reference for s in self.info.states]
+        known = [self.info.variable(state).value_reference]
+        return np.array(self.model.getDirectionalDerivative(unknown, known, [1.0]), dtype=np.float64)
+
+    def close(self) -> None:
+        """Terminate and free the instance, then release the library."""
+        self.model.terminate()
+        self.model.freeInstance()
+        self.model.freeLibrary()
+
+
+def _errors(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    scale = np.sqrt(np.mean(b * b, axis=0))
+    denominator = np.maximum(np.maximum(np.abs(a), np.abs(b)), scale)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        err = np.where(a == b, 0.0, np.abs(a - b) / denominator)
+    return np.where(np.isnan(err), np.inf, err)
+
+
+def cross_check(path: str | Path, ode: ExtractedODE, region: dict[str, tuple[float, float]] | None = None,
+                points: int = 100, seed: int = 0) -> CrossCheckResult:
+    """Return the comparison of ``ode`` with the FMU binary; FMUError naming the worst point on mismatch."""
+    path = Path(path)
+    info = read_model_description(path)
+    if not info.has_model_exchange:
+        raise FMUError(f"{path}: no model-exchange interface: the binary's derivatives cannot be compared")
+    box = default_region(ode, info)
+    box.update(region or {})
+    rng = np.random.default_rng(seed)
+    names = ode.states + ode.inputs
+    lo = np.array([box[n][0] for n in names], dtype=np.float64)
+    hi = np.array([box[n][1] for n in names], dtype=np.float64)
+    lo, hi = lo - 0.1 * (hi - lo), hi + 0.1 * (hi - lo)
+    samples = lo + (hi - lo) * rng.random((points, len(names)))
+    times = rng.random(points)
+    with tempfile.TemporaryDirectory(prefix="fmireach-") as tmp:
+        root = archive.extract(path, Path(tmp) / "fmu")
+        compiled = PLATFORM not in info.platforms
+        if compiled:
+            _compile(root, info)
+        try:
+            binary = _Binary(root, info, ode.parameters)
+        except Exception as exc:  # fmpy raises bare Exception on a failed FMI call
+            raise FMUError(f"{path}: the binary could not be initialised: {exc}") from exc
+        try:
+            n = len(ode.states)
+            found = np.array([binary.derivatives(t, s[:n], dict(zip(ode.inputs, s[n:])))
+                              for t, s in zip(times, samples)])
+            expected = _evaluate(ode, samples, times)
+            err = _errors(expected, found)
+            checked = False
+            if info.provides_directional_derivative:
+                jac = _jacobians(binary, ode, samples[:JACOBIAN_POINTS], times[:JACOBIAN_POINTS])
+                err = np.concatenate([err, jac])
+                checked = True
+        except FMUError:
+            raise
+        except Exception as exc:
+            raise FMUError(f"{path}: the binary failed during the cross-check: {exc}") from exc
+        finally:
+            binary.close()
+    worst_flat = int(np.argmax(err))
+    row, column = divmod(worst_flat, err.shape[1])
+    max_err = float(err.flat[worst_flat])
+    passed = bool(max_err <= TOLERANCE)
+    worst = None
+    if not passed:
+        point_row = row if row < points else (row - points) % min(points, JACOBIAN_POINTS)
+        worst = {name: float(v) for name, v in zip(names, samples[point_row])}
+        if row < points:
+            state = ode.states[column]
+            raise FMUError(
+                f"{path}: cross-check failed: der({state}) extracted {float(expected[row, column])!r} but the binary "
+                f"gives {float(found[row, column])!r} (relative error {max_err:.3g} > {TOLERANCE:g}) at "
+                + ", ".join(f"{k}={v!r}" for k, v in worst.items()))
+        raise FMUError(f"{path}: cross-check failed: directional derivatives differ from the extracted "
+                       f"Jacobian (relative error {max_err:.3g}) at "
+                       + ", ".join(f"{k}={v!r}" for k, v in worst.items()))
+    return CrossCheckResult(points=points, max_rel_err=max_err, passed=passed, compiled=compiled,
+                            jacobian_checked=checked, worst=worst)
+
+
+def _environment(ode: ExtractedODE, samples: np.ndarray, times: np.ndarray) -> dict[str, np.ndarray]:
+    names = ode.states + ode.inputs
+    env = {name: samples[:, i] for i, name in enumerate(names)}
+    env.update({k: np.full(len(samples), v) for k, v in ode.parameters.items()})
+    env["time"] = times
+    return env
+
+
+def _evaluate(ode: ExtractedODE, samples: np.ndarray, times: np.ndarray) -> np.ndarray:
+    env = _environment(ode, samples, times)
+    inputs = sorted(set().union(*(e.variables() for e in ode.derivatives.values())))
+    program = compile_program([ode.derivatives[s] for s in ode.states], inputs)
+    with np.errstate(all="ignore"):
+        out = program.evaluate([env[n] for n in inputs])
+    return np.stack([np.broadcast_to(np.asarray(o, dtype=np.float64), (len(samples),)) for o in out], axis=1)
+
+
+def _jacobians(binary: _Binary, ode: ExtractedODE, samples: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """Return the errors of the binary's Jacobian columns against the symbolic ones, one row per point."""
+    env = _environment(ode, samples, times)
+    rows = []
+    columns = {s: [derivative(ode.derivatives[d], s) for d in ode.states] for s in ode.states}
+    names = sorted(set(env))
+    for s in ode.states:
+        program = compile_program(columns[s], names)
+        with np.errstate(all="ignore"):
+            symbolic = np.stack([np.broadcast_to(np.asarray(o, dtype=np.float64), (len(samples),))
+                                 for o in program.evaluate([env[n] for n in names])], axis=1)
+        found = []
+        n = len(ode.states)
+        for t, point in zip(times, samples):
+            binary.derivatives(t, point[:n], dict(zip(ode.inputs, point[n:])))
+            found.append(binary.jacobian_column(s))
+        rows.append(_errors(symbolic, np.array(found)))
+    return np.concatenate(rows, axis=0)

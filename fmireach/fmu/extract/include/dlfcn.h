@@ -1,0 +1,1 @@
+void *dlopen(const char *, int); void *dlsym(void *, const char *); int dlclose(void *);

@@ -1,0 +1,1 @@
+char *setlocale(int, const char *);

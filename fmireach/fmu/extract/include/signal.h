@@ -1,0 +1,1 @@
+typedef int sig_atomic_t;

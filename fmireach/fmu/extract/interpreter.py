@@ -1,0 +1,675 @@
+"""The symbolic C interpreter: runs a derivative computation with real values kept symbolic.
+
+Integers, pointers, loop bounds, flags and indices are concrete, so loops are
+unrolled and calls inlined as the code runs; reals are exact (``values``).
+A branch or loop on a symbolic condition is refused, except
+
+- an *assertion guard*, a branch whose other side only reports an error
+  (calls a function named like ``error``/``assert``/``abort``/``throw``): the
+  side taken is recorded as a side condition;
+- a condition over parameters alone, decided at the parameter values given
+  and recorded as a side condition.
+
+Divisions by, square roots and logarithms of symbolic values record their
+domain conditions as side conditions too. Every refusal is an ``FMUError``
+naming the cause and the file:line.
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+from fractions import Fraction
+
+import numpy as np
+from pycparser import c_ast
+
+from fmireach.errors import FMUError
+from fmireach.fmu.extract import ctype
+from fmireach.fmu.extract.memory import Memory, convert
+from fmireach.fmu.extract.preprocess import TranslationUnit, where
+from fmireach.fmu.extract.values import (
+    Aggregate, Expr, FuncRef, Obj, Opaque, Ptr, SymCond, Text, arith, compare, concrete, const,
+    evaluate_float, is_real, negate,
+)
+
+#: Statements and expressions evaluated before the interpreter gives up (runaway loops).
+DEFAULT_BUDGET = 20_000_000
+#: Names of functions whose call marks a branch as error reporting (assertion guards).
+ERROR_CALL = re.compile(r"error|assert|abort|throw|fatal|terminate|exit", re.IGNORECASE)
+
+_INT_BINOPS = {
+    "+": lambda a, b: a + b, "-": lambda a, b: a - b, "*": lambda a, b: a * b,
+    "%": lambda a, b: a - b * int(a / b), "<<": lambda a, b: a << b, ">>": lambda a, b: a >> b,
+    "&": lambda a, b: a & b, "|": lambda a, b: a | b, "^": lambda a, b: a ^ b,
+}
+
+
+class _Break(Exception):
+    pass
+
+
+class _Continue(Exception):
+    pass
+
+
+class _Return(Exception):
+    def __init__(self, value: object):
+        self.value = value
+
+
+class Program:
+    """The translation units of an FMU merged into one name space (first definition wins)."""
+
+    def __init__(self, units: list[TranslationUnit]):
+        self.units = units
+        self.functions: dict[str, c_ast.FuncDef] = {}
+        self.declared: set[str] = set()
+        typedefs: dict[str, c_ast.Node] = {}
+        structs: dict[str, c_ast.Node] = {}
+        self.enumerators: dict[str, c_ast.Node] = {}
+        self.globals: list[c_ast.Decl] = []
+        for unit in units:
+            for name, fn in unit.functions.items():
+                self.functions.setdefault(name, fn)
+            for name, t in unit.typedefs.items():
+                typedefs.setdefault(name, t)
+            for name, s in unit.structs.items():
+                structs.setdefault(name, s)
+            for name, e in unit.enumerators.items():
+                self.enumerators.setdefault(name, e)
+            seen = {d.name for d in self.globals}
+            self.globals += [d for d in unit.globals if d.name not in seen]
+        self.types = ctype.TypeTable(typedefs, structs)
+
+    def find(self, suffix: str) -> str | None:
+        """Return the defined function called ``suffix`` or ``<prefix>_suffix``, if exactly one."""
+        if suffix in self.functions:
+            return suffix
+        hits = [n for n in self.functions if n.endswith("_" + suffix)]
+        return hits[0] if len(hits) == 1 else None
+
+
+class Interpreter:
+    """Symbolic execution of a Program's functions over one ``Memory``."""
+
+    def __init__(self, program: Program, builtins: dict, parameters: dict[str, float] | None = None,
+                 budget: int = DEFAULT_BUDGET):
+        self.program = program
+        self.types = program.types
+        self.types.dims = self._dimension
+        self.memory = Memory(self.types)
+        self.builtins = builtins
+        self.parameters = dict(parameters or {})
+        self.side_conditions: list[tuple[SymCond, str]] = []
+        self.budget = budget
+        self._enum_values: dict[str, int] = {}
+        self._globals: dict[str, Obj] = {}
+        self._scopes: list[dict[str, Obj]] = []
+        self.node: c_ast.Node | None = None
+        # Generated code nests expressions deeply; the AST walk recurses once per level.
+        sys.setrecursionlimit(max(sys.getrecursionlimit(), 20_000))
+        for decl in program.globals:
+            self._declare(decl, self._globals, static=True)
+
+    # -- errors and side conditions ------------------------------------------
+
+    def refuse(self, message: str, node: c_ast.Node | None = None) -> FMUError:
+        """Return the FMUError ``message at file:line`` for the node being interpreted."""
+        return FMUError(f"{message} at {where(node or self.node)}")
+
+    def require(self, cond: SymCond, node: c_ast.Node | None = None) -> None:
+        """Record ``cond`` as a side condition of the extracted equations (once per text)."""
+        text = cond.to_string()
+        if all(c.to_string() != text for c, _ in self.side_conditions):
+            self.side_conditions.append((cond, where(node or self.node)))
+
+    def truth(self, value: object, node: c_ast.Node) -> bool:
+        """Return the truth of a condition; refuse symbolic ones unless they involve parameters only."""
+        value = concrete(value)
+        if isinstance(value, (int, Fraction)):
+            return value != 0
+        if isinstance(value, (Ptr, FuncRef, Text)):
+            return True
+        if isinstance(value, Expr):
+            value = SymCond("!=", value, const(0))
+        if isinstance(value, SymCond):
+            names = value.lhs.variables() | value.rhs.variables()
+            if names <= set(self.parameters):
+                decided = bool(compare(value.op, Fraction(evaluate_float(value.lhs, self.parameters)),
+                                       Fraction(evaluate_float(value.rhs, self.parameters))))
+                self.require(value if decided else value.negate(), node)
+                return decided
+            raise self.refuse(f"branch on the symbolic condition {value.to_string()} (a state- or "
+                              "input-dependent branch: event, when-clause or iteration)", node)
+        if isinstance(value, Opaque):
+            raise self.refuse(f"branch on an unknown value ({value.reason})", node)
+        raise self.refuse(f"branch on a {type(value).__name__} value", node)
+
+    # -- names ---------------------------------------------------------------
+
+    def _dimension(self, node: c_ast.Node) -> int | None:
+        value = self.eval(node)
+        return value if isinstance(value, int) else None
+
+    def _enum_value(self, name: str) -> int:
+        if name not in self._enum_values:
+            enum = self.program.enumerators[name]
+            value = -1
+            for e in enum.values.enumerators:
+                value = self.eval(e.value) if e.value is not None else value + 1
+                self._enum_values[e.name] = value
+        return self._enum_values[name]
+
+    def lookup(self, name: str, node: c_ast.Node) -> object:
+        """Return the object, function or enumerator value a name denotes."""
+        for scope in reversed(self._scopes):
+            if name in scope:
+                return scope[name]
+        if name in self._globals:
+            return self._globals[name]
+        if name in self.program.functions or name in self.builtins:
+            return FuncRef(name)
+        if name in self.program.enumerators:
+            return self._enum_value(name)
+        if name == "__func__":
+            return Text("")
+        return FuncRef(name)
+
+    def _declare(self, decl: c_ast.Decl, scope: dict, static: bool = False) -> None:
+        if decl.name is None or isinstance(decl.type, c_ast.FuncDecl):
+            return
+        if "extern" in decl.storage and decl.init is None:
+            if decl.name not in self._globals:
+                self._globals[decl.name] = self.memory.new(decl.name, self.types.resolve(decl.type), zero=False)
+            return
+        t = self.types.resolve(decl.type)
+        if t[0] == "array" and t[2] is None and isinstance(decl.init, c_ast.InitList):
+            t = ("array", t[1], len(decl.init.exprs))
+        obj = self.memory.new(decl.name, t, zero=static or "static" in decl.storage)
+        scope[decl.name] = obj
+        if decl.init is not None:
+            self._initialise(obj, (), t, decl.init)
+
+    def _initialise(self, obj: Obj, path: tuple, t: tuple, init: c_ast.Node) -> None:
+        if not isinstance(init, c_ast.InitList):
+            value = self.eval(init)
+            if isinstance(value, Text) and t[0] == "array":
+                return
+            self.memory.store(obj, path, value)
+            return
+        if t[0] == "array":
+            for i, item in enumerate(init.exprs):
+                if isinstance(item, c_ast.NamedInitializer):
+                    i = self.eval(item.name[0])
+                    item = item.expr
+                self._initialise(obj, path + (i,), t[1], item)
+            self.memory.clear(obj, path + (len(init.exprs),), zero=False)
+        elif t[0] == "struct":
+            names = list(self.types.fields(t[1]).items())
+            for i, item in enumerate(init.exprs):
+                if isinstance(item, c_ast.NamedInitializer):
+                    name = item.name[0].name
+                    self._initialise(obj, path + (name,), self.types.fields(t[1])[name], item.expr)
+                elif i < len(names):
+                    self._initialise(obj, path + (names[i][0],), names[i][1], item)
+        elif init.exprs:
+            self._initialise(obj, path, t, init.exprs[0])
+
+    # -- calls ---------------------------------------------------------------
+
+    def call(self, name: str, args: list, node: c_ast.Node | None = None) -> object:
+        """Return the result of calling function ``name`` on ``args`` (inlined)."""
+        fn = self.program.functions.get(name)
+        if fn is None:
+            builtin = self.builtins.get(name)
+            if builtin is not None:
+                return builtin(self, args, node)
+            return self._external(name, args, node)
+        params = fn.decl.type.args.params if fn.decl.type.args is not None else []
+        scope: dict[str, Obj] = {}
+        for i, param in enumerate(params):
+            if isinstance(param, c_ast.EllipsisParam) or param.name is None:
+                continue
+            t = self.types.resolve(param.type)
+            if t[0] == "array":
+                t = ("ptr", t[1])
+            obj = self.memory.new(param.name, t)
+            scope[param.name] = obj
+            self.memory.store(obj, (), args[i] if i < len(args) else Opaque("missing argument"))
+        saved = self._scopes
+        self._scopes = [scope]
+        if len(saved) > 200:
+            raise self.refuse(f"calls nested deeper than 200 (recursion in {name})", node)
+        try:
+            self.execute(fn.body)
+            result = None
+        except _Return as ret:
+            result = ret.value
+        finally:
+            self._scopes = saved
+        t = self.types.resolve(fn.decl.type.type)
+        return convert(result, t) if result is not None else None
+
+    def _external(self, name: str, args: list, node: c_ast.Node | None) -> Opaque:
+        for arg in args:
+            if isinstance(arg, Ptr):
+                raise self.refuse(f"external function {name} (no source) receives a pointer to model data "
+                                  f"({arg.describe()}) and may change it", node)
+        kind = "table lookup" if "table" in name.lower() else "external function"
+        return Opaque(f"{kind} {name} (no source) at {where(node)}")
+
+    # -- statements ----------------------------------------------------------
+
+    def execute(self, stmt: c_ast.Node | None) -> None:
+        """Run one statement (raises the private control-flow exceptions for break/continue/return)."""
+        if stmt is None:
+            return
+        self.budget -= 1
+        if self.budget < 0:
+            raise self.refuse("interpretation budget exhausted (a loop that does not end?)", stmt)
+        self.node = stmt
+        method = getattr(self, "_s_" + type(stmt).__name__, None)
+        if method is None:
+            self.eval(stmt)
+        else:
+            method(stmt)
+
+    def _s_Compound(self, stmt: c_ast.Compound) -> None:
+        self._scopes.append({})
+        try:
+            for item in stmt.block_items or []:
+                self.execute(item)
+        finally:
+            self._scopes.pop()
+
+    def _s_Decl(self, stmt: c_ast.Decl) -> None:
+        self._declare(stmt, self._scopes[-1])
+
+    def _s_DeclList(self, stmt: c_ast.DeclList) -> None:
+        for decl in stmt.decls:
+            self._declare(decl, self._scopes[-1])
+
+    def _s_Typedef(self, stmt: c_ast.Typedef) -> None:
+        self.types.typedefs[stmt.name] = stmt.type
+
+    def _s_EmptyStatement(self, stmt: c_ast.Node) -> None:
+        return
+
+    def _s_Pragma(self, stmt: c_ast.Node) -> None:
+        return
+
+    def _s_Return(self, stmt: c_ast.Return) -> None:
+        raise _Return(self.eval(stmt.expr) if stmt.expr is not None else None)
+
+    def _s_Break(self, stmt: c_ast.Node) -> None:
+        raise _Break()
+
+    def _s_Continue(self, stmt: c_ast.Node) -> None:
+        raise _Continue()
+
+    def _s_Label(self, stmt: c_ast.Label) -> None:
+        self.execute(stmt.stmt)
+
+    def _s_Goto(self, stmt: c_ast.Goto) -> None:
+        raise self.refuse(f"unsupported C construct: goto {stmt.name}", stmt)
+
+    def _s_If(self, stmt: c_ast.If) -> None:
+        cond = concrete(self.eval(stmt.cond))
+        if isinstance(cond, Expr):
+            cond = SymCond("!=", cond, const(0))
+        if isinstance(cond, SymCond) and not self._parameter_only(cond):
+            then_error, else_error = _reports_error(stmt.iftrue), _reports_error(stmt.iffalse)
+            if then_error != else_error:
+                self.require(cond.negate() if then_error else cond, stmt)
+                self.execute(stmt.iffalse if then_error else stmt.iftrue)
+                return
+        self.execute(stmt.iftrue if self.truth(cond, stmt.cond) else stmt.iffalse)
+
+    def _parameter_only(self, cond: SymCond) -> bool:
+        return (cond.lhs.variables() | cond.rhs.variables()) <= set(self.parameters)
+
+    def _loop(self, cond: c_ast.Node | None, body: c_ast.Node, step: c_ast.Node | None, first: bool) -> None:
+        while True:
+            if not first and cond is not None and not self.truth(self.eval(cond), cond):
+                return
+            first = False
+            try:
+                self.execute(body)
+            except _Break:
+                return
+            except _Continue:
+                pass
+            if step is not None:
+                self.eval(step)
+
+    def _s_For(self, stmt: c_ast.For) -> None:
+        self._scopes.append({})
+        try:
+            if isinstance(stmt.init, c_ast.DeclList):
+                self._s_DeclList(stmt.init)
+            elif stmt.init is not None:
+                self.eval(stmt.init)
+            self._loop(stmt.cond, stmt.stmt, stmt.next, first=False)
+        finally:
+            self._scopes.pop()
+
+    def _s_While(self, stmt: c_ast.While) -> None:
+        self._loop(stmt.cond, stmt.stmt, None, first=False)
+
+    def _s_DoWhile(self, stmt: c_ast.DoWhile) -> None:
+        self._loop(stmt.cond, stmt.stmt, None, first=True)
+
+    def _s_Switch(self, stmt: c_ast.Switch) -> None:
+        value = concrete(self.eval(stmt.cond))
+        if not isinstance(value, int):
+            raise self.refuse("switch on a value that is not a concrete integer", stmt)
+        items = stmt.stmt.block_items if isinstance(stmt.stmt, c_ast.Compound) else [stmt.stmt]
+        items = items or []
+        start = None
+        for i, item in enumerate(items):
+            if isinstance(item, c_ast.Case) and self.eval(item.expr) == value:
+                start = i
+                break
+        if start is None:
+            start = next((i for i, item in enumerate(items) if isinstance(item, c_ast.Default)), None)
+        if start is None:
+            return
+        try:
+            for item in items[start:]:
+                for s in item.stmts if isinstance(item, (c_ast.Case, c_ast.Default)) else [item]:
+                    self.execute(s)
+        except _Break:
+            return
+
+    # -- expressions ---------------------------------------------------------
+
+    def eval(self, node: c_ast.Node) -> object:
+        """Return the value of an expression node."""
+        self.budget -= 1
+        method = getattr(self, "_e_" + type(node).__name__, None)
+        if method is None:
+            raise self.refuse(f"unsupported C construct: {type(node).__name__}", node)
+        return method(node)
+
+    def _e_Constant(self, node: c_ast.Constant) -> object:
+        return constant(node)
+
+    def _e_ID(self, node: c_ast.ID) -> object:
+        target = self.lookup(node.name, node)
+        if isinstance(target, Obj):
+            return self.rvalue(target, ())
+        return target
+
+    def rvalue(self, obj: Obj, path: tuple) -> object:
+        """Return the value of an lvalue: arrays decay to pointers, functions to references."""
+        t = self.memory.type_at(obj, path)
+        if t is not None and t[0] == "array":
+            return Ptr(obj, path + (0,))
+        return self.memory.load(obj, path)
+
+    def lvalue(self, node: c_ast.Node) -> tuple[Obj, tuple]:
+        """Return the (object, path) an lvalue expression designates."""
+        if isinstance(node, c_ast.ID):
+            target = self.lookup(node.name, node)
+            if isinstance(target, Obj):
+                return target, ()
+            raise self.refuse(f"{node.name} is not an object", node)
+        if isinstance(node, c_ast.StructRef):
+            if node.type == ".":
+                obj, path = self.lvalue(node.name)
+            else:
+                obj, path = self.deref(self.eval(node.name), node)
+            return obj, path + (node.field.name,)
+        if isinstance(node, c_ast.ArrayRef):
+            base = self.eval(node.name)
+            index = concrete(self.eval(node.subscript))
+            if isinstance(base, int) and isinstance(index, Ptr):
+                base, index = index, base
+            if not isinstance(index, int):
+                raise self.refuse(f"array index is not a concrete integer ({_describe(index)})", node)
+            return self.deref(self._offset(base, index, node), node)
+        if isinstance(node, c_ast.UnaryOp) and node.op == "*":
+            return self.deref(self.eval(node.expr), node)
+        if isinstance(node, c_ast.Cast):
+            return self.lvalue(node.expr)
+        raise self.refuse(f"unsupported lvalue {type(node).__name__}", node)
+
+    def deref(self, pointer: object, node: c_ast.Node) -> tuple[Obj, tuple]:
+        """Return the (object, path) a pointer value points to; refuse null and unknown pointers."""
+        if isinstance(pointer, Ptr):
+            return pointer.obj, pointer.path
+        if isinstance(pointer, Opaque):
+            raise self.refuse(f"dereference of an unknown pointer ({pointer.reason})", node)
+        raise self.refuse(f"dereference of {_describe(pointer)} (null or not a pointer)", node)
+
+    def _offset(self, pointer: object, k: int, node: c_ast.Node) -> Ptr:
+        if not isinstance(pointer, Ptr):
+            self.deref(pointer, node)
+        try:
+            return pointer.offset(k)
+        except ValueError as exc:
+            raise self.refuse(str(exc), node) from None
+
+    def _e_StructRef(self, node: c_ast.StructRef) -> object:
+        return self.rvalue(*self.lvalue(node))
+
+    def _e_ArrayRef(self, node: c_ast.ArrayRef) -> object:
+        return self.rvalue(*self.lvalue(node))
+
+    def _e_ExprList(self, node: c_ast.ExprList) -> object:
+        value = None
+        for e in node.exprs:
+            value = self.eval(e)
+        return value
+
+    def _e_Typename(self, node: c_ast.Typename) -> object:
+        return self.types.resolve(node.type)
+
+    def _e_InitList(self, node: c_ast.InitList) -> object:
+        raise self.refuse("unsupported C construct: compound literal", node)
+
+    def _e_CompoundLiteral(self, node: c_ast.Node) -> object:
+        raise self.refuse("unsupported C construct: compound literal", node)
+
+    def _e_Assignment(self, node: c_ast.Assignment) -> object:
+        obj, path = self.lvalue(node.lvalue)
+        value = self.eval(node.rvalue)
+        if node.op != "=":
+            value = self.binary(node.op[:-1], self.rvalue(obj, path), value, node)
+        self.memory.store(obj, path, value)
+        return self.memory.load(obj, path)
+
+    def _e_Cast(self, node: c_ast.Cast) -> object:
+        value = self.eval(node.expr)
+        t = self.types.resolve(node.to_type.type)
+        if t[0] == "int" and isinstance(value, Fraction):
+            return int(value)
+        return convert(value, t) if t[0] in ("int", "float") else value
+
+    def _e_TernaryOp(self, node: c_ast.TernaryOp) -> object:
+        return self.eval(node.iftrue if self.truth(self.eval(node.cond), node.cond) else node.iffalse)
+
+    def _e_FuncCall(self, node: c_ast.FuncCall) -> object:
+        callee = self.eval(node.name)
+        if isinstance(callee, Ptr):
+            callee = self.memory.load(callee.obj, callee.path)
+        if not isinstance(callee, FuncRef):
+            reason = callee.reason if isinstance(callee, Opaque) else _describe(callee)
+            raise self.refuse(f"call through an unknown function pointer ({reason})", node)
+        args = [self.eval(a) for a in node.args.exprs] if node.args is not None else []
+        self.node = node
+        return self.call(callee.name, args, node)
+
+    def _e_UnaryOp(self, node: c_ast.UnaryOp) -> object:
+        op = node.op
+        if op == "sizeof":
+            if isinstance(node.expr, c_ast.Typename):
+                return self.types.sizeof(self.types.resolve(node.expr.type))
+            return self._sizeof_expr(node.expr)
+        if op == "&":
+            if isinstance(node.expr, c_ast.ID) and not isinstance(self.lookup(node.expr.name, node), Obj):
+                return self.lookup(node.expr.name, node)
+            return Ptr(*self.lvalue(node.expr))
+        if op == "*":
+            obj, path = self.lvalue(node)
+            return self.rvalue(obj, path)
+        if op in ("++", "--", "p++", "p--"):
+            obj, path = self.lvalue(node.expr)
+            old = self.rvalue(obj, path)
+            new = self.binary("+" if "+" in op else "-", old, 1, node)
+            self.memory.store(obj, path, new)
+            return old if op.startswith("p") else self.memory.load(obj, path)
+        value = self.eval(node.expr)
+        if op == "+":
+            return value
+        if op == "-":
+            value = concrete(value)
+            if isinstance(value, int):
+                return -value
+            if is_real(value):
+                return negate(value)
+            return _poison(value, "negation")
+        if op == "!":
+            value = concrete(value)
+            if isinstance(value, SymCond):
+                return value.negate()
+            if isinstance(value, Expr):
+                return SymCond("==", value, const(0))
+            if isinstance(value, Opaque):
+                return value
+            return int(not self.truth(value, node))
+        if op == "~":
+            if isinstance(value, int):
+                return ~value
+            return _poison(value, "bitwise complement")
+        raise self.refuse(f"unsupported operator {op}", node)
+
+    def _sizeof_expr(self, expr: c_ast.Node) -> int:
+        try:
+            obj, path = self.lvalue(expr)
+        except FMUError:
+            return 8
+        return self.types.sizeof(self.memory.type_at(obj, path))
+
+    def _e_BinaryOp(self, node: c_ast.BinaryOp) -> object:
+        op = node.op
+        if op in ("&&", "||"):
+            left = self.eval(node.left)
+            if self.truth(left, node.left) == (op == "||"):
+                return int(op == "||")
+            return int(self.truth(self.eval(node.right), node.right))
+        return self.binary(op, self.eval(node.left), self.eval(node.right), node)
+
+    def binary(self, op: str, a: object, b: object, node: c_ast.Node) -> object:
+        """Return ``a op b`` with C semantics on integers and pointers, exact on reals."""
+        a, b = concrete(a), concrete(b)
+        for v in (a, b):
+            if isinstance(v, Opaque):
+                return v
+        if isinstance(a, Ptr) or isinstance(b, Ptr):
+            return self._pointer_op(op, a, b, node)
+        if isinstance(a, (SymCond, Aggregate, FuncRef, Text)) or isinstance(b, (SymCond, Aggregate, FuncRef, Text)):
+            raise self.refuse(f"unsupported operands of {op} ({_describe(a)}, {_describe(b)})", node)
+        if isinstance(a, int) and isinstance(b, int):
+            if op == "/":
+                if b == 0:
+                    raise self.refuse("integer division by zero", node)
+                return int(a / b) if abs(a) < 2**52 and abs(b) < 2**52 else _int_div(a, b)
+            if op in _INT_BINOPS:
+                if op == "%" and b == 0:
+                    raise self.refuse("integer remainder by zero", node)
+                return _INT_BINOPS[op](a, b)
+            return compare(op, a, b)
+        if op in ("+", "-", "*"):
+            return arith(op, a, b)
+        if op == "/":
+            if isinstance(b, (int, Fraction)):
+                if b == 0:
+                    raise self.refuse("division by the constant zero", node)
+            else:
+                self.require(SymCond("!=", b, const(0)), node)
+            return arith("/", a, b)
+        if op in ("<", "<=", ">", ">=", "==", "!="):
+            return compare(op, a, b)
+        raise self.refuse(f"operator {op} on real values", node)
+
+    def _pointer_op(self, op: str, a: object, b: object, node: c_ast.Node) -> object:
+        if op == "+" and isinstance(a, Ptr) and isinstance(b, int):
+            return self._offset(a, b, node)
+        if op == "+" and isinstance(b, Ptr) and isinstance(a, int):
+            return self._offset(b, a, node)
+        if op == "-" and isinstance(a, Ptr) and isinstance(b, int):
+            return self._offset(a, -b, node)
+        if op == "-" and isinstance(a, Ptr) and isinstance(b, Ptr) and a.obj == b.obj:
+            return a.path[-1] - b.path[-1]
+        if op in ("==", "!="):
+            same = isinstance(a, Ptr) and isinstance(b, Ptr) and a == b
+            return int(same == (op == "=="))
+        if op in ("<", "<=", ">", ">=") and isinstance(a, Ptr) and isinstance(b, Ptr) and a.obj == b.obj:
+            return compare(op, a.path[-1], b.path[-1])
+        raise self.refuse(f"unsupported pointer operation {op}", node)
+
+
+def _int_div(a: int, b: int) -> int:
+    q = abs(a) // abs(b)
+    return q if (a >= 0) == (b >= 0) else -q
+
+
+def _poison(value: object, what: str) -> object:
+    if isinstance(value, Opaque):
+        return value
+    return Opaque(f"{what} of {_describe(value)}")
+
+
+def _describe(value: object) -> str:
+    if isinstance(value, Ptr):
+        return f"pointer to {value.describe()}"
+    if isinstance(value, Opaque):
+        return f"unknown value: {value.reason}"
+    if isinstance(value, Expr):
+        return value.to_string()
+    if isinstance(value, SymCond):
+        return value.to_string()
+    return repr(value)
+
+
+def _reports_error(stmt: c_ast.Node | None) -> bool:
+    """Return whether a branch only reports an error: it calls an error-reporting function."""
+    if stmt is None:
+        return False
+    for node in _walk(stmt):
+        if isinstance(node, c_ast.FuncCall) and isinstance(node.name, c_ast.ID) and ERROR_CALL.search(node.name.name):
+            return True
+    return False
+
+
+def _walk(node: c_ast.Node):
+    yield node
+    for _, child in node.children():
+        yield from _walk(child)
+
+
+def constant(node: c_ast.Constant) -> object:
+    """Return the exact value of a C literal: int, Fraction (float32 literals rounded), Text or char code."""
+    text = node.value
+    if node.type == "string":
+        return Text(text[1:-1])
+    if node.type == "char":
+        body = text[1:-1]
+        return ord(body.encode().decode("unicode_escape")) if body else 0
+    if node.type in ("float", "double", "long double"):
+        digits = text.rstrip("fFlL")
+        value = float.fromhex(digits) if digits.lower().startswith("0x") else float(digits)
+        if text[-1] in "fF":
+            value = float(np.float32(value))
+        return Fraction(value)
+    digits = text.rstrip("uUlL")
+    if digits.lower().startswith("0x"):
+        return int(digits, 16)
+    if digits.lower().startswith("0b"):
+        return int(digits, 2)
+    if len(digits) > 1 and digits.startswith("0"):
+        return int(digits, 8)
+    return int(digits)
+

@@ -1,0 +1,118 @@
+"""The interpreter's memory: typed objects whose cells are addressed by paths of fields and indices.
+
+An object's cells map a path (tuple of member names and indices) to a scalar
+value. Reading a path that holds no cell but has cells below it yields an
+``Aggregate`` (a struct copied as a whole). A missing cell reads as 0 in a
+zero-initialised object (static storage, ``calloc``, ``memset(.., 0, ..)``), as a
+fresh object in a *lazy* object when the cell is a pointer (the adapter's view
+of an instance whose allocation it does not interpret), and as ``Opaque``
+otherwise.
+"""
+
+from __future__ import annotations
+
+import itertools
+from fractions import Fraction
+
+import numpy as np
+
+from fmireach.fmu.extract import ctype
+from fmireach.fmu.extract.values import Aggregate, Obj, Opaque, Ptr
+
+
+class Memory:
+    """Objects, their types and their cells."""
+
+    def __init__(self, types: ctype.TypeTable):
+        self.types = types
+        self.cells: dict[Obj, dict[tuple, object]] = {}
+        self.ctypes: dict[Obj, tuple | None] = {}
+        self.lazy: set[Obj] = set()
+        self.zero: set[Obj] = set()
+        self._serial = itertools.count()
+
+    def new(self, name: str, t: tuple | None, *, lazy: bool = False, zero: bool = False) -> Obj:
+        """Return a fresh object called ``name`` of type ``t``."""
+        obj = Obj(name, next(self._serial))
+        self.cells[obj] = {}
+        self.ctypes[obj] = t
+        if lazy:
+            self.lazy.add(obj)
+        if zero:
+            self.zero.add(obj)
+        return obj
+
+    def type_at(self, obj: Obj, path: tuple) -> tuple | None:
+        """Return the type of the cell at ``path`` in ``obj`` (None when unknown)."""
+        t = self.ctypes.get(obj)
+        for part in path:
+            if t is None:
+                return None
+            if isinstance(part, int):
+                t = ctype.element(t)
+            else:
+                t = self.types.field(t, part)
+        return t
+
+    def store(self, obj: Obj, path: tuple, value: object) -> None:
+        """Write ``value`` at ``path``, converted to the cell's type; aggregates are spread."""
+        cells = self.cells[obj]
+        if isinstance(value, Aggregate):
+            for key in [k for k in cells if k[: len(path)] == path and len(k) > len(path)]:
+                del cells[key]
+            for suffix, v in value.cells:
+                cells[path + suffix] = v
+            return
+        cells[path] = convert(value, self.type_at(obj, path))
+
+    def load(self, obj: Obj, path: tuple) -> object:
+        """Return the value at ``path`` (see the module docstring for missing cells)."""
+        cells = self.cells[obj]
+        if path in cells:
+            return cells[path]
+        n = len(path)
+        below = tuple((k[n:], v) for k, v in cells.items() if len(k) > n and k[:n] == path)
+        t = self.type_at(obj, path)
+        if below or (t is not None and t[0] in ("struct", "array")):
+            return Aggregate(below)
+        if obj in self.zero:
+            return Fraction(0) if ctype.is_float(t) else 0
+        if obj in self.lazy and t is not None and t[0] == "ptr":
+            target = self.new(f"{Ptr(obj, path).describe()}*", ("array", t[1], None), lazy=True)
+            pointer = Ptr(target, (0,))
+            cells[path] = pointer
+            return pointer
+        return Opaque(f"{Ptr(obj, path).describe()} is read before it is written", (obj, path))
+
+    def clear(self, obj: Obj, path: tuple, zero: bool) -> None:
+        """Forget every cell at or below ``path``; with ``zero`` the whole object reads 0 afterwards."""
+        cells = self.cells[obj]
+        n = len(path)
+        for key in [k for k in cells if k[:n] == path]:
+            del cells[key]
+        if zero and not path[:-1] and (not path or path[-1] == 0):
+            self.zero.add(obj)
+
+
+def convert(value: object, t: tuple | None) -> object:
+    """Return ``value`` converted as C converts on assignment to type ``t`` (exact for reals)."""
+    if t is None:
+        return value
+    if t[0] == "float":
+        if isinstance(value, bool) or isinstance(value, int):
+            return Fraction(int(value))
+        if t[1] == 4 and isinstance(value, Fraction):
+            return Fraction(float(np.float32(float(value))))
+        if t[1] == 4 and not isinstance(value, Opaque) and not isinstance(value, Fraction):
+            return Opaque("a real value is rounded to single precision (float)")
+        return value
+    if t[0] == "int":
+        if isinstance(value, Fraction):
+            return int(value)
+        if isinstance(value, bool):
+            return int(value)
+        if t[1] == 1 and isinstance(value, Ptr):
+            return value
+        if not isinstance(value, (int, Ptr, Opaque)) and hasattr(value, "is_const"):
+            return Opaque("a symbolic real is converted to an integer")
+    return value

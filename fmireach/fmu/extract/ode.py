@@ -1,0 +1,147 @@
+"""``extract``: the right-hand side of a source-code FMU as expressions, or a refusal naming why.
+
+Steps: read the model description; refuse hybrid models (event indicators) and
+FMUs without sources; unpack the archive; recognise the code layout from the
+sources' text (Reference FMUs, OpenModelica, Dymola; anything else is a
+generic wrapper); parse the layout's translation units; run the layout's
+adapter over the symbolic interpreter; check that every derivative is a real
+expression over state, input and parameter names.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from dataclasses import dataclass, field
+from fractions import Fraction
+from pathlib import Path
+
+from fmireach.errors import FMUError
+from fmireach.expr import Expr, const
+from fmireach.fmu import archive, read_model_description
+from fmireach.fmu.extract import builtins, reference
+from fmireach.fmu.extract.interpreter import Interpreter, Program
+from fmireach.fmu.extract.preprocess import parse_file
+from fmireach.fmu.extract.values import Opaque
+
+#: Layout adapters, tried in this order on the sources' text.
+LAYOUTS = (reference,)
+#: Resource files that mean the model lives outside the C sources.
+_WRAPPED_MODELS = (".py", ".jar", ".m", ".dll", ".so", ".fmu")
+#: Text in the sources of wrappers around another runtime.
+_WRAPPER_MARKERS = ("Py_Initialize", "PyObject", "JNI_CreateJavaVM", "mexCall")
+
+
+@dataclass(frozen=True)
+class ExtractedODE:
+    """Return value of ``extract``: dx/dt = f(x, u, p) as expressions, with its side conditions.
+
+    ``derivatives`` maps each state (model-description order) to an expression
+    over ``states``, ``inputs``, the names of ``parameters`` and possibly
+    ``time``; it is valid where every ``side_conditions`` entry holds
+    (``origins[i]`` is the file:line that imposed condition ``i``).
+    """
+
+    path: str
+    fmi_version: str
+    generation_tool: str | None
+    layout: str
+    states: tuple[str, ...]
+    inputs: tuple[str, ...]
+    parameters: dict[str, float]
+    derivatives: dict[str, Expr]
+    side_conditions: tuple[str, ...] = ()
+    origins: tuple[str, ...] = ()
+    notes: tuple[str, ...] = field(default=())
+
+
+def _sources(path: Path, info, root: Path) -> tuple[Path, list[Path]]:
+    sources = root / "sources"
+    files = [sources / f for f in info.source_files if f.endswith(".c")]
+    if not files and sources.is_dir():
+        files = sorted(sources.glob("*.c"))
+    if not files:
+        where = ", ".join(info.platforms) or "no platform"
+        raise FMUError(f"{path}: binary-only FMU (binaries for {where}, no C sources): it can be simulated "
+                       "but not verified; export it with source code")
+    missing = [f.name for f in files if not f.is_file()]
+    if missing:
+        raise FMUError(f"{path}: source file {missing[0]} is listed in the model description but not in sources/")
+    return sources, files
+
+
+def _refuse_wrapper(path: Path, root: Path, texts: dict[str, str]) -> None:
+    resources = root / "resources"
+    wrapped = [p.name for p in resources.rglob("*") if p.suffix in _WRAPPED_MODELS] if resources.is_dir() else []
+    for name, text in texts.items():
+        marker = next((m for m in _WRAPPER_MARKERS if m in text), None)
+        if marker is not None:
+            raise FMUError(f"{path}: sources are a generic wrapper ({name} calls {marker}); the model lives "
+                           f"elsewhere{' (resources/' + wrapped[0] + ')' if wrapped else ''} and cannot be extracted")
+    raise FMUError(f"{path}: sources are a generic wrapper or an unknown layout: no Reference-FMU "
+                   "calculateValues/getDerivatives, no OpenModelica <model>_functionODE, no Dymola equations_"
+                   + (f"; the model seems to live in resources/{wrapped[0]}" if wrapped else ""))
+
+
+def _parameter_values(path: Path, info, parameters: dict[str, float] | None) -> dict[str, float]:
+    values = dict(info.parameters)
+    for name, value in (parameters or {}).items():
+        if name not in values:
+            raise FMUError(f"{path}: parameter {name!r} is not a real parameter of the FMU; "
+                           f"known: {', '.join(sorted(values)) or 'none'}")
+        values[name] = float(value)
+    return values
+
+
+def extract(path: str | Path, parameters: dict[str, float] | None = None) -> ExtractedODE:
+    """Return the extracted ODE of the source-code FMU at ``path``; FMUError (exit 2) naming the cause."""
+    path = Path(path)
+    info = read_model_description(path)
+    if info.event_indicator_count > 0:
+        raise FMUError(f"{path}: hybrid model: {info.event_indicator_count} event indicator(s) (when-clauses "
+                       "or state events); only continuous ODEs can be verified")
+    if not info.states:
+        raise FMUError(f"{path}: the model has no continuous states")
+    values = _parameter_values(path, info, parameters)
+    with tempfile.TemporaryDirectory(prefix="fmireach-") as tmp:
+        root = archive.extract(path, Path(tmp) / "fmu")
+        sources, files = _sources(path, info, root)
+        texts = {f.name: f.read_text(errors="replace") for f in files}
+        layout = next((m for m in LAYOUTS if m.detect(texts)), None)
+        if layout is None:
+            _refuse_wrapper(path, root, texts)
+        selected = layout.translation_units(files, info) if hasattr(layout, "translation_units") else files
+        units = [parse_file(f, sources, info.defines, info.include_dirs) for f in selected]
+        program = Program(units)
+        interp = Interpreter(program, builtins.library(), parameters=values)
+        symbols = [v for v in info.variables if v.is_real and (
+            v.name in info.states or v.name in info.inputs or v.name in values)]
+        try:
+            results = layout.run(interp, info, symbols)
+        except FMUError as exc:
+            raise FMUError(f"{path}: {exc}") from None
+    derivatives = {}
+    allowed = set(info.states) | set(info.inputs) | set(values) | {"time"}
+    for state, value in zip(info.states, results):
+        derivatives[state] = _real_expression(path, state, value, allowed)
+    conditions = interp.side_conditions
+    return ExtractedODE(
+        path=str(path), fmi_version=info.fmi_version, generation_tool=info.generation_tool,
+        layout=layout.NAME, states=tuple(info.states),
+        inputs=tuple(n for n in info.inputs if info.variable(n).is_real),
+        parameters=values, derivatives=derivatives,
+        side_conditions=tuple(c.to_string() for c, _ in conditions),
+        origins=tuple(w for _, w in conditions),
+    )
+
+
+def _real_expression(path: Path, state: str, value: object, allowed: set[str]) -> Expr:
+    if isinstance(value, Opaque):
+        raise FMUError(f"{path}: an opaque value reaches der({state}): {value.reason}")
+    if isinstance(value, (int, Fraction)):
+        return const(value)
+    if not isinstance(value, Expr):
+        raise FMUError(f"{path}: der({state}) is not a real value (got {type(value).__name__})")
+    stray = sorted(value.variables() - allowed)
+    if stray:
+        raise FMUError(f"{path}: der({state}) depends on {stray[0]!r}, which is not a state, input or parameter")
+    return value

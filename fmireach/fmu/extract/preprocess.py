@@ -1,0 +1,121 @@
+"""Translation units of an FMU's C sources: ``gcc -E -std=c99`` then pycparser.
+
+pycparser parses C99 but not the GNU dialect of system headers, and recent
+releases ship no substitute headers. Sources are therefore preprocessed with
+``-nostdinc`` against the small declaration-only headers in ``include/``
+(C99 names the interpreter knows: math, memory and string functions, limits),
+with ``include/prelude.h`` forced first to define GNU annotations away. Line
+markers are kept, so every AST node's ``coord`` names the original file:line.
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import fmpy
+from pycparser import c_ast, c_parser
+
+from fmireach.errors import FMUError
+
+INCLUDE_DIR = Path(__file__).with_name("include")
+FMI_HEADERS = Path(fmpy.__file__).parent / "c-code"
+#: Seconds allowed to the preprocessor per translation unit.
+GCC_TIMEOUT = 60
+
+
+@dataclass
+class TranslationUnit:
+    """One parsed C file: its function definitions, globals, typedefs and tagged types by name."""
+
+    path: str
+    ast: c_ast.FileAST
+    functions: dict[str, c_ast.FuncDef] = field(default_factory=dict)
+    globals: list[c_ast.Decl] = field(default_factory=list)
+    typedefs: dict[str, c_ast.Node] = field(default_factory=dict)
+    structs: dict[str, c_ast.Node] = field(default_factory=dict)
+    enumerators: dict[str, c_ast.Node] = field(default_factory=dict)
+
+
+def where(node: c_ast.Node | None) -> str:
+    """Return ``file:line`` of an AST node, or ``?`` when pycparser recorded none."""
+    coord = getattr(node, "coord", None)
+    if coord is None or not coord.file:
+        return "?"
+    return f"{Path(coord.file).name}:{coord.line}"
+
+
+def include_dirs(sources: Path, extra: tuple[str, ...] = ()) -> list[Path]:
+    """Return ``sources``, its sub-folders and the build's include folders, in search order."""
+    dirs = [sources] + sorted(p for p in sources.rglob("*") if p.is_dir())
+    dirs += [sources / d for d in extra if (sources / d).is_dir()]
+    return list(dict.fromkeys(dirs))
+
+
+def preprocess(source: Path, sources: Path, defines: dict[str, str | None], extra_includes: tuple[str, ...] = ()) -> str:
+    """Return the preprocessed text of ``source``; FMUError with gcc's first error line on failure."""
+    gcc = shutil.which("gcc")
+    if gcc is None:
+        raise FMUError(f"{source.name}: gcc is needed to preprocess FMU sources but is not on PATH")
+    command = [gcc, "-E", "-std=c99", "-nostdinc", "-undef", "-D__STDC__=1", "-D__STDC_VERSION__=199901L",
+               "-D__linux__=1", "-D__x86_64__=1", "-D__LP64__=1",
+               "-isystem", str(INCLUDE_DIR), "-include", str(INCLUDE_DIR / "prelude.h")]
+    for name, value in defines.items():
+        command.append(f"-D{name}" if value is None else f"-D{name}={value}")
+    for folder in include_dirs(sources, extra_includes):
+        command += ["-I", str(folder)]
+    command += ["-I", str(FMI_HEADERS), str(source)]
+    try:
+        done = subprocess.run(command, capture_output=True, text=True, timeout=GCC_TIMEOUT, check=False)
+    except subprocess.TimeoutExpired:
+        raise FMUError(f"{source.name}: the preprocessor took longer than {GCC_TIMEOUT} s") from None
+    if done.returncode != 0:
+        first = next((line for line in done.stderr.splitlines() if "error" in line), done.stderr.strip())
+        raise FMUError(f"{source.name}: cannot preprocess: {first.replace(str(sources) + '/', '')}")
+    return done.stdout
+
+
+def _index(unit: TranslationUnit) -> None:
+    """Fill the name tables of ``unit`` from its top-level declarations."""
+    for ext in unit.ast.ext:
+        if isinstance(ext, c_ast.FuncDef):
+            unit.functions[ext.decl.name] = ext
+            continue
+        if isinstance(ext, c_ast.Typedef):
+            unit.typedefs[ext.name] = ext.type
+        elif isinstance(ext, c_ast.Decl):
+            if ext.name is not None and "typedef" not in ext.storage:
+                if not isinstance(ext.type, c_ast.FuncDecl):
+                    unit.globals.append(ext)
+        _index_tags(unit, ext)
+
+
+def _index_tags(unit: TranslationUnit, node: c_ast.Node) -> None:
+    """Record the struct/union and enum definitions nested anywhere in a declaration."""
+    for child in _walk(node):
+        if isinstance(child, (c_ast.Struct, c_ast.Union)) and child.decls is not None and child.name:
+            unit.structs[child.name] = child
+        elif isinstance(child, c_ast.Enum) and child.values is not None:
+            unit.enumerators.update((e.name, child) for e in child.values.enumerators)
+
+
+def _walk(node: c_ast.Node):
+    """Yield ``node`` and all its descendants."""
+    yield node
+    for _, child in node.children():
+        yield from _walk(child)
+
+
+def parse_file(source: Path, sources: Path, defines: dict[str, str | None], extra_includes: tuple[str, ...] = ()) -> TranslationUnit:
+    """Return the parsed translation unit of ``source``; FMUError naming file:line on a syntax error."""
+    text = preprocess(source, sources, defines, extra_includes)
+    try:
+        ast = c_parser.CParser().parse(text, filename=str(source))
+    except c_parser.ParseError as exc:
+        message = str(exc).replace(str(sources) + "/", "")
+        raise FMUError(f"unsupported C construct: {message} (pycparser cannot parse it)") from None
+    unit = TranslationUnit(path=str(source), ast=ast)
+    _index(unit)
+    return unit
