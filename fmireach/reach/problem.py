@@ -1,0 +1,404 @@
+"""Problem files (TOML): read, validate every key, return a frozen ``Problem``.
+
+The format is the one of DESIGN §4. Every error is one ``ProblemFileError``
+reading ``FILE: key: what is wrong; what is expected``. Names are checked
+against the FMU's model description and the network when they are given
+(``model_info`` with ``states``, ``inputs``, ``parameters``; ``network`` with
+``n_inputs``, ``n_outputs``), so the loader also works on a file alone.
+
+With ``model_info``, parameters (FMU values, overridden by
+``[plant].parameters``) are substituted into the controller inputs and the
+specifications, and states missing from ``[initial]`` take their start values:
+the Problem then speaks of states (and ``y[j]``) only.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+from fmireach.errors import ExpressionError, ProblemFileError
+from fmireach.expr import Expr, parse, parse_condition
+from fmireach.reach.spec import KINDS, Spec
+
+#: Largest problem file read (bytes): a problem file is a page, not a data set.
+MAX_FILE_SIZE = 1_000_000
+VERDICTS = ("holds", "violated")
+
+
+@dataclass(frozen=True)
+class Controller:
+    """The network and its wiring: ``inputs`` (network input i as an expression of states),
+    ``outputs`` (FMU input -> expression of the network outputs ``y[j]``), held for ``period`` seconds."""
+
+    onnx: Path
+    period: float
+    inputs: tuple[Expr, ...]
+    outputs: dict[str, Expr]
+
+
+@dataclass(frozen=True)
+class AnalysisOptions:
+    """Algorithm settings the file asks for; defaults follow ClosedLoopReachability.jl's TMJets setup.
+
+    - ``taylor_order`` (8): order of the Taylor expansion in time (``orderT``);
+    - ``space_order`` (2): order in the domain variables (``orderQ``);
+    - ``abs_tol`` (1e-10): absolute tolerance of the adaptive step (TaylorModels.jl ``abstol``);
+    - ``max_step`` (None: the control period or the horizon): largest integration step;
+    - ``min_step`` (1e-9): below it a step that cannot be validated ends as unknown;
+    - ``split`` ({}): initial-set cells per state, e.g. ``{x1 = 4}``;
+    - ``max_cells`` (1): budget of cells for automatic refinement of unknown cells;
+    - ``samples`` (100): falsification simulations (corners first, then random points);
+    - ``seed`` (0): seed of the random points.
+    """
+
+    taylor_order: int = 8
+    space_order: int = 2
+    abs_tol: float = 1e-10
+    max_step: float | None = None
+    min_step: float = 1e-9
+    split: dict[str, int] = field(default_factory=dict)
+    max_cells: int = 1
+    samples: int = 100
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class Problem:
+    """A closed-loop (or, without controller, open-loop) reachability problem, as plain data.
+
+    ``inputs`` maps FMU inputs not driven by the controller to ``(lo, hi)``
+    (``lo == hi`` when fixed); ``initial`` maps states to ``(lo, hi)``;
+    ``horizon`` is in seconds, ``steps`` the number of control periods (None
+    without controller).
+    """
+
+    name: str
+    path: Path
+    fmu: Path
+    parameters: dict[str, float]
+    controller: Controller | None
+    inputs: dict[str, tuple[float, float]]
+    initial: dict[str, tuple[float, float]]
+    specs: tuple[Spec, ...]
+    horizon: float
+    steps: int | None
+    analysis: AnalysisOptions
+    expect: str | None = None
+
+
+_TOP = ("name", "plant", "controller", "inputs", "initial", "spec", "analysis", "expect")
+_PLANT = ("fmu", "parameters")
+_CONTROLLER = ("onnx", "period", "inputs", "outputs")
+_SPEC = ("kind", "during", "time", "where", "name")
+_ANALYSIS = ("steps", "horizon", "taylor_order", "space_order", "abs_tol", "max_step", "min_step",
+             "split", "max_cells", "samples", "seed")
+
+
+class _Reader:
+    """Validation helpers that know the file name, so every message starts the same way."""
+
+    def __init__(self, path: Path):
+        self.path = path
+
+    def error(self, key: str, message: str) -> ProblemFileError:
+        return ProblemFileError(f"{self.path}: {key}: {message}")
+
+    def table(self, value, key: str, allowed: tuple[str, ...] | None = None) -> dict:
+        if not isinstance(value, dict):
+            raise self.error(key, f"expected a table, got {_kind(value)}")
+        if allowed is not None:
+            for k in value:
+                if k not in allowed:
+                    close = difflib.get_close_matches(k, allowed, n=1)
+                    hint = f"did you mean {close[0]!r}?" if close else f"expected one of {', '.join(allowed)}"
+                    raise self.error(_join(key, k), f"unknown key; {hint}")
+        return value
+
+    def number(self, value, key: str, *, positive=False, nonnegative=False) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.error(key, f"expected a number, got {_kind(value)}")
+        x = float(value)
+        if not math.isfinite(x):
+            raise self.error(key, f"{value!r} is not finite; expected a finite number")
+        if positive and not x > 0:
+            raise self.error(key, f"{value!r} is not positive; expected a number > 0")
+        if nonnegative and x < 0:
+            raise self.error(key, f"{value!r} is negative; expected a number >= 0")
+        return x
+
+    def integer(self, value, key: str, lo: int, hi: int | None = None) -> int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.error(key, f"expected an integer, got {_kind(value)}")
+        if value < lo or (hi is not None and value > hi):
+            bound = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
+            raise self.error(key, f"{value} is out of range; expected an integer {bound}")
+        return value
+
+    def range(self, value, key: str, *, allow_number: bool) -> tuple[float, float]:
+        if allow_number and not isinstance(value, list):
+            x = self.number(value, key)
+            return (x, x)
+        if not isinstance(value, list) or len(value) != 2:
+            expected = "a number or [lo, hi]" if allow_number else "[lo, hi]"
+            raise self.error(key, f"expected {expected}, got {_kind(value)}")
+        lo, hi = (self.number(v, key) for v in value)
+        if lo > hi:
+            raise self.error(key, f"[{value[0]}, {value[1]}] has lo > hi; expected lo <= hi")
+        return (lo, hi)
+
+    def string(self, value, key: str) -> str:
+        if not isinstance(value, str):
+            raise self.error(key, f"expected a string, got {_kind(value)}")
+        return value
+
+    def file(self, value, key: str) -> Path:
+        p = (self.path.parent / self.string(value, key)).resolve()
+        if not p.is_file():
+            raise self.error(key, f"{value!r} does not exist (looked for {p}); "
+                             "expected a path relative to the problem file")
+        return p
+
+    def name(self, name: str, key: str, known, what: str) -> str:
+        if known is not None and name not in known:
+            close = difflib.get_close_matches(name, sorted(known), n=1)
+            hint = f"did you mean {close[0]!r}?" if close else f"the {what}s are {', '.join(sorted(known)) or '(none)'}"
+            raise self.error(key, f"{name!r} is not a {what}; {hint}")
+        return name
+
+    def expression(self, value, key: str, names) -> Expr:
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            value = repr(value)
+        try:
+            return parse(self.string(value, key), names)
+        except ExpressionError as exc:
+            raise self.error(key, str(exc)) from None
+
+
+def _kind(value) -> str:
+    if isinstance(value, bool):
+        return "a boolean"
+    return {dict: "a table", list: "an array", str: f"the string {value!r}", int: "an integer",
+            float: "a float"}.get(type(value), type(value).__name__)
+
+
+def _join(key: str, sub: str) -> str:
+    return f"{key}.{sub}" if key else sub
+
+
+def _read_toml(path: Path) -> dict:
+    try:
+        size = path.stat().st_size
+        if size > MAX_FILE_SIZE:
+            raise ProblemFileError(f"{path}: file of {size} bytes is too large; at most {MAX_FILE_SIZE} bytes")
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ProblemFileError(f"{path}: cannot be read ({exc.strerror or exc}); expected a TOML problem file") from None
+    except UnicodeDecodeError:
+        raise ProblemFileError(f"{path}: not UTF-8 text; expected a TOML problem file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ProblemFileError(f"{path}: TOML syntax: {exc}; expected a TOML problem file") from None
+
+
+def load_problem(path, *, model_info=None, network=None) -> Problem:
+    """Return the Problem of the TOML file ``path``, every key validated (ProblemFileError otherwise)."""
+    path = Path(path)
+    r = _Reader(path)
+    doc = r.table(_read_toml(path), "", _TOP)
+    states = None if model_info is None else tuple(model_info.states)
+    fmu_inputs = None if model_info is None else tuple(model_info.inputs)
+    fmu_parameters = None if model_info is None else dict(model_info.parameters)
+
+    name = r.string(doc["name"], "name") if "name" in doc else path.stem
+    if "plant" not in doc:
+        raise r.error("plant", "missing; expected a [plant] table with fmu = \"MODEL.fmu\"")
+    plant = r.table(doc["plant"], "plant", _PLANT)
+    if "fmu" not in plant:
+        raise r.error("plant.fmu", "missing; expected the FMU path relative to the problem file")
+    fmu = r.file(plant["fmu"], "plant.fmu")
+    parameters = {}
+    for k, v in r.table(plant.get("parameters", {}), "plant.parameters").items():
+        key = f"plant.parameters.{k}"
+        parameters[r.name(k, key, fmu_parameters, "parameter of the FMU")] = r.number(v, key)
+    values = {**(fmu_parameters or {}), **parameters}
+    expr_names = None if states is None else set(states) | set(values)
+
+    controller = None
+    if "controller" in doc:
+        controller = _controller(r, r.table(doc["controller"], "controller", _CONTROLLER),
+                                 expr_names, fmu_inputs, network, values if model_info is not None else {})
+    driven = set(controller.outputs) if controller else set()
+
+    inputs = {}
+    for k, v in r.table(doc.get("inputs", {}), "inputs").items():
+        key = f"inputs.{k}"
+        r.name(k, key, fmu_inputs, "input of the FMU")
+        if k in driven:
+            raise r.error(key, f"{k!r} is driven by [controller].outputs; expected it in one place only")
+        inputs[k] = r.range(v, key, allow_number=True)
+    if fmu_inputs is not None:
+        for u in fmu_inputs:
+            if u not in driven and u not in inputs:
+                raise r.error("inputs", f"FMU input {u!r} is neither driven by [controller].outputs nor listed; "
+                              f"expected e.g. {u} = 0.0 or {u} = [lo, hi] in [inputs]")
+
+    initial = {}
+    for k, v in r.table(doc.get("initial", {}), "initial").items():
+        key = f"initial.{k}"
+        initial[r.name(k, key, states, "state of the FMU")] = r.range(v, key, allow_number=True)
+    if model_info is not None:
+        initial = _complete_initial(r, initial, model_info)
+
+    analysis_table = r.table(doc.get("analysis", {}), "analysis", _ANALYSIS)
+    horizon, steps = _horizon(r, analysis_table, controller)
+    analysis = _analysis(r, analysis_table, states if states is not None else None, initial)
+
+    spec_list = doc.get("spec", [])
+    if not isinstance(spec_list, list):
+        raise r.error("spec", f"expected an array of tables [[spec]], got {_kind(spec_list)}")
+    specs = tuple(_spec(r, s, f"spec[{i}]", expr_names, values if model_info is not None else {}, horizon)
+                  for i, s in enumerate(spec_list))
+
+    expect = None
+    if "expect" in doc:
+        expect = r.string(doc["expect"], "expect")
+        if expect not in VERDICTS:
+            raise r.error("expect", f"{expect!r} is not a verdict; expected one of {', '.join(VERDICTS)}")
+    return Problem(name, path.resolve(), fmu, parameters, controller, inputs, initial, specs, horizon, steps, analysis, expect)
+
+
+def _substitute(e: Expr, values: Mapping[str, float]) -> Expr:
+    used = {k: values[k] for k in e.variables() if k in values}
+    return e.substitute(used) if used else e
+
+
+def _controller(r: _Reader, c: dict, expr_names, fmu_inputs, network, values) -> Controller:
+    for k in ("onnx", "period", "inputs", "outputs"):
+        if k not in c:
+            raise r.error(f"controller.{k}", "missing; expected " + {
+                "onnx": "the ONNX path relative to the problem file",
+                "period": "the control period in seconds (> 0)",
+                "inputs": "a list of expressions, network input i in FMU names",
+                "outputs": "a table FMU input = expression of y[j]"}[k])
+    onnx = r.file(c["onnx"], "controller.onnx")
+    period = r.number(c["period"], "controller.period", positive=True)
+    if not isinstance(c["inputs"], list) or not c["inputs"]:
+        raise r.error("controller.inputs", f"expected a non-empty array of expressions, got {_kind(c['inputs'])}")
+    if network is not None and len(c["inputs"]) != network.n_inputs:
+        raise r.error("controller.inputs", f"{len(c['inputs'])} expressions for a network with "
+                      f"{network.n_inputs} inputs; expected one expression per network input")
+    inputs = tuple(_substitute(r.expression(v, f"controller.inputs[{i}]", expr_names), values)
+                   for i, v in enumerate(c["inputs"]))
+    y_names = None if network is None else {f"y[{j}]" for j in range(network.n_outputs)}
+    outputs = {}
+    table = r.table(c["outputs"], "controller.outputs")
+    if not table:
+        raise r.error("controller.outputs", "empty; expected at least one FMU input = expression of y[j]")
+    for k, v in table.items():
+        key = f"controller.outputs.{k}"
+        r.name(k, key, fmu_inputs, "input of the FMU")
+        e = r.expression(v, key, y_names)
+        stray = sorted(n for n in e.variables() if not (n.startswith("y[") and n.endswith("]")))
+        if stray:
+            raise r.error(key, f"{stray[0]!r} is not a network output; expected an expression of y[0], y[1], ...")
+        outputs[k] = e
+    return Controller(onnx, period, inputs, outputs)
+
+
+def _complete_initial(r: _Reader, initial: dict, model_info) -> dict:
+    out = {}
+    for s in model_info.states:
+        if s in initial:
+            out[s] = initial[s]
+            continue
+        start = model_info.variable(s).start if hasattr(model_info, "variable") else None
+        if isinstance(start, bool) or not isinstance(start, (int, float)) or not math.isfinite(start):
+            raise r.error(f"initial.{s}", f"state {s!r} has no numeric start value in the FMU; "
+                          f"expected {s} = [lo, hi] in [initial]")
+        out[s] = (float(start), float(start))
+    return out
+
+
+def _horizon(r: _Reader, a: dict, controller: Controller | None) -> tuple[float, int | None]:
+    if ("steps" in a) == ("horizon" in a):
+        raise r.error("analysis", "give exactly one of steps (control periods) and horizon (seconds)")
+    if "steps" in a:
+        steps = r.integer(a["steps"], "analysis.steps", 1)
+        if controller is None:
+            raise r.error("analysis.steps", "counts control periods but there is no [controller]; "
+                          "expected horizon = SECONDS")
+        return steps * controller.period, steps
+    horizon = r.number(a["horizon"], "analysis.horizon", positive=True)
+    if controller is None:
+        return horizon, None
+    steps = round(horizon / controller.period)
+    if steps < 1 or not math.isclose(steps * controller.period, horizon, rel_tol=1e-9, abs_tol=0.0):
+        raise r.error("analysis.horizon", f"{horizon:g} s is not a whole number of control periods "
+                      f"({controller.period:g} s); expected a multiple of the period, or steps = N")
+    return horizon, steps
+
+
+def _analysis(r: _Reader, a: dict, states, initial: dict) -> AnalysisOptions:
+    kw: dict[str, Any] = {}
+    if "taylor_order" in a:
+        kw["taylor_order"] = r.integer(a["taylor_order"], "analysis.taylor_order", 1, 30)
+    if "space_order" in a:
+        kw["space_order"] = r.integer(a["space_order"], "analysis.space_order", 1, 30)
+    for k in ("abs_tol", "max_step", "min_step"):
+        if k in a:
+            kw[k] = r.number(a[k], f"analysis.{k}", positive=True)
+    if "max_cells" in a:
+        kw["max_cells"] = r.integer(a["max_cells"], "analysis.max_cells", 1, 10**6)
+    if "samples" in a:
+        kw["samples"] = r.integer(a["samples"], "analysis.samples", 0, 10**7)
+    if "seed" in a:
+        kw["seed"] = r.integer(a["seed"], "analysis.seed", 0, 2**63 - 1)
+    split = {}
+    known = states if states is not None else (initial or None)
+    for k, v in r.table(a.get("split", {}), "analysis.split").items():
+        key = f"analysis.split.{k}"
+        split[r.name(k, key, known, "state")] = r.integer(v, key, 1, 10**4)
+    cells = math.prod(split.values()) if split else 1
+    if cells > 10**6:
+        raise r.error("analysis.split", f"{cells} cells is too many; expected at most 1000000")
+    kw["split"] = split
+    return AnalysisOptions(**kw)
+
+
+def _spec(r: _Reader, s, key: str, expr_names, values, horizon: float) -> Spec:
+    s = r.table(s, key, _SPEC)
+    if "kind" not in s:
+        raise r.error(f"{key}.kind", f"missing; expected one of {', '.join(KINDS)}")
+    kind = r.string(s["kind"], f"{key}.kind")
+    if kind not in KINDS:
+        close = difflib.get_close_matches(kind, KINDS, n=1)
+        raise r.error(f"{key}.kind", f"{kind!r} is not a kind" + (f"; did you mean {close[0]!r}?" if close else
+                                                                  f"; expected one of {', '.join(KINDS)}"))
+    if kind == "at":
+        if "during" in s or "time" not in s:
+            raise r.error(key, "kind 'at' takes time = T (seconds), not during")
+        t = r.number(s["time"], f"{key}.time", nonnegative=True)
+        window = (t, t)
+    else:
+        if "time" in s or "during" not in s:
+            raise r.error(key, f"kind {kind!r} takes during = [t0, t1] (seconds), not time")
+        window = r.range(s["during"], f"{key}.during", allow_number=False)
+        if window[0] < 0:
+            raise r.error(f"{key}.during", "starts before t = 0; expected 0 <= t0 <= t1")
+    if window[1] > horizon * (1 + 1e-12):
+        raise r.error(f"{key}.{'time' if kind == 'at' else 'during'}",
+                      f"ends at {window[1]:g} s, after the analysis horizon {horizon:g} s; "
+                      "expected a window inside the horizon")
+    if "where" not in s:
+        raise r.error(f"{key}.where", "missing; expected a condition such as \"x >= 0 and y < 1\"")
+    try:
+        cond = parse_condition(r.string(s["where"], f"{key}.where"), expr_names)
+    except ExpressionError as exc:
+        raise r.error(f"{key}.where", str(exc)) from None
+    conditions = tuple(type(q)(_substitute(q.expr, values), q.strict) for q in cond.inequalities)
+    text = r.string(s["name"], f"{key}.name") + ": " + cond.text if "name" in s else cond.text
+    return Spec(kind, window, conditions, text)

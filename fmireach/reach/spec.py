@@ -1,0 +1,231 @@
+"""Specifications: a condition over the states required always, never, eventually or at a time.
+
+A ``Spec`` holds a kind, a closed time window ``[t0, t1]`` (``t0 == t1`` for
+``at``) and a conjunction of inequalities ``g_i(x) >= 0`` / ``g_i(x) > 0``
+(``fmireach.expr.parse_condition``). It is checked two ways:
+
+- on trajectories (float samples): satisfied or not, and a robustness margin,
+  the minimum over conjuncts of ``g_i`` (positive inside the condition, negative
+  outside), combined over the window by min (always), max (eventually), the
+  negated max (never) or the value at the time (at), as in signal temporal logic
+  (Donzé and Maler, "Robust satisfaction of temporal logic over real-valued
+  signals", FORMATS 2010);
+- on reach segments: three-valued ("holds", "violated", "unknown"). A segment
+  is a time interval with an enclosure of every trajectory (from a non-empty set
+  of initial states) at every time of that interval; the condition is decided
+  from enclosures of each ``g_i`` over it (interval evaluation on the hull, or
+  sharper bounds the caller got from Taylor models). Nothing is decided that the
+  enclosures do not prove; a flowpipe that stops short of the window is unknown.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Iterable, Mapping, Sequence
+
+import numpy as np
+
+from fmireach.errors import DomainError
+from fmireach.expr import RIGOROUS, Inequality, Program, compile
+
+KINDS: tuple[str, ...] = ("always", "eventually", "never", "at")
+HOLDS, VIOLATED, UNKNOWN = "holds", "violated", "unknown"
+
+
+@dataclass(frozen=True)
+class TrajectoryCheck:
+    """Result of checking sampled trajectories: arrays of one entry per trajectory (0-d for one).
+
+    ``time`` is the first sample time at which the property failed (always,
+    never, at) or was first met (eventually); NaN when there is none.
+    """
+
+    satisfied: np.ndarray
+    robustness: np.ndarray
+    time: np.ndarray
+
+
+@dataclass(frozen=True)
+class SegmentCheck:
+    """Three-valued result of a spec on one segment (``None`` status: the segment misses the window)."""
+
+    status: str | None
+    t: tuple[float, float]
+    bounds: tuple[tuple[float, float], ...]
+
+
+@dataclass(frozen=True)
+class SpecResult:
+    """Three-valued result of a spec on a whole flowpipe; ``time`` is where it failed or was undecided."""
+
+    status: str
+    time: float | None
+    reason: str
+
+
+@dataclass(frozen=True)
+class Spec:
+    """``kind`` of the conjunction ``conditions`` over the time ``window`` (see the module docstring)."""
+
+    kind: str
+    window: tuple[float, float]
+    conditions: tuple[Inequality, ...]
+    text: str = ""
+    _program: Program = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        if self.kind not in KINDS:
+            raise ValueError(f"spec kind {self.kind!r}: expected one of {', '.join(KINDS)}")
+        t0, t1 = self.window
+        if not (math.isfinite(t0) and math.isfinite(t1) and t0 <= t1) or (self.kind == "at" and t0 != t1):
+            raise ValueError(f"spec window {self.window!r}: expected finite t0 <= t1 (t0 == t1 for 'at')")
+        if not self.conditions:
+            raise ValueError("spec without conditions")
+        names = sorted(frozenset().union(*(q.expr.variables() for q in self.conditions)))
+        object.__setattr__(self, "_program", compile([q.expr for q in self.conditions], names))
+
+    @property
+    def variables(self) -> tuple[str, ...]:
+        """Return the names the conditions depend on, sorted."""
+        return self._program.inputs
+
+    def describe(self) -> str:
+        """Return a one-line description, e.g. ``always during [0, 5]: x - 1 >= 0``."""
+        when = f"at t = {self.window[0]:g}" if self.kind == "at" else f"during [{self.window[0]:g}, {self.window[1]:g}]"
+        what = self.text or " and ".join(q.to_string() for q in self.conditions)
+        return f"{self.kind} {when}: {what}"
+
+    # -- trajectories ------------------------------------------------------
+    def check_trajectory(self, times: Sequence[float], values: Mapping[str, np.ndarray]) -> TrajectoryCheck:
+        """Return whether sampled trajectories satisfy the spec, with robustness and first time.
+
+        ``values[name]`` has shape ``(len(times),)`` or ``(len(times), m)`` for m
+        trajectories. The window's ends are added by linear interpolation
+        between samples; ``at`` interpolates at its time. The trajectories must
+        cover the window.
+        """
+        times = np.asarray(times, dtype=np.float64)
+        t0, t1 = self.window
+        if times.ndim != 1 or times.size == 0 or np.any(np.diff(times) < 0):
+            raise ValueError("times: expected a non-empty increasing 1-D array")
+        if times[0] > t0 or times[-1] < t1:
+            raise ValueError(f"trajectory covers [{times[0]:g}, {times[-1]:g}]; the spec window is [{t0:g}, {t1:g}]")
+        keep = np.concatenate(([t0], times[(times > t0) & (times < t1)], [t1] if t1 > t0 else []))
+        samples = [_interpolate(times, np.asarray(values[n], dtype=np.float64), keep) for n in self.variables]
+        shape = np.broadcast_shapes(*(v.shape for v in samples)) if samples else keep.shape
+        g = np.stack([np.broadcast_to(v, shape) for v in self._program.evaluate(samples)])
+        strict = np.array([q.strict for q in self.conditions]).reshape((-1,) + (1,) * (g.ndim - 1))
+        with np.errstate(invalid="ignore"):
+            ok = np.all(np.where(strict, g > 0, g >= 0), axis=0)  # per time (and trajectory)
+            rho = np.min(g, axis=0)
+        ok &= ~np.isnan(rho)
+        if self.kind in ("always", "at"):
+            return TrajectoryCheck(np.all(ok, axis=0), np.min(rho, axis=0), _first(keep, ~ok))
+        if self.kind == "never":
+            return TrajectoryCheck(~np.any(ok, axis=0), -np.max(rho, axis=0), _first(keep, ok))
+        return TrajectoryCheck(np.any(ok, axis=0), np.max(rho, axis=0), _first(keep, ok))
+
+    # -- reach segments ------------------------------------------------------
+    def condition_bounds(self, hull: Mapping[str, object]) -> tuple[tuple[float, float], ...]:
+        """Return ``(lo, hi)`` for each conjunct over the box ``hull`` (name -> Interval or (lo, hi)).
+
+        Returns B such that {g_i(x) : x in hull} ⊆ B_i; a conjunct leaving its
+        domain on the box (log of a range reaching 0, ...) gets (-inf, inf).
+        """
+        from fmireach.arith import Interval
+
+        box = [h if isinstance(h, Interval) else Interval(*h) for h in (hull[n] for n in self.variables)]
+        try:
+            results = self._program.evaluate(box, RIGOROUS)
+        except (DomainError, ZeroDivisionError):
+            results = []
+            for i in range(len(self.conditions)):
+                single = Program(self._program.inputs, self._program.ops, (self._program.outputs[i],))
+                try:
+                    results.append(single.evaluate(box, RIGOROUS)[0])
+                except (DomainError, ZeroDivisionError):
+                    results.append(None)
+        return tuple((-math.inf, math.inf) if r is None else (float(r), float(r)) if isinstance(r, float)
+                     else (float(r.lo), float(r.hi)) for r in results)
+
+    def truth(self, bounds: Sequence[tuple[float, float]]) -> str:
+        """Return HOLDS if the conjunction is true everywhere on the set, VIOLATED if false everywhere, else UNKNOWN."""
+        false = any(hi <= 0 if q.strict else hi < 0 for q, (lo, hi) in zip(self.conditions, bounds))
+        if false:
+            return VIOLATED
+        true = all(lo > 0 if q.strict else lo >= 0 for q, (lo, hi) in zip(self.conditions, bounds))
+        return HOLDS if true else UNKNOWN
+
+    def check_segment(self, t: tuple[float, float], hull: Mapping[str, object] | None = None,
+                      bounds: Sequence[tuple[float, float]] | None = None) -> SegmentCheck:
+        """Return the spec's three-valued status restricted to the segment over time ``t``.
+
+        ``hull`` (states' enclosure over ``t``) and/or ``bounds`` (an enclosure of
+        each conjunct over the segment) must be given; both are intersected.
+        """
+        s0, s1 = t
+        t0, t1 = self.window
+        if s1 < t0 or s0 > t1:
+            return SegmentCheck(None, (s0, s1), ())
+        if hull is None and bounds is None:
+            raise ValueError("check_segment needs the hull or the conjunct bounds")
+        b = list(self.condition_bounds(hull)) if hull is not None else [(-math.inf, math.inf)] * len(self.conditions)
+        if bounds is not None:
+            if len(bounds) != len(self.conditions):
+                raise ValueError(f"{len(bounds)} bounds for {len(self.conditions)} conditions")
+            b = [(max(lo, l2), min(hi, h2)) for (lo, hi), (l2, h2) in zip(b, bounds)]
+        truth = self.truth(b)
+        status = {"never": {HOLDS: VIOLATED, VIOLATED: HOLDS}.get(truth, UNKNOWN)}.get(self.kind, truth)
+        return SegmentCheck(status, (s0, s1), tuple(b))
+
+    def check_flowpipe(self, checks: Iterable[SegmentCheck]) -> SpecResult:
+        """Return the spec's status over a flowpipe from its segments' checks (in any order)."""
+        relevant = sorted((c for c in checks if c.status is not None), key=lambda c: c.t)
+        t0, t1 = self.window
+        if self.kind in ("eventually", "at"):
+            hit = next((c for c in relevant if c.status == HOLDS), None)
+            if hit is not None:
+                return SpecResult(HOLDS, max(hit.t[0], t0), f"condition met on [{hit.t[0]:g}, {hit.t[1]:g}]")
+        if self.kind != "eventually":
+            bad = next((c for c in relevant if c.status == VIOLATED), None)
+            if bad is not None:
+                return SpecResult(VIOLATED, max(bad.t[0], t0),
+                                  f"every reachable state violates it on [{bad.t[0]:g}, {bad.t[1]:g}]")
+        gap = _first_gap(relevant, t0, t1)
+        if gap is not None:
+            return SpecResult(UNKNOWN, gap, f"the flowpipe does not cover t = {gap:g} of the window")
+        open_ = next((c for c in relevant if c.status == UNKNOWN), None)
+        if open_ is not None:
+            return SpecResult(UNKNOWN, max(open_.t[0], t0),
+                              f"undecided on [{open_.t[0]:g}, {open_.t[1]:g}]: the enclosure meets the boundary")
+        if self.kind == "eventually":
+            return SpecResult(VIOLATED, t1, "no reachable state meets the condition in the window")
+        return SpecResult(HOLDS, None, "proved on every segment of the window")
+
+
+def _interpolate(times: np.ndarray, v: np.ndarray, at: np.ndarray) -> np.ndarray:
+    if v.shape[0] != times.size:
+        raise ValueError(f"{v.shape[0]} samples for {times.size} times")
+    if v.ndim == 1:
+        return np.interp(at, times, v)
+    flat = v.reshape(times.size, -1)
+    return np.stack([np.interp(at, times, flat[:, j]) for j in range(flat.shape[1])], axis=1).reshape(
+        (at.size,) + v.shape[1:])
+
+
+def _first(times: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    idx = np.argmax(mask, axis=0)
+    return np.where(np.any(mask, axis=0), times[idx], np.nan)
+
+
+def _first_gap(checks: list[SegmentCheck], t0: float, t1: float) -> float | None:
+    """Return the first time of [t0, t1] that no segment covers, or None when all is covered."""
+    reach = t0
+    for c in checks:
+        if c.t[0] > reach:
+            return reach
+        reach = max(reach, c.t[1])
+        if reach >= t1:
+            return None
+    return reach
