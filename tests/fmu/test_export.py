@@ -1,0 +1,297 @@
+"""The exporter and fmus/: valid FMUs (FMI 2 and 3), binaries equal to the model, ME against scipy, CS against ME."""
+
+import ctypes
+import math
+import os
+import random
+import re
+import tomllib
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+from fmpy.fmi2 import FMU2Model
+from fmpy.fmi3 import FMU3Model
+from fmpy.validation import validate_fmu
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.integrate import solve_ivp
+
+from fmireach import expr
+from fmireach.cli import main
+from fmireach.fmu import archive, export, modelica, read_model_description
+
+REPO = Path(__file__).parents[2]
+FMUS = REPO / "fmus"
+PLANTS = sorted(p.stem for p in FMUS.glob("*.mo"))
+
+MODEL = """\
+model Osc "a damped oscillator with an algebraic friction term"
+  parameter Real k = 2.0 "stiffness";
+  parameter Real d = 0.3;
+  input Real u(start = 0.5) "force";
+  output Real y;
+  Real x(start = 1.0, unit = "m");
+  Real v(start = -0.25, unit = "m/s");
+  Real a;
+equation
+  der(x) = v;
+  der(v) = -k*x + u - a;
+  a = d*v*sqrt(1 + x^2) + 0.1*tanh(v);
+  y = exp(-x^2) + atan(v)/cos(0.1*x) - log(2 + sin(x));
+end Osc;
+"""
+
+
+@pytest.fixture(scope="module")
+def osc_model():
+    return modelica.parse(MODEL, "Osc.mo")
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory, osc_model):
+    """Export the test model through the command line, FMI 2 and FMI 3."""
+    folder = tmp_path_factory.mktemp("export")
+    source = folder / "Osc.mo"
+    source.write_text(MODEL)
+    paths = {}
+    for version in ("2", "3"):
+        paths[version] = folder / f"Osc{version}.fmu"
+        assert main(["export", str(source), "-o", str(paths[version]), "--fmi", version]) == 0
+    return paths
+
+
+@pytest.mark.parametrize("version", ["2", "3"])
+def test_validate_fmu_accepts_the_export(exported, version):
+    assert validate_fmu(str(exported[version])) == []
+
+
+@pytest.mark.parametrize("version", ["2", "3"])
+def test_archive_layout(exported, osc_model, version):
+    names = set(archive.member_names(exported[version]))
+    platform = {"2": "linux64", "3": "x86_64-linux"}[version]
+    expected = {"modelDescription.xml", f"binaries/{platform}/Osc.so", "sources/config.h", "sources/model.h",
+                "sources/model.c", "sources/cosimulation.c", f"sources/fmi{version}Functions.c"}
+    if version == "3":
+        expected.add("sources/buildDescription.xml")
+    assert names == expected
+    info = read_model_description(exported[version])
+    assert info.source_files == ("model.c", "cosimulation.c", f"fmi{version}Functions.c")
+    assert info.platforms == (platform,)
+    assert info.guid == export.instantiation_token(osc_model)
+    config = archive.read_member(exported[version], "sources/config.h").decode()
+    assert "#define MODEL_IDENTIFIER Osc\n" in config and f'"{info.guid}"' in config
+    enum = dict(re.findall(r"vr_(\w+) = (\d+)", config))
+    assert enum == {v.name.replace("der(", "der_").rstrip(")"): str(v.value_reference) for v in info.variables}
+
+
+def test_model_c_is_plain_assignments(exported):
+    source = archive.read_member(exported["2"], "sources/model.c").decode()
+    body = source.split("void calculateValues(ModelInstance *comp) {\n")[1].split("\n}\n")[0].splitlines()
+    assert [line.split(" = ")[0].strip() for line in body] == ["M(a)", "M(y)", "M(der_x)", "M(der_v)"]
+    assert "M(der_v) = (((-(M(k) * M(x))) + M(u)) - M(a));" in body[3]
+    assert "pow(M(x), 2.0)" in body[0]
+
+
+def test_reexport_is_byte_identical(tmp_path, osc_model, exported):
+    again = export.export(osc_model, tmp_path / "again.fmu", "2")
+    assert again.read_bytes() == exported["2"].read_bytes()
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.floats(allow_nan=False, allow_infinity=False))
+def test_c_literal_round_trips(value):
+    text = export.c_literal(value)
+    assert float(text) == value and math.copysign(1, float(text)) == math.copysign(1, value)
+    assert any(ch in text for ch in ".e")
+
+
+def _binary_derivatives(path: Path, version: str, points, inputs):
+    """Return der(x) from the FMU binary (model exchange) at each state point."""
+    info = read_model_description(path)
+    unzipped = archive.extract(path, path.with_suffix(".d"))
+    vr = {v.name: v.value_reference for v in info.variables}
+    cls = FMU2Model if version == "2" else FMU3Model
+    fmu = cls(guid=info.guid, unzipDirectory=str(unzipped), modelIdentifier=info.model_identifier,
+              instanceName="check")
+    results = []
+    try:
+        fmu.instantiate()
+        if version == "2":
+            fmu.setupExperiment(startTime=0.0)
+            fmu.enterInitializationMode()
+        else:
+            fmu.enterInitializationMode(startTime=0.0)
+        if version == "2":
+            fmu.setReal([vr[n] for n in inputs], list(inputs.values()))
+        else:
+            fmu.setFloat64([vr[n] for n in inputs], list(inputs.values()))
+        fmu.exitInitializationMode()
+        fmu.enterContinuousTimeMode()
+        nx = len(info.states)
+        for point in points:
+            fmu.setContinuousStates((ctypes.c_double * nx)(*point), nx)
+            out = (ctypes.c_double * nx)()
+            if version == "2":
+                fmu.getDerivatives(out, nx)
+            else:
+                fmu.getContinuousStateDerivatives(out, nx)
+            results.append(list(out))
+        fmu.terminate()
+    finally:
+        fmu.freeInstance()
+    return results
+
+
+@pytest.mark.parametrize("version", ["2", "3"])
+def test_binary_derivatives_equal_the_model_exactly(exported, osc_model, version):
+    # Same expression tree, same libm, no contraction: the binary computes the
+    # very doubles Python computes from the parsed model.
+    rng = random.Random(7)
+    points = [[rng.uniform(-3, 3), rng.uniform(-3, 3)] for _ in range(50)]
+    inputs = {"u": 0.7}
+    binary = _binary_derivatives(exported[version], version, points, inputs)
+    env = {"k": 2.0, "d": 0.3, **inputs}
+    for point, got in zip(points, binary):
+        want = osc_model.rhs(dict(zip(osc_model.states, point)), env)
+        assert got == [want[x] for x in osc_model.states]
+
+
+def _simulate(path: Path, interface: str, inputs: dict, stop: float, states):
+    kwargs = {"relative_tolerance": 1e-10} if interface == "ModelExchange" else {"output_interval": stop / 10}
+    return simulate_fmu(str(path), fmi_type=interface, start_values=inputs, stop_time=stop, output=list(states),
+                        **kwargs)
+
+
+def _reference(model: modelica.Model, env: dict, x0: dict, times):
+    states = model.states
+
+    def f(_t, x):
+        der = model.rhs(dict(zip(states, x)), env)
+        return [der[s] for s in states]
+
+    solution = solve_ivp(f, (0.0, times[-1]), [x0[s] for s in states], t_eval=times, rtol=1e-12, atol=1e-12,
+                         method="DOP853")
+    assert solution.success
+    return solution.y.T
+
+
+def _check_me_and_cs(path: Path, model: modelica.Model, inputs: dict, stop: float):
+    """ME follows scipy on the model's right-hand side; CS (fixed-step RK4) follows ME."""
+    env = {d.name: d.start for d in model.declarations if d.kind in ("parameter", "input")}
+    env.update(inputs)
+    x0 = {d.name: d.start for d in model.of_kind("state")}
+    me = _simulate(path, "ModelExchange", inputs, stop, model.states)
+    cs = _simulate(path, "CoSimulation", inputs, stop, model.states)
+    states = list(model.states)
+    me_x = np.array([[row[s] for s in states] for row in me])
+    reference = _reference(model, env, x0, me["time"])
+    scale = 1.0 + np.abs(reference).max(axis=0)
+    assert np.all(np.abs(me_x - reference) <= 1e-6 * scale)
+    cs_x = np.array([[row[s] for s in states] for row in cs])
+    me_at_cs = np.array([[np.interp(t, me["time"], me_x[:, j]) for j in range(len(states))] for t in cs["time"]])
+    at_cs = _reference(model, env, x0, cs["time"])
+    # RK4 at step 1e-3 is far more accurate than the 1e-8 asked of it here.
+    assert np.all(np.abs(cs_x - at_cs) <= 1e-8 * scale)
+    assert np.all(np.abs(cs_x[-1] - me_at_cs[-1]) <= 1e-6 * scale)
+
+
+@pytest.mark.parametrize("version", ["2", "3"])
+def test_export_simulates_in_me_and_cs(exported, osc_model, version):
+    _check_me_and_cs(exported[version], osc_model, {"u": 0.7}, 2.0)
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("model M\n  Real x;\nequation\n  der(x) = (x + ;\nend M;\n", "bad.mo:4:17: expected a number"),
+        ("model M\n  Real x;\nequation\n  der(x) = x*q;\nend M;\n", "bad.mo:4:3: unknown variable 'q'"),
+        ("model M\n  Real x; Real a;\nequation\n  der(x) = a;\n  a = 2*a;\nend M;\n", "algebraic loop a -> a"),
+        ("model M\n  Real y;\nequation\n  y = 1;\nend M;\n", "no der(x) equation"),
+        ("model M\n  Real x; Real der_x;\nequation\n  der(x) = 1;\n  der_x = x;\nend M;\n", "clashes"),
+    ],
+)
+def test_export_errors_exit_2_with_one_line(tmp_path, capsys, text, expected):
+    source = tmp_path / "bad.mo"
+    source.write_text(text)
+    out = tmp_path / "bad.fmu"
+    assert main(["export", str(source), "-o", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert expected in err and "\n" not in err and not out.exists()
+
+
+# fmus/ ---------------------------------------------------------------------------------------
+
+
+def _benchmarks() -> Path:
+    return Path(os.environ.get("FMIREACH_BENCHMARKS", REPO.parent / "shared" / "benchmarks"))
+
+
+def test_fmus_cover_the_ode_benchmarks():
+    assert PLANTS == ["ACC", "Airplane", "DoublePendulum", "Quadrotor", "SinglePendulum", "SpacecraftDocking",
+                      "TORA", "Unicycle"]
+    assert sorted(p.stem for p in FMUS.glob("*.fmu")) == PLANTS
+
+
+@pytest.mark.parametrize("plant", PLANTS)
+def test_committed_fmu_is_the_export_of_its_model(plant):
+    model = modelica.read(FMUS / f"{plant}.mo")
+    fmu = FMUS / f"{plant}.fmu"
+    assert archive.read_member(fmu, "modelDescription.xml") == export.model_description(model, "2")
+    for name, text in export.generate_sources(model, "2").items():
+        assert archive.read_member(fmu, f"sources/{name}") == text.encode(), name
+
+
+@pytest.mark.parametrize("plant", PLANTS)
+def test_fmus_validate(plant):
+    assert validate_fmu(str(FMUS / f"{plant}.fmu")) == []
+
+
+@pytest.mark.parametrize("plant", PLANTS)
+def test_fmus_simulate_in_me_and_cs(plant):
+    model = modelica.read(FMUS / f"{plant}.mo")
+    rng = random.Random(plant)
+    inputs = {d.name: round(rng.uniform(-0.5, 0.5), 3) for d in model.of_kind("input")}
+    _check_me_and_cs(FMUS / f"{plant}.fmu", model, inputs, 1.0)
+
+
+# benchmark folder and state names of each plant, in the benchmark's state order
+_SPEC = {
+    "ACC": "acc",
+    "Airplane": "airplane",
+    "DoublePendulum": "double_pendulum",
+    "Quadrotor": "quadrotor",
+    "SinglePendulum": "single_pendulum",
+    "SpacecraftDocking": "spacecraft_docking",
+    "TORA": "tora",
+    "Unicycle": "unicycle",
+}
+
+
+@pytest.mark.parametrize("plant", PLANTS)
+def test_fmus_follow_the_benchmark_dynamics(plant):
+    spec_path = _benchmarks() / _SPEC[plant] / "spec.toml"
+    if not spec_path.is_file():
+        pytest.skip(f"benchmark data not found at {spec_path} (set FMIREACH_BENCHMARKS)")
+    dynamics = tomllib.loads(spec_path.read_text())["dynamics"]
+    model = modelica.read(FMUS / f"{plant}.mo")
+    inputs = [d.name for d in model.of_kind("input")]
+    assert len(model.states) == len(dynamics["states"])
+    assert len(inputs) == len(dynamics["controls"]) + len(dynamics.get("disturbances", []))
+    rename = dict(zip(dynamics["states"], model.states))
+    rename.update(zip(dynamics["controls"] + dynamics.get("disturbances", []), inputs))
+    parameters = {d.name: d.start for d in model.of_kind("parameter")}
+    for name, value in parameters.items():
+        assert dynamics["parameters"][name] == value
+    rhs = [expr.parse(text) for text in dynamics["rhs"]]
+    rng = random.Random(plant)
+    for _ in range(40):
+        spec_env = {name: rng.uniform(-1.2, 1.2) for name in rename}
+        spec_env.update(dynamics["parameters"])
+        model_env = {rename[n]: v for n, v in spec_env.items() if n in rename}
+        got = model.rhs({x: model_env[x] for x in model.states}, {**parameters, **model_env})
+        for state, spec_rhs in zip(model.states, rhs):
+            want = float(expr.evaluate(spec_rhs, spec_env))
+            assert got[state] == pytest.approx(want, rel=1e-12, abs=1e-12), state
