@@ -39,7 +39,11 @@ def _instance(interp: Interpreter, fn_name: str) -> Ptr:
 
 
 def _accessor_args(interp: Interpreter, fn_name: str, comp: Ptr, vr: int, values: Ptr) -> list:
-    """Return arguments for ``set/getFloat64``-like accessors, matched by parameter type."""
+    """Return arguments for ``set/getFloat64``-like accessors, matched by parameter type.
+
+    A pointer to reals receives ``values``, a real the value it points to, another
+    pointer a fresh index 0, the first integer ``vr`` and any further one 1.
+    """
     fn = interp.program.functions[fn_name]
     args: list = [comp]
     ints = 0
@@ -47,6 +51,8 @@ def _accessor_args(interp: Interpreter, fn_name: str, comp: Ptr, vr: int, values
         t = interp.types.resolve(param.type)
         if t[0] in ("ptr", "array") and ctype.is_float(t[1]):
             args.append(values)
+        elif ctype.is_float(t):
+            args.append(interp.memory.load(values.obj, values.path))
         elif t[0] in ("ptr", "array"):
             args.append(Ptr(interp.memory.new("index", t[1]), ()))
             interp.memory.store(args[-1].obj, (), 0)
