@@ -1,0 +1,128 @@
+"""Flowpipes: time-stamped segments of a validated integration, and the Taylor models they carry."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from fmireach.arith.rounding import down, mul_down, mul_up, two_sum, up
+from fmireach.errors import InputError
+from fmireach.ode import tmarray as tm
+
+
+@dataclass(frozen=True)
+class TMVector:
+    """A vector of Taylor models over the same domain variables ``[-1, 1]^nvars``.
+
+    ``coeffs`` has shape ``(m, ncoef)`` in the graded layout of
+    ``fmireach.ode.tmarray.basis(nvars, order)``; ``lo``, ``hi`` (shape
+    ``(m,)``) are the remainder intervals. Component ``i`` stands for every
+    function ``g`` with ``g(xi) - p_i(xi)`` in ``[lo[i], hi[i]]`` on the box.
+    """
+
+    coeffs: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    nvars: int
+    order: int
+
+    @property
+    def basis(self) -> tm.Basis:
+        """Return the monomial basis of the coefficients."""
+        return tm.basis(self.nvars, self.order)
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Return ``(lo, hi)`` such that every component's range over the box lies in ``[lo, hi]``."""
+        return tm.bound(self.basis, self.coeffs, self.lo, self.hi)
+
+    def evaluate(self, points) -> tuple[np.ndarray, np.ndarray]:
+        """Return ``(lo, hi)`` of shape ``(npoints, m)`` enclosing the components at ``points`` in the box."""
+        points = np.atleast_2d(np.asarray(points, dtype=np.float64))
+        mono = np.prod(points[:, None, :] ** self.basis.exponents[None, :, :], axis=2)
+        val = mono @ self.coeffs.T
+        # |x^a| <= 1 on the box: a generous rounding bound of the monomials and of the dot product
+        err = up(up(np.abs(mono) @ np.abs(self.coeffs).T) * up(8.0 * (self.order + self.basis.ncoef + 2) * 2.0**-53))
+        return down(val - err + self.lo), up(val + err + self.hi)
+
+    @classmethod
+    def from_box(cls, lo, hi, order: int) -> "TMVector":
+        """Return the Taylor models of a box, one domain variable per non-degenerate side: exact enclosure."""
+        lo = np.asarray(lo, dtype=np.float64)
+        hi = np.asarray(hi, dtype=np.float64)
+        if lo.shape != hi.shape or lo.ndim != 1 or np.any(~(lo <= hi)) or not np.all(np.isfinite(lo + hi)):
+            raise InputError(f"box [{lo.tolist()}, {hi.tolist()}]: expected finite lower <= upper bounds")
+        wide = np.flatnonzero(hi > lo)
+        b = tm.basis(len(wide), order)
+        c, rl, rh = tm.constant(b, lo, hi)
+        for v, i in enumerate(wide):
+            c[i], rl[i], rh[i] = tm.affine(b, lo[i], hi[i], v)
+        return cls(c, np.asarray(rl, dtype=np.float64), np.asarray(rh, dtype=np.float64), len(wide), order)
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One validated step over ``t = (t0, t1)``: interval hull ``lo``, ``hi`` and its Taylor models.
+
+    The Taylor models are a polynomial in the local time ``s = t - t0``:
+    every true solution from the initial set satisfies, for ``t`` in
+    ``[t0, t1]``, ``x(t) = sum_k x_k(xi) s^k + s^(K+1) e`` with ``x_k`` the
+    Taylor models ``jet[k]`` over the domain variables and ``e`` in
+    ``[lagrange_lo, lagrange_hi]`` (the Lagrange factor of order ``K + 1``).
+    """
+
+    t: tuple[float, float]
+    lo: np.ndarray
+    hi: np.ndarray
+    jet: tuple[TMVector, ...] = field(repr=False)
+    lagrange_lo: np.ndarray = field(repr=False)
+    lagrange_hi: np.ndarray = field(repr=False)
+
+    def at(self, t: float) -> TMVector:
+        """Return Taylor models in the domain variables enclosing the solutions at time ``t`` in the segment."""
+        t0, t1 = self.t
+        if not (t0 <= t <= t1):
+            raise InputError(f"time {t} lies outside the segment [{t0}, {t1}]")
+        d = float(t) - t0
+        total, err = two_sum(t0, d)
+        sl, sh = (d, d) if total == t and err == 0 else (max(float(down(d)), 0.0), float(up(d)))
+        j = self.jet
+        c, lo, hi = j[-1].coeffs, j[-1].lo, j[-1].hi
+        for x in reversed(j[:-1]):
+            c, lo, hi = tm.add(*tm.scale(c, lo, hi, sl, sh), x.coeffs, x.lo, x.hi)
+        pl, ph = sl, sh
+        for _ in range(len(j)):
+            pl, ph = float(mul_down(pl, sl)), float(mul_up(ph, sh))
+        el, eh = tm.imul(self.lagrange_lo, self.lagrange_hi, pl, ph)
+        x0 = j[0]
+        return TMVector(c, down(lo + el), up(hi + eh), x0.nvars, x0.order)
+
+
+@dataclass
+class Flowpipe:
+    """The result of a validated integration: segments in time order, status and reason.
+
+    ``status`` is "ok" when the whole horizon was covered, "unknown" when a
+    step could not be validated (``reason`` names the time and cause; the
+    segments cover ``[t_start, segments[-1].t[1]]``). ``final`` holds the
+    Taylor models at the last time reached.
+    """
+
+    states: tuple[str, ...]
+    segments: list[Segment]
+    status: str = "ok"
+    reason: str = ""
+    final: TMVector | None = None
+
+    def at(self, t: float) -> TMVector:
+        """Return Taylor models in the domain variables enclosing the states at time ``t``."""
+        for s in self.segments:
+            if s.t[0] <= t <= s.t[1]:
+                return s.at(t)
+        raise InputError(f"time {t} is not covered by the flowpipe "
+                         f"[{self.segments[0].t[0] if self.segments else None}, "
+                         f"{self.segments[-1].t[1] if self.segments else None}]")
+
+    def covering(self, t: float) -> list[Segment]:
+        """Return the segments whose time interval contains ``t``."""
+        return [s for s in self.segments if s.t[0] <= t <= s.t[1]]

@@ -1,0 +1,236 @@
+"""The validated Taylor-model integrator: proved steps, adaptive step size, landing on time points.
+
+One step from Taylor models ``X0`` (domain variables ``xi``), of length ``h``:
+
+1. Jet transport: the Taylor coefficients ``x_k(xi)``, ``k <= K = order_t``,
+   of the solution through ``X0``, as Taylor models truncated at ``order_q``
+   (``fmireach.ode.jet``).
+2. Proof (Picard-operator inclusion, Corliss & Rihm 1996; Nedialkov, Jackson &
+   Corliss 1999, Theorem 3.1): find a box ``B`` with
+   ``sum_{k<=K} range(x_k) [0, h]^k + [0, h]^(K+1) F_{K+1}(B) ⊆ B``, where
+   ``F_{K+1}(B)`` is the interval Taylor coefficient of order ``K + 1`` over
+   ``B``. Then every solution from ``X0`` exists on ``[0, h]`` and stays in
+   ``B``; by Taylor's theorem with Lagrange remainder,
+   ``x(s) = sum_{k<=K} x_k(xi) s^k + s^(K+1) e`` with ``e`` in ``F_{K+1}(B)``.
+   ``B`` starts as the range of the polynomial part and is inflated at most
+   ``picard_tries`` times; then the step is halved; below ``min_step`` the
+   flowpipe ends with status "unknown" and the reason.
+3. The Taylor models at ``s = h`` start the next step, after shrink wrapping
+   (``fmireach.ode.shrink_wrap``) when that is proved.
+
+Times are float64; a step ends exactly on the next requested time point. A
+step whose length ``t1 - t0`` is not a float is handled as the enclosing
+interval of lengths, so segment times are exact.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from fmireach.arith.rounding import add_down, add_up, down, mul_down, mul_up, sub_down, two_sum, up
+from fmireach.errors import DomainError, ExpressionError, InputError, ValidationError
+from fmireach.ode import tmarray as tm
+from fmireach.ode.flowpipe import Flowpipe, Segment, TMVector
+from fmireach.ode.jet import Plan, run_jet
+from fmireach.ode.options import IntegratorOptions
+from fmireach.ode.shrink_wrap import shrink_wrap
+
+
+@dataclass(frozen=True)
+class VectorField:
+    """The right-hand side ``x' = f(x)`` over ``names``; variables not ``dynamic`` are constant in time."""
+
+    plan: Plan
+    names: tuple[str, ...]
+    dynamic: tuple[bool, ...]
+    outputs: tuple[int, ...]
+
+    @classmethod
+    def from_equations(cls, equations: Mapping[str, object], constants: Sequence[str] = (),
+                       parameters: Mapping[str, float] | None = None) -> "VectorField":
+        """Return the field of ``equations`` (name -> expression text or Expr) with held ``constants``.
+
+        Variables are ordered as ``equations`` then ``constants``; ``parameters``
+        (name -> number) are substituted exactly.
+        """
+        from fmireach.expr import Expr, compile, parse
+
+        names = tuple(equations) + tuple(constants)
+        if len(set(names)) != len(names):
+            raise InputError(f"variables {list(names)}: a name is both a state and a constant")
+        exprs = []
+        for name, rhs in equations.items():
+            e = rhs if isinstance(rhs, Expr) else parse(str(rhs))
+            if parameters:
+                e = e.substitute({k: v for k, v in parameters.items() if k in e.variables()})
+            unknown = sorted(e.variables() - set(names))
+            if unknown:
+                raise ExpressionError(f"equation for {name!r}: unknown name(s) {unknown}; "
+                                      f"known are the states and constants {list(names)}")
+            exprs.append(e)
+        program = compile(exprs, names)
+        plan = Plan(program, where="right-hand side")
+        n = len(equations)
+        outputs = tuple(plan.outputs) + tuple(-1 for _ in constants)
+        return cls(plan, names, tuple(i < n for i in range(len(names))), outputs)
+
+
+def _enclose_length(t0: float, t1: float) -> tuple[float, float]:
+    d = t1 - t0
+    s, e = two_sum(t0, d)
+    if s == t1 and e == 0:
+        return d, d
+    return max(float(down(d)), 0.0), float(up(d))
+
+
+def _powers_up(h: float, n: int) -> np.ndarray:
+    p = np.empty(n + 1)
+    p[0] = 1.0
+    for k in range(1, n + 1):
+        p[k] = mul_up(p[k - 1], h)
+    return p
+
+
+class _Stepper:
+    """Integration state: the current Taylor models, the field and the options."""
+
+    def __init__(self, field: VectorField, x: TMVector, options: IntegratorOptions):
+        if x.coeffs.shape[0] != len(field.names):
+            raise InputError(f"{x.coeffs.shape[0]} initial Taylor models for the {len(field.names)} "
+                             f"variables {list(field.names)}")
+        self.field, self.x, self.opt = field, x, options
+        self.b = tm.basis(x.nvars, x.order)
+        self.b0 = tm.basis(0, 0)
+        self.dyn = np.array(field.dynamic)
+
+    def jet(self):
+        f, x = self.field, self.x
+        return run_jet(f.plan, self.b, x.coeffs, x.lo, x.hi, f.dynamic, f.outputs, self.opt.order_t)
+
+    def propose(self, rl, rh) -> float:
+        opt = self.opt
+        if opt.fixed_step is not None:
+            return min(opt.fixed_step, opt.max_step)
+        mag = np.maximum(np.abs(rl), np.abs(rh))[self.dyn]
+        h = opt.max_step
+        K = opt.order_t
+        for k in (K - 1, K):
+            if k < 1:
+                continue
+            a = mag[:, k]
+            a = a[a > 0]
+            if a.size:
+                h = min(h, float(np.min((opt.abs_tol / a) ** (1.0 / k))))
+        return max(0.9 * h, opt.min_step)
+
+    def validate(self, rl, rh, hh: float):
+        """Return ``(B, E)`` proving the step ``[0, hh]``, or raise ValidationError / DomainError."""
+        K = self.opt.order_t
+        p = _powers_up(hh, K + 1)
+        tl, th = tm.imul(rl, rh, 0.0, p[None, : K + 1])
+        tl[:, 0], th[:, 0] = rl[:, 0], rh[:, 0]
+        pl, ph = tm.isum(tl, th, axis=1)
+        bl, bh = pl, ph
+        f = self.field
+        for _ in range(self.opt.picard_tries):
+            c0, l0, h0 = tm.constant(self.b0, bl, bh)
+            jc, jl, jh = run_jet(f.plan, self.b0, c0, l0, h0, f.dynamic, f.outputs, K + 1)
+            tm.check_finite(jc, jl, jh, "a-priori enclosure")
+            el, eh = tm.bound(self.b0, jc[:, K + 1], jl[:, K + 1], jh[:, K + 1])
+            rem_l, rem_h = tm.imul(el, eh, 0.0, p[K + 1])
+            nl, nh = add_down(pl, rem_l), add_up(ph, rem_h)
+            if np.all((bl <= nl) & (nh <= bh)):
+                return (nl, nh), (el, eh)
+            w = np.maximum(sub_down(nh, nl), 0.0)
+            pad = up(self.opt.inflation * w + 1e-12 * (1.0 + np.maximum(np.abs(nl), np.abs(nh))))
+            bl = sub_down(np.minimum(bl, nl), pad)
+            bh = add_up(np.maximum(bh, nh), pad)
+        raise ValidationError("the Picard inclusion of the a-priori enclosure failed "
+                              f"after {self.opt.picard_tries} inflations")
+
+    def advance(self, jc, jl, jh, hl: float, hh: float, el, eh) -> TMVector:
+        """Return the Taylor models at ``s`` in ``[hl, hh]`` (the step's end)."""
+        K = self.opt.order_t
+        c, lo, hi = jc[:, K], jl[:, K], jh[:, K]
+        for k in range(K - 1, -1, -1):
+            c, lo, hi = tm.add(*tm.scale(c, lo, hi, hl, hh), jc[:, k], jl[:, k], jh[:, k])
+        pl, ph = hl, hh
+        for _ in range(K):
+            pl, ph = float(mul_down(pl, hl)), float(mul_up(ph, hh))
+        rl, rh = tm.imul(el, eh, pl, ph)
+        lo, hi = add_down(lo, rl), add_up(hi, rh)
+        tm.check_finite(c, lo, hi, "state at the end of a step")
+        if self.opt.shrink_wrap:
+            wrapped = shrink_wrap(self.b, c, lo, hi)
+            if wrapped is not None:
+                c, lo, hi = wrapped
+        return TMVector(c, np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64),
+                        self.x.nvars, self.x.order)
+
+
+def integrate(field: VectorField, x0: TMVector, t_start: float, t_end: float,
+              options: IntegratorOptions | None = None, land_at: Sequence[float] = (),
+              states: Sequence[str] | None = None) -> Flowpipe:
+    """Return the flowpipe of ``field`` from the Taylor models ``x0`` at ``t_start`` to ``t_end``.
+
+    The core entry point: every true solution from the set of ``x0`` lies, at
+    each covered time, in the segment whose interval holds it; steps end
+    exactly on ``land_at`` and ``t_end``; ``Flowpipe.final`` holds the Taylor
+    models at the last time reached, in ``x0``'s domain variables (rescaled by
+    shrink wrapping when enabled). The hulls cover the variables listed in
+    ``states`` (default: all of the field's variables).
+    """
+    opt = options or IntegratorOptions()
+    if x0.order != opt.order_q:
+        raise InputError(f"initial Taylor models of order {x0.order}; the options ask for order_q = {opt.order_q}")
+    if not (np.isfinite(t_start) and np.isfinite(t_end) and t_end >= t_start):
+        raise InputError(f"time span [{t_start}, {t_end}]: expected finite t_start <= t_end")
+    names = tuple(states) if states is not None else field.names
+    keep = np.array([field.names.index(n) for n in names], dtype=np.int64)
+    stepper = _Stepper(field, x0, opt)
+    stops = sorted({float(t) for t in land_at if t_start < t < t_end} | {float(t_end)})
+    pipe = Flowpipe(names, [], final=x0)
+    t = float(t_start)
+    for stop in stops:
+        while t < stop:
+            if len(pipe.segments) >= opt.max_steps:
+                return _unknown(pipe, t, f"the step limit max_steps = {opt.max_steps} was reached")
+            try:
+                jc, jl, jh = stepper.jet()
+                tm.check_finite(jc, jl, jh, "Taylor coefficients")
+            except (DomainError, ValidationError) as exc:
+                return _unknown(pipe, t, f"the Taylor coefficients cannot be enclosed: {exc}")
+            rl, rh = tm.bound(stepper.b, jc, jl, jh)
+            h = stepper.propose(rl, rh)
+            while True:
+                t_next = stop if t + h >= stop else float(t + h)
+                hl, hh = _enclose_length(t, t_next)
+                try:
+                    box, lagrange = stepper.validate(rl, rh, hh)
+                    break
+                except (DomainError, ValidationError) as exc:
+                    cause = str(exc)
+                h = 0.5 * min(h, t_next - t)
+                if h < opt.min_step:
+                    return _unknown(pipe, t, f"no step of at least min_step = {opt.min_step} could be "
+                                             f"validated ({cause}); the solution may blow up or leave "
+                                             "the domain of the right-hand side")
+            try:
+                x_next = stepper.advance(jc, jl, jh, hl, hh, *lagrange)
+            except (DomainError, ValidationError) as exc:
+                return _unknown(pipe, t, str(exc))
+            jet = tuple(TMVector(jc[:, k], jl[:, k], jh[:, k], x0.nvars, x0.order) for k in range(jc.shape[1]))
+            pipe.segments.append(Segment((t, t_next), box[0][keep], box[1][keep], jet, lagrange[0], lagrange[1]))
+            stepper.x = x_next
+            pipe.final = x_next
+            t = t_next
+    return pipe
+
+
+def _unknown(pipe: Flowpipe, t: float, cause: str) -> Flowpipe:
+    pipe.status = "unknown"
+    pipe.reason = f"at t = {t!r}: {cause}"
+    return pipe

@@ -1,0 +1,328 @@
+"""Taylor series in time whose coefficients are Taylor models (jet transport of a straight-line program).
+
+``Plan`` rewrites an ``fmireach.expr.Program`` into the op set below (integer
+powers become products, real powers ``exp(r log a)``, constant operands become
+scalings and shifts); ``run_jet`` computes, order by order, the Taylor
+coefficients in time of the solution of ``x' = f(x)`` through the program.
+
+The recurrences are the automatic-differentiation rules for Taylor series
+(Moore, "Interval Analysis", 1966, ch. 11; Jorba & Zou, "A software package for
+the numerical integration of ODEs by means of high-order Taylor methods", 2005):
+with ``a = sum a_k t^k`` and ``c = phi(a)``,
+
+- ``c = a b``: ``c_k = sum_{j=0..k} a_j b_{k-j}``;
+- ``c = a / b``: ``c_k = (a_k - sum_{j=1..k} b_j c_{k-j}) / b_0``;
+- ``c = exp a``: ``c_k = (1/k) sum_{j=1..k} j a_j c_{k-j}``;
+- ``c = log a`` (``w = a``), ``c = atan a`` (``w = 1 + a^2``):
+  ``c_k = (k a_k - sum_{j=1..k-1} j c_j w_{k-j}) / (k w_0)``;
+- ``s = sin a``, ``c = cos a``: ``s_k = (1/k) sum j a_j c_{k-j}``, ``c_k = -(1/k) sum j a_j s_{k-j}``;
+- ``c = tan a``, ``tanh a``, ``sigmoid a``: ``c_k = (1/k) sum_{j=1..k} j a_j w_{k-j}`` with
+  ``w = 1 + c^2``, ``1 - c^2``, ``c - c^2``;
+- ``c = sqrt a``: ``c_k = (a_k - sum_{j=1..k-1} c_j c_{k-j}) / (2 c_0)``.
+
+Order 0 applies the function to a Taylor model: its Taylor polynomial of
+degree ``q`` at the constant term, with interval coefficients, plus the
+Lagrange term over the model's range (Makino & Berz, 2003, §3); the
+coefficients come from the same recurrences run in interval arithmetic on the
+series ``u + s``. With no domain variables order 0 is ``fmireach.arith.Interval``.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+import numpy as np
+
+from fmireach.arith import Interval
+from fmireach.errors import DomainError, ExpressionError
+from fmireach.ode import tmarray as tm
+
+#: Op kinds of a plan; ``value`` is an interval ``(lo, hi)`` for const, scale and shift.
+PLAN_KINDS = ("const", "add", "sub", "mul", "div", "neg", "scale", "shift",
+              "sqrt", "exp", "log", "sin", "cos", "tan", "atan", "tanh", "sigmoid")
+_COMPANION = {"sin": "cos", "cos": "sin", "tan": "w", "tanh": "w", "sigmoid": "w", "atan": "w"}
+_INV = ("div", "log", "atan", "sqrt")
+
+
+def enclose(value) -> tuple[float, float]:
+    """Return float bounds ``(lo, hi)`` of a float or Fraction constant (exact when it is a float)."""
+    f = Fraction(value)
+    x = float(f)
+    if Fraction(x) == f:
+        return x, x
+    return (x, float(np.nextafter(x, np.inf))) if Fraction(x) < f else (float(np.nextafter(x, -np.inf)), x)
+
+
+class Plan:
+    """A program rewritten for jet transport: ``ops`` over slots, inputs first, then one slot per op."""
+
+    def __init__(self, program, where: str = "right-hand side"):
+        self.n_inputs = len(program.inputs)
+        self.inputs = tuple(program.inputs)
+        self.ops: list[tuple[str, tuple[int, ...], object]] = []
+        self._consts: dict[int, tuple[float, float]] = {}
+        slot_of = list(range(self.n_inputs))
+        for op in program.ops:
+            args = tuple(slot_of[a] for a in op.args)
+            slot_of.append(self._lower(op.kind, args, op.value, where))
+        self.outputs = tuple(slot_of[o] for o in program.outputs)
+        self.n_slots = self.n_inputs + len(self.ops)
+
+    def _emit(self, kind, args, value=None) -> int:
+        self.ops.append((kind, args, value))
+        slot = self.n_inputs + len(self.ops) - 1
+        if kind == "const":
+            self._consts[slot] = value
+        return slot
+
+    def _lower(self, kind, args, value, where) -> int:
+        c = [self._consts.get(a) for a in args]
+        if kind == "const":
+            return self._emit("const", (), enclose(value))
+        if kind == "powi":
+            return self._power(args[0], int(value))
+        if kind == "powr":
+            if Fraction(value) == Fraction(1, 2):
+                return self._emit("sqrt", args)
+            return self._emit("exp", (self._emit("scale", (self._emit("log", args),), enclose(value)),))
+        if kind == "mul" and (c[0] or c[1]):
+            k = 0 if c[0] else 1
+            return self._emit("scale", (args[1 - k],), c[k])
+        if kind == "add" and (c[0] or c[1]):
+            k = 0 if c[0] else 1
+            return self._emit("shift", (args[1 - k],), c[k])
+        if kind == "sub" and c[1]:
+            return self._emit("shift", (args[0],), (-c[1][1], -c[1][0]))
+        if kind == "div" and c[1] and (c[1][0] > 0 or c[1][1] < 0):
+            inv = Interval(1.0) / Interval(*c[1])
+            return self._emit("scale", (args[0],), (float(inv.lo), float(inv.hi)))
+        if kind in PLAN_KINDS:
+            return self._emit(kind, args)
+        raise ExpressionError(f"{where}: operation {kind!r} is not supported by the Taylor-model integrator")
+
+    def _power(self, a: int, n: int) -> int:
+        if n == 0:
+            return self._emit("const", (), (1.0, 1.0))
+        result, base, m = None, a, abs(n)
+        while m:
+            if m & 1:
+                result = base if result is None else self._emit("mul", (result, base))
+            m >>= 1
+            if m:
+                base = self._emit("mul", (base, base))
+        if n < 0:
+            return self._emit("div", (self._emit("const", (), (1.0, 1.0)), result))
+        return result
+
+
+# ------------------------------------------------------------ order 0: functions of one Taylor model
+
+
+def _interval_function(kind: str, lo, hi):
+    x = Interval(lo, hi)
+    if kind == "recip":
+        if np.any((x.lo <= 0) & (x.hi >= 0)):
+            raise DomainError(f"division: the divisor's range [{float(np.min(x.lo))}, {float(np.max(x.hi))}] "
+                              "contains 0")
+        y = Interval(1.0) / x
+    else:
+        y = getattr(x, kind)()
+    if not (np.all(np.isfinite(y.lo)) and np.all(np.isfinite(y.hi))):
+        raise DomainError(f"{kind}: the result over [{float(np.min(x.lo))}, {float(np.max(x.hi))}] is unbounded")
+    return y.lo, y.hi
+
+
+def _series(kind: str, lo: float, hi: float, n: int):
+    """Return interval Taylor coefficients (lo, hi arrays of length n + 1) of ``f(u + s)`` in ``s``, u in [lo, hi]."""
+    b0 = tm.basis(0, 0)
+    if kind == "recip":
+        plan_ops = [("const", (), (1.0, 1.0)), ("div", (1, 0), None)]
+    else:
+        plan_ops = [(kind, (0,), None)]
+    jet = _Jet(plan_ops, 1, b0, n)
+    jet.c[0, 0], jet.lo[0, 0], jet.hi[0, 0] = (a[()] for a in tm.constant(b0, lo, hi))
+    jet.c[0, 1, 0] = 1.0
+    jet.deg[0] = 1
+    for k in range(n + 1):
+        jet.order(k)
+    out = jet.n_inputs + len(plan_ops) - 1
+    return tm.bound(b0, jet.c[out], jet.lo[out], jet.hi[out])
+
+
+def tm_function(b: tm.Basis, kind: str, c, lo, hi):
+    """Return the Taylor model of ``kind`` ("recip", "exp", ...) applied to one Taylor model (enclosure)."""
+    xl, xh = tm.bound(b, c, lo, hi)
+    if b.nvars == 0:
+        return tm.constant(b, *_interval_function(kind, xl, xh))
+    q = b.order
+    c0 = float(c[0])
+    at_c = _series(kind, c0, c0, q)
+    over_x = _series(kind, float(xl), float(xh), q + 1)
+    dc = c.copy()
+    dc[0] = 0.0
+    r = tm.constant(b, over_x[0][q + 1], over_x[1][q + 1])
+    for i in range(q, -1, -1):
+        r = tm.mul(b, *r, dc, lo, hi)
+        r = tm.add(*r, *tm.constant(b, at_c[0][i], at_c[1][i]))
+    return r[0], float(r[1]), float(r[2])
+
+
+# ------------------------------------------------------------ the jet
+
+
+class _Jet:
+    """Coefficient arrays of every slot up to ``n`` orders, filled order by order."""
+
+    def __init__(self, ops, n_inputs: int, b: tm.Basis, n: int):
+        self.ops, self.n_inputs, self.b = ops, n_inputs, b
+        n_slots = n_inputs + len(ops)
+        extra = sum(1 for kind, _, _ in ops if kind in _COMPANION)
+        self.c = np.zeros((n_slots + extra, n + 1, b.ncoef))
+        self.lo = np.zeros((n_slots + extra, n + 1))
+        self.hi = np.zeros((n_slots + extra, n + 1))
+        self.deg = np.zeros(n_slots + extra, dtype=np.int64)
+        self.n = n
+        self.companion = {}
+        self.inv = {}
+        nxt = n_slots
+        for i, (kind, _, _) in enumerate(ops):
+            if kind in _COMPANION:
+                self.companion[n_inputs + i] = nxt
+                nxt += 1
+
+    def get(self, s, k):
+        return self.c[s, k], self.lo[s, k], self.hi[s, k]
+
+    def put(self, s, k, r):
+        self.c[s, k], self.lo[s, k], self.hi[s, k] = r
+
+    def cv(self, sa, sb, k, j0, j1, weighted: bool, sign: float = 1.0):
+        """Return ``sum_{j=j0..j1} w_j a_j b_{k-j}`` with ``w_j = j`` or 1, skipping known zeros."""
+        j0 = max(j0, k - int(self.deg[sb]))
+        j1 = min(j1, int(self.deg[sa]))
+        if j1 < j0:
+            return np.zeros(self.b.ncoef), 0.0, 0.0
+        js = np.arange(j0, j1 + 1)
+        w = (js.astype(np.float64) if weighted else np.ones(len(js))) * sign
+        return tm.conv(self.b, self.c[sa, js], self.lo[sa, js], self.hi[sa, js],
+                       self.c[sb, k - js], self.lo[sb, k - js], self.hi[sb, k - js], w)
+
+    def order(self, k: int):
+        """Fill coefficient ``k`` of every op slot (inputs' coefficients up to ``k`` must be set)."""
+        b = self.b
+        for i, (kind, args, value) in enumerate(self.ops):
+            s = self.n_inputs + i
+            if k == 0:
+                self.deg[s] = self._degree(kind, args)
+            elif k > self.deg[s]:
+                continue
+            self.put(s, k, self._coefficient(b, kind, args, value, s, k))
+
+    def _degree(self, kind, args) -> int:
+        d = [int(self.deg[a]) for a in args]
+        if kind == "const":
+            return 0
+        if kind == "mul":
+            return min(self.n, d[0] + d[1])
+        if kind in ("add", "sub", "neg", "scale", "shift"):
+            return max(d)
+        return self.n if max(d) > 0 else 0
+
+    def _coefficient(self, b, kind, args, value, s, k):
+        a = args[0] if args else None
+        if kind == "const":
+            return tm.constant(b, *value)
+        if kind == "add":
+            return tm.add(*self.get(a, k), *self.get(args[1], k))
+        if kind == "sub":
+            return tm.sub(*self.get(a, k), *self.get(args[1], k))
+        if kind == "neg":
+            return tm.neg(*self.get(a, k))
+        if kind == "scale":
+            return tm.scale(*self.get(a, k), value[0], value[1])
+        if kind == "shift":
+            return tm.add(*self.get(a, k), *tm.constant(b, *value)) if k == 0 else self.get(a, k)
+        if kind == "mul":
+            return self.cv(a, args[1], k, 0, k, False)
+        if kind == "div":
+            d = args[1]
+            if k == 0:
+                self.inv[s] = tm_function(b, "recip", *self.get(d, 0))
+                return tm.mul(b, *self.get(a, 0), *self.inv[s])
+            num = tm.sub(*self.get(a, k), *self.cv(d, s, k, 1, k, False))
+            return tm.mul(b, *num, *self.inv[s])
+        if kind == "exp":
+            if k == 0:
+                return tm_function(b, "exp", *self.get(a, 0))
+            return tm.div_int(*self.cv(a, s, k, 1, k, True), k)
+        if kind in ("sin", "cos"):
+            other = self.companion[s]
+            if k == 0:
+                self.put(other, 0, tm_function(b, _COMPANION[kind], *self.get(a, 0)))
+                self.deg[other] = self.deg[s]
+                return tm_function(b, kind, *self.get(a, 0))
+            sign = 1.0 if kind == "sin" else -1.0
+            r = tm.div_int(*self.cv(a, other, k, 1, k, True, sign), k)
+            self.put(s, k, r)
+            self.put(other, k, tm.div_int(*self.cv(a, s, k, 1, k, True, -sign), k))
+            return r
+        if kind in ("tan", "tanh", "sigmoid"):
+            w = self.companion[s]
+            if k == 0:
+                r = tm_function(b, kind, *self.get(a, 0))
+                self.deg[w] = self.deg[s]
+            else:
+                r = tm.div_int(*self.cv(a, w, k, 1, k, True), k)
+            self.put(s, k, r)
+            sq = self.cv(s, s, k, 0, k, False)
+            if kind == "tan":
+                wk = tm.add(*sq, *tm.constant(b, 1.0, 1.0)) if k == 0 else sq
+            elif kind == "tanh":
+                wk = tm.sub(*tm.constant(b, 1.0, 1.0), *sq) if k == 0 else tm.neg(*sq)
+            else:
+                wk = tm.sub(*r, *sq)
+            self.put(w, k, wk)
+            return r
+        if kind in ("log", "atan"):
+            if kind == "atan":
+                w = self.companion[s]
+                if k == 0:
+                    self.deg[w] = self.deg[s]
+                sq = self.cv(a, a, k, 0, k, False)
+                self.put(w, k, tm.add(*sq, *tm.constant(b, 1.0, 1.0)) if k == 0 else sq)
+            else:
+                w = a
+            if k == 0:
+                self.inv[s] = tm_function(b, "recip", *self.get(w, 0))
+                return tm_function(b, kind, *self.get(a, 0))
+            ak = tm.scale(*self.get(a, k), float(k), float(k))
+            num = tm.sub(*ak, *self.cv(s, w, k, 1, k - 1, True))
+            return tm.div_int(*tm.mul(b, *num, *self.inv[s]), k)
+        if kind == "sqrt":
+            if k == 0:
+                r = tm_function(b, "sqrt", *self.get(a, 0))
+                self.inv[s] = tm.div_int(*tm_function(b, "recip", *r), 2)
+                return r
+            num = tm.sub(*self.get(a, k), *self.cv(s, s, k, 1, k - 1, False))
+            return tm.mul(b, *num, *self.inv[s])
+        raise ExpressionError(f"operation {kind!r} has no Taylor-series rule")
+
+
+def run_jet(plan: Plan, b: tm.Basis, c0, lo0, hi0, dynamic, outputs, n: int):
+    """Return coefficient arrays ``(c, lo, hi)`` of the inputs' series to order ``n`` (enclosures).
+
+    ``c0, lo0, hi0`` are the inputs' order-0 Taylor models; input ``i`` with
+    ``dynamic[i]`` follows ``x_i' = slot outputs[i]``, the others are constant.
+    """
+    jet = _Jet(plan.ops, plan.n_inputs, b, n)
+    jet.c[: plan.n_inputs, 0] = c0
+    jet.lo[: plan.n_inputs, 0] = lo0
+    jet.hi[: plan.n_inputs, 0] = hi0
+    dyn = [i for i in range(plan.n_inputs) if dynamic[i]]
+    jet.deg[dyn] = n
+    for k in range(n):
+        jet.order(k)
+        for i in dyn:
+            jet.put(i, k + 1, tm.div_int(*jet.get(outputs[i], k), k + 1))
+    ni = plan.n_inputs
+    return jet.c[:ni], jet.lo[:ni], jet.hi[:ni]

@@ -1,0 +1,232 @@
+"""Batched Taylor-model kernels over one monomial basis: the arithmetic that jets run on.
+
+A Taylor model over ``[-1, 1]^n`` is a polynomial ``p`` of total degree at most
+``q`` with float64 coefficients plus an interval remainder ``[lo, hi]``; it
+stands for every function ``g`` with ``g(xi) - p(xi) in [lo, hi]`` on the box.
+Here a batch of them is three arrays: coefficients ``c`` of shape
+``(..., ncoef)`` and remainder ends ``lo``, ``hi`` of shape ``(...)``. With
+``n = 0`` the basis has the constant monomial only and the kernels are interval
+arithmetic in centred form, which is how the a-priori enclosures are computed
+with the same jet code.
+
+Soundness: every kernel returns a Taylor model that encloses the exact real
+result for every enclosed argument. Coefficient rounding is bounded with
+Higham's ``gamma_n`` (``|fl(sum) - sum| <= gamma_n sum |terms|``, §3.1 of his
+book) plus an underflow term per product, and added to the remainder, which is
+rounded outwards; monomials are bounded by 1 on the box, so a coefficient
+error is a function-value error. Products drop the terms above degree ``q``
+into the remainder, bounded by degree-grouped 1-norms.
+
+The layout is dense and graded: degree 0, then degree 1 (``x_0 .. x_{n-1}``),
+then degree 2 in lexicographic order of the variable multiset, and so on
+(``Basis.exponents``).
+"""
+
+from __future__ import annotations
+
+import itertools
+from functools import lru_cache
+
+import numpy as np
+
+from fmireach.arith.rounding import ETA, U, abs_sum_up, add_down, add_up, down, gamma_up, mul_up, sub_down, sub_up, sum_up, up
+from fmireach.errors import ValidationError
+
+
+class Basis:
+    """The monomials of total degree at most ``order`` in ``nvars`` variables, and their product table."""
+
+    def __init__(self, nvars: int, order: int):
+        self.nvars = nvars
+        self.order = order
+        rows = []
+        for d in range(order + 1):
+            for combo in itertools.combinations_with_replacement(range(nvars), d):
+                e = [0] * nvars
+                for v in combo:
+                    e[v] += 1
+                rows.append(e)
+                if nvars == 0:
+                    break
+        self.exponents = np.array(rows, dtype=np.int64).reshape(len(rows), nvars)
+        self.ncoef = len(rows)
+        self.degree = self.exponents.sum(axis=1)
+        #: ``starts[d]`` is the index of the first monomial of degree ``d``; ``starts[order + 1] = ncoef``.
+        self.starts = np.searchsorted(self.degree, np.arange(order + 2))
+        index = {tuple(e): i for i, e in enumerate(rows)}
+        pi, pj = [], []
+        for i in range(self.ncoef):
+            n_j = int(self.starts[order - self.degree[i] + 1]) if self.degree[i] <= order else 0
+            pi.append(np.full(n_j, i))
+            pj.append(np.arange(n_j))
+        self.pair_i = np.concatenate(pi)
+        self.pair_j = np.concatenate(pj)
+        sums = self.exponents[self.pair_i] + self.exponents[self.pair_j]
+        self.pair_k = np.array([index[tuple(s)] for s in sums.tolist()], dtype=np.int64)
+        self.npairs = len(self.pair_i)
+        d = np.arange(order + 1)
+        #: ``dropped[d, e]``: whether a product of degrees ``d`` and ``e`` falls outside the basis.
+        self.dropped = ((d[:, None] + d[None, :]) > order).astype(np.float64)
+        group = np.diff(self.starts)
+        self._group_factor = float(up(1.0 + 2.0 * gamma_up(max(int(group.max()), 1))))
+        self._drop_factor = float(up(1.0 + 2.0 * gamma_up((order + 1) ** 2 + 1)))
+
+    def group_norms(self, c):
+        """Return upper bounds of the 1-norms of ``c``'s degree groups, shape ``(..., order + 1)``."""
+        s = np.add.reduceat(np.abs(c), self.starts[:-1], axis=-1)
+        return up(s * self._group_factor)
+
+    def dropped_bound(self, ga, gb):
+        """Return an upper bound of ``sum over d + e > order of ga[d] gb[e]`` (non-negative inputs)."""
+        t = np.einsum("...d,de,...e->...", ga, self.dropped, gb)
+        return up(t * self._drop_factor)
+
+
+@lru_cache(maxsize=64)
+def basis(nvars: int, order: int) -> Basis:
+    """Return the (cached) basis of ``nvars`` variables up to total degree ``order``."""
+    return Basis(nvars, order)
+
+
+# ------------------------------------------------------------ interval kernels
+
+
+def imul(al, ah, bl, bh):
+    """Return ``(lo, hi)`` enclosing the product of the intervals ``[al, ah]`` and ``[bl, bh]``."""
+    p = (al * bl, al * bh, ah * bl, ah * bh)
+    lo = down(np.minimum(np.minimum(p[0], p[1]), np.minimum(p[2], p[3])))
+    hi = up(np.maximum(np.maximum(p[0], p[1]), np.maximum(p[2], p[3])))
+    return lo, hi
+
+
+def isum(lo, hi, axis=0):
+    """Return ``(lo, hi)`` enclosing the sum of intervals along ``axis``."""
+    n = lo.shape[axis]
+    g = gamma_up(max(n, 1))
+    slo = sub_down(np.sum(lo, axis=axis), mul_up(g, abs_sum_up(lo, axis=axis)))
+    shi = add_up(np.sum(hi, axis=axis), mul_up(g, abs_sum_up(hi, axis=axis)))
+    return slo, shi
+
+
+def _err_sum(c):
+    # |fl(a + b) - (a + b)| <= U |fl(a + b)| in round to nearest, and additions never underflow.
+    return mul_up(sum_up(np.abs(c), axis=-1), U)
+
+
+def _err_prod(c):
+    return add_up(mul_up(sum_up(np.abs(c), axis=-1), U), c.shape[-1] * ETA)
+
+
+def _widen(lo, hi, err):
+    return sub_down(lo, err), add_up(hi, err)
+
+
+# ------------------------------------------------------------ Taylor-model kernels
+
+
+def constant(b: Basis, lo, hi):
+    """Return Taylor models of the constants ``[lo, hi]`` (mid as coefficient, rest remainder): exact."""
+    lo = np.asarray(lo, dtype=np.float64)
+    hi = np.asarray(hi, dtype=np.float64)
+    mid = 0.5 * lo + 0.5 * hi
+    c = np.zeros(lo.shape + (b.ncoef,))
+    c[..., 0] = mid
+    rlo = np.where(lo == mid, 0.0, sub_down(lo, mid))
+    rhi = np.where(hi == mid, 0.0, sub_up(hi, mid))
+    return c, np.minimum(rlo, 0.0), np.maximum(rhi, 0.0)
+
+
+def affine(b: Basis, lo, hi, var: int):
+    """Return the Taylor model ``mid + rad * x_var`` (plus rounding) of the interval ``[lo, hi]``: exact."""
+    lo, hi = float(lo), float(hi)
+    mid = 0.5 * lo + 0.5 * hi
+    rad = 0.5 * hi - 0.5 * lo
+    c = np.zeros(b.ncoef)
+    c[0] = mid
+    c[1 + var] = rad
+    # every x in [lo, hi] is mid + rad * xi + e with xi in [-1, 1] and e in the remainder
+    rlo = min(0.0, float(add_down(sub_down(lo, mid), rad)))
+    rhi = max(0.0, float(sub_up(sub_up(hi, mid), rad)))
+    return c, rlo, rhi
+
+
+def bound(b: Basis, c, lo, hi):
+    """Return ``(lo, hi)`` such that the Taylor models' ranges over the box lie in ``[lo, hi]``."""
+    s = abs_sum_up(c[..., 1:], axis=-1)
+    c0 = c[..., 0]
+    return add_down(sub_down(c0, s), lo), add_up(add_up(c0, s), hi)
+
+
+def add(c1, l1, h1, c2, l2, h2):
+    """Return the sums of two batches of Taylor models (enclosure)."""
+    c = c1 + c2
+    return (c, *_widen(add_down(l1, l2), add_up(h1, h2), _err_sum(c)))
+
+
+def sub(c1, l1, h1, c2, l2, h2):
+    """Return the differences of two batches of Taylor models (enclosure)."""
+    c = c1 - c2
+    return (c, *_widen(sub_down(l1, h2), sub_up(h1, l2), _err_sum(c)))
+
+
+def neg(c, lo, hi):
+    """Return the negated Taylor models: exact."""
+    return -c, -hi, -lo
+
+
+def scale(c, lo, hi, sl, sh):
+    """Return the Taylor models times the intervals ``[sl, sh]`` (enclosure)."""
+    sl = np.asarray(sl, dtype=np.float64)
+    sh = np.asarray(sh, dtype=np.float64)
+    m = 0.5 * sl + 0.5 * sh
+    r = np.maximum(sub_up(sh, m), sub_up(m, sl))
+    cn = c * m[..., None]
+    err = add_up(_err_prod(cn), mul_up(abs_sum_up(c, axis=-1), r))
+    return (cn, *_widen(*imul(lo, hi, sl, sh), err))
+
+
+def div_int(c, lo, hi, k):
+    """Return the Taylor models divided by the positive integer ``k`` (enclosure)."""
+    cn = c / k
+    err = _err_prod(cn)
+    return (cn, *_widen(down(lo / k), up(hi / k), err))
+
+
+def conv(b: Basis, a, al, ah, bb, bl, bh, w):
+    """Return the Taylor model of ``sum_j w_j A_j B_j`` (enclosure; ``w`` exact float integers).
+
+    ``a``, ``bb`` have shape ``(m, ncoef)``, the remainders and ``w`` shape ``(m,)``.
+    """
+    m = a.shape[0]
+    wa = a * w[:, None]
+    s = (wa[:, b.pair_i] * bb[:, b.pair_j]).sum(axis=0)
+    c = np.bincount(b.pair_k, weights=s, minlength=b.ncoef)
+    aw = np.abs(w)
+    na = abs_sum_up(a, axis=1)
+    nb = abs_sum_up(bb, axis=1)
+    total = sum_up(mul_up(mul_up(aw, na), nb))
+    err = add_up(mul_up(gamma_up(m + b.npairs + 1), total), 2.0 * m * b.npairs * ETA)
+    if b.order > 0 and b.nvars > 0:
+        dropped = sum_up(mul_up(aw, b.dropped_bound(b.group_norms(a), b.group_norms(bb))))
+        err = add_up(err, dropped)
+    # (pA + RA)(pB + RB) - pA pB = pA RB + RA (pB + RB)
+    sa = abs_sum_up(a[:, 1:], axis=1)
+    pal, pah = sub_down(a[:, 0], sa), add_up(a[:, 0], sa)
+    rbl, rbh = bound(b, bb, bl, bh)
+    t1l, t1h = imul(pal, pah, bl, bh)
+    t2l, t2h = imul(al, ah, rbl, rbh)
+    tl, th = imul(add_down(t1l, t2l), add_up(t1h, t2h), w, w)
+    rl, rh = isum(tl, th)
+    return (c, *_widen(rl, rh, err))
+
+
+def mul(b: Basis, c1, l1, h1, c2, l2, h2):
+    """Return the product of two Taylor models of shape ``(ncoef,)`` (enclosure)."""
+    one = np.ones(1)
+    return conv(b, c1[None], np.atleast_1d(l1), np.atleast_1d(h1), c2[None], np.atleast_1d(l2), np.atleast_1d(h2), one)
+
+
+def check_finite(c, lo, hi, what: str):
+    """Return nothing; raise ValidationError if a Taylor model lost finiteness (overflow)."""
+    if not (np.all(np.isfinite(c)) and np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+        raise ValidationError(f"{what}: a Taylor model overflowed (coefficients or remainder not finite)")
