@@ -1,0 +1,184 @@
+"""A loaded controller network: point evaluation and sound zonotope propagation."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from fmireach.arith.rounding import up
+from fmireach.errors import ONNXError
+from fmireach.nn import backsub, deepz
+from fmireach.nn.bounds import eval_error
+from fmireach.nn.loader import parse
+from fmireach.nn.ops import features
+
+
+@dataclass(frozen=True)
+class PropagationOptions:
+    """How :meth:`Network.propagate` trades time for precision.
+
+    - ``tighten``: bound pre-activations of every activation after the first by
+      back-substitution (CROWN, Zhang et al. 2018) besides the zonotope's and the
+      interval bounds, and choose DeepZ's slopes from the tightest (default on).
+    - ``max_generators``: box the smallest appended generators beyond this many
+      columns after each activation (Girard 2005); ``None`` keeps them all.
+    """
+
+    tighten: bool = True
+    max_generators: int | None = None
+
+
+def load(path) -> "Network":
+    """Return the network stored in the ONNX file ``path``; raise ``ONNXError`` naming what is unsupported."""
+    return Network(path)
+
+
+class Network:
+    """A feed-forward ONNX controller as a chain of registered nodes (``layers``).
+
+    ``precision`` is the element type of the network input ("float32" or
+    "float64"); ``evaluate`` computes in it, ``propagate`` over the reals with the
+    stored weights converted exactly to float64, widened by the evaluator's rounding.
+    """
+
+    def __init__(self, path):
+        self.path = Path(path)
+        ops, info = parse(self.path)
+        self.layers = tuple(ops)
+        self.input_name, self.output_name = info["input"], info["output"]
+        self.batch = info["batch"]
+        self.in_shape, self.out_shape = info["in_shape"], info["out_shape"]
+        self.precision, self.out_precision = info["precision"], info["out_precision"]
+        self.opset = info["opset"]
+        self.n_inputs, self.n_outputs = features(self.in_shape), features(self.out_shape)
+
+    def __repr__(self):
+        return f"Network({str(self.path)!r}, {self.n_inputs} -> {self.n_outputs}, {len(self.layers)} nodes, {self.precision})"
+
+    def check_inputs(self, n: int, what: str = "controller inputs") -> None:
+        """Raise ``ONNXError`` unless the network takes ``n`` inputs."""
+        if n != self.n_inputs:
+            raise ONNXError(f"{self.path}: the network takes {self.n_inputs} inputs (shape (batch,) + {self.in_shape}) but the problem gives {n} {what}")
+
+    def evaluate(self, x) -> np.ndarray:
+        """Return the outputs ``(N, n_outputs)`` for inputs ``x`` of shape ``(N, n_inputs)``, computed in ``precision``.
+
+        Equals onnxruntime on the same inputs rounded to ``precision`` up to its own rounding.
+        """
+        x = np.asarray(x)
+        if x.ndim != 2 or x.shape[1] != self.n_inputs:
+            raise ONNXError(f"{self.path}: evaluate needs inputs of shape (N, {self.n_inputs}), got {x.shape}")
+        if isinstance(self.batch, int) and x.shape[0] != self.batch:
+            raise ONNXError(f"{self.path}: the network has a fixed batch of {self.batch}, got {x.shape[0]} inputs")
+        y = x.astype(self.precision).reshape((x.shape[0],) + self.in_shape)
+        for op in self.layers:
+            y = op.evaluate(y)
+        return y.reshape(x.shape[0], self.n_outputs)
+
+    def propagate(self, zonotope, options: PropagationOptions = PropagationOptions()):
+        """Return a ``Zonotope`` Z such that N(x) ∈ Z for every x of ``zonotope`` (evaluator's values included).
+
+        The first columns of Z's generators are the input's generators, transformed, in order.
+        """
+        from fmireach.sets.zonotope import Zonotope
+
+        c, G = self.propagate_arrays(zonotope.center, zonotope.generators, options)
+        return Zonotope(c, G)
+
+    def propagate_arrays(self, center, generators, options: PropagationOptions = PropagationOptions()):
+        """Return ``(c, G)``, the zonotope of :meth:`propagate` for the input zonotope ``(center, generators)``."""
+        state = self._input_state(center, generators)
+        return _finish(*self._run(state, options))
+
+    def interval_bounds(self, lo, hi):
+        """Return ``(lo, hi)`` enclosing N(x) for every x of the box ``[lo, hi]``: interval bound propagation."""
+        lo, hi = (np.asarray(v, dtype=np.float64).reshape(-1) for v in (lo, hi))
+        mid = 0.5 * (lo + hi)
+        rad = np.maximum(up(hi - mid), up(mid - lo))
+        state = self._widen_input(deepz.State(mid, np.zeros((mid.size, 0)), rad, 0))
+        return self._forward(state, PropagationOptions(tighten=False)).bounds()
+
+    def _input_state(self, center, generators):
+        c = np.asarray(center, dtype=np.float64).reshape(-1)
+        G = np.asarray(generators, dtype=np.float64).reshape(c.size, -1)
+        self.check_inputs(c.size, "zonotope dimensions")
+        return self._widen_input(deepz.State(c, G.copy(), np.zeros(c.size), G.shape[1]))
+
+    def _widen_input(self, state):
+        """Return the state widened by the rounding of inputs to a float32 network."""
+        if self.precision == "float64":
+            return state
+        return deepz.widen(state, eval_error(state.magnitude(), 1, "float32"))
+
+    def _run(self, state, options):
+        """Return ``(final state, interval-propagation state)`` from the input state."""
+        box = deepz.State(state.c, np.zeros((state.c.size, 0)), state.radius(), 0)
+        interval_bounds = []
+        box = self._forward(box, PropagationOptions(tighten=False), collect=interval_bounds)
+        return self._forward(state, options, given=interval_bounds), box
+
+    def _forward(self, state, options, given=None, collect=None):
+        """Return the state after all layers; activations intersect their bounds with ``given``, log them to ``collect``."""
+        records = []
+        x0 = (state.c, state.G, state.d)
+        k = 0
+        for op in self.layers:
+            if op.kind == "affine":
+                form = op.linear_form()
+                state, base, noise = deepz.affine(state, form, op.in_precision)
+                records.append(backsub.AffineRecord(form, base, noise))
+                continue
+            if op.kind == "pass":
+                noise = op.pass_error(state.magnitude())
+                state = deepz.widen(state, noise)
+                records.append(backsub.PassRecord(noise))
+                continue
+            lo, hi = state.bounds()
+            if collect is not None:
+                collect.append((lo, hi))
+            if given is not None:
+                lo, hi = np.maximum(lo, given[k][0]), np.minimum(hi, given[k][1])
+            if options.tighten and k > 0:
+                lo, hi = _tighten(op, lo, hi, records, x0)
+            lam, g_lo, g_hi, img_lo, img_hi = op.relaxation(lo, hi)
+            a_lo, b_lo, a_hi, b_hi = op.lines(lo, hi)
+            records.append(backsub.ActivationRecord(a_lo, b_lo, a_hi, b_hi, np.maximum(np.abs(lo), np.abs(hi))))
+            state = deepz.relax(state, lam, g_lo, g_hi, img_lo, img_hi)
+            state = deepz.reduce_generators(state, options.max_generators)
+            k += 1
+        return state
+
+
+def _tighten(op, lo, hi, records, x0):
+    """Return ``[lo, hi]`` intersected with back-substitution bounds where they can matter."""
+    kinks = getattr(op, "breakpoints", None)
+    if kinks is None:
+        rows = np.flatnonzero(hi > lo)
+    else:
+        rows = np.flatnonzero(np.any([(lo < b) & (b < hi) for b in kinks], axis=0)) if kinks else np.array([], int)
+    if rows.size == 0:
+        return lo, hi
+    blo, bhi = backsub.bounds(rows, records, *x0)
+    lo, hi = lo.copy(), hi.copy()
+    lo[rows] = np.maximum(lo[rows], blo)
+    hi[rows] = np.minimum(hi[rows], bhi)
+    return lo, hi
+
+
+def _finish(state, ibp):
+    """Return ``(c, G)`` of the final state, rows wider than interval propagation replaced by its box."""
+    lo, hi = state.bounds()
+    ilo, ihi = ibp.bounds()
+    worse = (hi - lo) > (ihi - ilo)
+    c, G, d = state.c.copy(), state.G.copy(), state.d.copy()
+    if worse.any():
+        mid = 0.5 * (ilo + ihi)
+        c[worse] = mid[worse]
+        G[worse] = 0.0
+        d[worse] = np.maximum(up(ihi - mid), up(mid - ilo))[worse]
+    box = np.flatnonzero(d > 0.0)
+    cols = np.zeros((c.size, box.size))
+    cols[box, np.arange(box.size)] = d[box]
+    return c, np.hstack([G, cols])

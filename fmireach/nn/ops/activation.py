@@ -1,0 +1,292 @@
+"""Elementwise activations: Relu, LeakyRelu, Clip (piecewise linear), Tanh, Sigmoid (S-shaped), Softplus (convex).
+
+Each class gives, for pre-activation bounds ``[lo, hi]`` (vectors):
+
+- ``relaxation(lo, hi) -> (lam, g_lo, g_hi, img_lo, img_hi)``: one slope per
+  neuron with ``f(x) - lam x`` in ``[g_lo, g_hi]`` and ``f(x)`` in
+  ``[img_lo, img_hi]`` for every real ``x`` in ``[lo, hi]``, outward rounded and
+  widened by the evaluator's error: DeepZ's parallel relaxation (Singh et al. 2018);
+- ``lines(lo, hi) -> (a_lo, b_lo, a_hi, b_hi)``: ``a_lo x + b_lo <= f(x) <= a_hi x + b_hi``
+  on ``[lo, hi]``, for the back-substitution bound pass.
+
+The soundness of a relaxation never rests on the slope being "right": any float
+slope is allowed, and the offsets are bounds of ``f(x) - lam x`` over the interval.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from fmireach.arith.rounding import LIBM_ULPS, mul_down, mul_up, sub_down, sub_up, up, widen_ulps
+from fmireach.nn.bounds import eval_error, func_eval_error
+from fmireach.nn.ops import NodeInput, register
+
+
+class _Activation:
+    """Shared set-up and default lines (the parallel relaxation) of elementwise activations."""
+
+    kind = "activation"
+
+    def _setup(self, node: NodeInput):
+        if node.data_index() != 0:
+            raise node.error("the network input must be the first input")
+        self.out_shape = tuple(node.in_shape)
+        self.precision = self.out_precision = node.precision
+
+    def lines(self, lo, hi):
+        """Return ``(a_lo, b_lo, a_hi, b_hi)`` with ``a_lo x + b_lo <= f(x) <= a_hi x + b_hi`` on ``[lo, hi]``."""
+        lam, g_lo, g_hi, _, _ = self.relaxation(lo, hi)
+        return lam, g_lo, lam, g_hi
+
+
+def _offsets(f_lo, f_hi, lam, x):
+    """Return bounds of ``f(x) - lam x`` from bounds of ``f(x)``, outward rounded."""
+    return sub_down(f_lo, mul_up(lam, x)), sub_up(f_hi, mul_down(lam, x))
+
+
+class _PiecewiseLinear(_Activation):
+    """A continuous piecewise-linear activation given by its breakpoints and piece slopes."""
+
+    def _f_bounds(self, x):
+        """Return an enclosure of ``f(x)`` at float points ``x``."""
+        y = self.evaluate(np.asarray(x, dtype=np.float64))
+        return y, y
+
+    def _piece_slope(self, x):
+        """Return the slope of the linear piece at ``x`` (not at a breakpoint)."""
+        raise NotImplementedError
+
+    def _eval_margin(self, magnitude):
+        """Return the evaluator's error on outputs of size ``<= magnitude`` (exact by default)."""
+        return np.zeros_like(magnitude)
+
+    def relaxation(self, lo, hi):
+        """Return DeepZ's relaxation with the chord slope (the piece slope where ``f`` is linear)."""
+        fl_lo, fl_hi = self._f_bounds(lo)
+        fu_lo, fu_hi = self._f_bounds(hi)
+        width = hi - lo
+        with np.errstate(divide="ignore", invalid="ignore"):
+            chord = np.where(width > 0.0, (0.5 * (fu_lo + fu_hi) - 0.5 * (fl_lo + fl_hi)) / width, 0.0)
+        inside = [(lo < b) & (b < hi) for b in self.breakpoints]
+        kinked = np.any(inside, axis=0) if inside else np.zeros(lo.shape, bool)
+        lam = np.where(kinked, chord, np.where(width > 0.0, self._piece_slope(0.5 * (lo + hi)), 0.0))
+        g_lo, g_hi = _offsets(fl_lo, fl_hi, lam, lo)
+        gu_lo, gu_hi = _offsets(fu_lo, fu_hi, lam, hi)
+        g_lo, g_hi = np.minimum(g_lo, gu_lo), np.maximum(g_hi, gu_hi)
+        img_lo, img_hi = np.minimum(fl_lo, fu_lo), np.maximum(fl_hi, fu_hi)
+        for b, mask in zip(self.breakpoints, inside):
+            fb_lo, fb_hi = self._f_bounds(np.full(lo.shape, b))
+            gb_lo, gb_hi = _offsets(fb_lo, fb_hi, lam, np.full(lo.shape, b))
+            g_lo, g_hi = np.where(mask, np.minimum(g_lo, gb_lo), g_lo), np.where(mask, np.maximum(g_hi, gb_hi), g_hi)
+            img_lo, img_hi = np.where(mask, np.minimum(img_lo, fb_lo), img_lo), np.where(mask, np.maximum(img_hi, fb_hi), img_hi)
+        e = self._eval_margin(np.maximum(np.abs(img_lo), np.abs(img_hi)))
+        return lam, sub_down(g_lo, e), sub_up(g_hi, -e), sub_down(img_lo, e), sub_up(img_hi, -e)
+
+
+@register
+class LeakyRelu(_PiecewiseLinear):
+    """``f(x) = x`` for ``x >= 0``, ``alpha x`` otherwise (ONNX default ``alpha = 0.01``)."""
+
+    op_type = "LeakyRelu"
+
+    def __init__(self, node: NodeInput):
+        self._setup(node)
+        self.alpha = float(node.attrs.get("alpha", 0.01))
+        self.breakpoints = (0.0,)
+
+    def evaluate(self, x):
+        """Return the leaky rectifier in the input's precision."""
+        return np.where(x >= 0, x, x * x.dtype.type(self.alpha))
+
+    def _f_bounds(self, x):
+        neg_lo, neg_hi = np.minimum(mul_down(self.alpha, x), mul_up(self.alpha, x)), np.maximum(mul_down(self.alpha, x), mul_up(self.alpha, x))
+        return np.where(x >= 0, x, neg_lo), np.where(x >= 0, x, neg_hi)
+
+    def _piece_slope(self, x):
+        return np.where(x >= 0, 1.0, self.alpha)
+
+    def _eval_margin(self, magnitude):
+        return eval_error(magnitude, 1, self.precision) if self.alpha != 0.0 else np.zeros_like(magnitude)
+
+    def lines(self, lo, hi):
+        """Return the chord above and, below, the slope in ``{alpha, 1}`` of smaller area (CROWN's choice)."""
+        lam, g_lo, g_hi, _, _ = self.relaxation(lo, hi)
+        crossing = (lo < 0.0) & (hi > 0.0)
+        if self.alpha > 1.0:
+            return lam, g_lo, lam, g_hi
+        e = self._eval_margin(np.maximum(np.abs(lo), np.abs(hi)))
+        a_lo = np.where(crossing, np.where(hi > -lo, 1.0, self.alpha), lam)
+        b_lo = np.where(crossing, -e, g_lo)
+        return a_lo, b_lo, lam, g_hi
+
+
+@register
+class Relu(LeakyRelu):
+    """``f(x) = max(x, 0)``."""
+
+    op_type = "Relu"
+
+    def __init__(self, node: NodeInput):
+        self._setup(node)
+        self.alpha = 0.0
+        self.breakpoints = (0.0,)
+
+    def evaluate(self, x):
+        """Return ``max(x, 0)``."""
+        return np.maximum(x, x.dtype.type(0))
+
+    def _f_bounds(self, x):
+        y = np.maximum(x, 0.0)
+        return y, y
+
+
+@register
+class Clip(_PiecewiseLinear):
+    """``f(x) = min(max(x, min), max)``; relaxed as one piecewise-linear function (two ReLU kinks)."""
+
+    op_type = "Clip"
+
+    def __init__(self, node: NodeInput):
+        self._setup(node)
+        if node.opset < 11:
+            lo, hi = node.attrs.get("min", -np.inf), node.attrs.get("max", np.inf)
+        else:
+            lo, hi = node.constant(1, "min"), node.constant(2, "max")
+            for v, what in ((lo, "min"), (hi, "max")):
+                if v is not None and v.size != 1:
+                    raise node.error(f"{what} must be a scalar, got shape {v.shape}")
+            lo = -np.inf if lo is None else float(lo.reshape(()))
+            hi = np.inf if hi is None else float(hi.reshape(()))
+        self.lo, self.hi = float(lo), float(hi)
+        if self.lo > self.hi:
+            raise node.error(f"min {self.lo} exceeds max {self.hi}")
+        self.breakpoints = tuple(b for b in (self.lo, self.hi) if np.isfinite(b))
+
+    def evaluate(self, x):
+        """Return ``x`` clipped to ``[min, max]``."""
+        t = x.dtype.type
+        return np.minimum(np.maximum(x, t(self.lo)), t(self.hi))
+
+    def _piece_slope(self, x):
+        return np.where((x > self.lo) & (x < self.hi), 1.0, 0.0)
+
+
+class _Smooth(_Activation):
+    """Tanh, Sigmoid and Softplus: libm values widened outward, the evaluator's error added."""
+
+    def _bounds(self, x):
+        """Return an enclosure of ``f(x)`` at float64 points."""
+        return widen_ulps(self._f64(x), self.ulps)
+
+    def _margins(self, img_lo, img_hi):
+        return func_eval_error(np.maximum(np.abs(img_lo), np.abs(img_hi)), self.precision)
+
+    def _finish(self, lam, g_lo, g_hi, img_lo, img_hi):
+        e = self._margins(img_lo, img_hi)
+        return lam, sub_down(g_lo, e), up(g_hi + e), sub_down(img_lo, e), up(img_hi + e)
+
+
+class _SShaped(_Smooth):
+    """Monotone activations whose derivative decreases in ``|x|``: DeepZ's S-shaped transformer."""
+
+    def relaxation(self, lo, hi):
+        """Return slope ``min(f'(lo), f'(hi))`` (a lower bound of it); then ``f(x) - lam x`` is nondecreasing."""
+        fl_lo, fl_hi = self._bounds(lo)
+        fu_lo, fu_hi = self._bounds(hi)
+        lam = np.where(hi > lo, np.minimum(self._slope_down(fl_lo, fl_hi), self._slope_down(fu_lo, fu_hi)), 0.0)
+        g_lo = sub_down(fl_lo, mul_up(lam, lo))
+        g_hi = sub_up(fu_hi, mul_down(lam, hi))
+        return self._finish(lam, g_lo, g_hi, fl_lo, fu_hi)
+
+
+@register
+class Tanh(_SShaped):
+    """``f(x) = tanh(x)``."""
+
+    op_type = "Tanh"
+    ulps = LIBM_ULPS
+
+    def __init__(self, node: NodeInput):
+        self._setup(node)
+
+    def evaluate(self, x):
+        """Return ``tanh(x)`` in the input's precision."""
+        return np.tanh(x)
+
+    @staticmethod
+    def _f64(x):
+        return np.tanh(x)
+
+    @staticmethod
+    def _slope_down(f_lo, f_hi):
+        t = np.minimum(np.maximum(np.abs(f_lo), np.abs(f_hi)), 1.0)
+        return np.maximum(sub_down(1.0, mul_up(t, t)), 0.0)
+
+
+@register
+class Sigmoid(_SShaped):
+    """``f(x) = 1 / (1 + exp(-x))``."""
+
+    op_type = "Sigmoid"
+    ulps = 3 * LIBM_ULPS
+
+    def __init__(self, node: NodeInput):
+        self._setup(node)
+
+    def evaluate(self, x):
+        """Return the logistic function in the input's precision."""
+        return _logistic(x)
+
+    @staticmethod
+    def _f64(x):
+        return _logistic(x)
+
+    @staticmethod
+    def _slope_down(f_lo, f_hi):
+        s_lo, s_hi = np.clip(f_lo, 0.0, 1.0), np.clip(f_hi, 0.0, 1.0)
+        return np.maximum(mul_down(s_lo, sub_down(1.0, s_hi)), 0.0)
+
+
+def _logistic(x):
+    """Return ``1 / (1 + exp(-x))`` without overflow, in the input's precision."""
+    e = np.exp(-np.abs(x))
+    one = x.dtype.type(1) if isinstance(x, np.ndarray) else 1.0
+    return np.where(x >= 0, one / (one + e), e / (one + e))
+
+
+@register
+class Softplus(_Smooth):
+    """``f(x) = log(1 + exp(x))``: convex, relaxed by its chord above and a parallel tangent below."""
+
+    op_type = "Softplus"
+    ulps = 3 * LIBM_ULPS
+
+    def __init__(self, node: NodeInput):
+        self._setup(node)
+
+    def evaluate(self, x):
+        """Return ``log(1 + exp(x))`` in the input's precision."""
+        return np.logaddexp(x.dtype.type(0), x)
+
+    @staticmethod
+    def _f64(x):
+        return np.logaddexp(0.0, x)
+
+    def relaxation(self, lo, hi):
+        """Return the chord slope; the offset's top from the ends, its bottom from the tangent at ``logit(lam)``."""
+        fl_lo, fl_hi = self._bounds(lo)
+        fu_lo, fu_hi = self._bounds(hi)
+        width = hi - lo
+        with np.errstate(divide="ignore", invalid="ignore"):
+            lam = np.where(width > 0.0, np.clip((0.5 * (fu_lo + fu_hi) - 0.5 * (fl_lo + fl_hi)) / width, 0.0, 1.0), 0.0)
+            x0 = np.where((lam > 0.0) & (lam < 1.0), np.log(lam) - np.log1p(-lam), np.where(lam <= 0.0, lo, hi))
+        x0 = np.clip(np.nan_to_num(x0, nan=0.0), lo, hi)
+        g_hi = np.maximum(sub_up(fl_hi, mul_down(lam, lo)), sub_up(fu_hi, mul_down(lam, hi)))
+        f0_lo, _ = self._bounds(x0)
+        s_lo, s_hi = widen_ulps(_logistic(x0), 3 * LIBM_ULPS)
+        slope = np.maximum(np.abs(sub_down(s_lo, lam)), np.abs(sub_up(s_hi, lam)))
+        dist = np.maximum(sub_up(hi, x0), sub_up(x0, lo))
+        # convexity: g(x) >= g(x0) + g'(x0) (x - x0) >= g(x0) - |g'(x0)| |x - x0|
+        g_lo = sub_down(sub_down(f0_lo, mul_up(lam, x0)), mul_up(slope, dist))
+        g_lo = np.where(width > 0.0, g_lo, sub_down(fl_lo, mul_up(lam, lo)))
+        return self._finish(lam, g_lo, g_hi, fl_lo, fu_hi)
