@@ -6,7 +6,7 @@ the others say "exact". The protocol all of them implement is
 :class:`ConvexSet`.
 """
 
-from fmireach.sets.base import ConvexSet
+from fmireach.sets.protocol import ConvexSet
 from fmireach.sets.box import Box
 from fmireach.sets.zonotope import StructuredZonotope, Zonotope
 

@@ -6,8 +6,8 @@ import itertools
 
 import numpy as np
 
-from fmireach.sets._bounds import add_tight_up, matmul_with_error, sub_tight_up
-from fmireach.sets.base import ConvexSet
+from fmireach.sets._error_bounds import add_tight_up, matmul_with_error, sub_tight_up
+from fmireach.sets.protocol import ConvexSet
 
 
 class Box(ConvexSet):

@@ -9,7 +9,7 @@ Decision procedure for ``Z = {c + G xi : |xi|_inf <= 1}`` and points ``x``:
    ``Z = {x : |a.(x - c)| <= h(a) = sum_j |a.g_j|  for every such a != 0}``.
    The normals are computed exactly (integer arithmetic on the float64
    entries), then rounded to float64 with a known error; ``a.(x - c)`` and
-   ``h(a)`` are enclosed with rigorous error bounds (:mod:`._bounds`). A point
+   ``h(a)`` are enclosed with rigorous error bounds (:mod:`._error_bounds`). A point
    is inside if every constraint holds on the bounds, outside if one fails on
    them. Margin: a point is undecided only if, for some facet, the slack
    ``h(a) - |a.(x - c)|`` is below ``(n + 4) u (|a|.|x - c| + h(a))``
@@ -34,13 +34,14 @@ from __future__ import annotations
 
 import itertools
 import math
+from fractions import Fraction
 
 import numpy as np
 import scipy.linalg
 import scipy.optimize
 
-from fmireach.arith.rounding import ETA, U, add_up, div_up, gamma_up, mul_up, sub_down
-from fmireach.sets._bounds import (
+from fmireach.arith.rounding import ETA, U, add_up, div_up, gamma_up, mul_up, sub_down, two_sum
+from fmireach.sets._error_bounds import (
     add_tight_up,
     matmul_with_error,
     nonneg_dot_up,
@@ -84,10 +85,15 @@ def verify_coefficients(center: np.ndarray, generators: np.ndarray, points: np.n
     center, gens, points, off_flat = _drop_flat_rows(center, generators, points, drop_columns=False)
     if center.shape[0] == 0:
         return ~off_flat
-    with np.errstate(over="ignore", invalid="ignore"):
-        y = points - center
-        y_err = mul_up(2 * U, np.abs(y))
+    y, y_err = _difference(points, center)
     return _verify_inside(gens, _Basis(gens), y, y_err, xi) & ~off_flat
+
+
+def _difference(points, center):
+    """Return ``(y, e)``: ``y = fl(points - center)`` and ``|e|`` its exact error (TwoSum; inf on overflow)."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        y, e = two_sum(points, -center)
+    return y, np.where(np.isfinite(e), np.abs(e), np.inf)
 
 
 def _drop_flat_rows(center, generators, points, drop_columns=True):
@@ -116,16 +122,22 @@ def _exact_normals(gens: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         # rotating by 90 degrees is exact in floating point
         return np.stack([-gens[1], gens[0]], axis=1), np.zeros((p, 2))
     ints = _to_integers(gens)
-    rows = []
+    rows, errors = [], []
     for i, j in itertools.combinations(range(p), 2):
         gi, gj = ints[i], ints[j]
         a = (gi[1] * gj[2] - gi[2] * gj[1], gi[2] * gj[0] - gi[0] * gj[2], gi[0] * gj[1] - gi[1] * gj[0])
         if any(a):
             shift = max(abs(v).bit_length() for v in a)
-            rows.append([v / (1 << shift) for v in a])  # int / int is correctly rounded
-    normals = np.array(rows, dtype=np.float64).reshape(-1, 3)
-    # correct rounding: |exact - rounded| <= u |exact| <= 2u |rounded|, or ETA/2 when subnormal
-    return normals, add_up(mul_up(2 * U, np.abs(normals)), ETA)
+            rounded = [v / (1 << shift) for v in a]  # int / int is correctly rounded
+            rows.append(rounded)
+            errors.append([_up_float(abs(Fraction(v, 1 << shift) - Fraction(r))) for v, r in zip(a, rounded)])
+    return np.array(rows, dtype=np.float64).reshape(-1, 3), np.array(errors, dtype=np.float64).reshape(-1, 3)
+
+
+def _up_float(x: Fraction) -> float:
+    """Return the smallest float64 >= the non-negative rational x."""
+    f = float(x)
+    return f if Fraction(f) >= x else math.nextafter(f, math.inf)
 
 
 def _to_integers(gens: np.ndarray) -> list[list[int]]:
@@ -148,15 +160,17 @@ def _by_facets(center: np.ndarray, gens: np.ndarray, points: np.ndarray) -> np.n
     if not np.any(h_lo > 0.0):
         # not proved full-dimensional: no interior to prove, but the witnesses still prove outside
         return _by_coefficients(center, gens, points)
-    # |a.y - fl(a~.y~)| <= |y~| . (ea (1 + 2u) + |a~| (2u + gamma_n)) + n ETA, with |y - y~| <= 2u |y~|
-    weight = add_up(mul_up(normal_err, 1.0 + 2 * U), mul_up(np.abs(normals), add_up(2 * U, gamma_up(n))))
+    # |a.y - fl(a~.y~)| <= |y~|.(ea + gamma_n |a~|) + |e|.(ea + |a~|) + n ETA, where y = y~ + e exactly
+    weight_y = add_up(normal_err, mul_up(gamma_up(n), np.abs(normals)))
+    weight_e = add_up(normal_err, np.abs(normals))
     out = np.zeros(points.shape[0], dtype=np.int8)
     block = max(1, _BLOCK // normals.shape[0])
     for start in range(0, points.shape[0], block):
+        y, e = _difference(points[start : start + block], center)
         with np.errstate(over="ignore", invalid="ignore"):
-            y = points[start : start + block] - center
             v = np.abs(y @ normals.T)
-            err = add_up(nonneg_dot_up(np.abs(y) @ weight.T, n), n * ETA)
+            err = add_up(nonneg_dot_up(np.abs(y) @ weight_y.T, n), nonneg_dot_up(e @ weight_e.T, n))
+            err = add_up(err, n * ETA)
             upper = add_up(v, err)
             lower = sub_down(v, err)
         ok = np.all(np.isfinite(upper), axis=1)
@@ -226,9 +240,7 @@ def _verify_outside(gens, y, y_err, directions) -> np.ndarray:
 
 
 def _by_coefficients(center: np.ndarray, gens: np.ndarray, points: np.ndarray) -> np.ndarray:
-    with np.errstate(over="ignore", invalid="ignore"):
-        y = points - center
-        y_err = mul_up(2 * U, np.abs(y))
+    y, y_err = _difference(points, center)
     basis = _Basis(gens)
     out = np.zeros(points.shape[0], dtype=np.int8)
     pinv = np.linalg.pinv(gens)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from fmireach.sets._bounds import row_abs_sum_up
+from fmireach.sets._error_bounds import row_abs_sum_up
 
 
 def box_radius(generators: np.ndarray) -> np.ndarray:

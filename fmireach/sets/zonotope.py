@@ -2,7 +2,7 @@
 
 Rounding rule: an operation whose float64 evaluation rounds (``affine_map``,
 ``linear_map``, ``translate``, ``minkowski_sum``) bounds its error per
-dimension rigorously (:mod:`fmireach.sets._bounds`) and appends exactly ``n``
+dimension rigorously (:mod:`fmireach.sets._error_bounds`) and appends exactly ``n``
 diagonal generator columns holding those bounds, zero where the evaluation
 was exact; the column layout thus depends on shapes only. Column order is
 kept by every operation: existing columns stay first and in order, new ones
@@ -19,8 +19,8 @@ from fmireach.arith.rounding import add_up, two_sum
 from fmireach.errors import DomainError
 from fmireach.sets import membership as _membership
 from fmireach.sets import reduction as _reduction
-from fmireach.sets._bounds import add_tight_up, matmul_with_error, row_abs_sum_up, sub_tight_down
-from fmireach.sets.base import ConvexSet
+from fmireach.sets._error_bounds import add_tight_up, matmul_with_error, row_abs_sum_up, sub_tight_down
+from fmireach.sets.protocol import ConvexSet
 from fmireach.sets.box import Box
 
 #: Coefficient scale of the sample points: keeps them a verifiable distance inside.
