@@ -36,8 +36,12 @@ from fmireach.fmu.extract.preprocess import FMI_HEADERS, include_dirs
 TOLERANCE = 1e-9
 #: Points at which directional derivatives are compared (each costs one call per state).
 JACOBIAN_POINTS = 10
-PLATFORM = {"linux": "linux64", "darwin": "darwin64", "win32": "win64"}.get(sys.platform, "linux64")
-_SUFFIX = {"linux64": ".so", "darwin64": ".dylib", "win64": ".dll"}[PLATFORM]
+#: This platform's binaries folder, by FMI major version.
+PLATFORM = {
+    "linux": {"2": "linux64", "3": "x86_64-linux"}, "darwin": {"2": "darwin64", "3": "x86_64-darwin"},
+    "win32": {"2": "win64", "3": "x86_64-windows"},
+}.get(sys.platform, {"2": "linux64", "3": "x86_64-linux"})
+_SUFFIX = {"linux": ".so", "darwin": ".dylib", "win32": ".dll"}.get(sys.platform, ".so")
 
 
 @dataclass(frozen=True)
@@ -63,15 +67,20 @@ def default_region(ode: ExtractedODE, info) -> dict[str, tuple[float, float]]:
     return region
 
 
+def platform(info) -> str:
+    """Return the binaries folder of this platform for the FMU's FMI version."""
+    return PLATFORM[info.fmi_version[0]]
+
+
 def _compile(root: Path, info) -> None:
     """Compile the FMU's sources into ``binaries/<platform>/<model_identifier>``."""
     sources = root / "sources"
     files = [sources / f for f in info.source_files if f.endswith(".c")] or sorted(sources.glob("*.c"))
-    target = root / "binaries" / PLATFORM / (info.model_identifiers["ModelExchange"] + _SUFFIX)
+    target = root / "binaries" / platform(info) / (info.model_identifiers["ModelExchange"] + _SUFFIX)
     target.parent.mkdir(parents=True, exist_ok=True)
     gcc = shutil.which("gcc")
     if gcc is None:
-        raise FMUError(f"{info.path}: no {PLATFORM} binary and no gcc to compile the sources")
+        raise FMUError(f"{info.path}: no {platform(info)} binary and no gcc to compile the sources")
     command = [gcc, "-shared", "-fPIC", "-O1", "-DDISABLE_PREFIX"]
     command += [f"-D{k}" if v is None else f"-D{k}={v}" for k, v in info.defines.items()]
     for folder in include_dirs(sources, info.include_dirs):
@@ -80,7 +89,7 @@ def _compile(root: Path, info) -> None:
     done = subprocess.run(command, capture_output=True, text=True, check=False, timeout=300)
     if done.returncode != 0:
         first = next((ln for ln in done.stderr.splitlines() if "error" in ln), done.stderr.strip())
-        raise FMUError(f"{info.path}: no {PLATFORM} binary, and its sources do not compile: {first}")
+        raise FMUError(f"{info.path}: no {platform(info)} binary, and its sources do not compile: {first}")
 
 
 class _Binary:
@@ -167,7 +176,7 @@ def cross_check(path: str | Path, ode: ExtractedODE, region: dict[str, tuple[flo
     times = rng.random(points)
     with tempfile.TemporaryDirectory(prefix="fmireach-") as tmp:
         root = archive.extract(path, Path(tmp) / "fmu")
-        compiled = PLATFORM not in info.platforms
+        compiled = platform(info) not in info.platforms
         if compiled:
             _compile(root, info)
         try:

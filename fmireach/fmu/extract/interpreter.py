@@ -107,6 +107,7 @@ class Interpreter:
         self._globals: dict[str, Obj] = {}
         self._scopes: list[dict[str, Obj]] = []
         self.node: c_ast.Node | None = None
+        self._loops = 0
         # Generated code nests expressions deeply; the AST walk recurses once per level.
         sys.setrecursionlimit(max(sys.getrecursionlimit(), 20_000))
         for decl in program.globals:
@@ -140,8 +141,11 @@ class Interpreter:
                                        Fraction(evaluate_float(value.rhs, self.parameters))))
                 self.require(value if decided else value.negate(), node)
                 return decided
+            if self._loops:
+                raise self.refuse(f"iteration on the symbolic condition {value.to_string()} (a nonlinear "
+                                  "algebraic loop solved numerically)", node)
             raise self.refuse(f"branch on the symbolic condition {value.to_string()} (a state- or "
-                              "input-dependent branch: event, when-clause or iteration)", node)
+                              "input-dependent branch: an event or when-clause)", node)
         if isinstance(value, Opaque):
             raise self.refuse(f"branch on an unknown value ({value.reason})", node)
         raise self.refuse(f"branch on a {type(value).__name__} value", node)
@@ -220,6 +224,10 @@ class Interpreter:
 
     def call(self, name: str, args: list, node: c_ast.Node | None = None) -> object:
         """Return the result of calling function ``name`` on ``args`` (inlined)."""
+        if name not in self.builtins and ERROR_CALL.search(name):
+            said = next((a.value for a in args if isinstance(a, Text)), "")
+            raise self.refuse(f"the model reports an error on this path ({name}{': ' + said if said else ''}; "
+                              "parameters or inputs out of range?)", node)
         fn = self.program.functions.get(name)
         if fn is None:
             builtin = self.builtins.get(name)
@@ -330,6 +338,13 @@ class Interpreter:
         return (cond.lhs.variables() | cond.rhs.variables()) <= set(self.parameters)
 
     def _loop(self, cond: c_ast.Node | None, body: c_ast.Node, step: c_ast.Node | None, first: bool) -> None:
+        self._loops += 1
+        try:
+            self._iterate(cond, body, step, first)
+        finally:
+            self._loops -= 1
+
+    def _iterate(self, cond: c_ast.Node | None, body: c_ast.Node, step: c_ast.Node | None, first: bool) -> None:
         while True:
             if not first and cond is not None and not self.truth(self.eval(cond), cond):
                 return

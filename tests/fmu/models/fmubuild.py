@@ -23,10 +23,12 @@ def compile_binary(folder: Path, sources: list[str], out: Path, defines: tuple[s
 
 def build_fmu(layout: str, description: str, sources: list[str], dest: Path, *, identifier: str,
               headers: tuple[str, ...] = (), binary: bool = True, build_description: str | None = None,
-              resources: dict[str, str] | None = None, replace: dict[str, str] | None = None) -> Path:
-    """Return the path of an FMU zipped from ``models/<layout>``: description, sources, linux64 binary.
+              resources: dict[str, str] | None = None, replace: dict[str, str] | None = None,
+              build_replace: dict[str, str] | None = None) -> Path:
+    """Return the path of an FMU zipped from ``models/<layout>``: description, sources, binary.
 
-    ``replace`` rewrites text in the model description (to derive variants of one model).
+    ``replace`` and ``build_replace`` rewrite text in the model and build descriptions
+    (to derive variants of one model).
     """
     folder = MODELS / layout
     dest.mkdir(parents=True, exist_ok=True)
@@ -43,10 +45,14 @@ def build_fmu(layout: str, description: str, sources: list[str], dest: Path, *, 
         for name in list(sources) + list(headers):
             z.write(work / name, f"sources/{name}")
         if build_description is not None:
-            z.write(work / build_description, "sources/buildDescription.xml")
+            build = (work / build_description).read_text()
+            for old, new in (build_replace or {}).items():
+                build = build.replace(old, new)
+            z.writestr("sources/buildDescription.xml", build)
         for name, content in (resources or {}).items():
             z.writestr(f"resources/{name}", content)
         if binary:
             library = compile_binary(work, [s for s in sources if s.endswith(".c")], work / f"{identifier}.so")
-            z.write(library, f"binaries/linux64/{identifier}.so")
+            folder_name = "x86_64-linux" if 'fmiVersion="3' in text else "linux64"
+            z.write(library, f"binaries/{folder_name}/{identifier}.so")
     return fmu

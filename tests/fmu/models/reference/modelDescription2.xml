@@ -4,6 +4,7 @@
   <ModelExchange modelIdentifier="Pendulum">
     <SourceFiles>
       <File name="model.c"/>
+      <File name="equations.c"/>
       <File name="fmi2Functions.c"/>
     </SourceFiles>
   </ModelExchange>

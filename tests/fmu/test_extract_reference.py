@@ -1,0 +1,101 @@
+"""Extraction from Reference-FMUs-layout sources: the hand-written pendulum and the exported plants."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import mpmath
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from fmireach.errors import FMUError
+from fmireach.expr import Expr
+from fmireach.fmu.extract import cross_check, extract
+from models.mpeval import mp_eval
+from models.pendulum import closed_form, pendulum
+
+REPO = Path(__file__).parents[2]
+FMUS = sorted((REPO / "fmus").glob("*.fmu"))
+MODELS = sorted((REPO / "fmus").glob("*.mo"))
+
+
+@pytest.fixture(scope="module", params=[2, 3])
+def fmu(request, tmp_path_factory) -> Path:
+    return pendulum(tmp_path_factory.mktemp(f"fmi{request.param}"), request.param)
+
+
+@pytest.fixture(scope="module")
+def ode(fmu):
+    return extract(fmu)
+
+
+def test_names_and_metadata(fmu, ode):
+    assert ode.layout == "reference"
+    assert ode.fmi_version[0] in "23"
+    assert ode.states == ("theta", "omega")
+    assert ode.inputs == ("u",)
+    assert ode.parameters == {"g": 9.81, "L": 1.25, "m": 0.5, "d": 0.1}
+    for e in ode.derivatives.values():
+        assert isinstance(e, Expr)
+        assert e.variables() <= {"theta", "omega", "u", "g", "L", "m", "d"}
+
+
+finite = st.floats(min_value=-10, max_value=10, allow_nan=False)
+positive = st.floats(min_value=0.1, max_value=10, allow_nan=False)
+
+
+@settings(max_examples=40, deadline=None)
+@given(theta=finite, omega=finite, u=finite, g=positive, L=positive, m=positive, d=finite)
+def test_equals_closed_form_at_50_digits(ode, theta, omega, u, g, L, m, d):
+    env = dict(theta=theta, omega=omega, u=u, g=g, L=L, m=m, d=d)
+    expected = closed_form(env)
+    for state in ode.states:
+        got = mp_eval(ode.derivatives[state], env)
+        assert abs(got - expected[state]) <= mpmath.mpf(10) ** -40 * (1 + abs(expected[state]))
+
+
+def test_guards_and_divisions_are_side_conditions(ode):
+    assert "L > 0" in ode.side_conditions
+    assert "m * L * L != 0" in ode.side_conditions
+    i = ode.side_conditions.index("L > 0")
+    assert ode.origins[i] == "equations.c:14"
+
+
+def test_parameter_override_and_unknown_parameter(fmu):
+    ode = extract(fmu, parameters={"d": 0.3, "L": 2.0})
+    assert ode.parameters["d"] == 0.3 and ode.parameters["L"] == 2.0
+    assert cross_check(fmu, ode).passed
+    with pytest.raises(FMUError, match="'mass' is not a real parameter"):
+        extract(fmu, parameters={"mass": 1.0})
+
+
+def test_parameter_only_branch_taking_the_error_path_is_refused(fmu):
+    with pytest.raises(FMUError, match=r"reports an error on this path \(logError: L must be positive.*equations.c:15"):
+        extract(fmu, parameters={"L": -1.0})
+
+
+@pytest.mark.skipif(not FMUS, reason="no exported plants in fmus/")
+@pytest.mark.parametrize("path", FMUS, ids=[p.stem for p in FMUS])
+def test_exported_plants_extract_and_match(path):
+    ode = extract(path)
+    assert ode.layout == "reference"
+    assert set(ode.derivatives) == set(ode.states)
+    result = cross_check(path, ode)
+    assert result.passed and result.points == 100
+
+
+@pytest.mark.skipif(not MODELS, reason="no Modelica plants in fmus/")
+def test_exporter_fmi3_output_extracts_and_matches(tmp_path):
+    from fmireach.fmu.export import export_file
+
+    source = next(m for m in MODELS if m.stem == "TORA") if any(m.stem == "TORA" for m in MODELS) else MODELS[0]
+    fmu3 = export_file(source, tmp_path / f"{source.stem}.fmu", fmi_version="3")
+    ode3 = extract(fmu3)
+    assert ode3.fmi_version.startswith("3")
+    assert cross_check(fmu3, ode3).passed
+    committed = REPO / "fmus" / f"{source.stem}.fmu"
+    if committed.exists():
+        ode2 = extract(committed)
+        assert ode2.derivatives == ode3.derivatives
