@@ -16,11 +16,13 @@ the precomputed index tables; ``monomial_table(n, d)`` caches one per (n, d).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from functools import cached_property, lru_cache
 from itertools import combinations_with_replacement
 from math import comb
 
 import numpy as np
+from scipy.sparse import csr_array
 
 from fmireach.arith.rounding import ETA, U, down, gamma_up, mul_down, mul_up, sum_up, up
 
@@ -36,6 +38,25 @@ __all__ = [
     "mul",
     "rounding_bound",
 ]
+
+
+@dataclass(frozen=True)
+class ProductTable:
+    """Pairs (i, j) of monomials with deg i + deg j <= d, grouped by the monomial k of their product.
+
+    As a CSR matrix: row k holds the pairs ``left[p], right[p]`` for ``p`` in
+    ``indptr[k]:indptr[k+1]``. ``gamma[a, b]`` bounds Higham's gamma_m for the
+    largest number m of pairs landing on one monomial of degree a + b (0 where
+    a + b > d, the ``dropped`` degree pairs); ``eta`` bounds the underflow floor
+    of all products together.
+    """
+
+    indptr: np.ndarray
+    left: np.ndarray
+    right: np.ndarray
+    gamma: np.ndarray
+    dropped: np.ndarray
+    eta: float
 
 
 class MonomialTable:
@@ -97,12 +118,8 @@ class MonomialTable:
         return slice(int(self.starts[k]), int(self.starts[k + 1]))
 
     @cached_property
-    def product(self):
-        """Return ``(I, J, K, gamma)``: monomial ``I[p]`` times ``J[p]`` is ``K[p]`` (degrees summing to at most d).
-
-        ``gamma[s]`` bounds Higham's ``gamma_m`` for the largest number ``m`` of pairs
-        that land on one monomial of degree ``s``.
-        """
+    def product(self) -> ProductTable:
+        """Return the table of monomial pairs whose degrees sum to at most d (see ``ProductTable``)."""
         d, starts = self.degree, self.starts
         ii, jj = [], []
         for a in range(d + 1):
@@ -114,9 +131,26 @@ class MonomialTable:
         i = np.concatenate(ii)
         j = np.concatenate(jj)
         k = self.index(self.exponents[i] + self.exponents[j])
+        order = np.argsort(k, kind="stable")
         mult = np.bincount(k, minlength=self.size)
         mmax = np.array([mult[self.block(s)].max(initial=1) for s in range(d + 1)])
-        return i, j, k, gamma_up(mmax)
+        deg_sum = np.add.outer(np.arange(d + 1), np.arange(d + 1))
+        kept = deg_sum <= d
+        gamma = np.where(kept, gamma_up(mmax)[np.minimum(deg_sum, d)], 0.0)
+        return ProductTable(
+            indptr=np.concatenate([[0], np.cumsum(mult)]),
+            left=i[order], right=j[order], gamma=gamma, dropped=~kept,
+            eta=float(up(len(k) * ETA)))
+
+    @cached_property
+    def single_blocks(self) -> np.ndarray:
+        """Return, per degree, whether its block holds one monomial."""
+        return np.diff(self.starts) <= 1
+
+    @cached_property
+    def block_factors(self) -> np.ndarray:
+        """Return per degree block ``1 + 2 gamma(len - 1)`` rounded up: fl-sum times it bounds a non-negative sum."""
+        return up(1.0 + 2.0 * gamma_up(np.maximum(np.diff(self.starts) - 1, 0)))
 
     def raised(self, var: int) -> np.ndarray:
         """Return, per monomial, the index of itself times ``x_var`` (-1 where the degree exceeds d)."""
@@ -151,35 +185,43 @@ def imul(alo, ahi, blo, bhi):
     """Return ``(lo, hi)`` enclosing the products of intervals [alo, ahi] * [blo, bhi] (elementwise).
 
     A zero times an infinite end is taken as 0: the intervals hold reals, never infinity.
+    Rounding the extreme float products outwards bounds the extreme exact ones
+    (``down`` and ``up`` are monotone).
     """
-    with np.errstate(invalid="ignore"):
-        cands_lo = np.stack([mul_down(alo, blo), mul_down(alo, bhi), mul_down(ahi, blo), mul_down(ahi, bhi)])
-        cands_hi = np.stack([mul_up(alo, blo), mul_up(alo, bhi), mul_up(ahi, blo), mul_up(ahi, bhi)])
-    return np.nanmin(_nan_to_zero(cands_lo), axis=0), np.nanmax(_nan_to_zero(cands_hi), axis=0)
-
-
-def _nan_to_zero(x):
-    return np.where(np.isnan(x), 0.0, x)
+    with np.errstate(invalid="ignore", over="ignore", under="ignore"):
+        p1, p2, p3, p4 = alo * blo, alo * bhi, ahi * blo, ahi * bhi
+    # fmin/fmax skip the NaN of 0 * inf; all four NaN only for [0, 0] times an infinite interval
+    lo = np.fmin(np.fmin(p1, p2), np.fmin(p3, p4))
+    hi = np.fmax(np.fmax(p1, p2), np.fmax(p3, p4))
+    lo = np.where(np.isnan(lo), 0.0, lo)
+    hi = np.where(np.isnan(hi), 0.0, hi)
+    return np.where(lo == 0, lo, down(lo)), np.where(hi == 0, hi, up(hi))
 
 
 def sum_bounds(x, axis=None):
-    """Return ``(lo, hi)`` enclosing the exact sum of the float array ``x`` (any summation order)."""
+    """Return ``(lo, hi)`` enclosing the exact sum of the float array ``x`` (any summation order).
+
+    A sum of at most one non-zero term is exact; otherwise Higham's bound
+    ``gamma(m - 1) sum |x_i|`` with ``m`` the number of non-zero terms applies.
+    """
     x = np.asarray(x, dtype=np.float64)
-    n = x.size if axis is None else x.shape[axis]
     s = np.sum(x, axis=axis)
-    if n <= 1:
-        return s, s
-    err = up(gamma_up(n - 1) * sum_up(np.abs(x), axis=axis))
-    return down(s - err), up(s + err)
+    m = np.count_nonzero(x, axis=axis)
+    with np.errstate(invalid="ignore", over="ignore"):
+        err = up(gamma_up(np.maximum(m - 1, 1)) * sum_up(np.abs(x), axis=axis))
+        lo, hi = down(s - err), up(s + err)
+    # an overflowed sum (inf - inf) bounds nothing: widen to the whole line
+    lo, hi = np.where(np.isnan(lo), -np.inf, lo), np.where(np.isnan(hi), np.inf, hi)
+    return np.where(m <= 1, s, lo), np.where(m <= 1, s, hi)
 
 
-def _block_sums_up(x, starts):
-    """Return upper bounds of the sums of the non-negative ``x`` over the blocks given by ``starts``."""
-    lengths = np.diff(starts)
-    sums = np.add.reduceat(x, starts[:-1], axis=-1) if x.shape[-1] else np.zeros(x.shape[:-1] + (len(lengths),))
-    sums = np.where(lengths > 0, sums, 0.0)
-    factor = up(1.0 + 2.0 * gamma_up(np.maximum(lengths - 1, 0)))
-    return np.where(lengths > 1, up(sums * factor), sums)
+def _block_sums_up(x, table: MonomialTable):
+    """Return upper bounds of the sums of the non-negative ``x`` over the degree blocks of ``table``."""
+    sums = np.add.reduceat(x, table.starts[:-1])
+    with np.errstate(over="ignore"):
+        bound = up(sums * table.block_factors)
+    # a zero sum or a one-term block is exact
+    return np.where((sums == 0) | table.single_blocks, sums, bound)
 
 
 def homogeneous_bounds(coeffs, table: MonomialTable):
@@ -189,19 +231,37 @@ def homogeneous_bounds(coeffs, table: MonomialTable):
     exponents range over [0, 1], the others over [-1, 1].
     """
     c = np.asarray(coeffs, dtype=np.float64)
-    even = table.even
-    pos = np.where(even, np.maximum(c, 0.0), np.abs(c))
-    neg = np.where(even, np.maximum(-c, 0.0), np.abs(c))
-    hi = _block_sums_up(pos, table.starts)
-    lo = -_block_sums_up(neg, table.starts)
+    pos, neg = _signed_parts(c, table.even)
+    hi = _block_sums_up(pos, table)
+    lo = -_block_sums_up(neg, table)
     lo[0] = hi[0] = c[0]
     return lo, hi
 
 
+def _signed_parts(c, even):
+    """Return ``(pos, neg)``: per monomial, max and -min of c_k x^a over [-1, 1]^n (x^a of degree >= 1)."""
+    ac = np.abs(c)
+    pos = np.where(even, np.maximum(c, 0.0), ac)
+    neg = np.where(even, np.maximum(-c, 0.0), ac)
+    return pos, neg
+
+
 def range_bound(coeffs, table: MonomialTable):
-    """Return ``(lo, hi)`` such that {p(x) : x in [-1,1]^n} ⊆ [lo, hi]."""
-    lo, hi = homogeneous_bounds(coeffs, table)
-    return sum_bounds(lo)[0], sum_bounds(hi)[1]
+    """Return ``(lo, hi)`` such that {p(x) : x in [-1,1]^n} ⊆ [lo, hi] (x^2 over [-1, 1] gives [0, 1])."""
+    c = np.asarray(coeffs, dtype=np.float64)
+    pos, neg = _signed_parts(c[1:], table.even[1:])
+    return sum_bounds(np.concatenate([c[:1], -neg]))[0], sum_bounds(np.concatenate([c[:1], pos]))[1]
+
+
+def _mul_nonneg(a, b, step):
+    """Return ``step(a * b)`` for non-negative a, b, but the exact product where it is exact.
+
+    Exact cases: a zero factor, or a power-of-two factor with a normal product.
+    Lower bounds are clamped at 0 (the factors are non-negative).
+    """
+    p = a * b
+    exact = (a == 0) | (b == 0) | (((np.frexp(a)[0] == 0.5) | (np.frexp(b)[0] == 0.5)) & (p >= 2.0**-1022))
+    return np.maximum(np.where(exact, p, step(p)), 0.0)
 
 
 def power_bounds(lo, hi, degree: int):
@@ -218,12 +278,12 @@ def power_bounds(lo, hi, degree: int):
     shape = lo.shape + (degree + 1,)
     pw = {name: np.ones(shape) for name in ("lo_dn", "lo_up", "hi_dn", "hi_up", "big_up", "small_dn")}
     for e in range(1, degree + 1):
-        pw["lo_dn"][..., e] = mul_down(pw["lo_dn"][..., e - 1], alo)
-        pw["lo_up"][..., e] = mul_up(pw["lo_up"][..., e - 1], alo)
-        pw["hi_dn"][..., e] = mul_down(pw["hi_dn"][..., e - 1], ahi)
-        pw["hi_up"][..., e] = mul_up(pw["hi_up"][..., e - 1], ahi)
-        pw["big_up"][..., e] = mul_up(pw["big_up"][..., e - 1], big)
-        pw["small_dn"][..., e] = mul_down(pw["small_dn"][..., e - 1], small)
+        pw["lo_dn"][..., e] = _mul_nonneg(pw["lo_dn"][..., e - 1], alo, down)
+        pw["lo_up"][..., e] = _mul_nonneg(pw["lo_up"][..., e - 1], alo, up)
+        pw["hi_dn"][..., e] = _mul_nonneg(pw["hi_dn"][..., e - 1], ahi, down)
+        pw["hi_up"][..., e] = _mul_nonneg(pw["hi_up"][..., e - 1], ahi, up)
+        pw["big_up"][..., e] = _mul_nonneg(pw["big_up"][..., e - 1], big, up)
+        pw["small_dn"][..., e] = _mul_nonneg(pw["small_dn"][..., e - 1], small, down)
     odd = (np.arange(degree + 1) % 2 == 1)
     neg_lo, neg_hi = (lo < 0)[..., None], (hi < 0)[..., None]
     odd_lo = np.where(neg_lo, -pw["lo_up"], pw["lo_dn"])
@@ -267,30 +327,30 @@ def rounding_bound(values):
 
 
 def mul(a, b, table: MonomialTable):
-    """Return ``(c, err, tlo, thi)``: the truncated product of two coefficient arrays with its error terms.
+    """Return ``(c, err, tlo, thi, (alo, ahi), (blo, bhi))``: truncated product of two coefficient arrays.
 
     ``c`` is the float product of the terms of degree <= d; the exact product of the
     kept terms differs from ``c`` by at most ``err`` over [-1,1]^n; the dropped terms
-    (degrees summing above d) range within [tlo, thi] (products of the homogeneous
-    parts' ranges).
+    (degrees summing above d) range within [tlo, thi], bounded by products of the
+    homogeneous parts' ranges; [alo, ahi] ⊇ a([-1, 1]^n) and [blo, bhi] ⊇ b([-1, 1]^n).
     """
-    i, j, k, gamma = table.product
-    c = np.bincount(k, weights=a[i] * b[j], minlength=table.size)
-    d, starts = table.degree, table.starts
-    sa = _block_sums_up(np.abs(a), starts)
-    sb = _block_sums_up(np.abs(b), starts)
-    deg_sum = np.add.outer(np.arange(d + 1), np.arange(d + 1))
-    kept = deg_sum <= d
+    pt = table.product
+    m = csr_array((b[pt.right], pt.left, pt.indptr), shape=(table.size, table.size))
+    c = m @ a
+    sa = _block_sums_up(np.abs(a), table)
+    sb = _block_sums_up(np.abs(b), table)
     # coefficient k of degree s is a sum of at most m_s products: Higham gives
-    # |error| <= gamma_{m_s} sum |a_i b_j| + m_s ETA; the pairs of degree blocks (p, q)
-    # with p + q = s contribute exactly sa_p * sb_q to that sum.
-    terms = mul_up(mul_up(sa[:, None], sb[None, :]), gamma[np.minimum(deg_sum, d)])
-    err = up(sum_up(np.where(kept, terms, 0.0)) + up(len(k) * ETA))
+    # |error| <= gamma_{m_s} sum |a_i b_j| + m_s ETA, and the pairs of degree blocks
+    # (p, q) with p + q = s contribute exactly sa_p * sb_q to that sum.
+    with np.errstate(over="ignore"):
+        err = up(sum_up(mul_up(mul_up(sa[:, None], sb[None, :]), pt.gamma)) + pt.eta)
     alo, ahi = homogeneous_bounds(a, table)
     blo, bhi = homogeneous_bounds(b, table)
     plo, phi = imul(alo[:, None], ahi[:, None], blo[None, :], bhi[None, :])
-    dropped = ~kept
-    tlo = sum_bounds(plo[dropped])[0] if dropped.any() else 0.0
-    thi = sum_bounds(phi[dropped])[1] if dropped.any() else 0.0
-    return c, err, tlo, thi
-
+    # one vectorised bounded sum per end: the two ranges and the dropped products
+    d1, nd = table.degree + 1, int(pt.dropped.sum())
+    rows = np.zeros((6, max(d1, nd)))
+    rows[:4, :d1] = alo, ahi, blo, bhi
+    rows[4, :nd], rows[5, :nd] = plo[pt.dropped], phi[pt.dropped]
+    lo, hi = sum_bounds(rows, axis=1)
+    return c, err, lo[4], hi[5], (lo[0], hi[1]), (lo[2], hi[3])

@@ -323,10 +323,7 @@ class TaylorModel:
         return c, float(poly.rounding_bound(c))
 
     def _mul_tm(self, other: TaylorModel) -> TaylorModel:
-        table = self._table
-        c, err, tlo, thi = poly.mul(self.coeffs, other.coeffs, table)
-        plo, phi = poly.range_bound(self.coeffs, table)
-        qlo, qhi = poly.range_bound(other.coeffs, table)
+        c, err, tlo, thi, (plo, phi), (qlo, qhi) = poly.mul(self.coeffs, other.coeffs, self._table)
         # (p + R)(q + S) = pq + p S + q R + R S
         r = _r_add(float(tlo), float(thi), *_sym(float(err)))
         r = _r_add(*r, *_r_mul(float(plo), float(phi), other._rlo, other._rhi))

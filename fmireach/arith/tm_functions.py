@@ -17,6 +17,8 @@ truncation and rounding error lands in the remainder.
 from __future__ import annotations
 
 import math
+from fractions import Fraction
+from functools import lru_cache
 
 import numpy as np
 
@@ -33,26 +35,40 @@ def compose(coefficients, remainder, tm):
     ``coefficients`` are floats or an Interval array (each coefficient any value
     inside its interval); the result encloses the expansion for every choice.
     Returns T such that {g(h(x)) + r : r ∈ remainder} ⊆ T for every h in the model.
+    The polynomial is evaluated by Paterson and Stockmeyer's scheme (SIAM J.
+    Comput. 2(1), 1973): about 2 sqrt(K) products of Taylor models instead of K.
     """
     if isinstance(coefficients, Interval):
-        glo, ghi = np.atleast_1d(coefficients.lo), np.atleast_1d(coefficients.hi)
+        coef = Interval(np.atleast_1d(coefficients.lo), np.atleast_1d(coefficients.hi))
     else:
-        glo = ghi = np.atleast_1d(np.asarray(coefficients, dtype=np.float64))
-    coef = Interval(glo, ghi)
-    mid = coef.mid()
+        coef = Interval(np.atleast_1d(np.asarray(coefficients, dtype=np.float64)))
+    mid = [float(m) for m in coef.mid()]
     rad = coef.rad()
     h = tm.copy()
     h.coeffs[0] = 0.0
+    # a coefficient's deviation from its float, times |h|^j with |h| <= hmag
     hmag = float(h.bound().mag())
-    # a coefficient's deviation from its float times |h|^j, |h| <= hmag
-    dev = Interval(0.0)
+    dev, power = 0.0, 1.0
     for j in range(len(mid)):
-        if rad[j] != 0:
-            dev = dev + Interval(-rad[j], rad[j]) * Interval(-hmag, hmag) ** j
-    result = type(tm).constant(float(mid[-1]), tm.nvars, tm.order)
-    for j in range(len(mid) - 2, -1, -1):
-        result = result * h + float(mid[j])
-    return result + (dev + remainder)
+        dev = math.nextafter(dev + math.nextafter(float(rad[j]) * power, math.inf), math.inf)
+        power = math.nextafter(power * hmag, math.inf)
+    if math.isnan(dev):
+        dev = math.inf
+    step = max(1, math.ceil(math.sqrt(len(mid))))
+    powers = [h]
+    for _ in range(step - 1):
+        powers.append(powers[-1] * h)
+    blocks = []
+    for start in range(0, len(mid), step):
+        block = type(tm).constant(mid[start], tm.nvars, tm.order)
+        for t, g in enumerate(mid[start + 1:start + step]):
+            if g != 0:
+                block = block + powers[t] * g
+        blocks.append(block)
+    result = blocks[-1]
+    for block in reversed(blocks[:-1]):
+        result = result * powers[-1] + block
+    return result + (Interval(-dev, dev) + remainder)
 
 
 def _expand(tm, series_fn, check=None):
@@ -83,21 +99,29 @@ def _domain(name: str, xi: Interval, bad: bool, what: str) -> None:
 # ---------------------------------------------------------------- normalised derivatives
 
 
+@lru_cache(maxsize=32)
+def _inverse_factorials(n: int) -> Interval:
+    """Return Z with 1/j! ∈ Z_j, j = 0..n (outward-rounded exact rationals)."""
+    return Interval.stack([Interval(Fraction(1, math.factorial(j))) for j in range(n + 1)])
+
+
 def series_exp(x: Interval, n: int) -> Interval:
     """Return Z such that {exp^(j)(ξ)/j! : ξ ∈ x} ⊆ Z_j, j = 0..n."""
-    out = [x.exp()]
-    for j in range(1, n + 1):
-        out.append(out[-1] / j)
-    return _stack(out)
+    e = x.exp()
+    return Interval(np.full(n + 1, e.lo), np.full(n + 1, e.hi)) * _inverse_factorials(n)
 
 
 def series_sin_cos(x: Interval, n: int):
-    """Return (S, C): enclosures of sin^(j)(ξ)/j! and cos^(j)(ξ)/j! over ξ ∈ x, j = 0..n."""
-    s, c = [x.sin()], [x.cos()]
-    for j in range(1, n + 1):
-        s.append(c[-1] / j)
-        c.append(-s[-2] / j)
-    return _stack(s), _stack(c)
+    """Return (S, C): enclosures of sin^(j)(ξ)/j! and cos^(j)(ξ)/j! over ξ ∈ x, j = 0..n.
+
+    sin^(j) cycles through sin, cos, -sin, -cos; cos^(j) is sin^(j+1).
+    """
+    s, c = x.sin(), x.cos()
+    cycle = [s, c, -s, -c]
+    f = _inverse_factorials(n)
+    sin_j = Interval.stack([cycle[j % 4] for j in range(n + 1)]) * f
+    cos_j = Interval.stack([cycle[(j + 1) % 4] for j in range(n + 1)]) * f
+    return sin_j, cos_j
 
 
 def series_log(x: Interval, n: int) -> Interval:
