@@ -23,6 +23,8 @@ from fmireach.nn.bounds import absdot_up, add_up, eval_error, gamma, row_abs_sum
 
 #: New generators smaller than this fraction of a coordinate's size go to the box instead.
 _COLUMN_THRESHOLD = 2.0**-40
+#: ... and so do new generators below this absolute size (no subnormal columns: they are slow and useless).
+_COLUMN_FLOOR = 2.0**-900
 
 
 @dataclass
@@ -99,7 +101,7 @@ def relax(state: State, lam, g_lo, g_hi, image_lo, image_hi):
     """
     boxed = ~np.any(state.G != 0.0, axis=1)
     mid = 0.5 * (g_lo + g_hi)
-    rad = np.maximum(up(g_hi - mid), up(mid - g_lo))
+    rad = np.where(g_hi > g_lo, np.maximum(up(g_hi - mid), up(mid - g_lo)), 0.0)
     c_lam = lam * state.c
     c = c_lam + mid
     G = lam[:, None] * state.G
@@ -113,7 +115,7 @@ def relax(state: State, lam, g_lo, g_hi, image_lo, image_hi):
     G[boxed] = 0.0
     d = np.where(boxed, box_rad, d)
     # a rounding-size relaxation (a stable neuron) joins the box instead of adding a column
-    tiny = rad <= _COLUMN_THRESHOLD * add_up(np.abs(c), row_abs_sum_up(G))
+    tiny = (rad <= _COLUMN_THRESHOLD * add_up(np.abs(c), row_abs_sum_up(G))) | (rad < _COLUMN_FLOOR)
     d = np.where(tiny & ~boxed, add_up(d, rad), d)
     new = (~boxed) & ~tiny
     cols = np.zeros((c.shape[0], int(new.sum())))

@@ -179,6 +179,8 @@ def _finish(state, ibp):
         G[worse] = 0.0
         d[worse] = np.maximum(up(ihi - mid), up(mid - ilo))[worse]
     box = np.flatnonzero(d > 0.0)
+    # a subnormal box radius is rounded up to the smallest normal: a column of subnormals is useless and slow
+    d = np.maximum(d, np.where(d > 0.0, 2.0**-1022, 0.0))
     cols = np.zeros((c.size, box.size))
     cols[box, np.arange(box.size)] = d[box]
     return c, np.hstack([G, cols])
