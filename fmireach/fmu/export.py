@@ -25,7 +25,9 @@ internal step of at most ``solver_step`` (see ``templates/cosimulation.c``).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import hashlib
+import json
 import os
 import shutil
 import subprocess
@@ -40,7 +42,7 @@ from lxml import etree
 import fmireach
 from fmireach.errors import FMUError, InputError
 from fmireach.fmu import modelica
-from fmireach.fmu.modelica import Binary, Call, Expr, Model, Name, Neg, Number
+from fmireach.fmu.modelica import Call, Expr, Model, Name, Neg, Number
 
 #: Default largest internal step of the co-simulation RK4 integrator (seconds).
 SOLVER_STEP = 1e-3
@@ -170,9 +172,14 @@ def generate_sources(model: Model, fmi_version: str = "2", solver_step: float = 
 
 
 def instantiation_token(model: Model) -> str:
-    """Return the GUID of a model: a name-based UUID of its content, so re-exports agree."""
-    digest = hashlib.sha256(repr(model).encode()).hexdigest()
-    return "{" + str(uuid.uuid5(uuid.NAMESPACE_OID, digest)) + "}"
+    """Return the GUID of a model: a name-based UUID of its variables and equations, so re-exports agree."""
+    content = json.dumps([
+        model.name,
+        model.description,
+        [[d.kind, d.name, d.start, d.unit, d.description] for d in model.declarations],
+        _model_c(model, _Layout(model)),
+    ])
+    return "{" + str(uuid.uuid5(uuid.NAMESPACE_OID, hashlib.sha256(content.encode()).hexdigest())) + "}"
 
 
 def _check_version(fmi_version: str) -> None:
@@ -315,16 +322,26 @@ def export(model: Model, out: str | Path, fmi_version: str = "2", solver_step: f
         library = work_path / f"{model.name}.so"
         _compile(work_path, fmi_version, library)
         members[f"binaries/{_PLATFORM_FOLDER[fmi_version]}/{model.name}.so"] = library.read_bytes()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    partial = out.with_name(out.name + ".partial")
-    with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as archive:
-        for name in sorted(members):
-            info = zipfile.ZipInfo(name, date_time=_ZIP_DATE)
-            info.compress_type = zipfile.ZIP_DEFLATED
-            info.external_attr = 0o644 << 16
-            archive.writestr(info, members[name])
-    os.replace(partial, out)
+    _write_zip(out, members)
     return out
+
+
+def _write_zip(out: Path, members: dict[str, bytes]) -> None:
+    """Write the archive next to ``out`` and move it in place, so a failed export leaves no FMU."""
+    partial = out.with_name(out.name + ".partial")
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as archive:
+            for name in sorted(members):
+                info = zipfile.ZipInfo(name, date_time=_ZIP_DATE)
+                info.compress_type = zipfile.ZIP_DEFLATED
+                info.external_attr = 0o644 << 16
+                archive.writestr(info, members[name])
+        os.replace(partial, out)
+    except OSError as exc:
+        with contextlib.suppress(OSError):
+            partial.unlink()
+        raise InputError(f"{out}: cannot write the FMU ({exc.strerror or exc}); choose a writable path") from exc
 
 
 def export_file(source: str | Path, out: str | Path, fmi_version: str = "2", solver_step: float = SOLVER_STEP) -> Path:

@@ -55,6 +55,10 @@ _TOKEN = re.compile(
     re.DOTALL,
 )
 
+# Modelica string escapes (\" \\ \n ...); any other escaped character stands for itself.
+_ESCAPE = re.compile(r"\\(.)", re.DOTALL)
+_ESCAPES = {"n": "\n", "t": "\t", "r": "\r", "a": "\a", "b": "\b", "f": "\f", "v": "\v"}
+
 
 # Expressions ---------------------------------------------------------------------------------
 
@@ -144,7 +148,6 @@ class Declaration:
     kind: str
     name: str
     start: float | None
-    start_text: str | None
     unit: str | None
     description: str | None
     line: int
@@ -273,10 +276,10 @@ class _Parser:
 
     def optional_string(self) -> str | None:
         if self.peek().kind == "string":
-            return bytes(self.next().text[1:-1], "utf-8").decode("unicode_escape")
+            return _ESCAPE.sub(lambda m: _ESCAPES.get(m.group(1), m.group(1)), self.next().text[1:-1])
         return None
 
-    def signed_number(self, what: str) -> tuple[float, str]:
+    def signed_number(self, what: str) -> float:
         negative = self.accept("-")
         if not negative:
             self.accept("+")
@@ -284,8 +287,7 @@ class _Parser:
         if token.kind != "number":
             self.fail(what)
         self.next()
-        text = ("-" if negative else "") + token.text
-        return float(text), text
+        return -float(token.text) if negative else float(token.text)
 
     # model ::= model NAME [STRING] {declaration ;} equation {equation ;} end NAME ;
     def model(self) -> tuple[str, str | None, list[Declaration], list[tuple[_Token, Equation]]]:
@@ -319,13 +321,13 @@ class _Parser:
         name = self.identifier("a variable name")
         if name.text in _RESERVED:
             raise self.error(name, f"{name.text!r} is reserved (Modelica, C or FMI); rename the variable")
-        start = start_text = unit = None
+        start = unit = None
         if self.accept("("):
             while True:
                 key = self.identifier("a modifier: start, unit or fixed")
                 self.expect("=")
                 if key.text == "start":
-                    start, start_text = self.signed_number("a number for start")
+                    start = self.signed_number("a number for start")
                 elif key.text == "unit":
                     if self.peek().kind != "string":
                         self.fail("a string for unit")
@@ -340,11 +342,11 @@ class _Parser:
             self.expect(")", "',' or ')'")
         if prefix == "parameter":
             self.expect("=", "'=' and the parameter's value")
-            start, start_text = self.signed_number("a number as the parameter's value")
+            start = self.signed_number("a number as the parameter's value")
         description = self.optional_string()
         self.expect(";", "';' after the declaration")
         kind = prefix or "local"
-        return Declaration(kind, name.text, start, start_text, unit, description, first.line)
+        return Declaration(kind, name.text, start, unit, description, first.line)
 
     def equation(self) -> tuple[_Token, Equation]:
         first = self.peek()
@@ -443,8 +445,7 @@ def parse(text: str, source: str = "<model>") -> Model:
     declarations = []
     for d in raw_declarations:
         if d.name in derivatives:
-            d = Declaration("state", d.name, 0.0 if d.start is None else d.start,
-                            d.start_text or "0.0", d.unit, d.description, d.line)
+            d = Declaration("state", d.name, 0.0 if d.start is None else d.start, d.unit, d.description, d.line)
         elif d.kind in ("output", "local") and d.name not in algebraic:
             raise InputError(f"{source}:{d.line}: {d.name!r} has no equation; add 'der({d.name}) = ...;' "
                              f"or '{d.name} = ...;'")

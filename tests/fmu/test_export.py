@@ -6,7 +6,6 @@ import os
 import random
 import re
 import tomllib
-import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -295,3 +294,12 @@ def test_fmus_follow_the_benchmark_dynamics(plant):
         for state, spec_rhs in zip(model.states, rhs):
             want = float(expr.evaluate(spec_rhs, spec_env))
             assert got[state] == pytest.approx(want, rel=1e-12, abs=1e-12), state
+
+
+def test_unwritable_output_is_an_input_error(tmp_path, capsys):
+    source = tmp_path / "ok.mo"
+    source.write_text(MODEL)
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    assert main(["export", str(source), "-o", str(blocker / "Osc.fmu")]) == 2
+    assert "cannot write the FMU" in capsys.readouterr().err

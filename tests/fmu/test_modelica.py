@@ -203,3 +203,9 @@ def test_read_names_the_file(tmp_path: Path):
     good = tmp_path / "good.mo"
     good.write_text(EXAMPLE)
     assert modelica.read(good).name == "Example"
+
+
+def test_strings_keep_unicode_and_unescape():
+    model = modelica.parse('model M "caf\u00e9 \\"q\\"" Real x "a\\nb\\\\c"; equation der(x) = x; end M;')
+    assert model.description == 'caf\u00e9 "q"'
+    assert model.declarations[0].description == "a\nb\\c"
