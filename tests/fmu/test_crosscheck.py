@@ -1,0 +1,76 @@
+"""The cross-check gate: passes on faithful extractions, refuses any perturbed right-hand side."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from fmireach.errors import FMUError
+from fmireach.expr import const, parse, var
+from fmireach.fmu.extract import cross_check, extract
+from fmireach.fmu.extract.crosscheck import TOLERANCE
+from models.pendulum import pendulum
+
+
+@pytest.fixture(scope="module", params=[2, 3])
+def fmu(request, tmp_path_factory):
+    return pendulum(tmp_path_factory.mktemp(f"cc{request.param}"), request.param)
+
+
+@pytest.fixture(scope="module")
+def ode(fmu):
+    return extract(fmu)
+
+
+def test_shipped_binary_passes(fmu, ode):
+    result = cross_check(fmu, ode, points=150)
+    assert result.passed and result.points == 150 and not result.compiled
+    assert 0.0 <= result.max_rel_err <= TOLERANCE
+
+
+def test_binary_compiled_from_sources_passes(tmp_path, fmu, ode):
+    fmi = 3 if ode.fmi_version.startswith("3") else 2
+    source_only = pendulum(tmp_path, fmi, binary=False)
+    result = cross_check(source_only, ode)
+    assert result.passed and result.compiled
+
+
+def test_small_perturbation_is_refused_with_the_worst_point(fmu, ode):
+    bad = dataclasses.replace(ode, derivatives={**ode.derivatives,
+                                                "omega": ode.derivatives["omega"] + var("theta") * 1e-7})
+    with pytest.raises(FMUError, match=r"cross-check failed: der\(omega\) extracted .* but the binary gives .* "
+                                       r"at theta=.*, omega=.*, u="):
+        cross_check(fmu, bad)
+
+
+def test_parameters_reach_the_binary(fmu, ode):
+    # The binary gets d = 0.3; an ODE with d frozen at its start value 0.1 must then fail.
+    frozen = ode.derivatives["omega"].substitute({"d": const(0.1)})
+    bad = dataclasses.replace(ode, parameters={**ode.parameters, "d": 0.3},
+                              derivatives={**ode.derivatives, "omega": frozen})
+    with pytest.raises(FMUError, match="der\\(omega\\)"):
+        cross_check(fmu, bad)
+    good = dataclasses.replace(ode, parameters={**ode.parameters, "d": 0.3})
+    assert cross_check(fmu, good).passed
+
+
+def test_inputs_reach_the_binary(fmu, ode):
+    bad = dataclasses.replace(ode, derivatives={**ode.derivatives,
+                                                "omega": ode.derivatives["omega"].substitute({"u": const(0)})})
+    with pytest.raises(FMUError, match="der\\(omega\\)"):
+        cross_check(fmu, bad, region={"u": (1.0, 2.0)})
+
+
+def test_swapped_states_are_refused(fmu, ode):
+    swapped = dataclasses.replace(ode, derivatives={"theta": ode.derivatives["omega"],
+                                                    "omega": ode.derivatives["theta"]})
+    with pytest.raises(FMUError, match="cross-check failed"):
+        cross_check(fmu, swapped)
+
+
+def test_region_is_used(fmu, ode):
+    # Far outside the default region the ODE still matches: the gate samples where it is told to.
+    result = cross_check(fmu, ode, region={"theta": (100.0, 101.0), "omega": (-50.0, -40.0)}, points=100)
+    assert result.passed
+    assert parse("omega") is ode.derivatives["theta"]

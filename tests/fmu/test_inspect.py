@@ -1,0 +1,44 @@
+"""``fmireach inspect``: JSON fields, human output, exit codes."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from fmireach.cli import main
+from fmireach.expr import parse
+from fmireach.fmu.extract import extract
+from models.pendulum import pendulum
+
+
+@pytest.fixture(scope="module", params=[2, 3])
+def fmu(request, tmp_path_factory):
+    return pendulum(tmp_path_factory.mktemp(f"in{request.param}"), request.param)
+
+
+def test_json_fields_and_exit_code(fmu, capsys):
+    assert main(["inspect", "--json", str(fmu)]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert {"fmi_version", "generation_tool", "states", "inputs", "parameters", "derivatives",
+            "side_conditions", "cross_check"} <= set(report)
+    assert report["states"] == ["theta", "omega"] and report["inputs"] == ["u"]
+    assert report["parameters"] == {"g": 9.81, "L": 1.25, "m": 0.5, "d": 0.1}
+    assert report["cross_check"]["passed"] is True and report["cross_check"]["points"] == 100
+    ode = extract(fmu)
+    for state, text in report["derivatives"].items():
+        assert parse(text) is ode.derivatives[state]
+    assert "L > 0" in report["side_conditions"]
+
+
+def test_human_output(fmu, capsys):
+    assert main(["inspect", str(fmu), "--points", "120"]) == 0
+    out = capsys.readouterr().out
+    assert "der(theta) = omega" in out
+    assert "cross-check: passed at 120 points" in out
+    assert "parameters: g = 9.81" in out
+
+
+def test_missing_file_is_exit_2(tmp_path, capsys):
+    assert main(["inspect", str(tmp_path / "none.fmu")]) == 2
+    assert capsys.readouterr().err.startswith("fmireach: ")
