@@ -128,8 +128,10 @@ def _model_c(model: Model, layout: _Layout) -> str:
         "            return OK;"
         for _, member, _ in layout.entries
     )
-    settable = [member for _, member, d in layout.entries if d is not None and d.kind in ("parameter", "input", "state")]
-    set_cases = "\n".join(f"        case vr_{m}:\n            M({m}) = value;\n            return OK;" for m in settable)
+    # derivatives, outputs and locals are computed, never set
+    settable = [d.name for d in model.declarations if d.kind in ("parameter", "input", "state")]
+    set_cases = "\n".join(f"        case vr_{m}:\n            M({m}) = value;\n            return OK;"
+                          for m in settable)
     states = model.states
     get_x = "\n".join(f"    x[{i}] = M({x});" for i, x in enumerate(states))
     set_x = "\n".join(f"    M({x}) = x[{i}];" for i, x in enumerate(states))

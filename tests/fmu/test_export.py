@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from fmpy import simulate_fmu
+from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Model
 from fmpy.fmi3 import FMU3Model
 from fmpy.validation import validate_fmu
@@ -303,3 +304,17 @@ def test_unwritable_output_is_an_input_error(tmp_path, capsys):
     blocker.write_text("")
     assert main(["export", str(source), "-o", str(blocker / "Osc.fmu")]) == 2
     assert "cannot write the FMU" in capsys.readouterr().err
+
+
+def test_computed_variables_cannot_be_set(exported, tmp_path):
+    info = read_model_description(exported["2"])
+    fmu = FMU2Model(guid=info.guid, unzipDirectory=str(archive.extract(exported["2"], tmp_path / "x")),
+                    modelIdentifier="Osc", instanceName="set")
+    fmu.instantiate()
+    try:
+        fmu.setReal([info.variable("u").value_reference], [1.0])
+        for name in ("der(x)", "y", "a", "time"):
+            with pytest.raises(FMICallException):
+                fmu.setReal([info.variable(name).value_reference], [1.0])
+    finally:
+        fmu.freeInstance()

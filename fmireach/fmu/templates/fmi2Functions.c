@@ -115,7 +115,9 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
     size_t i;
     calculateValues(comp);
     for (i = 0; i < nvr; i++) {
-        if (getFloat64(comp, (ValueReference)vr[i], &value[i]) != OK) return refuse(c, "fmi2GetReal: unknown value reference");
+        if (getFloat64(comp, (ValueReference)vr[i], &value[i]) != OK) {
+            return refuse(c, "fmi2GetReal: unknown value reference");
+        }
     }
     return fmi2OK;
 }
