@@ -11,6 +11,8 @@ evaluation of an error bound into a rigorous one.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from fmireach.arith.rounding import ETA, MAX, add_up, gamma_up, mul_up, two_sum, up
@@ -34,16 +36,17 @@ def nonneg_dot_up(computed, terms):
 
 
 def row_abs_sum_up(matrix) -> np.ndarray:
-    """Return per-row upper bounds of ``sum_j |matrix[i, j]|``; exact for rows with at most one non-zero."""
+    """Return per-row upper bounds of ``sum_j |matrix[i, j]|``: the smallest float64 above each exact sum."""
     a = np.abs(_f64(matrix))
-    if a.shape[1] == 0:
-        return np.zeros(a.shape[0])
-    s = np.sum(a, axis=1)
-    nonzero = np.count_nonzero(a, axis=1)
-    # sums of non-negative floats never underflow inexactly, so only the gamma factor is needed
-    with np.errstate(over="ignore", invalid="ignore"):
-        bound = mul_up(s, add_up(1.0, gamma_up(np.maximum(nonzero - 1, 0))))
-    return np.where(nonzero > 1, bound, s)
+    out = np.empty(a.shape[0])
+    for i, row in enumerate(a.tolist()):
+        # fsum is correctly rounded; the sign of the rounded residual says on which side the exact sum lies
+        try:
+            s = math.fsum(row)
+        except OverflowError:
+            s = math.inf
+        out[i] = s if math.isinf(s) or math.fsum(row + [-s]) <= 0 else math.nextafter(s, math.inf)
+    return out
 
 
 def row_sum_down(matrix) -> np.ndarray:
@@ -51,7 +54,8 @@ def row_sum_down(matrix) -> np.ndarray:
     a = _f64(matrix)
     if a.shape[1] == 0:
         return np.zeros(a.shape[0])
-    s = np.sum(a, axis=1)
+    with np.errstate(over="ignore"):
+        s = np.sum(a, axis=1)
     nonzero = np.count_nonzero(a, axis=1)
     shrunk = np.nextafter(s * np.nextafter(1.0 - gamma_up(np.maximum(nonzero - 1, 0)), 0.0), 0.0)
     return np.where(nonzero > 1, np.maximum(shrunk, 0.0), s)

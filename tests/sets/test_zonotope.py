@@ -133,7 +133,9 @@ def test_sample_points_are_inside(z, seed):
     points = z.sample(40, np.random.default_rng(seed))
     assert points.shape == (40, z.dim)
     for x in points:
-        assert exact_inside_2d3d(z.center, z.generators, fr(x)) or not np.any(z.generators)
+        truth = exact_inside_2d3d(z.center, z.generators, fr(x))
+        # a flat zonotope has no interior to prove membership in: its samples fall back to the centre
+        assert truth or (truth is None and np.array_equal(x, z.center))
 
 
 def test_overflow_is_a_domain_error():
