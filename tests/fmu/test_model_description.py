@@ -159,3 +159,13 @@ def test_schema_invalid_description_is_refused(fmus, tmp_path):
     path = _rewrite(fmus["2"], tmp_path / "invalid.fmu", {"modelDescription.xml": xml})
     with pytest.raises(FMUError, match=r"invalid.fmu: invalid modelDescription.xml: .*modelName"):
         read_model_description(path)
+
+
+def test_states_follow_the_model_structure_order(fmus, tmp_path):
+    xml = archive.read_member(fmus["2"], "modelDescription.xml")
+    # der(v) is variable 8 and der(x) variable 10 (1-based): list der(x) first
+    derivatives = b'<Derivatives>\n      <Unknown index="8"/>\n      <Unknown index="10"/>\n    </Derivatives>'
+    assert derivatives in xml
+    xml = xml.replace(derivatives, derivatives.replace(b'"8"', b'"@"').replace(b'"10"', b'"8"').replace(b'"@"', b'"10"'))
+    info = read_model_description(_rewrite(fmus["2"], tmp_path / "order.fmu", {"modelDescription.xml": xml}))
+    assert info.states == ("x", "v") and info.derivatives == {"x": "der(x)", "v": "der(v)"}
