@@ -8,6 +8,7 @@ the others say "exact". The protocol all of them implement is
 
 from fmireach.sets.protocol import ConvexSet
 from fmireach.sets.box import Box
+from fmireach.sets.conversions import to_taylor_model, to_zonotope
 from fmireach.sets.zonotope import StructuredZonotope, Zonotope
 
-__all__ = ["Box", "ConvexSet", "StructuredZonotope", "Zonotope"]
+__all__ = ["Box", "ConvexSet", "StructuredZonotope", "Zonotope", "to_taylor_model", "to_zonotope"]

@@ -1,0 +1,83 @@
+"""Taylor model <-> structured zonotope (Schilling, Forets, Guadalupe, AAAI 2022, §3).
+
+``to_zonotope`` keeps the linear part of each polynomial exactly and boxes the
+non-linear part together with the remainder; ``to_taylor_model`` is the exact
+converse on structured zonotopes, reusing the same domain variables so that
+dependencies survive a round trip through the controller.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import numpy as np
+
+from fmireach.arith import poly
+from fmireach.arith.rounding import two_sum
+from fmireach.arith.taylor_model import TaylorModel
+from fmireach.errors import DomainError
+from fmireach.sets._error_bounds import add_tight_down, add_tight_up, sub_tight_up
+from fmireach.sets.zonotope import StructuredZonotope, Zonotope
+
+
+def to_zonotope(tms: TaylorModel | Iterable[TaylorModel]) -> StructuredZonotope:
+    """Return [M D] over the models' q domain variables: returns Z such that {p(x) + R : x ∈ [-1,1]^q} ⊆ Z.
+
+    Row j: centre = constant term + midpoint of (range of the degree >= 2 part
+    ⊕ remainder), M_j = the linear coefficients (exactly), D_jj = radius of
+    that sum plus the centre's rounding error (TwoSum, so an exact centre adds
+    nothing).
+    """
+    models = [tms] if isinstance(tms, TaylorModel) else list(tms)
+    if not models:
+        raise ValueError("to_zonotope: needs at least one Taylor model")
+    q = models[0].nvars
+    for j, tm in enumerate(models):
+        if tm.nvars != q:
+            raise ValueError(f"to_zonotope: model {j} has {tm.nvars} domain variables, model 0 has {q}")
+    center = np.empty(len(models))
+    tracked = np.empty((len(models), q))
+    radius = np.empty(len(models))
+    for j, tm in enumerate(models):
+        nonlinear = tm.nonlinear_part().bound()
+        remainder = tm.remainder
+        lo = add_tight_down(float(nonlinear.lo), float(remainder.lo))
+        hi = add_tight_up(float(nonlinear.hi), float(remainder.hi))
+        if not (np.isfinite(lo) and np.isfinite(hi)):
+            raise DomainError(
+                f"to_zonotope: Taylor model {j} has an unbounded non-linear part or remainder "
+                f"[{float(lo)}, {float(hi)}]; no zonotope encloses it"
+            )
+        mid = 0.5 * lo + 0.5 * hi
+        rad = np.maximum(sub_tight_up(hi, mid), sub_tight_up(mid, lo))
+        center[j], shift_err = two_sum(tm.constant_term, mid)
+        tracked[j] = tm.linear_coefficients()
+        radius[j] = add_tight_up(rad, abs(shift_err))
+    return StructuredZonotope(center, tracked, radius)
+
+
+def to_taylor_model(z: Zonotope, order: int, q: int | None = None) -> list[TaylorModel]:
+    """Return one TaylorModel per dimension, p_j = c_j + sum_k M_jk x_k with remainder [-d_j, d_j]; exact.
+
+    ``z`` is a :class:`StructuredZonotope` (its own ``q`` unless given), or
+    any zonotope with ``q`` given, which is first made structured by
+    ``z.structured(q)`` (an over-approximation: the columns after ``q`` are
+    boxed). The models live in the q domain variables of the tracked columns.
+    """
+    if q is None:
+        if not isinstance(z, StructuredZonotope):
+            raise ValueError("to_taylor_model: give q, the number of tracked columns, for a plain Zonotope")
+        q = z.q
+    s = z.structured(q)
+    if order < 1 and np.any(s.tracked != 0.0):
+        raise ValueError(f"to_taylor_model: order {order} cannot hold the linear terms; use order >= 1")
+    size = poly.monomial_table(q, order).size
+    models = []
+    for j in range(s.dim):
+        coeffs = np.zeros(size)
+        coeffs[0] = s.center[j]
+        if order >= 1:
+            coeffs[1 : 1 + q] = s.tracked[j]
+        d = float(s.box_radius[j])
+        models.append(TaylorModel(coeffs, (-d, d), q, order))
+    return models

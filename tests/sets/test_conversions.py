@@ -1,0 +1,146 @@
+"""Taylor model <-> structured zonotope: the paper's worked example, exact round trips, zero-slack containment."""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from fmireach.arith import poly
+from fmireach.arith.taylor_model import TaylorModel
+from fmireach.errors import DomainError
+from fmireach.sets import StructuredZonotope, Zonotope, to_taylor_model, to_zonotope
+from sets_exact import floats, fr
+
+PAPER_CENTER = [2.0, 1.5]
+PAPER_GENERATORS = [[-0.5, 0.4, 0.3, 0.0], [0.3, 0.8, 0.0, 0.3]]
+
+
+def _paper_models():
+    # graded layout in 2 variables of order 2: 1, x1, x2, x1^2, x1 x2, x2^2
+    p1 = TaylorModel([1.7, -0.5, 0.4, 0.6, 0.0, 0.0], 0.0, 2, 2)
+    p2 = TaylorModel([1.2, 0.3, 0.8, 0.0, 0.0, 0.6], 0.0, 2, 2)
+    return [p1, p2]
+
+
+def _exact_value(tm: TaylorModel, x) -> Fraction:
+    table = poly.monomial_table(tm.nvars, tm.order)
+    total = Fraction(0)
+    for c, exps in zip(tm.coeffs, table.exponents):
+        term = Fraction(float(c))
+        for xi, e in zip(x, exps):
+            term *= xi ** int(e)
+        total += term
+    return total
+
+
+def _contained(z: StructuredZonotope, x, values) -> bool:
+    """Return whether values = c + M x + D eta with |eta| <= 1, exactly (the natural witness)."""
+    m = fr(z.tracked)
+    for j, v in enumerate(values):
+        residual = v - Fraction(float(z.center[j])) - sum((a * b for a, b in zip(m[j], x)), Fraction(0))
+        if abs(residual) > Fraction(float(z.box_radius[j])):
+            return False
+    return True
+
+
+def _domain_points(rng, q, count):
+    corners = np.array(np.meshgrid(*[[-1.0, 0.0, 1.0]] * q)).reshape(q, -1).T
+    return np.vstack([corners, rng.uniform(-1.0, 1.0, size=(count, q))])
+
+
+def _ulps(a: float, b: float) -> float:
+    return abs(a - b) / np.spacing(b)
+
+
+def test_paper_example_to_zonotope():
+    z = to_zonotope(_paper_models())
+    assert isinstance(z, StructuredZonotope) and z.q == 2
+    assert np.array_equal(z.tracked, [[-0.5, 0.4], [0.3, 0.8]])  # the linear part is exact
+    for got, want in zip(z.center, PAPER_CENTER):
+        assert _ulps(got, want) <= 4
+    for got in z.box_radius:
+        assert _ulps(got, 0.3) <= 4
+    assert np.array_equal(z.generators[:, 2:], np.diag(z.box_radius))
+    rng = np.random.default_rng(1)
+    for x in _domain_points(rng, 2, 200):
+        xf = fr(x)
+        assert _contained(z, xf, [_exact_value(tm, xf) for tm in _paper_models()])
+
+
+def test_paper_example_zonotope_to_taylor_model_and_back():
+    z = StructuredZonotope(PAPER_CENTER, [row[:2] for row in PAPER_GENERATORS], [0.3, 0.3])
+    assert np.array_equal(z.generators, PAPER_GENERATORS)
+    p1, p2 = to_taylor_model(z, order=3)
+    # the paper: p1 = 2.0 - 0.5 x1 + 0.4 x2, p2 = 1.5 + 0.3 x1 + 0.8 x2, remainders [-0.3, 0.3]
+    assert np.array_equal(p1.coeffs[:3], [2.0, -0.5, 0.4]) and not np.any(p1.coeffs[3:])
+    assert np.array_equal(p2.coeffs[:3], [1.5, 0.3, 0.8]) and not np.any(p2.coeffs[3:])
+    for tm in (p1, p2):
+        assert (float(tm.remainder.lo), float(tm.remainder.hi)) == (-0.3, 0.3)
+    back = to_zonotope([p1, p2])
+    assert np.array_equal(back.center, z.center) and np.array_equal(back.generators, z.generators)
+
+
+@settings(max_examples=50, deadline=None)
+@given(
+    st.integers(1, 3),
+    st.integers(1, 4),
+    st.lists(floats(-20, 20), min_size=3 * 40, max_size=3 * 40),
+    st.lists(floats(-30, 0), min_size=6, max_size=6),
+    st.integers(0, 2**32 - 1),
+)
+def test_to_zonotope_contains_the_models_range(q, order, coeff_pool, rem_pool, seed):
+    size = poly.monomial_table(q, order).size
+    models = []
+    for j in range(3):
+        coeffs = np.array(coeff_pool[j * 40 : j * 40 + size])
+        lo, hi = sorted(rem_pool[2 * j : 2 * j + 2])
+        models.append(TaylorModel(coeffs, (lo, hi), q, order))
+    z = to_zonotope(models)
+    assert np.array_equal(z.tracked, np.array([tm.linear_coefficients() for tm in models]))
+    rng = np.random.default_rng(seed)
+    for x in _domain_points(rng, q, 10):
+        xf = fr(x)
+        for pick in (0, 1):
+            values = []
+            for tm in models:
+                r = Fraction(float(tm.remainder.lo if pick == 0 else tm.remainder.hi))
+                values.append(_exact_value(tm, xf) + r)
+            assert _contained(z, xf, values)
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.integers(1, 3), st.integers(0, 4), st.lists(floats(-40, 40), min_size=20, max_size=20))
+def test_round_trip_is_bitwise(m, q, pool):
+    center = np.array(pool[:m])
+    tracked = np.array(pool[m : m + m * q]).reshape(m, q)
+    radius = np.abs(np.array(pool[10 : 10 + m]))
+    z = StructuredZonotope(center, tracked, radius)
+    back = to_zonotope(to_taylor_model(z, order=2))
+    assert np.array_equal(back.center, z.center) and np.array_equal(back.generators, z.generators)
+    plain = Zonotope(center, np.hstack([tracked, np.diag(radius)]))
+    again = to_zonotope(to_taylor_model(plain, order=1, q=q))
+    assert np.array_equal(again.generators, plain.generators)
+
+
+def test_plain_zonotope_is_made_structured_first():
+    z = Zonotope([0.0, 1.0], [[1.0, 0.5, 0.25], [0.0, -0.5, 0.5]])
+    p1, p2 = to_taylor_model(z, order=1, q=1)
+    assert np.array_equal(p1.coeffs, [0.0, 1.0]) and (float(p1.remainder.lo), float(p1.remainder.hi)) == (-0.75, 0.75)
+    assert np.array_equal(p2.coeffs, [1.0, 0.0]) and float(p2.remainder.hi) == 1.0
+
+
+def test_conversion_errors_say_what_to_fix():
+    z = Zonotope([0.0], [[1.0]])
+    with pytest.raises(ValueError, match="give q"):
+        to_taylor_model(z, order=1)
+    with pytest.raises(ValueError, match="order >= 1"):
+        to_taylor_model(z, order=0, q=1)
+    with pytest.raises(ValueError, match="model 1 has 3 domain variables"):
+        to_zonotope([TaylorModel.variable(0, 2, 2), TaylorModel.variable(0, 3, 2)])
+    with pytest.raises(DomainError, match="unbounded"):
+        to_zonotope([TaylorModel([0.0, 1.0], (-np.inf, 0.0), 1, 1)])
+    assert to_zonotope(TaylorModel.variable(1, 2, 3)).q == 2
