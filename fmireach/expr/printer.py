@@ -18,11 +18,18 @@ _SYMBOL = {"add": "+", "sub": "-", "mul": "*", "div": "/"}
 _LEVEL = {"add": _ADD, "sub": _ADD, "mul": _MUL, "div": _MUL}
 
 
+def _is_float(value: Fraction) -> bool:
+    try:
+        return Fraction(float(value)) == value
+    except OverflowError:
+        return False
+
+
 def format_constant(value: Fraction) -> str:
     """Return the text of a constant that parses back to exactly ``value``."""
     if value.denominator == 1:
         text = str(value.numerator)
-    elif Fraction(float(value)) == value:
+    elif _is_float(value):
         text = repr(float(value))
     else:
         return f"({value.numerator}/{value.denominator})"

@@ -16,13 +16,14 @@ enclosing Interval (its two neighbouring floats), never a rounded float.
 
 from __future__ import annotations
 
+import math
 import numbers
 from fractions import Fraction
 from typing import Mapping, NamedTuple, Sequence
 
 import numpy as np
-from scipy.special import expit
 
+from fmireach.arith.rounding import MAX
 from fmireach.errors import ExpressionError
 from fmireach.expr.nodes import FUNCTIONS, Expr, postorder
 
@@ -39,8 +40,17 @@ class Op(NamedTuple):
 
 def _number(f: Fraction) -> float | Fraction:
     """Return ``f`` as a float when that is exact, else the Fraction itself."""
-    x = float(f)
+    try:
+        x = float(f)
+    except OverflowError:
+        return f
     return x if Fraction(x) == f else f
+
+
+def _sigmoid(x):
+    # 1 / (1 + e^-x) is accurate over the whole range; e^-x overflowing to inf gives the right 0.
+    with np.errstate(over="ignore"):
+        return 1.0 / (1.0 + np.exp(-x))
 
 
 class Domain:
@@ -82,11 +92,14 @@ class FloatDomain(Domain):
     """Vectorised numpy float64 evaluation (round to nearest, not rigorous)."""
 
     _FUNCS = {"sqrt": np.sqrt, "exp": np.exp, "log": np.log, "sin": np.sin, "cos": np.cos,
-              "tan": np.tan, "atan": np.arctan, "tanh": np.tanh, "sigmoid": expit}
+              "tan": np.tan, "atan": np.arctan, "tanh": np.tanh, "sigmoid": _sigmoid}
 
     def constant(self, value):
-        """Return ``float(value)`` (the nearest float)."""
-        return float(value)
+        """Return ``float(value)`` (the nearest float; +-inf beyond the float range)."""
+        try:
+            return float(value)
+        except OverflowError:
+            return math.inf if value > 0 else -math.inf
 
     def apply(self, kind, args, value):
         """Return the op over numpy arrays."""
@@ -113,6 +126,8 @@ class RigorousDomain(Domain):
         number = _number(Fraction(value))
         if isinstance(number, float):
             return number
+        if abs(number) > MAX:
+            return Interval(MAX, np.inf) if number > 0 else Interval(-np.inf, -MAX)
         x = float(number)
         lo, hi = (x, np.nextafter(x, np.inf)) if Fraction(x) < number else (np.nextafter(x, -np.inf), x)
         return Interval(lo, hi)

@@ -61,7 +61,10 @@ def numpy_eval(e: Expr, env: dict):
     """Evaluate ``e`` recursively with numpy (independent of Program)."""
     k = e.kind
     if k == "const":
-        return np.float64(float(e.value))
+        try:
+            return np.float64(float(e.value))
+        except OverflowError:
+            return np.float64(np.inf if e.value > 0 else -np.inf)
     if k == "var":
         return env[e.value]
     a = [numpy_eval(c, env) for c in e.args]

@@ -45,12 +45,15 @@ def test_derivatives_match_50_digit_numerical_differentiation(e, pts, name):
 
         try:
             exact = mp_eval(d, point)
-            # the function must be defined on a neighbourhood for the numerical derivative
-            for h in (-1e-10, 1e-10):
-                f(point[name] + h)
-            numeric = mpmath.diff(f, point[name], h=mpmath.mpf(10) ** -20)
+            # the function must be smooth around the point: defined on both sides and without a
+            # kink closer than the step (sqrt(y**2) at y = 1e-107), seen as unequal one-sided slopes
+            h = mpmath.mpf(10) ** -22
+            x0 = point[name]
+            left, right = (f(x0) - f(x0 - h)) / h, (f(x0 + h) - f(x0)) / h
+            numeric = (f(x0 + h) - f(x0 - h)) / (2 * h)
         except (Undefined, ZeroDivisionError, ValueError):
             assume(False)
+        assume(abs(left - right) <= mpmath.mpf(10) ** -15 * (1 + abs(numeric)))
         assume(abs(exact) < 1e12)
         assert abs(exact - numeric) <= mpmath.mpf(10) ** -12 * (1 + abs(exact)), (e.to_string(), name)
 

@@ -104,6 +104,9 @@ def test_fraction_constants_are_enclosed_not_rounded():
     assert RIGOROUS.constant(Fraction(3, 4)) == 0.75
     r = compile([x * Fraction(1, 10)], ["x"]).evaluate([Interval(10.0)])[0]
     assert float(r.lo) < 1.0 < float(r.hi)
+    huge = RIGOROUS.constant(Fraction(10) ** 400)
+    assert float(huge.lo) == np.finfo(np.float64).max and float(huge.hi) == np.inf
+    assert compile([const(Fraction(-10) ** 401)], []).evaluate([])[0] == -np.inf
     # a non-float real exponent goes through exp(c log x), enclosing the true cube root
     r = compile([x ** Fraction(1, 3)], ["x"]).evaluate([Interval(8.0)])[0]
     assert float(r.lo) <= 2.0 <= float(r.hi)
