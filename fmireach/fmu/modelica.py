@@ -283,11 +283,17 @@ class _Parser:
         negative = self.accept("-")
         if not negative:
             self.accept("+")
-        token = self.peek()
-        if token.kind != "number":
+        if self.peek().kind != "number":
             self.fail(what)
-        self.next()
-        return -float(token.text) if negative else float(token.text)
+        value = self.number()
+        return -value if negative else value
+
+    def number(self) -> float:
+        token = self.next()
+        value = float(token.text)
+        if math.isinf(value):
+            raise self.error(token, f"number {token.text} is out of the double range")
+        return value
 
     # model ::= model NAME [STRING] {declaration ;} equation {equation ;} end NAME ;
     def model(self) -> tuple[str, str | None, list[Declaration], list[tuple[_Token, Equation]]]:
@@ -390,8 +396,7 @@ class _Parser:
     def primary(self) -> Expr:
         token = self.peek()
         if token.kind == "number":
-            self.next()
-            return Number(float(token.text), token.text)
+            return Number(self.number(), token.text)
         if self.accept("("):
             inner = self.expression()
             self.expect(")", "an operator or ')'")

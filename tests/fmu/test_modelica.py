@@ -189,6 +189,8 @@ def test_algebraic_cycle_is_refused():
         ("model M Real x; equation der(x) = x; /* open", "an end of comment"),
         ("model M Real x; equation der(x) = x # 1; end M;", "found '#'"),
         ("model M Real x; equation der(x) = sin; end M;", "'sin' is a function"),
+        ("model M Real x; equation der(x) = 1e999*x; end M;", "out of the double range"),
+        ("model M Real x(start = -1e400); equation der(x) = x; end M;", "out of the double range"),
     ],
 )
 def test_errors(text, expected):
