@@ -133,3 +133,27 @@ def test_a_user_domain_evaluates_exactly():
     got = compile([e], ["x", "y"]).evaluate([Fraction(2, 5), Fraction(-1, 9)], FractionDomain())[0]
     xv, yv = Fraction(2, 5), Fraction(-1, 9)
     assert got == (xv - Fraction(1, 3)) ** 3 / (yv + 2) - xv * yv / 7
+
+
+@settings(max_examples=100, deadline=None)
+@given(trees(max_leaves=8), st.lists(st.tuples(st.floats(-2, 2), st.floats(0, 0.25)), min_size=3, max_size=3),
+       st.lists(st.floats(0, 1), min_size=3 * 4, max_size=3 * 4))
+def test_taylor_model_evaluation_contains_true_values(e, boxes, fractions):
+    TaylorModel = pytest.importorskip("fmireach.arith.taylor_model").TaylorModel
+    ends = [(c, c + w) for c, w in boxes]
+    tms = [TaylorModel.affine(a, b, i, 3, 4) for i, (a, b) in enumerate(ends)]
+    try:
+        r = compile([e], NAMES).evaluate(tms)[0]
+        enclosure = r.bound() if isinstance(r, TaylorModel) else r
+    except DomainError:
+        assume(False)
+    lo, hi = (enclosure, enclosure) if isinstance(enclosure, float) else (float(enclosure.lo), float(enclosure.hi))
+    with mpmath.workdps(50):
+        for k in range(4):
+            point = {n: _mp(a) + (_mp(b) - _mp(a)) * _mp(fractions[3 * k + i])
+                     for i, (n, (a, b)) in enumerate(zip(NAMES, ends))}
+            try:
+                v = mp_eval(e, point)
+            except Undefined:
+                continue
+            assert _mp(lo) <= v <= _mp(hi), (e.to_string(), point, lo, hi, v)
