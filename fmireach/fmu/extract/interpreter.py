@@ -108,6 +108,8 @@ class Interpreter:
         self._scopes: list[dict[str, Obj]] = []
         self.node: c_ast.Node | None = None
         self._loops = 0
+        #: Matrices being collected by a layout's linear-system builtin, by system address.
+        self.linear_systems: dict = {}
         # Generated code nests expressions deeply; the AST walk recurses once per level.
         sys.setrecursionlimit(max(sys.getrecursionlimit(), 20_000))
         for decl in program.globals:
@@ -503,7 +505,15 @@ class Interpreter:
         return convert(value, t) if t[0] in ("int", "float") else value
 
     def _e_TernaryOp(self, node: c_ast.TernaryOp) -> object:
-        return self.eval(node.iftrue if self.truth(self.eval(node.cond), node.cond) else node.iffalse)
+        cond = concrete(self.eval(node.cond))
+        if isinstance(cond, Expr):
+            cond = SymCond("!=", cond, const(0))
+        if isinstance(cond, SymCond) and not self._parameter_only(cond):
+            then_error, else_error = _reports_error(node.iftrue), _reports_error(node.iffalse)
+            if then_error != else_error:
+                self.require(cond.negate() if then_error else cond, node)
+                return self.eval(node.iffalse if then_error else node.iftrue)
+        return self.eval(node.iftrue if self.truth(cond, node.cond) else node.iffalse)
 
     def _e_FuncCall(self, node: c_ast.FuncCall) -> object:
         callee = self.eval(node.name)
