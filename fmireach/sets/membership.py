@@ -3,7 +3,8 @@
 Decision procedure for ``Z = {c + G xi : |xi|_inf <= 1}`` and points ``x``:
 
 1. Interval hull: a point outside the outward-rounded hull is outside (-1).
-2. Dimension ``n <= 3`` (and at most ``MAX_FACETS`` facet candidates): the
+2. Few facet candidates (``C(p, n-1) <= MAX_FACETS`` and a bounded cost of
+   computing them, always the case for small ``n`` and ``p``): the
    half-space representation. Every facet normal of a full-dimensional
    zonotope is the generalised cross product ``a`` of ``n - 1`` generators, and
    ``Z = {x : |a.(x - c)| <= h(a) = sum_j |a.g_j|  for every such a != 0}``.
@@ -12,9 +13,9 @@ Decision procedure for ``Z = {c + G xi : |xi|_inf <= 1}`` and points ``x``:
    ``h(a)`` are enclosed with rigorous error bounds (:mod:`._error_bounds`). A point
    is inside if every constraint holds on the bounds, outside if one fails on
    them. Margin: a point is undecided only if, for some facet, the slack
-   ``h(a) - |a.(x - c)|`` is below ``(n + 4) u (|a|.|x - c| + h(a))``
+   ``h(a) - |a.(x - c)|`` is below about ``n u |a|.|x - c| + (n + p) u h(a)``
    (``u = 2**-53``), i.e. within a few ulps of a facet's hyperplane.
-3. Higher dimension: per point, a coefficient vector ``xi`` (the minimum-norm
+3. Otherwise: per point, a coefficient vector ``xi`` (the minimum-norm
    solution, else a linear program ``min |xi|_inf  s.t.  G xi = x - c``) is
    *verified*: with a basis ``B`` of ``n`` generator columns, an approximate
    inverse ``R`` and ``alpha >= |I - R B|_inf < 1`` (which proves ``B``
@@ -52,6 +53,8 @@ from fmireach.sets._error_bounds import (
 
 #: Largest number of facet candidates for the half-space method (else linear programs).
 MAX_FACETS = 20_000
+#: Largest integer-arithmetic work (candidates x minors x elimination steps) spent on exact normals.
+_MAX_NORMAL_WORK = 3_000_000
 #: Entries of one point-by-facet block evaluated at once (bounds memory).
 _BLOCK = 2_000_000
 
@@ -73,7 +76,7 @@ def membership(center: np.ndarray, generators: np.ndarray, points: np.ndarray) -
     if n == 0:
         # every coordinate is fixed and the point matches them all
         result[todo] = 1
-    elif n <= 3 and math.comb(gens.shape[1], n - 1) <= MAX_FACETS:
+    elif _few_facets(n, gens.shape[1]):
         result[todo] = _by_facets(center, gens, points[todo])
     else:
         result[todo] = _by_coefficients(center, gens, points[todo])
@@ -110,11 +113,21 @@ def _drop_flat_rows(center, generators, points, drop_columns=True):
     return center[~flat], gens, points[:, ~flat], off_flat
 
 
-# ---------------------------------------------------------------- facets (n <= 3)
+# ---------------------------------------------------------------- facets
+
+
+def _few_facets(n: int, p: int) -> bool:
+    count = math.comb(p, n - 1)
+    return count <= MAX_FACETS and count * n * (n - 1) ** 3 <= _MAX_NORMAL_WORK
 
 
 def _exact_normals(gens: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Return ``(A, EA)``: float64 facet-normal candidates and bounds of their distance to exact normals."""
+    """Return ``(A, EA)``: float64 facet-normal candidates and bounds of their distance to exact normals.
+
+    Candidate ``a`` is the generalised cross product of ``n - 1`` generators
+    (its entries are the signed ``(n-1)``-minors), computed exactly on integers,
+    scaled by a power of two and correctly rounded; zero products are dropped.
+    """
     n, p = gens.shape
     if n == 1:
         return np.ones((1, 1)), np.zeros((1, 1))
@@ -123,15 +136,34 @@ def _exact_normals(gens: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return np.stack([-gens[1], gens[0]], axis=1), np.zeros((p, 2))
     ints = _to_integers(gens)
     rows, errors = [], []
-    for i, j in itertools.combinations(range(p), 2):
-        gi, gj = ints[i], ints[j]
-        a = (gi[1] * gj[2] - gi[2] * gj[1], gi[2] * gj[0] - gi[0] * gj[2], gi[0] * gj[1] - gi[1] * gj[0])
+    for subset in itertools.combinations(range(p), n - 1):
+        cols = [ints[j] for j in subset]
+        a = [(-1) ** k * _det([[col[i] for col in cols] for i in range(n) if i != k]) for k in range(n)]
         if any(a):
             shift = max(abs(v).bit_length() for v in a)
             rounded = [v / (1 << shift) for v in a]  # int / int is correctly rounded
             rows.append(rounded)
             errors.append([_up_float(abs(Fraction(v, 1 << shift) - Fraction(r))) for v, r in zip(a, rounded)])
-    return np.array(rows, dtype=np.float64).reshape(-1, 3), np.array(errors, dtype=np.float64).reshape(-1, 3)
+    return np.array(rows, dtype=np.float64).reshape(-1, n), np.array(errors, dtype=np.float64).reshape(-1, n)
+
+
+def _det(m: list[list[int]]) -> int:
+    """Return the determinant of an integer matrix exactly (Bareiss' fraction-free elimination)."""
+    m = [row[:] for row in m]
+    size = len(m)
+    sign, prev = 1, 1
+    for k in range(size - 1):
+        if m[k][k] == 0:
+            swap = next((i for i in range(k + 1, size) if m[i][k] != 0), None)
+            if swap is None:
+                return 0
+            m[k], m[swap] = m[swap], m[k]
+            sign = -sign
+        for i in range(k + 1, size):
+            for j in range(k + 1, size):
+                m[i][j] = (m[i][j] * m[k][k] - m[i][k] * m[k][j]) // prev
+        prev = m[k][k]
+    return sign * m[-1][-1]
 
 
 def _up_float(x: Fraction) -> float:

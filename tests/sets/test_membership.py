@@ -114,3 +114,22 @@ def test_single_point_returns_a_scalar_and_bad_shapes_raise():
 def test_non_finite_points_are_undecided():
     z = Zonotope([0.0], [[1.0]])
     assert list(z.membership([[np.nan], [np.inf], [0.5]])) == [0, 0, 1]
+
+
+@settings(max_examples=25, deadline=None)
+@given(zonotopes(dims=(4, 5), gens=(4, 7), elements=floats(-6, 6)), st.integers(0, 2**32 - 1))
+def test_both_procedures_never_contradict_in_higher_dimension(z, seed):
+    rng = np.random.default_rng(seed)
+    hull = z.interval_hull()
+    pts = rng.uniform(hull.lo, hull.hi, size=(40, z.dim))
+    by_facets = mem._by_facets(z.center, z.generators, pts)
+    by_coefficients = mem._by_coefficients(z.center, z.generators, pts)
+    assert not np.any(by_facets * by_coefficients == -1)
+
+
+def test_exact_determinants():
+    rng = np.random.default_rng(3)
+    for size in range(1, 6):
+        for _ in range(20):
+            m = rng.integers(-9, 10, size=(size, size))
+            assert mem._det(m.tolist()) == round(np.linalg.det(m))
