@@ -19,6 +19,7 @@ Kernels work on raw endpoint arrays and are vectorised; the class wraps them.
 
 from __future__ import annotations
 
+import math
 import numbers
 from fractions import Fraction
 
@@ -70,6 +71,7 @@ def _two_sum_err(a, b, s):
     return (a - (s - bb)) + (b - bb)
 
 
+@_quiet
 def _add(alo, ahi, blo, bhi):
     """Return bounds of ``[alo, ahi] + [blo, bhi]``; sums that are exact stay exact."""
     slo = alo + blo
@@ -94,6 +96,7 @@ def _hull4(pairs):
     return lo, hi
 
 
+@_quiet
 def _mul(alo, ahi, blo, bhi):
     """Return bounds of ``[alo, ahi] * [blo, bhi]``: the hull of the four end products."""
     return _hull4([_prod_bounds(alo, blo), _prod_bounds(alo, bhi),
@@ -112,6 +115,7 @@ def _quot_bounds(a, b):
     return np.where(exact, q, down(q)), np.where(exact, q, up(q))
 
 
+@_quiet
 def _div(alo, ahi, blo, bhi):
     """Return bounds of the hull of ``{a / b : a in A, b in B, b != 0}`` (``B != [0, 0]``)."""
     alo, ahi, blo, bhi = np.broadcast_arrays(alo, ahi, blo, bhi)
@@ -137,12 +141,14 @@ def _div(alo, ahi, blo, bhi):
     return np.where(straddle, rlo, lo), np.where(straddle, rhi, hi)
 
 
-def _pow_nonneg(mlo, mhi, k: int):
+def _pow_nonneg(mlo, mhi, k: int, prod=None, maximum=np.maximum):
     """Return ``(l, h)`` with ``l <= mlo**k`` and ``h >= mhi**k`` for ``0 <= mlo``, ``k >= 1``.
 
     Binary powering; every product is rounded outwards and lower bounds are
-    clamped at 0, so they stay valid factors for the next product.
+    clamped at 0, so they stay valid factors for the next product. ``prod``
+    and ``maximum`` default to the array kernels (the scalar path passes its own).
     """
+    prod = prod or _prod_bounds
     rlo = rhi = None
     blo, bhi = mlo, mhi
     while True:
@@ -150,13 +156,13 @@ def _pow_nonneg(mlo, mhi, k: int):
             if rlo is None:
                 rlo, rhi = blo, bhi
             else:
-                rlo = np.maximum(_prod_bounds(rlo, blo)[0], 0.0)
-                rhi = _prod_bounds(rhi, bhi)[1]
+                rlo = maximum(prod(rlo, blo)[0], 0.0)
+                rhi = prod(rhi, bhi)[1]
         k >>= 1
         if not k:
             return rlo, rhi
-        blo = np.maximum(_prod_bounds(blo, blo)[0], 0.0)
-        bhi = _prod_bounds(bhi, bhi)[1]
+        blo = maximum(prod(blo, blo)[0], 0.0)
+        bhi = prod(bhi, bhi)[1]
 
 
 def _ipow(lo, hi, k: int):
@@ -305,6 +311,80 @@ def _first_bad(mask, *arrays) -> str:
     return f"[{vals}]{where}"
 
 
+# ---------------------------------------------------------------- the same kernels on Python floats
+# Scalar intervals are the common case inside Taylor-model and series code; Python
+# float arithmetic (IEEE round to nearest, like numpy) and math.nextafter avoid
+# numpy's per-call overhead there. Results equal those of the array kernels.
+
+_next = math.nextafter
+
+
+def _scalar_ends(x):
+    """Return ``(lo, hi)`` as Python floats for a 0-d Interval or an exact float/int, else None."""
+    if isinstance(x, Interval):
+        return (float(x.lo), float(x.hi)) if x.lo.ndim == 0 else None
+    if isinstance(x, float):
+        return (float(x), float(x)) if -_INF < x < _INF else None
+    if type(x) is int and -2**53 <= x <= 2**53:
+        return float(x), float(x)
+    return None
+
+
+def _add_s(alo, ahi, blo, bhi):
+    slo, shi = alo + blo, ahi + bhi
+    elo, ehi = _two_sum_err(alo, blo, slo), _two_sum_err(ahi, bhi, shi)
+    return (slo if elo >= 0 else _next(slo, -_INF)), (shi if ehi <= 0 else _next(shi, _INF))
+
+
+def _prod_s(a, b):
+    if a == 0 or b == 0:
+        return 0.0, 0.0
+    p = a * b
+    return _next(p, -_INF), _next(p, _INF)
+
+
+def _mul_s(alo, ahi, blo, bhi):
+    l1, h1 = _prod_s(alo, blo)
+    l2, h2 = _prod_s(alo, bhi)
+    l3, h3 = _prod_s(ahi, blo)
+    l4, h4 = _prod_s(ahi, bhi)
+    return min(l1, l2, l3, l4), max(h1, h2, h3, h4)
+
+
+def _quot_s(a, b):
+    if a == 0 or math.isinf(a) or math.isinf(b):
+        q = a / b if not (math.isinf(a) and math.isinf(b)) else 0.0
+        return q, q
+    q = a / b
+    return _next(q, -_INF), _next(q, _INF)
+
+
+def _div_s(alo, ahi, blo, bhi):
+    """Return bounds of ``[alo, ahi] / [blo, bhi]`` for a divisor without 0 (see ``_div``)."""
+    l1, h1 = _quot_s(alo, blo)
+    l2, h2 = _quot_s(alo, bhi)
+    l3, h3 = _quot_s(ahi, blo)
+    l4, h4 = _quot_s(ahi, bhi)
+    return min(l1, l2, l3, l4), max(h1, h2, h3, h4)
+
+
+def _ipow_s(lo, hi, k: int):
+    """Return bounds of ``[lo, hi] ** k`` for ``k >= 1`` (see ``_ipow``)."""
+    if k % 2 == 0:
+        mig = 0.0 if lo <= 0 <= hi else min(abs(lo), abs(hi))
+        return _pow_nonneg(mig, max(abs(lo), abs(hi)), k, _prod_s, max)
+    llo, lhi = _pow_nonneg(abs(lo), abs(lo), k, _prod_s, max)
+    hlo, hhi = _pow_nonneg(abs(hi), abs(hi), k, _prod_s, max)
+    return (-lhi if lo < 0 else llo), (-hlo if hi < 0 else hhi)
+
+
+def _from_floats(lo: float, hi: float) -> Interval:
+    self = object.__new__(Interval)
+    self.lo = np.array(lo)
+    self.hi = np.array(hi)
+    return self
+
+
 # ---------------------------------------------------------------- the class
 
 
@@ -321,6 +401,11 @@ class Interval:
     __array_ufunc__ = None  # numpy defers to our reflected operators
 
     def __init__(self, lo, hi=None):
+        if isinstance(lo, float) and (hi is None or isinstance(hi, float)):
+            h = lo if hi is None else hi
+            if -_INF < h and lo < _INF and lo <= h:  # also false for NaN
+                self.lo, self.hi = np.array(lo, dtype=np.float64), np.array(h, dtype=np.float64)
+                return
         if isinstance(lo, Interval) and hi is None:
             lo, hi = lo.lo, lo.hi
         lo_arr = _end(lo, upward=False)
@@ -479,9 +564,10 @@ class Interval:
         """Return ``{|x|}`` (exact)."""
         return abs(self)
 
-    @_quiet
     def __add__(self, other):
         """Return Z such that ``{a + b} ⊆ Z``."""
+        if self.lo.ndim == 0 and (b := _scalar_ends(other)) is not None:
+            return _from_floats(*_add_s(float(self.lo), float(self.hi), *b))
         o = _coerce(other)
         if o is None:
             return NotImplemented
@@ -489,23 +575,27 @@ class Interval:
 
     __radd__ = __add__
 
-    @_quiet
     def __sub__(self, other):
         """Return Z such that ``{a - b} ⊆ Z``."""
+        if self.lo.ndim == 0 and (b := _scalar_ends(other)) is not None:
+            return _from_floats(*_add_s(float(self.lo), float(self.hi), -b[1], -b[0]))
         o = _coerce(other)
         if o is None:
             return NotImplemented
         return Interval._raw(*_add(self.lo, self.hi, -o.hi, -o.lo))
 
     def __rsub__(self, other):
+        if self.lo.ndim == 0 and (b := _scalar_ends(other)) is not None:
+            return _from_floats(*_add_s(b[0], b[1], -float(self.hi), -float(self.lo)))
         o = _coerce(other)
         if o is None:
             return NotImplemented
         return o - self
 
-    @_quiet
     def __mul__(self, other):
         """Return Z such that ``{a * b} ⊆ Z``."""
+        if self.lo.ndim == 0 and (b := _scalar_ends(other)) is not None:
+            return _from_floats(*_mul_s(float(self.lo), float(self.hi), *b))
         o = _coerce(other)
         if o is None:
             return NotImplemented
@@ -513,9 +603,10 @@ class Interval:
 
     __rmul__ = __mul__
 
-    @_quiet
     def __truediv__(self, other):
         """Return Z such that ``{a / b : b != 0} ⊆ Z``; raises DomainError for a divisor ``[0, 0]``."""
+        if self.lo.ndim == 0 and (b := _scalar_ends(other)) is not None and (b[0] > 0 or b[1] < 0):
+            return _from_floats(*_div_s(float(self.lo), float(self.hi), *b))
         o = _coerce(other)
         if o is None:
             return NotImplemented
@@ -526,6 +617,8 @@ class Interval:
         return Interval._raw(*_div(self.lo, self.hi, o.lo, o.hi))
 
     def __rtruediv__(self, other):
+        if self.lo.ndim == 0 and (b := _scalar_ends(other)) is not None and (self.lo > 0 or self.hi < 0):
+            return _from_floats(*_div_s(b[0], b[1], float(self.lo), float(self.hi)))
         o = _coerce(other)
         if o is None:
             return NotImplemented
@@ -534,6 +627,8 @@ class Interval:
     @_quiet
     def __pow__(self, other):
         """Return Z such that ``{x ** y} ⊆ Z``: integer, real (base >= 0) or interval exponents."""
+        if type(other) is int and 0 < other < 2**31 and self.lo.ndim == 0:
+            return _from_floats(*_ipow_s(float(self.lo), float(self.hi), other))
         if isinstance(other, (numbers.Integral, np.integer)) and not isinstance(other, bool):
             return Interval._raw(*_ipow(self.lo, self.hi, int(other)))
         if isinstance(other, (numbers.Real, np.floating)):

@@ -529,3 +529,22 @@ def test_protocol_functions_and_methods_agree(name):
     assert getattr(iv, name)(x) == getattr(x, name)()
     assert getattr(iv, name)(0.5) == getattr(Interval(0.5), name)()
     assert iv.pow(x, 3) == x**3 == x.pow(3)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.data())
+def test_scalar_fast_paths_equal_the_array_kernels(data):
+    alo, _, ahi = data.draw(boxes(1, unbounded=True))
+    blo, _, bhi = data.draw(boxes(1, unbounded=True))
+    a, b = Interval(float(alo[0]), float(ahi[0])), Interval(float(blo[0]), float(bhi[0]))
+    va, vb = Interval(alo, ahi), Interval(blo, bhi)
+    c = data.draw(ADVERSARIAL)
+    k = data.draw(st.integers(1, 9))
+    pairs = [(a + b, va + vb), (a - b, va - vb), (a * b, va * vb), (c - a, np.array([c]) - va),
+             (a + c, va + np.array([c])), (a * 3, va * np.array([3.0])), (a**k, va**k)]
+    if not ((blo <= 0) & (bhi >= 0)).all():
+        pairs.append((a / b, va / vb))
+    if not ((alo <= 0) & (ahi >= 0)).all():
+        pairs.append((c / a, np.array([c]) / va))
+    for scalar, vector in pairs:
+        assert scalar.shape == () and scalar == vector[0]
