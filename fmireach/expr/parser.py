@@ -6,6 +6,11 @@ among the known ``names``, ``+ - * / **``, unary ``- +``, parentheses, and calls
 of ``FUNCTIONS``. Conditions (``parse_condition``) add comparisons and ``and``.
 Everything else is refused with an ``ExpressionError`` giving the text, the
 column (1-based) and what was expected.
+
+A decimal literal denotes the float64 nearest to it, exactly (as in Python, C
+and the FMU's own code): ``0.1`` is ``3602879701896397 / 2**55``. Write ``1/10``
+for the rational one tenth; constant arithmetic is folded exactly, so it stays
+``Fraction(1, 10)`` and rigorous evaluation encloses it.
 """
 
 from __future__ import annotations
@@ -72,30 +77,39 @@ class _Reader:
         self.what = what
         self.lead = len(text) - len(text.lstrip()) if isinstance(text, str) else 0
 
-    def fail(self, node: ast.AST | None, message: str) -> ExpressionError:
-        where = f" at column {node.col_offset + self.lead + 1}" if node is not None and hasattr(node, "col_offset") else ""
-        return ExpressionError(f"{self.what} {self.text!r}{where}: {message}")
+    def shown(self) -> str:
+        text = self.text if len(self.text) <= 80 else self.text[:77] + "..."
+        return repr(text)
+
+    def fail(self, node: ast.AST | None, message: str, column: int | None = None) -> ExpressionError:
+        if column is None and node is not None and hasattr(node, "col_offset"):
+            column = node.col_offset + 1
+        where = f" at column {column + self.lead}" if column else ""
+        return ExpressionError(f"{self.what} {self.shown()}{where}: {message}")
 
     def tree(self) -> ast.expr:
         if not isinstance(self.text, str):
             raise ExpressionError(f"{self.what} {self.text!r}: expected a string")
         if not self.text.strip():
-            raise ExpressionError(f"{self.what} {self.text!r}: empty; expected an expression such as 'x + 1'")
+            raise self.fail(None, "empty; expected an expression such as 'x + 1'")
         if len(self.text) > MAX_LENGTH:
             raise ExpressionError(f"{self.what} of {len(self.text)} characters: too long; "
                                   f"at most {MAX_LENGTH} characters are accepted")
+        deep = f"nested too deeply or too long a chain for the parser; at most {MAX_DEPTH} levels are accepted"
         try:
             return ast.parse(self.text.strip(), mode="eval").body
         except SyntaxError as exc:
-            col = f" at column {exc.offset + self.lead}" if exc.offset else ""
             if "nested" in str(exc.msg):
-                raise ExpressionError(f"{self.what} {self.text!r}{col}: nested too deeply; "
-                                      f"at most {MAX_DEPTH} levels are accepted") from None
-            raise ExpressionError(f"{self.what} {self.text!r}{col}: syntax error ({exc.msg}); "
-                                  "expected numbers, names, + - * / **, parentheses and function calls") from None
+                raise self.fail(None, deep, exc.offset) from None
+            raise self.fail(None, f"syntax error ({exc.msg}); expected numbers, names, + - * / **, "
+                            "parentheses and function calls", exc.offset) from None
         except (RecursionError, MemoryError):
-            raise ExpressionError(f"{self.what} {self.text[:60]!r}...: nested too deeply; "
-                                  f"at most {MAX_DEPTH} levels are accepted") from None
+            raise self.fail(None, deep) from None
+        except UnicodeError:
+            raise self.fail(None, "not valid Unicode text") from None
+        except ValueError as exc:  # e.g. an integer literal longer than Python converts
+            raise self.fail(None, f"{exc}; expected numbers, names, + - * / **, parentheses and function calls") \
+                from None
 
     def expr(self, node: ast.AST, depth: int) -> Expr:
         if depth > MAX_DEPTH:
@@ -157,7 +171,9 @@ class _Reader:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise self.fail(node, f"{value!r} is not a real number; expected a number such as 2 or 0.5")
         if isinstance(value, float) and value in (float("inf"), float("-inf")):
-            raise self.fail(node, f"number out of range (overflows to infinity); expected a finite number")
+            raise self.fail(node, "number out of range (overflows to infinity); expected a finite number")
+        if value == 0 and any(c in "123456789" for c in _literal(self.text, node).split("e")[0].split("E")[0]):
+            raise self.fail(node, "number underflows to 0 in float64; write it as a product, e.g. 1e-200 * 1e-200")
         return const(value)
 
     def name(self, node: ast.AST, name: str) -> Expr:
@@ -184,7 +200,7 @@ class _Reader:
         try:
             return call(fname, self.expr(node.args[0], depth + 1))
         except ExpressionError as exc:
-            if str(exc).startswith(self.what):
+            if str(exc).startswith(self.what + " "):
                 raise
             raise self.fail(node, str(exc)) from None
 
@@ -215,6 +231,11 @@ class _Reader:
                                    if isinstance(op, (ast.Eq, ast.NotEq)) else ""))
             out.append(Inequality(g, isinstance(op, (ast.Gt, ast.Lt))))
         return out
+
+
+def _literal(text: str, node: ast.AST) -> str:
+    """Return the source text of ``node`` in the stripped ``text``."""
+    return ast.get_source_segment(text.strip(), node) or ""
 
 
 def _dotted(node: ast.AST) -> str | None:

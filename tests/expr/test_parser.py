@@ -134,3 +134,48 @@ def test_condition_refusals(text, message):
     with pytest.raises(ExpressionError, match=message) as info:
         parse_condition(text, names={"x", "y"})
     assert str(info.value).startswith("condition ")
+
+
+def test_literals_are_the_nearest_float_and_quotients_are_exact():
+    assert parse("0.1").value == Fraction(0.1) != Fraction(1, 10)
+    assert parse("1/10").value == Fraction(1, 10)
+    assert parse("1e-200 * 1e-200").value == Fraction(1e-200) ** 2
+    with pytest.raises(ExpressionError, match="underflows to 0 in float64"):
+        parse("x + 1e-400")
+    assert parse("0e-400").value == 0
+    with pytest.raises(ExpressionError, match="4300 digits"):
+        parse("1" + "0" * 5000)
+    with pytest.raises(ExpressionError, match="not valid Unicode text"):
+        parse("x + \ud800")
+
+
+_FUZZ_NAMES = {"x", "y", "z", "sin"}  # a variable may share a function's name
+_ALPHABET = "xyz019.e+-*/^()[],<>=!&|~%@:'\" \tabcdinorstlqg_\x00é"
+
+
+@settings(max_examples=2000, deadline=None)
+@given(st.text(alphabet=_ALPHABET, max_size=40))
+def test_fuzzed_text_parses_or_gives_an_expression_error(text):
+    for reader in (parse, parse_condition):
+        try:
+            result = reader(text, names=_FUZZ_NAMES)
+        except ExpressionError as exc:
+            assert str(exc).startswith(("expression ", "condition "))
+            continue
+        if reader is parse:
+            assert parse(result.to_string(), names=_FUZZ_NAMES) is result
+
+
+_TOKENS = ["x", "y", "2", "0.5", "1e308", "1e-300", "+", "-", "*", "/", "**", "(", ")", "sin(", "log(", "sqrt(",
+           "exp(", "y[0]", ">=", "<", "and", "or", "^", "abs(", ".", ",", "0"]
+
+
+@settings(max_examples=2000, deadline=None)
+@given(st.lists(st.sampled_from(_TOKENS), max_size=30))
+def test_fuzzed_token_sequences_parse_or_give_an_expression_error(tokens):
+    text = " ".join(tokens)
+    for reader in (parse, parse_condition):
+        try:
+            reader(text)
+        except ExpressionError as exc:
+            assert str(exc).startswith(("expression ", "condition "))
