@@ -18,13 +18,13 @@ from pathlib import Path
 from fmireach.errors import FMUError
 from fmireach.expr import Expr, const
 from fmireach.fmu import archive, read_model_description
-from fmireach.fmu.extract import builtins, openmodelica, reference
+from fmireach.fmu.extract import builtins, dymola, openmodelica, reference
 from fmireach.fmu.extract.interpreter import Interpreter, Program
 from fmireach.fmu.extract.preprocess import parse_file
 from fmireach.fmu.extract.values import Opaque
 
 #: Layout adapters, tried in this order on the sources' text.
-LAYOUTS = (openmodelica, reference)
+LAYOUTS = (openmodelica, dymola, reference)
 #: Resource files that mean the model lives outside the C sources.
 _WRAPPED_MODELS = (".py", ".jar", ".m", ".dll", ".so", ".fmu")
 #: Text in the sources of wrappers around another runtime.
