@@ -2,11 +2,13 @@
 
 import copy
 import dataclasses
+import json
 import math
 import pickle
 from types import SimpleNamespace
 
 import pytest
+from hypothesis import HealthCheck, event, given, settings, strategies as st
 
 from fmireach.errors import ProblemFileError
 from fmireach.expr import parse, var
@@ -44,28 +46,29 @@ def _value(v):
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+        # JSON escapes are TOML basic-string escapes; TOML also forbids a raw DEL
+        return json.dumps(v, ensure_ascii=False).replace("\x7f", "\\u007f")
     if isinstance(v, float):
         return "inf" if v == math.inf else "-inf" if v == -math.inf else "nan" if v != v else repr(v)
     if isinstance(v, list):
         return "[" + ", ".join(_value(x) for x in v) + "]"
     if isinstance(v, dict):
-        return "{" + ", ".join(f'"{k}" = {_value(x)}' for k, x in v.items()) + "}"
+        return "{" + ", ".join(f"{json.dumps(k)} = {_value(x)}" for k, x in v.items()) + "}"
     return str(v)
 
 
 def to_toml(doc: dict) -> str:
     """Serialise the small documents of these tests (top-level tables, arrays of tables)."""
-    lines = [f'"{k}" = {_value(v)}' for k, v in doc.items()
+    lines = [f"{json.dumps(k)} = {_value(v)}" for k, v in doc.items()
              if not isinstance(v, dict) and not (isinstance(v, list) and v and all(isinstance(x, dict) for x in v))]
     for k, v in doc.items():
         if isinstance(v, dict):
-            lines.append(f"[{k}]")
-            lines += [f'"{kk}" = {_value(vv)}' for kk, vv in v.items()]
+            lines.append(f"[{json.dumps(k)}]")
+            lines += [f"{json.dumps(kk)} = {_value(vv)}" for kk, vv in v.items()]
         elif isinstance(v, list) and v and all(isinstance(x, dict) for x in v):
             for item in v:
-                lines.append(f"[[{k}]]")
-                lines += [f'"{kk}" = {_value(vv)}' for kk, vv in item.items()]
+                lines.append(f"[[{json.dumps(k)}]]")
+                lines += [f"{json.dumps(kk)} = {_value(vv)}" for kk, vv in item.items()]
     return "\n".join(lines) + "\n"
 
 
@@ -78,7 +81,7 @@ def folder(tmp_path):
 
 def write(folder, doc, name="problem.toml"):
     p = folder / name
-    p.write_text(to_toml(doc) if isinstance(doc, dict) else doc)
+    p.write_text(to_toml(doc) if isinstance(doc, dict) else doc, encoding="utf-8")
     return p
 
 
@@ -290,3 +293,54 @@ def test_unreadable_files(folder):
         load_problem(write(folder, "# " + "x" * 1_000_001 + "\n", "big.toml"))
     with pytest.raises(ProblemFileError, match="cannot be read"):
         load_problem(folder)
+
+
+def _paths(d, prefix=()):
+    items = d.items() if isinstance(d, dict) else enumerate(d)
+    for k, v in items:
+        yield prefix + (k,)
+        if isinstance(v, (dict, list)):
+            yield from _paths(v, prefix + (k,))
+
+
+PATHS = list(_paths(base()))
+_EXPRESSIONS = st.lists(st.sampled_from(["x_lead", "v_ego", "y[0]", "y[3]", "T_gap", "+", "-", "*", "**", "^",
+                                         "(", ")", "sin(", ">=", "<", "and", "2", "1e400", "abs(", "zz"]),
+                        max_size=8).map(" ".join)
+_VALUES = st.recursive(
+    st.one_of(st.integers(-3, 100), st.floats(), st.booleans(),
+              st.text(st.characters(blacklist_categories=("Cs",)), max_size=8), _EXPRESSIONS,
+              st.sampled_from(["ACC.fmu", "controller.onnx", "always", "at", "never", "eventually", "holds"])),
+    lambda c: st.one_of(st.lists(c, max_size=3),
+                        st.dictionaries(st.sampled_from(["x_lead", "v_ego", "a_ego", "w", "kind", "time", "steps",
+                                                         "where", "during", "q"]), c, max_size=3)),
+    max_leaves=6)
+_EDITS = st.lists(st.tuples(st.sampled_from(PATHS), st.one_of(st.none(), _VALUES)), min_size=1, max_size=4)
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(edits=_EDITS, informed=st.booleans())
+def test_fuzzed_problem_files_load_or_give_a_problem_file_error(folder, edits, informed):
+    doc = base()
+    for path, value in edits:
+        parent = doc
+        try:
+            for k in path[:-1]:
+                parent = parent[k]
+            if value is None:
+                del parent[path[-1]]
+            else:
+                parent[path[-1]] = value
+        except (KeyError, IndexError, TypeError):
+            continue
+    p = write(folder, doc)
+    kwargs = {"model_info": MI, "network": NETWORK} if informed else {}
+    try:
+        problem = load_problem(p, **kwargs)
+    except ProblemFileError as exc:
+        assert str(exc).startswith(f"{p}: "), str(exc)
+        event("refused at " + str(exc)[len(str(p)) + 2:].split(":")[0].split("[")[0].split(".")[0])
+        return
+    event("loaded")
+    assert all(lo <= hi and math.isfinite(lo) and math.isfinite(hi) for lo, hi in problem.initial.values())
+    assert problem.horizon > 0 and all(0 <= s.window[0] <= s.window[1] <= problem.horizon for s in problem.specs)
