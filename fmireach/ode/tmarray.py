@@ -70,6 +70,15 @@ class Basis:
         group = np.diff(self.starts)
         self._group_factor = float(up(1.0 + 2.0 * gamma_up(max(int(group.max()), 1))))
         self._drop_factor = float(up(1.0 + 2.0 * gamma_up((order + 1) ** 2 + 1)))
+        self._gammas: dict[int, float] = {}
+
+    def conv_gamma(self, m: int) -> float:
+        """Return a bound ``2 gamma_N`` for the longest rounding chain ``N`` of a ``conv`` of ``m`` products."""
+        g = self._gammas.get(m)
+        if g is None:
+            n = 2 * (m + 2) * (self.npairs + self.ncoef + (self.order + 1) ** 2 + 16)
+            g = self._gammas[m] = float(up(2.0 * gamma_up(n)))
+        return g
 
     def group_norms(self, c):
         """Return upper bounds of the 1-norms of ``c``'s degree groups, shape ``(..., order + 1)``."""
@@ -201,23 +210,40 @@ def conv(b: Basis, a, al, ah, bb, bl, bh, w):
     wa = a * w[:, None]
     s = (wa[:, b.pair_i] * bb[:, b.pair_j]).sum(axis=0)
     c = np.bincount(b.pair_k, weights=s, minlength=b.ncoef)
+    # Everything below is plain float arithmetic on short chains of non-negative
+    # terms or on signed sums whose magnitude is tracked in ``mag``; one relative
+    # margin gamma_N (N = the longest chain) covers all of its rounding at once.
     aw = np.abs(w)
-    na = abs_sum_up(a, axis=1)
-    nb = abs_sum_up(bb, axis=1)
-    total = sum_up(mul_up(mul_up(aw, na), nb))
-    err = add_up(mul_up(gamma_up(m + b.npairs + 1), total), 2.0 * m * b.npairs * ETA)
-    if b.order > 0 and b.nvars > 0:
-        dropped = sum_up(mul_up(aw, b.dropped_bound(b.group_norms(a), b.group_norms(bb))))
-        err = add_up(err, dropped)
+    abs_a, abs_b = np.abs(a), np.abs(bb)
+    sa = abs_a[:, 1:].sum(axis=1)
+    sb = abs_b[:, 1:].sum(axis=1)
+    na = sa + abs_a[:, 0]
+    nb = sb + abs_b[:, 0]
+    total = float(np.dot(aw, na * nb))
+    if b.nvars > 0 and b.order > 0:
+        ga = np.add.reduceat(abs_a, b.starts[:-1], axis=1)
+        gb = np.add.reduceat(abs_b, b.starts[:-1], axis=1)
+        dropped = float(np.dot(aw, np.einsum("jd,de,je->j", ga, b.dropped, gb)))
+    else:
+        dropped = 0.0
     # (pA + RA)(pB + RB) - pA pB = pA RB + RA (pB + RB)
-    sa = abs_sum_up(a[:, 1:], axis=1)
-    pal, pah = sub_down(a[:, 0], sa), add_up(a[:, 0], sa)
-    rbl, rbh = bound(b, bb, bl, bh)
-    t1l, t1h = imul(pal, pah, bl, bh)
-    t2l, t2h = imul(al, ah, rbl, rbh)
-    tl, th = imul(add_down(t1l, t2l), add_up(t1h, t2h), w, w)
-    rl, rh = isum(tl, th)
-    return (c, *_widen(rl, rh, err))
+    a0, b0 = a[:, 0], bb[:, 0]
+    t1 = _pmul(a0 - sa, a0 + sa, bl, bh)
+    t2 = _pmul(al, ah, b0 - sb + bl, b0 + sb + bh)
+    lo = np.minimum(w * (t1[0] + t2[0]), w * (t1[1] + t2[1]))
+    hi = np.maximum(w * (t1[0] + t2[0]), w * (t1[1] + t2[1]))
+    mag = float(np.dot(aw, (na + np.abs(bl) + np.abs(bh)) * (nb + np.abs(bl) + np.abs(bh))
+                       + (np.abs(al) + np.abs(ah)) * (nb + np.abs(bl) + np.abs(bh))))
+    g = b.conv_gamma(m)
+    # coefficient rounding <= gamma * total; dropped terms <= dropped; all computed values within gamma
+    err = dropped + g * (2.0 * total + 2.0 * dropped + 2.0 * mag) + (4 * m * b.npairs + 64) * ETA
+    return c, float(down(lo.sum() - err)), float(up(hi.sum() + err))
+
+
+def _pmul(al, ah, bl, bh):
+    """Return the round-to-nearest ends of interval products (callers add the rounding margin)."""
+    p1, p2, p3, p4 = al * bl, al * bh, ah * bl, ah * bh
+    return np.minimum(np.minimum(p1, p2), np.minimum(p3, p4)), np.maximum(np.maximum(p1, p2), np.maximum(p3, p4))
 
 
 def mul(b: Basis, c1, l1, h1, c2, l2, h2):
