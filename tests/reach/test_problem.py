@@ -3,8 +3,10 @@
 import copy
 import dataclasses
 import json
+import os
 import math
 import pickle
+from pathlib import Path
 from types import SimpleNamespace
 
 import pytest
@@ -344,3 +346,40 @@ def test_fuzzed_problem_files_load_or_give_a_problem_file_error(folder, edits, i
     event("loaded")
     assert all(lo <= hi and math.isfinite(lo) and math.isfinite(hi) for lo, hi in problem.initial.values())
     assert problem.horizon > 0 and all(0 <= s.window[0] <= s.window[1] <= problem.horizon for s in problem.specs)
+
+
+REPO = Path(__file__).resolve().parents[2]
+BENCHMARKS = Path(os.environ.get("FMIREACH_BENCHMARKS", REPO.parent / "shared" / "benchmarks"))
+
+
+def test_loads_against_a_real_fmu_and_network(tmp_path):
+    fmu = REPO / "fmus" / "ACC.fmu"
+    onnx = BENCHMARKS / "acc" / "controller_relu.onnx"
+    if not fmu.is_file() or not onnx.is_file():
+        pytest.skip("needs fmus/ACC.fmu and the ACC benchmark controller (FMIREACH_BENCHMARKS)")
+    from fmireach.fmu import read_model_description
+    from fmireach.nn import load
+
+    info, network = read_model_description(fmu), load(onnx)
+    doc = {
+        "name": "ACC",
+        "plant": {"fmu": os.path.relpath(fmu, tmp_path)},
+        "controller": {"onnx": os.path.relpath(onnx, tmp_path), "period": 0.1,
+                       "inputs": ["30", "1.4", "v_ego", "x_lead - x_ego", "v_lead - v_ego"],
+                       "outputs": {"a_ego": "y[0]"}},
+        "initial": {"x_lead": [90, 110], "v_lead": [32, 32.2], "gamma_lead": 0, "x_ego": [10, 11],
+                    "v_ego": [30, 30.2], "gamma_ego": 0},
+        "spec": [{"kind": "always", "during": [0, 5], "where": "x_lead - x_ego >= 10 + 1.4 * v_ego"}],
+        "analysis": {"steps": 50},
+        "expect": "holds",
+    }
+    p = load_problem(write(tmp_path, doc), model_info=info, network=network)
+    assert set(p.initial) == set(info.states) and p.expect == "holds"
+    assert len(p.controller.inputs) == network.n_inputs
+    doc["controller"]["outputs"] = {"a_ego": "y[1]"}
+    with pytest.raises(ProblemFileError, match=r"controller.outputs.a_ego: .*unknown name 'y\[1\]'"):
+        load_problem(write(tmp_path, doc), model_info=info, network=network)
+    doc["controller"]["outputs"] = {"a_ego": "y[0]"}
+    doc["spec"][0]["where"] = "x_lead - x_ego >= mu"
+    p = load_problem(write(tmp_path, doc), model_info=info, network=network)
+    assert p.specs[0].conditions[0].expr.variables() == {"x_lead", "x_ego"}
