@@ -74,3 +74,16 @@ def test_region_is_used(fmu, ode):
     result = cross_check(fmu, ode, region={"theta": (100.0, 101.0), "omega": (-50.0, -40.0)}, points=100)
     assert result.passed
     assert parse("omega") is ode.derivatives["theta"]
+
+
+def test_directional_derivatives_are_compared(tmp_path):
+    fmu = pendulum(tmp_path / "good", 2)
+    result = cross_check(fmu, extract(fmu))
+    assert result.passed and result.jacobian_checked
+
+
+def test_wrong_directional_derivative_is_refused(tmp_path):
+    fmu = pendulum(tmp_path / "bad", 2, defines=("WRONG_JACOBIAN",))
+    ode = extract(fmu)
+    with pytest.raises(FMUError, match="directional derivatives differ from the extracted Jacobian"):
+        cross_check(fmu, ode)

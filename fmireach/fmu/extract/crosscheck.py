@@ -46,14 +46,13 @@ _SUFFIX = {"linux": ".so", "darwin": ".dylib", "win32": ".dll"}.get(sys.platform
 
 @dataclass(frozen=True)
 class CrossCheckResult:
-    """Return value of ``cross_check``: points compared, largest error, verdict, how the binary was had."""
+    """Return value of ``cross_check`` (only ever passed: a mismatch raises): points, largest error, binary origin."""
 
     points: int
     max_rel_err: float
     passed: bool
     compiled: bool
     jacobian_checked: bool
-    worst: dict[str, float] | None = None
 
 
 def default_region(ode: ExtractedODE, info) -> dict[str, tuple[float, float]]:
@@ -189,36 +188,38 @@ def cross_check(path: str | Path, ode: ExtractedODE, region: dict[str, tuple[flo
                               for t, s in zip(times, samples)])
             expected = _evaluate(ode, samples, times)
             err = _errors(expected, found)
-            checked = False
+            jac = None
             if info.provides_directional_derivative:
                 jac = _jacobians(binary, ode, samples[:JACOBIAN_POINTS], times[:JACOBIAN_POINTS])
-                err = np.concatenate([err, jac])
-                checked = True
         except FMUError:
             raise
         except Exception as exc:
             raise FMUError(f"{path}: the binary failed during the cross-check: {exc}") from exc
         finally:
             binary.close()
-    worst_flat = int(np.argmax(err))
-    row, column = divmod(worst_flat, err.shape[1])
-    max_err = float(err.flat[worst_flat])
-    passed = bool(max_err <= TOLERANCE)
-    worst = None
-    if not passed:
-        point_row = row if row < points else (row - points) % min(points, JACOBIAN_POINTS)
-        worst = {name: float(v) for name, v in zip(names, samples[point_row])}
-        if row < points:
-            state = ode.states[column]
+    row, column = np.unravel_index(int(np.argmax(err)), err.shape)
+    if err[row, column] > TOLERANCE:
+        raise FMUError(
+            f"{path}: cross-check failed: der({ode.states[column]}) extracted {float(expected[row, column])!r} "
+            f"but the binary gives {float(found[row, column])!r} (relative error {err[row, column]:.3g} > "
+            f"{TOLERANCE:g}) at {_point(names, samples[row])}")
+    max_err = float(err[row, column])
+    if jac is not None:
+        k = min(points, JACOBIAN_POINTS)
+        row, column = np.unravel_index(int(np.argmax(jac)), jac.shape)
+        if jac[row, column] > TOLERANCE:
+            block, point = divmod(int(row), k)
             raise FMUError(
-                f"{path}: cross-check failed: der({state}) extracted {float(expected[row, column])!r} but the binary "
-                f"gives {float(found[row, column])!r} (relative error {max_err:.3g} > {TOLERANCE:g}) at "
-                + ", ".join(f"{k}={v!r}" for k, v in worst.items()))
-        raise FMUError(f"{path}: cross-check failed: directional derivatives differ from the extracted "
-                       f"Jacobian (relative error {max_err:.3g}) at "
-                       + ", ".join(f"{k}={v!r}" for k, v in worst.items()))
-    return CrossCheckResult(points=points, max_rel_err=max_err, passed=passed, compiled=compiled,
-                            jacobian_checked=checked, worst=worst)
+                f"{path}: cross-check failed: directional derivatives differ from the extracted Jacobian: "
+                f"d der({ode.states[column]}) / d {ode.states[block]} (relative error {jac[row, column]:.3g} > "
+                f"{TOLERANCE:g}) at {_point(names, samples[point])}")
+        max_err = max(max_err, float(jac[row, column]))
+    return CrossCheckResult(points=points, max_rel_err=max_err, passed=True, compiled=compiled,
+                            jacobian_checked=jac is not None)
+
+
+def _point(names: tuple[str, ...], values: np.ndarray) -> str:
+    return ", ".join(f"{n}={float(v)!r}" for n, v in zip(names, values))
 
 
 def _environment(ode: ExtractedODE, samples: np.ndarray, times: np.ndarray) -> dict[str, np.ndarray]:

@@ -24,7 +24,7 @@ def compile_binary(folder: Path, sources: list[str], out: Path, defines: tuple[s
 def build_fmu(layout: str, description: str, sources: list[str], dest: Path, *, identifier: str,
               headers: tuple[str, ...] = (), binary: bool = True, build_description: str | None = None,
               resources: dict[str, str] | None = None, replace: dict[str, str] | None = None,
-              build_replace: dict[str, str] | None = None) -> Path:
+              build_replace: dict[str, str] | None = None, defines: tuple[str, ...] = ()) -> Path:
     """Return the path of an FMU zipped from ``models/<layout>``: description, sources, binary.
 
     ``replace`` and ``build_replace`` rewrite text in the model and build descriptions
@@ -54,7 +54,8 @@ def build_fmu(layout: str, description: str, sources: list[str], dest: Path, *, 
         for name, content in (resources or {}).items():
             z.writestr(f"resources/{name}", content)
         if binary:
-            library = compile_binary(work, [s for s in sources if s.endswith(".c")], work / f"{identifier}.so")
+            library = compile_binary(work, [s for s in sources if s.endswith(".c")], work / f"{identifier}.so",
+                                     defines)
             folder_name = "x86_64-linux" if 'fmiVersion="3' in text else "linux64"
             z.write(library, f"binaries/{folder_name}/{identifier}.so")
     return fmu

@@ -14,7 +14,8 @@ FMI3_SOURCES = ["model.c", "equations.c", "fmi3Functions.c", "fmi3Stubs.c"]
 
 
 def pendulum(dest: Path, fmi: int = 2, *, binary: bool = True, equations: str = "equations.c",
-             replace: dict[str, str] | None = None, identifier: str = "Pendulum") -> Path:
+             replace: dict[str, str] | None = None, identifier: str = "Pendulum",
+             defines: tuple[str, ...] = ()) -> Path:
     """Return the path of a pendulum FMU (FMI ``fmi``) whose equations are in ``equations``."""
     sources = [equations if s == "equations.c" else s for s in (FMI2_SOURCES if fmi == 2 else FMI3_SOURCES)]
     replace = dict(replace or {})
@@ -26,7 +27,8 @@ def pendulum(dest: Path, fmi: int = 2, *, binary: bool = True, equations: str = 
         build = "buildDescription.xml"
     return build_fmu("reference", description, sources, dest, identifier=identifier, headers=HEADERS,
                      binary=binary, build_description=build, replace=replace,
-                     build_replace={'<SourceFile name="equations.c"/>': f'<SourceFile name="{equations}"/>'})
+                     build_replace={'<SourceFile name="equations.c"/>': f'<SourceFile name="{equations}"/>'},
+                     defines=defines)
 
 
 def closed_form(env: dict) -> dict:

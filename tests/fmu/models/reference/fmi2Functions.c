@@ -1,4 +1,5 @@
 /* A minimal FMI 2.0 model-exchange wrapper around model.c (written for the tests). */
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include "fmi2Functions.h"
@@ -114,11 +115,30 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size
     (void)c; (void)bytes; (void)size; (void)state;
     return fmi2Error;
 }
+/* The Jacobian of (der(theta), der(omega)) with respect to theta, omega and u, exactly. Built with
+   WRONG_JACOBIAN, d der(omega) / d theta drops its cos(theta) factor (for the cross-check's tests). */
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference unknown[], size_t nu,
                                         const fmi2ValueReference known[], size_t nk, const fmi2Real dk[],
                                         fmi2Real du[]) {
-    (void)c; (void)unknown; (void)nu; (void)known; (void)nk; (void)dk; (void)du;
-    return fmi2Error;
+    ModelInstance *comp = c;
+    double J = M(m) * M(L) * M(L);
+#ifdef WRONG_JACOBIAN
+    double dtheta = -(M(g) / M(L));
+#else
+    double dtheta = -(M(g) / M(L)) * cos(M(theta));
+#endif
+    for (size_t i = 0; i < nu; i++) {
+        du[i] = 0;
+        for (size_t j = 0; j < nk; j++) {
+            double partial;
+            if (unknown[i] == vr_der_theta) partial = known[j] == vr_omega ? 1 : 0;
+            else if (unknown[i] == vr_der_omega)
+                partial = known[j] == vr_theta ? dtheta : known[j] == vr_omega ? -M(d) : known[j] == vr_u ? 1 / J : 0;
+            else return fmi2Error;
+            du[i] += partial * dk[j];
+        }
+    }
+    return fmi2OK;
 }
 
 fmi2Status fmi2EnterEventMode(fmi2Component c) { (void)c; return fmi2OK; }

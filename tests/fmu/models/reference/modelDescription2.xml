@@ -1,7 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription fmiVersion="2.0" modelName="Pendulum" guid="{6d2f0a60-5c1e-4d4b-9a43-7c1f3b0b2a11}"
     generationTool="fmireach test models (Reference FMUs layout)" numberOfEventIndicators="0">
-  <ModelExchange modelIdentifier="Pendulum">
+  <ModelExchange modelIdentifier="Pendulum" providesDirectionalDerivative="true">
     <SourceFiles>
       <File name="model.c"/>
       <File name="equations.c"/>
