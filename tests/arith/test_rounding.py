@@ -56,12 +56,14 @@ def test_sqrt_bounds_enclose_exact(a):
 @settings(max_examples=300, deadline=None)
 @given(ADVERSARIAL)
 def test_down_up_are_the_neighbours(x):
-    assert r.down(x) < x < r.up(x)
-    assert np.nextafter(r.down(x), np.inf) == x == np.nextafter(r.up(x), -np.inf)
+    with np.errstate(over="ignore"):
+        assert r.down(x) < x < r.up(x)
+        assert np.nextafter(r.down(x), np.inf) == x == np.nextafter(r.up(x), -np.inf)
 
 
 def test_down_up_at_the_ends_of_the_range():
-    assert r.up(r.MAX) == np.inf and r.down(-r.MAX) == -np.inf
+    with np.errstate(over="ignore"):
+        assert r.up(r.MAX) == np.inf and r.down(-r.MAX) == -np.inf
     assert r.down(np.inf) == r.MAX and r.up(-np.inf) == -r.MAX
     assert r.up(0.0) == r.ETA and r.down(0.0) == -r.ETA
 
@@ -69,7 +71,8 @@ def test_down_up_at_the_ends_of_the_range():
 @settings(max_examples=300, deadline=None)
 @given(ADVERSARIAL, st.integers(1, 8))
 def test_widen_ulps_covers_the_stated_margin(x, ulps):
-    lo, hi = r.widen_ulps(x, ulps)
+    with np.errstate(over="ignore"):
+        lo, hi = r.widen_ulps(x, ulps)
     if abs(x) >= r.MAX / 2:
         assume(np.isfinite(lo) and np.isfinite(hi))
     margin = ulps * Fraction(float(np.spacing(abs(x))))
@@ -107,7 +110,17 @@ def test_two_sum_is_exact(a, b):
         s, e = r.two_sum(a, b)
     assume(np.isfinite(s))
     assert s == a + b
-    assert Fraction(s) + Fraction(e) == Fraction(a) + Fraction(b)
+    # An intermediate difference can overflow when |b| is next to MAX although s
+    # is finite; e is NaN then, never a wrong finite number.
+    assert np.isnan(e) or Fraction(s) + Fraction(e) == Fraction(a) + Fraction(b)
+    if max(abs(a), abs(b)) <= r.MAX / 2:
+        assert np.isfinite(e)
+
+
+def test_two_sum_error_term_is_nan_when_an_intermediate_overflows():
+    with np.errstate(over="ignore", invalid="ignore"):
+        s, e = r.two_sum(3.6431837600426685e307, -r.MAX)
+    assert np.isfinite(s) and np.isnan(e)
 
 
 # ---- LIBM_ULPS against mpmath: the margin interval arithmetic relies on.
