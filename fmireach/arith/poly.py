@@ -24,7 +24,7 @@ from math import comb
 import numpy as np
 from scipy.sparse import csr_array
 
-from fmireach.arith.rounding import ETA, U, down, gamma_up, mul_down, mul_up, sum_up, up
+from fmireach.arith.rounding import ETA, MAX, U, down, gamma_up, mul_up, sum_up, two_sum, up
 
 __all__ = [
     "MonomialTable",
@@ -33,6 +33,8 @@ __all__ = [
     "sum_bounds",
     "homogeneous_bounds",
     "range_bound",
+    "add_bounds",
+    "nonneg_sum_up",
     "box_bounds",
     "power_bounds",
     "mul",
@@ -184,18 +186,18 @@ def monomial_table(nvars: int, degree: int) -> MonomialTable:
 def imul(alo, ahi, blo, bhi):
     """Return ``(lo, hi)`` enclosing the products of intervals [alo, ahi] * [blo, bhi] (elementwise).
 
-    A zero times an infinite end is taken as 0: the intervals hold reals, never infinity.
-    Rounding the extreme float products outwards bounds the extreme exact ones
-    (``down`` and ``up`` are monotone).
+    A zero end times an infinite one counts as 0: the intervals hold reals, never
+    infinity. Products with a zero factor are exact; the others step one ulp outwards.
     """
-    with np.errstate(invalid="ignore", over="ignore", under="ignore"):
-        p1, p2, p3, p4 = alo * blo, alo * bhi, ahi * blo, ahi * bhi
-    # fmin/fmax skip the NaN of 0 * inf; all four NaN only for [0, 0] times an infinite interval
-    lo = np.fmin(np.fmin(p1, p2), np.fmin(p3, p4))
-    hi = np.fmax(np.fmax(p1, p2), np.fmax(p3, p4))
-    lo = np.where(np.isnan(lo), 0.0, lo)
-    hi = np.where(np.isnan(hi), 0.0, hi)
-    return np.where(lo == 0, lo, down(lo)), np.where(hi == 0, hi, up(hi))
+    los, his = [], []
+    for a, b in ((alo, blo), (alo, bhi), (ahi, blo), (ahi, bhi)):
+        with np.errstate(invalid="ignore", over="ignore", under="ignore"):
+            p = a * b
+        zero = (a == 0) | (b == 0)
+        los.append(np.where(zero, 0.0, down(p)))
+        his.append(np.where(zero, 0.0, up(p)))
+    return (np.minimum(np.minimum(los[0], los[1]), np.minimum(los[2], los[3])),
+            np.maximum(np.maximum(his[0], his[1]), np.maximum(his[2], his[3])))
 
 
 def sum_bounds(x, axis=None):
@@ -250,7 +252,26 @@ def range_bound(coeffs, table: MonomialTable):
     """Return ``(lo, hi)`` such that {p(x) : x in [-1,1]^n} ⊆ [lo, hi] (x^2 over [-1, 1] gives [0, 1])."""
     c = np.asarray(coeffs, dtype=np.float64)
     pos, neg = _signed_parts(c[1:], table.even[1:])
-    return sum_bounds(np.concatenate([c[:1], -neg]))[0], sum_bounds(np.concatenate([c[:1], pos]))[1]
+    return add_bounds(c[0], -nonneg_sum_up(neg))[0], add_bounds(c[0], nonneg_sum_up(pos))[1]
+
+
+def nonneg_sum_up(x):
+    """Return an upper bound of the exact sum of the non-negative ``x`` (exact for at most one non-zero)."""
+    s = np.sum(x)
+    m = np.count_nonzero(x)
+    if m <= 1:
+        return s
+    with np.errstate(over="ignore"):
+        return up(s * up(1.0 + 2.0 * gamma_up(m - 1)))
+
+
+def add_bounds(a, b):
+    """Return ``(lo, hi)`` enclosing the exact ``a + b``; an exact float sum is returned as it is."""
+    with np.errstate(invalid="ignore", over="ignore"):
+        s, e = two_sum(a, b)
+    if np.isinf(s) or np.isnan(e):
+        return (MAX if s > 0 else s), (-MAX if s < 0 else s)
+    return (s if e >= 0 else down(s)), (s if e <= 0 else up(s))
 
 
 def _mul_nonneg(a, b, step):
@@ -323,6 +344,8 @@ def rounding_bound(values):
     is at most 1 in absolute value, so the polynomial errs by at most the sum.
     """
     v = np.asarray(values, dtype=np.float64)
+    if v.size == 0:
+        return 0.0
     return up(up(U * sum_up(np.abs(v))) + v.size * ETA)
 
 

@@ -22,7 +22,8 @@ import numpy as np
 
 from fmireach.arith import poly, tm_functions
 from fmireach.arith.interval import Interval
-from fmireach.arith.rounding import ETA, MAX, U, gamma_up, mul_up, sum_up, two_sum, up
+from fmireach.arith.rounding import MAX, gamma_up, mul_up, two_sum, up
+from fmireach.errors import DomainError
 
 __all__ = ["TaylorModel", "compose"]
 
@@ -73,6 +74,12 @@ def _r_mul(alo, ahi, blo, bhi):
     return lo, hi
 
 
+def _err_sum(a: float, b: float) -> float:
+    """Return an upper bound of a + b for non-negative a, b (0 stays 0)."""
+    total = a + b
+    return total if total == 0 else _upf(total)
+
+
 def _sym(e: float):
     return -e, e
 
@@ -90,6 +97,11 @@ def _scalar(value):
         return float(value.lo), float(value.hi)
     iv = Interval(value)
     return float(iv.lo), float(iv.hi)
+
+
+def _exact_scaling(c, result, k) -> np.ndarray:
+    """Return where ``result`` = c * k or c / k is exact: c = 0, or k a power of two and no underflow."""
+    return (c == 0) | ((np.frexp(k)[0] == 0.5) & (np.abs(result) >= 2.0**-1022))
 
 
 def _is_operand(x) -> bool:
@@ -239,6 +251,22 @@ class TaylorModel:
         t = self.truncate(order)
         return self._new(t.coeffs[:table.size].copy(), t._rlo, t._rhi, table)
 
+    def centred(self) -> TaylorModel:
+        """Return the same model with the remainder's midpoint moved into the constant term.
+
+        Then the constant term is a value the model attains (at x = 0), the point
+        the elementary functions expand around.
+        """
+        if self._rlo == -self._rhi or not (math.isfinite(self._rlo) and math.isfinite(self._rhi)):
+            return self.copy()
+        m = 0.5 * self._rlo + 0.5 * self._rhi
+        c = self.coeffs.copy()
+        c[0] = self.coeffs[0] + m
+        # new remainder: R + (c0 - c0'), exactly R - m plus the rounding of c0 + m
+        shift = Interval(float(self.coeffs[0])) - float(c[0])
+        r = Interval(self._rlo, self._rhi) + shift
+        return self._new(c, float(r.lo), float(r.hi))
+
     def copy(self) -> TaylorModel:
         """Return an independent copy (exact)."""
         return self._new(self.coeffs.copy(), self._rlo, self._rhi)
@@ -266,7 +294,7 @@ class TaylorModel:
         if isinstance(other, TaylorModel):
             self._check(other)
             c, e = two_sum(self.coeffs, other.coeffs)
-            err = float(sum_up(np.abs(e)))  # TwoSum errors are exact: their sum bounds the rounding
+            err = float(poly.nonneg_sum_up(np.abs(e)))  # TwoSum errors are exact: their sum bounds the rounding
             rlo, rhi = _r_add(self._rlo, self._rhi, other._rlo, other._rhi)
             return self._new(c, *_r_add(rlo, rhi, *_sym(err)))
         if not _is_operand(other):
@@ -466,7 +494,8 @@ class TaylorModel:
         moved = (e > 0) & (c != 0)
         err = 0.0
         if moved.any():
-            err = float(poly.rounding_bound(w[moved])) + float(sum_up(mul_up(np.abs(c[moved]), rad[moved])))
+            err = _err_sum(float(poly.rounding_bound(w[moved])),
+                           float(poly.nonneg_sum_up(mul_up(np.abs(c[moved]), rad[moved]))))
         return w, err
 
     def substitute(self, i: int, value) -> TaylorModel:
@@ -479,7 +508,7 @@ class TaylorModel:
         target = self._table.without(i)
         c = np.bincount(target, weights=w, minlength=self._table.size)
         # each new coefficient sums at most order + 1 terms
-        err = up(err + float(up(gamma_up(self.order) * sum_up(np.abs(w)))))
+        err = _err_sum(err, float(up(gamma_up(self.order) * poly.nonneg_sum_up(np.abs(w)))))
         return self._new(c, *_r_add(self._rlo, self._rhi, *_sym(float(err))))
 
     def scale_variable(self, i: int, factor: float) -> TaylorModel:
@@ -522,23 +551,27 @@ class TaylorModel:
         self._check_var(i, "derivative")
         target = self._table.lowered(i)
         has = target >= 0
-        w = self.coeffs[has] * self._table.exponents[has, i]
+        k = self._table.exponents[has, i]
+        w = self.coeffs[has] * k
         c = np.zeros(self._table.size)
         c[target[has]] = w
-        err = float(poly.rounding_bound(w))
+        err = float(poly.rounding_bound(w[~_exact_scaling(self.coeffs[has], w, k)]))
         return self._new(c, *_sym(err))
 
     def integrate(self, i: int) -> TaylorModel:
         """Return a TM of the antiderivative ∫_0^{x_i} f dx_i (zero at x_i = 0), terms above the order in R."""
         self._check_var(i, "integrate")
         target = self._table.raised(i)
-        q = self.coeffs / (self._table.exponents[:, i] + 1)
+        k = self._table.exponents[:, i] + 1
+        q = self.coeffs / k
         kept = target >= 0
         c = np.zeros(self._table.size)
         c[target[kept]] = q[kept]
         # |x^a| <= 1 on the domain; the quotients' exact values lie within one ulp of q
-        over = float(sum_up(up(np.abs(q[~kept])))) if (~kept).any() else 0.0
-        err = up(float(poly.rounding_bound(q[kept])) + over)
+        dropped = np.abs(q[~kept])
+        over = float(poly.nonneg_sum_up(np.where(dropped == 0, 0.0, up(dropped))))
+        inexact = kept & ~_exact_scaling(self.coeffs, q, k)
+        err = _err_sum(float(poly.rounding_bound(q[inexact])), over)
         # ∫_0^{x_i} r ds = x_i * (mean of r) with |x_i| <= 1
         m = max(abs(self._rlo), abs(self._rhi))
         return self._new(c, *_r_add(-m, m, *_sym(float(err))))

@@ -73,12 +73,14 @@ def compose(coefficients, remainder, tm):
 
 def _expand(tm, series_fn, check=None):
     """Return the Taylor expansion of f(tm) of order tm.order with its Lagrange remainder."""
+    tm = tm.centred()
     d = tm.order
     c = tm.constant_term
     h = tm.copy()
     h.coeffs[0] = 0.0
     hb = h.bound()
-    xi = hb + c
+    # ξ lies between c and c + h(x); range(h) need not contain 0 (an off-centre remainder)
+    xi = (hb + c).hull(c)
     if check is not None:
         check(xi)
     coeffs = series_fn(Interval(c), d)
