@@ -254,6 +254,7 @@ def test_functions_enclose(name, data):
         assert domain == "tan"  # the range came too close to a pole to be proved free of it
         return
     assert encloses(res, x, f(mp(fa)))
+    assert math.isfinite(float(res.remainder.lo)) and math.isfinite(float(res.remainder.hi))
 
 
 def test_function_domains():
@@ -303,6 +304,7 @@ def test_real_powers(data):
 def test_expansion_is_tight_for_the_exponential():
     x = TaylorModel.variable(0, 1, 8)
     e = x.exp()
+    assert np.allclose(e.coeffs, [1 / math.factorial(j) for j in range(9)], rtol=1e-14, atol=0)
     # the Lagrange term exp(ξ)/9! x^9, ξ, x in [-1, 1], plus rounding
     assert float(e.remainder.hi) - float(e.remainder.lo) < 2 * math.e / math.factorial(9) * (1 + 1e-9)
     s = (x * 0.1).sin()
