@@ -35,6 +35,8 @@ from fmireach.fmu.extract.values import (
 
 #: Statements and expressions evaluated before the interpreter gives up (runaway loops).
 DEFAULT_BUDGET = 20_000_000
+#: Deepest nesting of inlined calls (C recursion has no concrete bound here).
+MAX_CALL_DEPTH = 200
 #: Names of functions whose call marks a branch as error reporting (assertion guards).
 ERROR_CALL = re.compile(r"error|assert|abort|throw|fatal|terminate|exit", re.IGNORECASE)
 
@@ -108,6 +110,7 @@ class Interpreter:
         self._scopes: list[dict[str, Obj]] = []
         self.node: c_ast.Node | None = None
         self._loops = 0
+        self._depth = 0
         #: Matrices being collected by a layout's linear-system builtin, by system address.
         self.linear_systems: dict = {}
         # Generated code nests expressions deeply; the AST walk recurses once per level.
@@ -247,10 +250,11 @@ class Interpreter:
             obj = self.memory.new(param.name, t)
             scope[param.name] = obj
             self.memory.store(obj, (), args[i] if i < len(args) else Opaque("missing argument"))
+        if self._depth >= MAX_CALL_DEPTH:
+            raise self.refuse(f"calls nested deeper than {MAX_CALL_DEPTH} (recursion in {name})", node)
         saved = self._scopes
         self._scopes = [scope]
-        if len(saved) > 200:
-            raise self.refuse(f"calls nested deeper than 200 (recursion in {name})", node)
+        self._depth += 1
         try:
             self.execute(fn.body)
             result = None
@@ -258,6 +262,7 @@ class Interpreter:
             result = ret.value
         finally:
             self._scopes = saved
+            self._depth -= 1
         t = self.types.resolve(fn.decl.type.type)
         return convert(result, t) if result is not None else None
 

@@ -20,7 +20,7 @@ from fmireach.expr import Expr, const
 from fmireach.fmu import archive, read_model_description
 from fmireach.fmu.extract import builtins, dymola, openmodelica, reference
 from fmireach.fmu.extract.interpreter import Interpreter, Program
-from fmireach.fmu.extract.preprocess import parse_file
+from fmireach.fmu.extract.preprocess import parse_file, where
 from fmireach.fmu.extract.values import Opaque
 
 #: Layout adapters, tried in this order on the sources' text.
@@ -119,6 +119,9 @@ def extract(path: str | Path, parameters: dict[str, float] | None = None) -> Ext
             results = layout.run(interp, info, symbols)
         except FMUError as exc:
             raise FMUError(f"{path}: {exc}") from None
+        except RecursionError:
+            raise FMUError(f"{path}: the code nests expressions or statements too deeply to interpret "
+                           f"(near {where(interp.node)})") from None
     derivatives = {}
     allowed = set(info.states) | set(info.inputs) | set(values) | {"time"}
     for state, value in zip(info.states, results):

@@ -1,0 +1,173 @@
+"""The symbolic C interpreter on small programs: C integer semantics, memory, control flow, refusals."""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+import numpy as np
+import pytest
+
+from fmireach.errors import FMUError
+from fmireach.expr import parse, var
+from fmireach.fmu.extract import builtins
+from fmireach.fmu.extract.interpreter import Interpreter, Program
+from fmireach.fmu.extract.preprocess import parse_file
+from models.mpeval import mp_eval
+
+PROGRAM = r"""
+#include <math.h>
+#include <string.h>
+
+typedef struct { double a; double b[2]; } Pair;
+enum { A, B = 5, C };
+static double zeros[3];
+void report_error(const char *message);
+
+int integers(void) { return -7 / 2 * 10 + (-7 % 3) + (1 << 4) + (0x10 | 3) + 010 + 'A'; }
+double halves(double x) { return 1 / 2 * x + 0.5 * x; }
+double loops(double x) {
+    double a[4];
+    for (int i = 0; i < 4; i++) a[i] = i * x;
+    double s = 0;
+    int k = 0;
+    while (k < 4) { s += a[k]; k++; }
+    do { s -= 1; } while (0);
+    return s;
+}
+int fallthrough(int v) {
+    int r = 0;
+    switch (v) { case 1: r += 1; case 2: r += 10; break; default: r = 100; }
+    return r;
+}
+double structs(double x) {
+    Pair s, t;
+    s.a = x; s.b[0] = 2 * x; s.b[1] = 3;
+    t = s;
+    double *q = &t.b[0];
+    q[1] = q[0] + 1;
+    return t.a + t.b[1];
+}
+static double square(double v) { return v * v; }
+static double (*const table[2])(double) = {square, 0};
+double pointers(double x) { return table[0](x) + (*table)(2.0); }
+float single(void) { return 0.1f; }
+int enums(void) { return A + B + C + (int)sizeof(Pair); }
+double statics(void) { return zeros[2]; }
+double memory(double x) {
+    double a[2] = {x, 2};
+    double b[2];
+    memcpy(b, a, sizeof(a));
+    memset(a, 0, sizeof(a));
+    return b[0] + b[1] + a[0];
+}
+double domains(double x) { return 1 / x + sqrt(x) + log(x) + pow(x, 2) + pow(x, 0.5); }
+double guarded(double x) {
+    if (x < 0) { report_error("negative"); }
+    return sqrt(x);
+}
+double branch(double x) { if (x > 1) return x; return 2 * x; }
+double index(double x) { double a[2] = {1, 2}; return a[(int)x]; }
+double spin(void) { while (1) { } return 0; }
+int recurse(int n) { return recurse(n + 1); }
+double ternary(double x, int flag) { return flag ? x : -x; }
+"""
+
+
+@pytest.fixture(scope="module")
+def program(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("c")
+    (folder / "prog.c").write_text(PROGRAM)
+    return Program([parse_file(folder / "prog.c", folder, {})])
+
+
+def run(program, name, *args, budget=None):
+    interp = Interpreter(program, builtins.library(), **({"budget": budget} if budget else {}))
+    return interp.call(name, list(args)), interp
+
+
+def value(e, x):
+    return float(mp_eval(e, {"x": x}))
+
+
+def test_integer_semantics(program):
+    assert run(program, "integers")[0] == -30 + -1 + 16 + 19 + 8 + 65
+
+
+def test_integer_division_inside_real_expression(program):
+    result, _ = run(program, "halves", var("x"))
+    assert value(result, 3.0) == 1.5
+
+
+def test_loops_and_arrays_unroll(program):
+    assert value(run(program, "loops", var("x"))[0], 2.0) == 12.0 - 1
+
+
+def test_switch_fallthrough(program):
+    assert [run(program, "fallthrough", v)[0] for v in (1, 2, 5)] == [11, 10, 100]
+
+
+def test_struct_copy_and_pointer_into_member(program):
+    assert value(run(program, "structs", var("x"))[0], 5.0) == 16.0
+
+
+def test_function_pointer_table(program):
+    result, _ = run(program, "pointers", var("x"))
+    assert value(result, 3.0) == 13.0
+
+
+def test_float_literal_is_rounded_to_single(program):
+    assert run(program, "single")[0] == Fraction(float(np.float32(0.1)))
+
+
+def test_enums_and_sizeof(program):
+    assert run(program, "enums")[0] == 0 + 5 + 6 + 24
+
+
+def test_static_storage_is_zero(program):
+    assert run(program, "statics")[0] == 0
+
+
+def test_memcpy_and_memset(program):
+    assert value(run(program, "memory", var("x"))[0], 4.0) == 6.0
+
+
+def test_domains_become_side_conditions(program):
+    result, interp = run(program, "domains", var("x"))
+    conditions = [c.to_string() for c, _ in interp.side_conditions]
+    assert conditions == ["x != 0", "x >= 0", "x > 0"]
+    assert all(w.startswith("prog.c:") for _, w in interp.side_conditions)
+    assert result is parse("1 / x + sqrt(x) + log(x) + x ** 2 + x ** 0.5")
+
+
+def test_assertion_guard_is_a_side_condition(program):
+    result, interp = run(program, "guarded", var("x"))
+    assert result is parse("sqrt(x)")
+    assert [c.to_string() for c, _ in interp.side_conditions] == ["x >= 0"]
+
+
+def test_symbolic_branch_is_refused(program):
+    with pytest.raises(FMUError, match=r"branch on the symbolic condition x > 1 .* at prog.c:\d+"):
+        run(program, "branch", var("x"))
+
+
+def test_parameter_branch_is_decided(program):
+    interp = Interpreter(program, builtins.library(), parameters={"x": 3.0})
+    assert interp.call("branch", [var("x")]) is var("x")
+    assert [c.to_string() for c, _ in interp.side_conditions] == ["x > 1"]
+
+
+def test_symbolic_index_is_refused(program):
+    with pytest.raises(FMUError, match="array index is not a concrete integer"):
+        run(program, "index", var("x"))
+
+
+def test_runaway_loop_and_recursion_are_refused(program):
+    with pytest.raises(FMUError, match="budget exhausted"):
+        run(program, "spin", budget=10_000)
+    with pytest.raises(FMUError, match="nested deeper than 200"):
+        run(program, "recurse", 0)
+
+
+def test_concrete_ternary(program):
+    assert run(program, "ternary", var("x"), 1)[0] is var("x")
+    assert run(program, "ternary", var("x"), 0)[0] is parse("-x")
