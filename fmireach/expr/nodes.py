@@ -120,7 +120,11 @@ class Expr:
 
     def variables(self) -> frozenset[str]:
         """Return the names of the variables this expression depends on (exact)."""
-        return frozenset(n.value for n in postorder([self]) if n.kind == "var")
+        names = self._cache.get("variables")
+        if names is None:
+            names = frozenset(n.value for n in postorder([self]) if n.kind == "var")
+            self._cache["variables"] = names
+        return names
 
     def substitute(self, mapping: Mapping[str, "Expr | int | float | Fraction"]) -> "Expr":
         """Return this expression with the named variables replaced (exact; unnamed ones stay)."""

@@ -236,10 +236,10 @@ def compile(outputs: Sequence[Expr], inputs: Sequence[str]) -> Program:
 def evaluate(expr: Expr, env: Mapping[str, object], domain: Domain | None = None):
     """Return ``expr`` evaluated at ``env`` (name -> float, array, Interval or TaylorModel)."""
     names = tuple(sorted(expr.variables()))
-    program = expr._cache.get(names)
+    program = expr._cache.get(("program", names))
     if program is None:
         program = compile([expr], names)
-        expr._cache[names] = program
+        expr._cache[("program", names)] = program
     return program.evaluate([env[n] if n in env else _missing(n, env) for n in names], domain)[0]
 
 

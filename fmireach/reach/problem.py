@@ -6,10 +6,10 @@ against the FMU's model description and the network when they are given
 (``model_info`` with ``states``, ``inputs``, ``parameters``; ``network`` with
 ``n_inputs``, ``n_outputs``), so the loader also works on a file alone.
 
-With ``model_info``, parameters (FMU values, overridden by
-``[plant].parameters``) are substituted into the controller inputs and the
-specifications, and states missing from ``[initial]`` take their start values:
-the Problem then speaks of states (and ``y[j]``) only.
+Parameters (the FMU's values when ``model_info`` is given, overridden by
+``[plant].parameters``) are substituted exactly into the controller inputs and
+the specifications; with ``model_info``, states missing from ``[initial]`` take
+their start values. The Problem then speaks of states (and ``y[j]``) only.
 """
 
 from __future__ import annotations
@@ -230,7 +230,7 @@ def load_problem(path, *, model_info=None, network=None) -> Problem:
     controller = None
     if "controller" in doc:
         controller = _controller(r, r.table(doc["controller"], "controller", _CONTROLLER),
-                                 expr_names, fmu_inputs, network, values if model_info is not None else {})
+                                 expr_names, fmu_inputs, network, values)
     driven = set(controller.outputs) if controller else set()
 
     inputs = {}
@@ -255,12 +255,12 @@ def load_problem(path, *, model_info=None, network=None) -> Problem:
 
     analysis_table = r.table(doc.get("analysis", {}), "analysis", _ANALYSIS)
     horizon, steps = _horizon(r, analysis_table, controller)
-    analysis = _analysis(r, analysis_table, states if states is not None else None, initial)
+    analysis = _analysis(r, analysis_table, states, initial)
 
     spec_list = doc.get("spec", [])
     if not isinstance(spec_list, list):
         raise r.error("spec", f"expected an array of tables [[spec]], got {_kind(spec_list)}")
-    specs = tuple(_spec(r, s, f"spec[{i}]", expr_names, values if model_info is not None else {}, horizon)
+    specs = tuple(_spec(r, s, f"spec[{i}]", expr_names, values, horizon)
                   for i, s in enumerate(spec_list))
 
     expect = None

@@ -117,9 +117,8 @@ class Spec:
         g = np.stack([np.broadcast_to(v, shape) for v in self._program.evaluate(samples)])
         strict = np.array([q.strict for q in self.conditions]).reshape((-1,) + (1,) * (g.ndim - 1))
         with np.errstate(invalid="ignore"):
-            ok = np.all(np.where(strict, g > 0, g >= 0), axis=0)  # per time (and trajectory)
+            ok = np.all(np.where(strict, g > 0, g >= 0), axis=0)  # per time (and trajectory); NaN fails
             rho = np.min(g, axis=0)
-        ok &= ~np.isnan(rho)
         if self.kind in ("always", "at"):
             return TrajectoryCheck(np.all(ok, axis=0), np.min(rho, axis=0), _first(keep, ~ok))
         if self.kind == "never":

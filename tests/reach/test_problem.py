@@ -124,6 +124,13 @@ def test_names_checked_and_parameters_substituted_with_model_info(folder):
     assert p.specs[0].conditions[0].expr is parse("x_lead - 0.0002 * 1e6")
 
 
+def test_overrides_are_substituted_without_model_info(folder):
+    doc = base()
+    doc["spec"][0]["where"] = "x_lead * mu >= T_gap"
+    p = load_problem(write(folder, doc))
+    assert p.specs[0].conditions[0].expr is parse("x_lead * 0.0002 - T_gap")
+
+
 def test_open_loop_and_horizon_forms(folder):
     doc = base()
     del doc["controller"]
