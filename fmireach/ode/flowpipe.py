@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fmireach.arith.rounding import down, mul_down, mul_up, two_sum, up
+from fmireach.arith.rounding import abs_sum_up, add_up, down, mul_down, mul_up, sub_down, two_sum, up
 from fmireach.errors import InputError
 from fmireach.ode import tmarray as tm
 
@@ -26,11 +26,24 @@ class TMVector:
     hi: np.ndarray
     nvars: int
     order: int
+    extra: int = 0
 
     @property
     def basis(self) -> tm.Basis:
         """Return the monomial basis of the coefficients."""
-        return tm.basis(self.nvars, self.order)
+        return tm.basis(self.nvars, self.order, self.extra)
+
+    def project(self) -> "TMVector":
+        """Return the Taylor models with the linear-only extra variables bounded into the remainder."""
+        if self.extra == 0:
+            return self
+        plain = self.basis.plain
+        s = abs_sum_up(self.coeffs[:, plain:], axis=1)
+        return TMVector(self.coeffs[:, :plain].copy(), sub_down(self.lo, s), add_up(self.hi, s), self.nvars, self.order)
+
+    def lohi(self) -> tuple[np.ndarray, np.ndarray]:
+        """Return the remainder ends ``(lo, hi)``: exact."""
+        return self.lo, self.hi
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Return ``(lo, hi)`` such that every component's range over the box lies in ``[lo, hi]``."""
@@ -38,6 +51,8 @@ class TMVector:
 
     def evaluate(self, points) -> tuple[np.ndarray, np.ndarray]:
         """Return ``(lo, hi)`` of shape ``(npoints, m)`` enclosing the components at ``points`` in the box."""
+        if self.extra:
+            return self.project().evaluate(points)
         points = np.atleast_2d(np.asarray(points, dtype=np.float64))
         mono = np.prod(points[:, None, :] ** self.basis.exponents[None, :, :], axis=2)
         val = mono @ self.coeffs.T
@@ -95,7 +110,7 @@ class Segment:
             pl, ph = float(mul_down(pl, sl)), float(mul_up(ph, sh))
         el, eh = tm.imul(self.lagrange_lo, self.lagrange_hi, pl, ph)
         x0 = j[0]
-        return TMVector(c, down(lo + el), up(hi + eh), x0.nvars, x0.order)
+        return TMVector(c, down(lo + el), up(hi + eh), x0.nvars, x0.order, x0.extra).project()
 
 
 @dataclass

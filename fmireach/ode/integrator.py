@@ -30,7 +30,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from fmireach.arith.rounding import add_down, add_up, down, mul_down, mul_up, sub_down, two_sum, up
+from fmireach.arith.rounding import add_down, add_up, down, gamma_up, mul_down, mul_up, sub_down, two_sum, up
 from fmireach.errors import DomainError, ExpressionError, InputError, ValidationError
 from fmireach.ode import tmarray as tm
 from fmireach.ode.flowpipe import Flowpipe, Segment, TMVector
@@ -94,21 +94,69 @@ def _powers_up(h: float, n: int) -> np.ndarray:
     return p
 
 
+def _frame(b: tm.Basis, c, lo, hi):
+    """Return ``(c, lo, hi)``: the remainder re-expressed in new remainder coordinates (enclosure).
+
+    Lohner's QR method ("Einschliessung der Lösung gewöhnlicher Anfangs- und
+    Randwertaufgaben", 1988) applied to the remainder coordinates ``rho`` of a
+    Taylor model ``p(xi) + C rho + [w]``: with ``Q`` orthonormal from the QR
+    decomposition of ``C`` (columns sorted by norm), ``C rho + w = Q diag(s) rho'``
+    for some ``rho'`` in ``[-1, 1]^m`` when ``s >= |Q^-1 C| 1 + |Q^-1| |w|``. The
+    remainder's shape is thus carried through the flow by the polynomial
+    instead of being boxed at every step (the wrapping effect).
+    """
+    m = c.shape[0]
+    plain = b.plain
+    mid = 0.5 * lo + 0.5 * hi
+    c = c.copy()
+    c0 = c[:, 0] + mid
+    shift_err = np.abs(c0) * 2.0**-53
+    r = up((np.maximum(hi - mid, mid - lo) + shift_err) * (1.0 + 2.0**-50))
+    c[:, 0] = c0
+    C = c[:, plain:]
+    order = np.argsort(-np.sum(C * C, axis=0), kind="stable")
+    Q, _ = np.linalg.qr(C[:, order])
+    Qt = Q.T
+    g = float(gamma_up(m + 2))
+    # Q^-1 = (Qt Q)^-1 Qt and |Qt Q - I| <= e entrywise, so |Q^-1 - Qt| <= delta with delta from the inf-norm.
+    E = np.abs(Qt @ Q - np.eye(m)) + g * (np.abs(Qt) @ np.abs(Q))
+    e = float(up(np.max(np.sum(E, axis=1)) * (1.0 + 4 * g)))
+    if not e < 0.5:
+        return c, lo, hi
+    delta = float(up(e / (1.0 - e) * (1.0 + 4 * g)) * max(1.0, float(np.max(np.sum(np.abs(Qt), axis=1)))))
+    absC = np.abs(C)
+    T = np.abs(Qt @ C) + g * (np.abs(Qt) @ absC) + delta * np.sum(absC, axis=0)[None, :]
+    s = T.sum(axis=1) + (np.abs(Qt) + delta) @ r
+    s = up(s * (1.0 + 4 * g * (m + 2)))
+    newC = Q * s[None, :]
+    err = up(np.sum(np.abs(newC), axis=1) * (2.0**-52) + m * 2.0**-1074)
+    c[:, plain:] = newC
+    return c, -err, err
+
+
 class _Stepper:
-    """Integration state: the current Taylor models, the field and the options."""
+    """Integration state: the current Taylor models (with remainder coordinates), the field and the options."""
 
     def __init__(self, field: VectorField, x: TMVector, options: IntegratorOptions):
-        if x.coeffs.shape[0] != len(field.names):
-            raise InputError(f"{x.coeffs.shape[0]} initial Taylor models for the {len(field.names)} "
+        m = x.coeffs.shape[0]
+        if m != len(field.names):
+            raise InputError(f"{m} initial Taylor models for the {len(field.names)} "
                              f"variables {list(field.names)}")
-        self.field, self.x, self.opt = field, x, options
-        self.b = tm.basis(x.nvars, x.order)
+        self.field, self.opt = field, options
+        self.nvars, self.order = x.nvars, x.order
+        self.b = tm.basis(x.nvars, x.order, m)
         self.b0 = tm.basis(0, 0)
         self.dyn = np.array(field.dynamic)
+        c = np.zeros((m, self.b.ncoef))
+        c[:, : self.b.plain] = x.project().coeffs
+        self.c, self.lo, self.hi = _frame(self.b, c, *x.project().lohi())
+
+    def state(self) -> TMVector:
+        return TMVector(self.c, self.lo, self.hi, self.nvars, self.order, self.b.extra)
 
     def jet(self):
-        f, x = self.field, self.x
-        return run_jet(f.plan, self.b, x.coeffs, x.lo, x.hi, f.dynamic, f.outputs, self.opt.order_t)
+        f = self.field
+        return run_jet(f.plan, self.b, self.c, self.lo, self.hi, f.dynamic, f.outputs, self.opt.order_t)
 
     def propose(self, rl, rh) -> float:
         opt = self.opt
@@ -151,8 +199,8 @@ class _Stepper:
         raise ValidationError("the Picard inclusion of the a-priori enclosure failed "
                               f"after {self.opt.picard_tries} inflations")
 
-    def advance(self, jc, jl, jh, hl: float, hh: float, el, eh) -> TMVector:
-        """Return the Taylor models at ``s`` in ``[hl, hh]`` (the step's end)."""
+    def advance(self, jc, jl, jh, hl: float, hh: float, el, eh):
+        """Set the Taylor models to their values at ``s`` in ``[hl, hh]`` (the step's end)."""
         K = self.opt.order_t
         c, lo, hi = jc[:, K], jl[:, K], jh[:, K]
         for k in range(K - 1, -1, -1):
@@ -163,12 +211,16 @@ class _Stepper:
         rl, rh = tm.imul(el, eh, pl, ph)
         lo, hi = add_down(lo, rl), add_up(hi, rh)
         tm.check_finite(c, lo, hi, "state at the end of a step")
+        self.c, self.lo, self.hi = _frame(self.b, c, lo, hi)
+
+    def final(self) -> TMVector:
+        """Return the current Taylor models in the domain variables only (remainder coordinates bounded)."""
+        x = self.state().project()
         if self.opt.shrink_wrap:
-            wrapped = shrink_wrap(self.b, c, lo, hi)
+            wrapped = shrink_wrap(x.basis, x.coeffs, x.lo, x.hi)
             if wrapped is not None:
-                c, lo, hi = wrapped
-        return TMVector(c, np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64),
-                        self.x.nvars, self.x.order)
+                x = TMVector(wrapped[0], wrapped[1], wrapped[2], x.nvars, x.order)
+        return x
 
 
 def integrate(field: VectorField, x0: TMVector, t_start: float, t_end: float,
@@ -197,12 +249,12 @@ def integrate(field: VectorField, x0: TMVector, t_start: float, t_end: float,
     for stop in stops:
         while t < stop:
             if len(pipe.segments) >= opt.max_steps:
-                return _unknown(pipe, t, f"the step limit max_steps = {opt.max_steps} was reached")
+                return _unknown(pipe, t, f"the step limit max_steps = {opt.max_steps} was reached", stepper)
             try:
                 jc, jl, jh = stepper.jet()
                 tm.check_finite(jc, jl, jh, "Taylor coefficients")
             except (DomainError, ValidationError) as exc:
-                return _unknown(pipe, t, f"the Taylor coefficients cannot be enclosed: {exc}")
+                return _unknown(pipe, t, f"the Taylor coefficients cannot be enclosed: {exc}", stepper)
             rl, rh = tm.bound(stepper.b, jc, jl, jh)
             h = stepper.propose(rl, rh)
             while True:
@@ -217,20 +269,21 @@ def integrate(field: VectorField, x0: TMVector, t_start: float, t_end: float,
                 if h < opt.min_step:
                     return _unknown(pipe, t, f"no step of at least min_step = {opt.min_step} could be "
                                              f"validated ({cause}); the solution may blow up or leave "
-                                             "the domain of the right-hand side")
+                                             "the domain of the right-hand side", stepper)
             try:
-                x_next = stepper.advance(jc, jl, jh, hl, hh, *lagrange)
+                stepper.advance(jc, jl, jh, hl, hh, *lagrange)
             except (DomainError, ValidationError) as exc:
-                return _unknown(pipe, t, str(exc))
-            jet = tuple(TMVector(jc[:, k], jl[:, k], jh[:, k], x0.nvars, x0.order) for k in range(jc.shape[1]))
+                return _unknown(pipe, t, str(exc), stepper)
+            jet = tuple(TMVector(jc[:, k], jl[:, k], jh[:, k], x0.nvars, x0.order, stepper.b.extra)
+                        for k in range(jc.shape[1]))
             pipe.segments.append(Segment((t, t_next), box[0][keep], box[1][keep], jet, lagrange[0], lagrange[1]))
-            stepper.x = x_next
-            pipe.final = x_next
             t = t_next
+    pipe.final = stepper.final()
     return pipe
 
 
-def _unknown(pipe: Flowpipe, t: float, cause: str) -> Flowpipe:
+def _unknown(pipe: Flowpipe, t: float, cause: str, stepper: "_Stepper") -> Flowpipe:
+    pipe.final = stepper.final()
     pipe.status = "unknown"
     pipe.reason = f"at t = {t!r}: {cause}"
     return pipe

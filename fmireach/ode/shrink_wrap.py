@@ -42,7 +42,7 @@ def _derivative_bounds(b: tm.Basis, c, grow: float, linear: bool):
     deg = b.degree
     keep = deg >= (1 if linear else 2)
     scale = up(np.power(up(1.0 + grow), np.maximum(deg - 1, 0)) * up(1.0 + 4.0 * gamma_up(b.order + 1)))
-    w = np.abs(c[:, keep]) * (scale[keep] * b.exponents[keep].T)[None, :, :]
+    w = np.abs(c[:, keep])[:, None, :] * (scale[keep] * b.exponents[keep].T)[None, :, :]
     return up(up(w.sum(axis=2)) * up(1.0 + 2.0 * gamma_up(b.ncoef + 1)))
 
 

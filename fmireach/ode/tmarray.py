@@ -34,29 +34,42 @@ from fmireach.errors import ValidationError
 
 
 class Basis:
-    """The monomials of total degree at most ``order`` in ``nvars`` variables, and their product table."""
+    """The monomials of total degree at most ``order`` in ``nvars`` variables, then ``extra`` linear-only ones.
 
-    def __init__(self, nvars: int, order: int):
-        self.nvars = nvars
-        self.order = order
-        rows = []
+    The ``extra`` variables (remainder coordinates, see ``fmireach.ode.integrator``)
+    carry weight ``order``: only their degree-1 monomials belong to the basis, so a
+    product of one of them with anything but a constant is dropped into the
+    remainder. Monomials are sorted by weighted degree; the first
+    ``basis(nvars, order).ncoef`` are exactly those of the plain basis.
+    """
+
+    def __init__(self, nvars: int, order: int, extra: int = 0):
+        self.nvars, self.order, self.extra = nvars, order, extra
+        rows, degree = [], []
         for d in range(order + 1):
             for combo in itertools.combinations_with_replacement(range(nvars), d):
-                e = [0] * nvars
+                e = [0] * (nvars + extra)
                 for v in combo:
                     e[v] += 1
                 rows.append(e)
+                degree.append(d)
                 if nvars == 0:
                     break
-        self.exponents = np.array(rows, dtype=np.int64).reshape(len(rows), nvars)
+        self.plain = len(rows)
+        for v in range(extra):
+            e = [0] * (nvars + extra)
+            e[nvars + v] = 1
+            rows.append(e)
+            degree.append(order)
+        self.exponents = np.array(rows, dtype=np.int64).reshape(len(rows), nvars + extra)
         self.ncoef = len(rows)
-        self.degree = self.exponents.sum(axis=1)
+        self.degree = np.array(degree, dtype=np.int64)
         #: ``starts[d]`` is the index of the first monomial of degree ``d``; ``starts[order + 1] = ncoef``.
         self.starts = np.searchsorted(self.degree, np.arange(order + 2))
         index = {tuple(e): i for i, e in enumerate(rows)}
         pi, pj = [], []
         for i in range(self.ncoef):
-            n_j = int(self.starts[order - self.degree[i] + 1]) if self.degree[i] <= order else 0
+            n_j = int(self.starts[order - self.degree[i] + 1])
             pi.append(np.full(n_j, i))
             pj.append(np.arange(n_j))
         self.pair_i = np.concatenate(pi)
@@ -67,9 +80,6 @@ class Basis:
         d = np.arange(order + 1)
         #: ``dropped[d, e]``: whether a product of degrees ``d`` and ``e`` falls outside the basis.
         self.dropped = ((d[:, None] + d[None, :]) > order).astype(np.float64)
-        group = np.diff(self.starts)
-        self._group_factor = float(up(1.0 + 2.0 * gamma_up(max(int(group.max()), 1))))
-        self._drop_factor = float(up(1.0 + 2.0 * gamma_up((order + 1) ** 2 + 1)))
         self._gammas: dict[int, float] = {}
 
     def conv_gamma(self, m: int) -> float:
@@ -80,21 +90,11 @@ class Basis:
             g = self._gammas[m] = float(up(2.0 * gamma_up(n)))
         return g
 
-    def group_norms(self, c):
-        """Return upper bounds of the 1-norms of ``c``'s degree groups, shape ``(..., order + 1)``."""
-        s = np.add.reduceat(np.abs(c), self.starts[:-1], axis=-1)
-        return up(s * self._group_factor)
-
-    def dropped_bound(self, ga, gb):
-        """Return an upper bound of ``sum over d + e > order of ga[d] gb[e]`` (non-negative inputs)."""
-        t = np.einsum("...d,de,...e->...", ga, self.dropped, gb)
-        return up(t * self._drop_factor)
-
 
 @lru_cache(maxsize=64)
-def basis(nvars: int, order: int) -> Basis:
-    """Return the (cached) basis of ``nvars`` variables up to total degree ``order``."""
-    return Basis(nvars, order)
+def basis(nvars: int, order: int, extra: int = 0) -> Basis:
+    """Return the (cached) basis of ``nvars`` variables up to total degree ``order``, plus ``extra`` linear ones."""
+    return Basis(nvars, order, extra)
 
 
 # ------------------------------------------------------------ interval kernels
@@ -220,7 +220,7 @@ def conv(b: Basis, a, al, ah, bb, bl, bh, w):
     na = sa + abs_a[:, 0]
     nb = sb + abs_b[:, 0]
     total = float(np.dot(aw, na * nb))
-    if b.nvars > 0 and b.order > 0:
+    if b.ncoef > 1:
         ga = np.add.reduceat(abs_a, b.starts[:-1], axis=1)
         gb = np.add.reduceat(abs_b, b.starts[:-1], axis=1)
         dropped = float(np.dot(aw, np.einsum("jd,de,je->j", ga, b.dropped, gb)))
