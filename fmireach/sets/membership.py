@@ -3,6 +3,8 @@
 Decision procedure for ``Z = {c + G xi : |xi|_inf <= 1}`` and points ``x``:
 
 1. Interval hull: a point outside the outward-rounded hull is outside (-1).
+   Then the minimum-norm coefficients ``pinv(G) (x - c)``, verified as in 3.,
+   settle most points that lie well inside (+1).
 2. Few facet candidates (``C(p, n-1) <= MAX_FACETS`` and a bounded cost of
    computing them, always the case for small ``n`` and ``p``): the
    half-space representation. Every facet normal of a full-dimensional
@@ -22,8 +24,9 @@ Decision procedure for ``Z = {c + G xi : |xi|_inf <= 1}`` and points ``x``:
    invertible), the exact residual ``r = x - c - G xi`` is corrected by
    ``B^-1 r``, of norm at most ``|R r|_inf / (1 - alpha)``; ``x`` is inside if
    ``|xi|_inf`` plus that bound is at most 1. Outside is proved by a separating
-   direction ``d`` (the linear program's dual, or the least-squares residual
-   when ``x - c`` leaves the column space of ``G``), checked rigorously:
+   direction ``d`` (the least-squares residual when ``x - c`` leaves the
+   column space of ``G``, normals of random ``n - 1`` generator subsets, else
+   the linear program's dual), checked rigorously:
    ``|d.(x - c)| > sum_j |d.g_j|`` on outward bounds. Margin: undecided only
    when the gauge ``min |xi|_inf`` is within about ``n cond(B) u`` of 1.
 
@@ -55,6 +58,8 @@ from fmireach.sets._error_bounds import (
 MAX_FACETS = 20_000
 #: Largest integer-arithmetic work (candidates x minors x elimination steps) spent on exact normals.
 _MAX_NORMAL_WORK = 3_000_000
+#: Random approximate facet normals tried as separating directions before linear programs.
+_SAMPLED_NORMALS = 2_000
 #: Entries of one point-by-facet block evaluated at once (bounds memory).
 _BLOCK = 2_000_000
 
@@ -76,9 +81,17 @@ def membership(center: np.ndarray, generators: np.ndarray, points: np.ndarray) -
     if n == 0:
         # every coordinate is fixed and the point matches them all
         result[todo] = 1
-    elif _few_facets(n, gens.shape[1]):
+        return result
+    # cheap first: the minimum-norm coefficients, verified, settle most points well inside
+    y, y_err = _difference(points[todo], center)
+    basis = _Basis(gens)
+    with np.errstate(over="ignore", invalid="ignore"):
+        xi = y @ np.linalg.pinv(gens).T
+    result[todo[_verify_inside(gens, basis, y, y_err, xi)]] = 1
+    todo = todo[result[todo] == 0]
+    if todo.size and _few_facets(n, gens.shape[1]):
         result[todo] = _by_facets(center, gens, points[todo])
-    else:
+    elif todo.size:
         result[todo] = _by_coefficients(center, gens, points[todo])
     return result
 
@@ -180,36 +193,65 @@ def _to_integers(gens: np.ndarray) -> list[list[int]]:
 
 
 def _by_facets(center: np.ndarray, gens: np.ndarray, points: np.ndarray) -> np.ndarray:
-    n = center.shape[0]
     normals, normal_err = _exact_normals(gens)
     if normals.shape[0] == 0:
         return _by_coefficients(center, gens, points)
+    inside, outside, full_dimensional = _half_spaces(center, gens, points, normals, normal_err)
+    if not full_dimensional:
+        # not proved full-dimensional: no interior to prove, but the witnesses still prove outside
+        return _by_coefficients(center, gens, points)
+    return np.where(outside, -1, np.where(inside, 1, 0)).astype(np.int8)
+
+
+def _half_spaces(center, gens, points, normals, normal_err):
+    """Return ``(inside, outside, full_dimensional)`` from the slabs ``|a.(x - c)| <= h(a)``.
+
+    ``normals`` are float64 rows within ``normal_err`` of exact vectors ``a``.
+    ``outside[k]``: some slab excludes point k, proved (valid for any ``a``).
+    ``inside[k]``: every slab holds on the bounds, which proves membership only
+    when the rows are all the facet normals of a full-dimensional zonotope.
+    """
+    n = center.shape[0]
     q, q_err = matmul_with_error(normals, gens)
     q_err = add_up(q_err, nonneg_dot_up(normal_err @ np.abs(gens), n))
     abs_q = np.abs(q)
     h_hi = row_abs_sum_up(add_up(abs_q, q_err))
     h_lo = row_sum_down(np.maximum(sub_down(abs_q, q_err), 0.0))
-    if not np.any(h_lo > 0.0):
-        # not proved full-dimensional: no interior to prove, but the witnesses still prove outside
-        return _by_coefficients(center, gens, points)
     # |a.y - fl(a~.y~)| <= |y~|.(ea + gamma_n |a~|) + |e|.(ea + |a~|) + n ETA, where y = y~ + e exactly
     weight_y = add_up(normal_err, mul_up(gamma_up(n), np.abs(normals)))
     weight_e = add_up(normal_err, np.abs(normals))
-    out = np.zeros(points.shape[0], dtype=np.int8)
+    # The hot loop avoids nextafter: for x >= 0 away from underflow, fl(x (1 + 2**-51)) >= x / (1 - u)
+    # bounds one rounding from above, and the error sum of 2n products (plus the one addition joining
+    # the two matrix products) is inflated once by factor >= (1 + gamma(2n + 1)) / (1 - u)**2, with
+    # an absolute (2n + 4) ETA for underflow.
+    grow = 1.0 + 2.0**-51
+    shrink = 1.0 - 2.0**-51
+    factor = float(add_up(add_up(1.0, gamma_up(2 * n + 1)), 2.0**-50))
+    floor = (2 * n + 4) * ETA
+    inside = np.zeros(points.shape[0], dtype=bool)
+    outside = np.zeros(points.shape[0], dtype=bool)
     block = max(1, _BLOCK // normals.shape[0])
     for start in range(0, points.shape[0], block):
-        y, e = _difference(points[start : start + block], center)
+        rows = slice(start, start + block)
+        y, e = _difference(points[rows], center)
         with np.errstate(over="ignore", invalid="ignore"):
             v = np.abs(y @ normals.T)
-            err = add_up(nonneg_dot_up(np.abs(y) @ weight_y.T, n), nonneg_dot_up(e @ weight_e.T, n))
-            err = add_up(err, n * ETA)
-            upper = add_up(v, err)
-            lower = sub_down(v, err)
+            err = (np.abs(y) @ weight_y.T + e @ weight_e.T) * factor + floor
+            upper = (v + err) * grow
+            lower = (v - err) * shrink
         ok = np.all(np.isfinite(upper), axis=1)
-        outside = np.any(lower > h_hi, axis=1) & ok
-        inside = np.all(upper <= h_lo, axis=1) & ok
-        out[start : start + block] = np.where(outside, -1, np.where(inside, 1, 0))
-    return out
+        outside[rows] = np.any(lower > h_hi, axis=1) & ok
+        inside[rows] = np.all(upper <= h_lo, axis=1) & ok
+    return inside, outside, bool(np.any(h_lo > 0.0))
+
+
+def _sampled_normals(gens: np.ndarray, count: int, rng: np.random.Generator) -> np.ndarray:
+    """Return float64 normals of ``count`` random ``(n-1)``-subsets of generators (approximate facet normals)."""
+    n, p = gens.shape
+    subsets = np.argsort(rng.random((count, p)), axis=1)[:, : n - 1]
+    blocks = gens[:, subsets].transpose(1, 0, 2)  # (count, n, n - 1)
+    left, _, _ = np.linalg.svd(blocks, full_matrices=True)
+    return left[:, :, -1]
 
 
 # ---------------------------------------------------------------- coefficient witnesses (any n)
@@ -280,6 +322,12 @@ def _by_coefficients(center: np.ndarray, gens: np.ndarray, points: np.ndarray) -
     out[_verify_inside(gens, basis, y, y_err, xi)] = 1
     perp = y - xi @ gens.T
     out[(out == 0) & _verify_outside(gens, y, y_err, perp)] = -1
+    todo = np.flatnonzero(out == 0)
+    if todo.size and gens.shape[1] >= center.shape[0] > 1:
+        # separating directions are cheap to try in bulk; any direction proves what it separates
+        normals = _sampled_normals(gens, _SAMPLED_NORMALS, np.random.default_rng(0))
+        _, outside, _ = _half_spaces(center, gens, points[todo], normals, np.zeros_like(normals))
+        out[todo[outside]] = -1
     for i in np.flatnonzero(out == 0):
         out[i] = _by_linear_program(gens, basis, y[i : i + 1], y_err[i : i + 1])
     return out

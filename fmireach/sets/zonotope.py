@@ -127,7 +127,10 @@ class Zonotope(ConvexSet):
     def interval_hull(self) -> Box:
         """Return the outward-rounded box hull: returns B such that Z ⊆ B."""
         r = row_abs_sum_up(self.generators)
-        return Box(sub_tight_down(self.center, r), add_tight_up(self.center, r))
+        lo, hi = sub_tight_down(self.center, r), add_tight_up(self.center, r)
+        if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+            raise DomainError("Zonotope.interval_hull: the hull overflows float64; the zonotope is too large to box")
+        return Box(lo, hi)
 
     def support_function(self, directions) -> np.ndarray:
         """Return upper bounds of ``d.c + sum_j |d.g_j|`` per direction row: returns h such that h_Z(d) <= h."""
@@ -207,7 +210,7 @@ class Zonotope(ConvexSet):
 
 
 class StructuredZonotope(Zonotope):
-    """A zonotope with generators ``[M diag(d)]``: ``M`` (n, q) tracked columns, ``d >= 0`` (n,) a box.
+    """A zonotope with generators ``[M diag(d)]``: ``M`` (n, q) tracked columns, ``d`` (n,) a box (stored as |d|).
 
     The paper's structured zonotope ("From Structured Zonotope to Taylor
     Model"); ``q`` need not equal ``n``. Maps return plain ``Zonotope``.

@@ -133,3 +133,21 @@ def test_exact_determinants():
         for _ in range(20):
             m = rng.integers(-9, 10, size=(size, size))
             assert mem._det(m.tolist()) == round(np.linalg.det(m))
+
+
+@pytest.mark.bench
+@pytest.mark.parametrize("n,p", [(1, 20), (2, 20), (3, 20), (4, 10), (6, 12), (6, 30)])
+def test_bench_membership_of_ten_thousand_points(n, p):
+    import time
+
+    rng = np.random.default_rng(n * p)
+    z = Zonotope(rng.normal(size=n), rng.normal(size=(n, p)))
+    hull = z.interval_hull()
+    pts = np.vstack([z.sample(5000, rng), rng.uniform(hull.lo, hull.hi, size=(5000, n))])
+    times = []
+    for _ in range(3):
+        start = time.perf_counter()
+        decided = z.membership(pts)
+        times.append(time.perf_counter() - start)
+    undecided = int(np.sum(decided == 0))
+    print(f"membership n={n} p={p}: 10,000 points, median {np.median(times):.3f} s, {undecided} undecided")
