@@ -171,3 +171,12 @@ def test_runaway_loop_and_recursion_are_refused(program):
 def test_concrete_ternary(program):
     assert run(program, "ternary", var("x"), 1)[0] is var("x")
     assert run(program, "ternary", var("x"), 0)[0] is parse("-x")
+
+
+def test_parameter_branch_at_its_boundary_is_refused(program):
+    interp = Interpreter(program, builtins.library(), parameters={"x": 1 / 3})
+    with pytest.raises(FMUError, match="too close to its boundary"):
+        interp.call("branch", [var("x") * 3])
+    exact = Interpreter(program, builtins.library(), parameters={"x": 1.0})
+    assert exact.call("branch", [var("x")]) is parse("2 * x")
+    assert [c.to_string() for c, _ in exact.side_conditions] == ["x <= 1"]

@@ -35,6 +35,8 @@ from fmireach.fmu.extract.values import (
 
 #: Statements and expressions evaluated before the interpreter gives up (runaway loops).
 DEFAULT_BUDGET = 20_000_000
+#: Relative gap below which a parameter-only comparison, evaluated in floats, is not decided.
+DECISION_MARGIN = 1e-9
 #: Deepest nesting of inlined calls (C recursion has no concrete bound here).
 MAX_CALL_DEPTH = 200
 #: Names of functions whose call marks a branch as error reporting (assertion guards).
@@ -142,8 +144,12 @@ class Interpreter:
         if isinstance(value, SymCond):
             names = value.lhs.variables() | value.rhs.variables()
             if names <= set(self.parameters):
-                decided = bool(compare(value.op, Fraction(evaluate_float(value.lhs, self.parameters)),
-                                       Fraction(evaluate_float(value.rhs, self.parameters))))
+                lhs, rhs = evaluate_float(value.lhs, self.parameters), evaluate_float(value.rhs, self.parameters)
+                exact = all(side.kind in ("var", "const") for side in (value.lhs, value.rhs))
+                if not exact and not abs(lhs - rhs) > DECISION_MARGIN * max(1.0, abs(lhs), abs(rhs)):
+                    raise self.refuse(f"the parameter condition {value.to_string()} is too close to its boundary "
+                                      f"to decide in floating point ({lhs!r} vs {rhs!r})", node)
+                decided = bool(compare(value.op, Fraction(lhs), Fraction(rhs)))
                 self.require(value if decided else value.negate(), node)
                 return decided
             if self._loops:
