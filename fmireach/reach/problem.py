@@ -90,6 +90,11 @@ class Problem:
     analysis: AnalysisOptions
     expect: str | None = None
 
+    @property
+    def states(self) -> tuple[str, ...]:
+        """Return the state names of ``initial``, in the FMU's order when it was known."""
+        return tuple(self.initial)
+
 
 _TOP = ("name", "plant", "controller", "inputs", "initial", "spec", "analysis", "expect")
 _PLANT = ("fmu", "parameters")

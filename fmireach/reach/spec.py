@@ -86,6 +86,11 @@ class Spec:
         object.__setattr__(self, "_program", compile([q.expr for q in self.conditions], names))
 
     @property
+    def program(self) -> Program:
+        """Return the conjuncts ``g_i`` as one program over ``variables`` (output i is conjunct i)."""
+        return self._program
+
+    @property
     def variables(self) -> tuple[str, ...]:
         """Return the names the conditions depend on, sorted."""
         return self._program.inputs
@@ -127,26 +132,28 @@ class Spec:
 
     # -- reach segments ------------------------------------------------------
     def condition_bounds(self, hull: Mapping[str, object]) -> tuple[tuple[float, float], ...]:
-        """Return ``(lo, hi)`` for each conjunct over the box ``hull`` (name -> Interval or (lo, hi)).
+        """Return ``(lo, hi)`` for each conjunct over ``hull`` (name -> Interval, (lo, hi) or TaylorModel).
 
-        Returns B such that {g_i(x) : x in hull} ⊆ B_i; a conjunct leaving its
-        domain on the box (log of a range reaching 0, ...) gets (-inf, inf).
+        Returns B such that {g_i(x) : x in hull} ⊆ B_i. Taylor models keep the
+        dependencies between states (``x - x`` is 0, not the hull's width) and are
+        bounded by their ``bound()``; a conjunct leaving its domain on the set
+        (log of a range reaching 0, ...) gets (-inf, inf).
         """
         from fmireach.arith import Interval
 
-        box = [h if isinstance(h, Interval) else Interval(*h) for h in (hull[n] for n in self.variables)]
+        values = [h if isinstance(h, Interval) or hasattr(h, "bound") else Interval(*h)
+                  for h in (hull[n] for n in self.variables)]
         try:
-            results = self._program.evaluate(box, RIGOROUS)
+            results = self._program.evaluate(values, RIGOROUS)
         except (DomainError, ZeroDivisionError):
             results = []
             for i in range(len(self.conditions)):
                 single = Program(self._program.inputs, self._program.ops, (self._program.outputs[i],))
                 try:
-                    results.append(single.evaluate(box, RIGOROUS)[0])
+                    results.append(single.evaluate(values, RIGOROUS)[0])
                 except (DomainError, ZeroDivisionError):
                     results.append(None)
-        return tuple((-math.inf, math.inf) if r is None else (float(r), float(r)) if isinstance(r, float)
-                     else (float(r.lo), float(r.hi)) for r in results)
+        return tuple(_ends(r) for r in results)
 
     def truth(self, bounds: Sequence[tuple[float, float]]) -> str:
         """Return HOLDS if the conjunction is true everywhere on the set, VIOLATED if false everywhere, else UNKNOWN."""
@@ -201,6 +208,17 @@ class Spec:
         if self.kind == "eventually":
             return SpecResult(VIOLATED, t1, "no reachable state meets the condition in the window")
         return SpecResult(HOLDS, None, "proved on every segment of the window")
+
+
+def _ends(r) -> tuple[float, float]:
+    """Return float bounds of an evaluation result (None: nothing known)."""
+    if r is None:
+        return (-math.inf, math.inf)
+    if hasattr(r, "bound"):
+        r = r.bound()
+    if isinstance(r, float):
+        return (r, r)
+    return (float(r.lo), float(r.hi))
 
 
 def _interpolate(times: np.ndarray, v: np.ndarray, at: np.ndarray) -> np.ndarray:

@@ -78,6 +78,18 @@ def test_segment_checks_decide_only_what_is_proved():
     assert spec("never", (0, 1), "x >= 0").check_segment((0, 1), hull={"x": (-2, -1)}).status == HOLDS
 
 
+def test_taylor_models_keep_dependencies_the_hull_loses():
+    TaylorModel = pytest.importorskip("fmireach.arith.taylor_model").TaylorModel
+    x = TaylorModel.affine(0.0, 2.0, 0, 2, 4)
+    y = x + TaylorModel.affine(-0.25, 0.25, 1, 2, 4)  # y stays within 0.25 of x
+    s = spec("always", (0.0, 1.0), "y - x > -0.5")
+    hull = s.check_segment((0.0, 1.0), hull={"x": (0.0, 2.0), "y": (-0.25, 2.25)})
+    assert hull.status == UNKNOWN and hull.bounds[0][0] < -1.5
+    c = s.check_segment((0.0, 1.0), hull={"x": x, "y": y})
+    (lo, hi), = c.bounds
+    assert c.status == HOLDS and 0 < lo <= 0.25 and 0.75 <= hi < 1
+
+
 def test_rational_constants_are_enclosed_in_segment_checks():
     # 1/3 is no float: the hull [1/3 rounded, ...] must not prove x >= 1/3 when it may be below
     s = spec("always", (0.0, 1.0), "x >= 1/3")
