@@ -50,19 +50,20 @@ def _quiet(f):
 # ---------------------------------------------------------------- kernels on endpoint arrays
 
 
-def _libm_bounds(r, ulps: int = LIBM_ULPS):
-    """Return ``(lo, hi)`` enclosing the exact value whose libm result is ``r``.
+def _libm_down(r):
+    """Return a lower bound of the exact value whose libm result is ``r``.
 
     Like ``widen_ulps`` but keeps infinite ``r`` meaningful: an overflowed
-    ``+inf`` still bounds from above and ``MAX`` from below (and mirrored).
+    ``+inf`` bounds from below by ``MAX``, ``-inf`` by itself.
     """
-    r = np.asarray(r, dtype=np.float64)
-    step = ulps * np.spacing(np.abs(r))
-    lo = down(r - step)
-    hi = up(r + step)
-    lo = np.where(r == _INF, MAX, np.where(r == -_INF, -_INF, lo))
-    hi = np.where(r == _INF, _INF, np.where(r == -_INF, -MAX, hi))
-    return lo, hi
+    step = LIBM_ULPS * np.spacing(np.abs(r))
+    return np.where(np.isinf(r), np.where(r > 0, MAX, -_INF), down(r - step))
+
+
+def _libm_up(r):
+    """Return an upper bound of the exact value whose libm result is ``r`` (mirror of ``_libm_down``)."""
+    step = LIBM_ULPS * np.spacing(np.abs(r))
+    return np.where(np.isinf(r), np.where(r > 0, _INF, -MAX), up(r + step))
 
 
 def _two_sum_err(a, b, s):
@@ -120,8 +121,7 @@ def _div(alo, ahi, blo, bhi):
     """Return bounds of the hull of ``{a / b : a in A, b in B, b != 0}`` (``B != [0, 0]``)."""
     alo, ahi, blo, bhi = np.broadcast_arrays(alo, ahi, blo, bhi)
     straddle = (blo <= 0) & (bhi >= 0)
-    one = 1.0
-    sblo, sbhi = np.where(straddle, one, blo), np.where(straddle, one, bhi)
+    sblo, sbhi = np.where(straddle, 1.0, blo), np.where(straddle, 1.0, bhi)
     lo, hi = _hull4([_quot_bounds(alo, sblo), _quot_bounds(alo, sbhi),
                      _quot_bounds(ahi, sblo), _quot_bounds(ahi, sbhi)])
     if not straddle.any():
@@ -132,7 +132,7 @@ def _div(alo, ahi, blo, bhi):
     one_sided = straddle & (apos | aneg) & ((blo == 0) | (bhi == 0))
     num = np.where(aneg, ahi, alo)
     den = np.where(blo == 0, bhi, blo)
-    qlo, qhi = _quot_bounds(num, np.where(one_sided, den, one))
+    qlo, qhi = _quot_bounds(num, np.where(one_sided, den, 1.0))
     positive = apos == (den > 0)
     rlo = np.where(one_sided & positive, qlo, -_INF)
     rhi = np.where(one_sided & ~positive, qhi, _INF)
@@ -190,9 +190,8 @@ def _ipow(lo, hi, k: int):
 def _rpow_corner(x, y):
     """Return bounds of ``x ** y`` for ``x >= 0`` from libm's ``pow`` (exact where it must be)."""
     r = np.power(x, y)
-    lo, hi = _libm_bounds(r)
     exact = (x == 1) | (y == 0) | np.isinf(x) | np.isinf(y) | (x == 0)
-    return np.maximum(np.where(exact, r, lo), 0.0), np.where(exact, r, hi)
+    return np.maximum(np.where(exact, r, _libm_down(r)), 0.0), np.where(exact, r, _libm_up(r))
 
 
 def _extrema_candidates(lo, hi, offset):
@@ -202,8 +201,8 @@ def _extrema_candidates(lo, hi, offset):
     ``several`` whenever two may exist, ``first_even`` is the parity of the
     smallest candidate (meaningful when ``any and not several``).
     """
-    llo, _ = _mul(lo, lo, _INV_PI_LO, _INV_PI_HI)
-    _, uhi = _mul(hi, hi, _INV_PI_LO, _INV_PI_HI)
+    llo = down(lo * np.where(lo >= 0, _INV_PI_LO, _INV_PI_HI))
+    uhi = up(hi * np.where(hi >= 0, _INV_PI_HI, _INV_PI_LO))
     if offset:
         llo, uhi = down(llo - offset), up(uhi - offset)
     first, last = np.ceil(llo), np.floor(uhi)
@@ -215,12 +214,13 @@ def _narrower_than_pi(lo, hi):
     return sub_up(hi, lo) < PI_LO
 
 
+#: Smallest normal float64. Above it, LIBM_ULPS ulps are a relative error far below 1.
+_TINY = 2.0**-1022
+
+
 def _sign_bounds(r):
     """Return ``(pos, neg)``: where the exact value behind libm's ``r`` is certainly > 0 / < 0."""
-    blo, bhi = _libm_bounds(r)
-    return blo > 0, bhi < 0
-
-
+    return r >= _TINY, r <= -_TINY
 
 def _trig(lo, hi, f, df, offset):
     """Return bounds of ``f([lo, hi])`` for f = sin or cos, whose extrema ``(-1)**n`` lie at ``(n + offset) pi``.
@@ -240,10 +240,10 @@ def _trig(lo, hi, f, df, offset):
     same_sign = (lpos & hpos) | (lneg & hneg)
     has_max = any_n & (several | even) & ~(narrow & (same_sign | (lneg & hpos)))
     has_min = any_n & (several | ~even) & ~(narrow & (same_sign | (lpos & hneg)))
-    l1, h1 = _libm_bounds(flo)
-    l2, h2 = _libm_bounds(fhi)
-    rlo = np.where(has_min, -1.0, np.maximum(np.minimum(l1, l2), -1.0))
-    rhi = np.where(has_max, 1.0, np.minimum(np.maximum(h1, h2), 1.0))
+    ends_lo = np.minimum(_libm_down(flo), _libm_down(fhi))
+    ends_hi = np.maximum(_libm_up(flo), _libm_up(fhi))
+    rlo = np.where(has_min, -1.0, np.maximum(ends_lo, -1.0))
+    rhi = np.where(has_max, 1.0, np.minimum(ends_hi, 1.0))
     return rlo, rhi
 
 
@@ -251,11 +251,14 @@ def _neg_sin(x):
     return -np.sin(x)
 
 
-def _monotone(f, lo, hi, lower=-_INF, upper=_INF):
+def _monotone(f, lo, hi, lower=None, upper=None):
     """Return bounds of an increasing libm function on ``[lo, hi]``, clamped to its range."""
-    rlo, _ = _libm_bounds(f(lo))
-    _, rhi = _libm_bounds(f(hi))
-    return np.clip(rlo, lower, upper), np.clip(rhi, lower, upper)
+    rlo, rhi = _libm_down(f(lo)), _libm_up(f(hi))
+    if lower is not None:
+        rlo, rhi = np.maximum(rlo, lower), np.maximum(rhi, lower)
+    if upper is not None:
+        rlo, rhi = np.minimum(rlo, upper), np.minimum(rhi, upper)
+    return rlo, rhi
 
 
 def _sigmoid(lo, hi):
@@ -263,7 +266,7 @@ def _sigmoid(lo, hi):
     elo, ehi = _monotone(np.exp, -hi, -lo, lower=0.0)
     rlo = down(1.0 / up(1.0 + ehi))
     rhi = up(1.0 / down(1.0 + elo))
-    return np.clip(rlo, 0.0, 1.0), np.clip(rhi, 0.0, 1.0)
+    return np.maximum(rlo, 0.0), np.minimum(rhi, 1.0)
 
 
 # ---------------------------------------------------------------- conversion of operands
@@ -476,7 +479,7 @@ class Interval:
         lo, hi = self.lo, self.hi
         m = np.where(np.isfinite(lo + hi), 0.5 * (lo + hi), 0.5 * lo + 0.5 * hi)
         m = np.where(lo == -_INF, np.where(hi == _INF, 0.0, -MAX), np.where(hi == _INF, MAX, m))
-        return np.clip(m, lo, hi)
+        return np.minimum(np.maximum(m, lo), hi)
 
     @_quiet
     def rad(self) -> np.ndarray:
@@ -651,12 +654,14 @@ class Interval:
 
     def _real_pow(self, y: Interval) -> Interval:
         """Return Z such that ``{x ** e : x in self, e in y} ⊆ Z`` for ``x >= 0`` (``x > 0`` if some e <= 0)."""
-        lo, hi = np.broadcast_arrays(self.lo, self.hi)
-        bad = (lo < 0) | ((lo == 0) & (y.lo <= 0))
+        bad = (self.lo < 0) | ((self.lo == 0) & (y.lo <= 0))
         if np.any(bad):
-            raise DomainError(f"power: the base {_first_bad(bad, lo, hi)} leaves the domain of a "
-                              "real power, which needs a base >= 0 (> 0 for exponents <= 0)")
+            raise DomainError(f"power: the base {_first_bad(bad, self.lo, self.hi)} leaves the domain "
+                              "of a real power, which needs a base >= 0 (> 0 for exponents <= 0)")
         # x ** e is monotone in each argument separately, so its extrema lie at the corners.
+        if np.array_equal(y.lo, y.hi):
+            (l1, h1), (l2, h2) = _rpow_corner(self.lo, y.lo), _rpow_corner(self.hi, y.lo)
+            return Interval._raw(np.minimum(l1, l2), np.maximum(h1, h2))
         return Interval._raw(*_hull4([_rpow_corner(self.lo, y.lo), _rpow_corner(self.lo, y.hi),
                                       _rpow_corner(self.hi, y.lo), _rpow_corner(self.hi, y.hi)]))
 
