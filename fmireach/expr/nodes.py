@@ -129,7 +129,11 @@ class Expr:
     def substitute(self, mapping: Mapping[str, "Expr | int | float | Fraction"]) -> "Expr":
         """Return this expression with the named variables replaced (exact; unnamed ones stay)."""
         repl = {name: as_expr(v) for name, v in mapping.items()}
-        return transform([self], lambda n, new_args: repl.get(n.value, n) if n.kind == "var" else rebuild(n, new_args))[0]
+
+        def step(node: Expr, args: tuple) -> Expr:
+            return repl.get(node.value, node) if node.kind == "var" else rebuild(node, args)
+
+        return transform([self], step)[0]
 
     def to_string(self) -> str:
         """Return the expression in the problem-file language; ``parse`` gives back this node."""

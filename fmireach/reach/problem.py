@@ -202,7 +202,8 @@ def _read_toml(path: Path) -> dict:
             raise ProblemFileError(f"{path}: file of {size} bytes is too large; at most {MAX_FILE_SIZE} bytes")
         return tomllib.loads(path.read_text(encoding="utf-8"))
     except OSError as exc:
-        raise ProblemFileError(f"{path}: cannot be read ({exc.strerror or exc}); expected a TOML problem file") from None
+        raise ProblemFileError(f"{path}: cannot be read ({exc.strerror or exc}); "
+                               "expected a TOML problem file") from None
     except UnicodeDecodeError:
         raise ProblemFileError(f"{path}: not UTF-8 text; expected a TOML problem file") from None
     except tomllib.TOMLDecodeError as exc:
@@ -273,7 +274,8 @@ def load_problem(path, *, model_info=None, network=None) -> Problem:
         expect = r.string(doc["expect"], "expect")
         if expect not in VERDICTS:
             raise r.error("expect", f"{expect!r} is not a verdict; expected one of {', '.join(VERDICTS)}")
-    return Problem(name, path.resolve(), fmu, parameters, controller, inputs, initial, specs, horizon, steps, analysis, expect)
+    return Problem(name, path.resolve(), fmu, parameters, controller, inputs, initial, specs, horizon, steps,
+                   analysis, expect)
 
 
 def _substitute(e: Expr, values: Mapping[str, float]) -> Expr:

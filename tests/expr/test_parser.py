@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from fmireach.errors import ExpressionError
-from fmireach.expr import MAX_DEPTH, MAX_LENGTH, call, const, parse, parse_condition, var
+from fmireach.expr import MAX_DEPTH, MAX_LENGTH, call, parse, parse_condition, var
 
 x, y = var("x"), var("y")
 
