@@ -139,9 +139,11 @@ class MonomialTable:
         deg_sum = np.add.outer(np.arange(d + 1), np.arange(d + 1))
         kept = deg_sum <= d
         gamma = np.where(kept, gamma_up(mmax)[np.minimum(deg_sum, d)], 0.0)
+        # 32-bit CSR indices spare scipy a conversion per product
+        index_type = np.int32 if len(k) < 2**31 else np.int64
         return ProductTable(
-            indptr=np.concatenate([[0], np.cumsum(mult)]),
-            left=i[order], right=j[order], gamma=gamma, dropped=~kept,
+            indptr=np.concatenate([[0], np.cumsum(mult)]).astype(index_type),
+            left=i[order].astype(index_type), right=j[order], gamma=gamma, dropped=~kept,
             eta=float(up(len(k) * ETA)))
 
     @cached_property
