@@ -1,0 +1,489 @@
+"""Closed-loop simulation of the FMU binary driven by an ONNX controller run in onnxruntime.
+
+Every control period ``tau`` the controller is evaluated, in onnxruntime, on
+the pre-processed sampled state; its post-processed outputs are written to the
+FMU's inputs and held, together with the free inputs (disturbances, fixed
+values) of that period, while the plant is integrated to the period's end.
+
+The plant is the FMU binary itself. With model exchange (preferred) the
+derivatives come from ``fmi2GetDerivatives`` / ``fmi3GetContinuousStateDerivatives``
+and CVode (SUNDIALS, as shipped with fmpy) integrates them with BDF and a
+dense Newton solver, the configuration ``fmpy simulate`` uses, at relative and
+absolute tolerance ``RTOL``; the integrator restarts at every period because the
+inputs jump there. A model-exchange FMU without event indicators is a pure
+ODE, its instance holding nothing but time, states, inputs and parameters, all
+of which are set before each use: so one instance serves every trajectory and
+all trajectories advance period by period together, one batched network call
+per period. FMUs with event indicators, or without model exchange, run in
+co-simulation, one trajectory after the other, the instance reset and
+re-initialised for each (states set as start values), the FMU's own solver
+stepping ``points_per_period`` communication steps per period.
+
+Results come in the per-period shape of reach results (``Trajectories``), so
+simulations overlay flowpipe segments period by period.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from fmireach.errors import FMUError, ONNXError
+from fmireach.expr import Expr, compile as compile_program
+from fmireach.fmu import archive, read_model_description
+
+#: Relative (and absolute) tolerance of CVode.
+RTOL = 1e-10
+#: Largest number of CVode steps between two output points.
+MAX_STEPS = 100_000
+_PLATFORM = {"2": "linux64", "3": "x86_64-linux"}
+
+
+@dataclass(frozen=True)
+class ClosedLoop:
+    """What to simulate: the FMU with parameter overrides, the controller and its wiring, the horizon.
+
+    ``controller_inputs`` are network input i as expressions of the FMU's
+    states (parameters already substituted); ``controller_outputs`` maps FMU
+    inputs to expressions of the network outputs ``y[j]``. Without ``onnx``
+    the loop is open: ``steps`` periods of ``period`` seconds with the free
+    inputs only.
+    """
+
+    fmu: Path
+    period: float
+    steps: int
+    onnx: Path | None = None
+    controller_inputs: tuple[Expr, ...] = ()
+    controller_outputs: Mapping[str, Expr] = field(default_factory=dict)
+    parameters: Mapping[str, float] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Trajectories:
+    """Closed-loop simulations of m trajectories over K periods, sampled P + 1 times per period.
+
+    ``t[k]`` are the sample times of period k, both ends included
+    (``t[k, -1] == t[k + 1, 0]``); ``x[j, k]`` the states (order ``states``)
+    of trajectory j at those times; ``u[j, k]`` the FMU inputs (order
+    ``inputs``: controller-driven first, then free) held over period k.
+    ``errors[j]`` says why trajectory j stopped early (its later samples are
+    NaN), None when it ran to the end.
+    """
+
+    states: tuple[str, ...]
+    inputs: tuple[str, ...]
+    t: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+    errors: tuple[str | None, ...]
+
+    @property
+    def count(self) -> int:
+        """Return the number of trajectories."""
+        return self.x.shape[0]
+
+    def times(self) -> np.ndarray:
+        """Return all sample times, each period end once: shape (K P + 1,)."""
+        return np.concatenate([self.t[:, :-1].ravel(), self.t[-1:, -1]])
+
+    def samples(self) -> np.ndarray:
+        """Return the states at ``times()``: shape (m, K P + 1, n)."""
+        m, _, _, n = self.x.shape
+        return np.concatenate([self.x[:, :, :-1].reshape(m, -1, n), self.x[:, -1, -1:]], axis=1)
+
+    def values(self) -> dict[str, np.ndarray]:
+        """Return name -> samples of shape (K P + 1, m), the layout ``Spec.check_trajectory`` reads."""
+        s = self.samples()
+        return {name: s[:, :, i].T for i, name in enumerate(self.states)}
+
+    def subset(self, rows) -> "Trajectories":
+        """Return the trajectories ``rows`` (indices or a boolean mask), exact."""
+        idx = np.arange(self.count)[rows]
+        return Trajectories(self.states, self.inputs, self.t, self.x[idx], self.u[idx],
+                            tuple(self.errors[i] for i in idx))
+
+
+class OnnxController:
+    """The network in onnxruntime: ``evaluate(x)`` maps inputs (N, n_inputs) to outputs (N, n_outputs)."""
+
+    def __init__(self, path: Path):
+        import onnxruntime
+
+        options = onnxruntime.SessionOptions()
+        options.intra_op_num_threads = 1
+        options.inter_op_num_threads = 1
+        try:
+            self.session = onnxruntime.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
+        except Exception as exc:  # onnxruntime raises its own exception types, not exported uniformly
+            raise ONNXError(f"{path}: onnxruntime cannot load the controller: {str(exc).splitlines()[0]}") from None
+        self.path = Path(path)
+        inputs, outputs = self.session.get_inputs(), self.session.get_outputs()
+        if len(inputs) != 1 or len(outputs) < 1:
+            raise ONNXError(f"{path}: expected one input tensor and at least one output, "
+                            f"got {len(inputs)} inputs and {len(outputs)} outputs")
+        self.input_name, self.output_name = inputs[0].name, outputs[0].name
+        self.dtype = {"tensor(double)": np.float64, "tensor(float)": np.float32}.get(inputs[0].type)
+        if self.dtype is None:
+            raise ONNXError(f"{path}: input {self.input_name!r} has type {inputs[0].type}; expected float or double")
+        self.n_inputs = _features(path, inputs[0])
+        self.n_outputs = _features(path, outputs[0])
+        self.batch = inputs[0].shape[0] if isinstance(inputs[0].shape[0], int) else None
+
+    def evaluate(self, x: np.ndarray) -> np.ndarray:
+        """Return the network's outputs at the rows of ``x``, as onnxruntime computes them (float64)."""
+        x = np.ascontiguousarray(x, dtype=self.dtype)
+        try:
+            if self.batch is None:
+                y = self.session.run([self.output_name], {self.input_name: x})[0]
+            else:
+                y = np.concatenate([self.session.run([self.output_name], {self.input_name: x[i:i + self.batch]})[0]
+                                    for i in range(0, len(x), self.batch)])
+        except Exception as exc:  # see __init__
+            raise ONNXError(f"{self.path}: onnxruntime failed: {str(exc).splitlines()[0]}") from None
+        return np.asarray(y, dtype=np.float64).reshape(len(x), self.n_outputs)
+
+
+def _features(path: Path, arg) -> int:
+    shape = arg.shape
+    if len(shape) < 1 or not all(isinstance(d, int) for d in shape[1:]):
+        raise ONNXError(f"{path}: tensor {arg.name!r} has shape {shape}; expected (batch, features...)")
+    return math.prod(shape[1:])
+
+
+class Simulator:
+    """Runs a ``ClosedLoop`` many times; the FMU is loaded and instantiated once (use as a context manager)."""
+
+    def __init__(self, loop: ClosedLoop, points_per_period: int = 20):
+        if points_per_period < 1:
+            raise ValueError("points_per_period must be >= 1")
+        self.loop = loop
+        self.points = points_per_period
+        self.info = read_model_description(loop.fmu)
+        self.states = self.info.states
+        for name in loop.parameters:
+            if name not in self.info.parameters:
+                raise FMUError(f"{loop.fmu}: {name!r} is not a real parameter of the FMU")
+        self.driven = tuple(loop.controller_outputs)
+        self.controller = None
+        if loop.onnx is not None:
+            self.controller = OnnxController(loop.onnx)
+            if len(loop.controller_inputs) != self.controller.n_inputs:
+                raise ONNXError(f"{loop.onnx}: the network takes {self.controller.n_inputs} inputs, "
+                                f"the loop gives {len(loop.controller_inputs)}")
+            self._pre = compile_program(list(loop.controller_inputs), self.states)
+            y_names = [f"y[{j}]" for j in range(self.controller.n_outputs)]
+            self._post = compile_program(list(loop.controller_outputs.values()), y_names)
+        self._dir = tempfile.TemporaryDirectory(prefix="fmireach-sim-")
+        root = archive.extract(loop.fmu, self._dir.name)
+        platform = _PLATFORM.get(self.info.fmi_version[0])
+        if platform not in self.info.platforms:
+            self._dir.cleanup()
+            raise FMUError(f"{loop.fmu}: no {platform} binary; simulation runs the FMU's own binary, "
+                           "so export or build the FMU for this platform")
+        if self.info.has_model_exchange and self.info.event_indicator_count == 0:
+            self._plant = _ModelExchange(root, self.info, dict(loop.parameters))
+        elif self.info.has_co_simulation:
+            self._plant = _CoSimulation(root, self.info, dict(loop.parameters))
+        else:
+            self._dir.cleanup()
+            raise FMUError(f"{loop.fmu}: model exchange with {self.info.event_indicator_count} event indicators "
+                           "and no co-simulation; simulation handles events only through co-simulation")
+
+    @property
+    def mode(self) -> str:
+        """Return "model exchange" or "co-simulation", how the plant is run."""
+        return self._plant.mode
+
+    def __enter__(self) -> "Simulator":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Free the FMU instance and the integrator; remove the extracted archive."""
+        if self._plant is not None:
+            self._plant.close()
+            self._plant = None
+        self._dir.cleanup()
+
+    def grid(self) -> np.ndarray:
+        """Return the sample times (K, P + 1): t[k, i] = tau (k P + i) / P, so period ends coincide exactly."""
+        k = np.arange(self.loop.steps)[:, None] * self.points + np.arange(self.points + 1)[None, :]
+        return self.loop.period * k / self.points
+
+    def run(self, x0: np.ndarray, inputs: Mapping[str, np.ndarray] | None = None) -> Trajectories:
+        """Return the closed-loop trajectories from the rows of ``x0`` (m, n states).
+
+        ``inputs`` maps each free FMU input to its values, a number, an array
+        (m,) held for the whole run, or (m, K) per period.
+        """
+        x0 = np.atleast_2d(np.asarray(x0, dtype=np.float64))
+        m, n = x0.shape
+        if n != len(self.states):
+            raise ValueError(f"x0 has {n} columns; the FMU has {len(self.states)} states {list(self.states)}")
+        K, P = self.loop.steps, self.points
+        inputs = dict(inputs or {})
+        free = tuple(inputs)
+        missing = [u for u in self.info.inputs if u not in free and u not in self.driven]
+        if missing:
+            raise FMUError(f"{self.loop.fmu}: input {missing[0]!r} is neither driven by the controller nor given")
+        names = self.driven + free
+        u = np.zeros((m, K, len(names)))
+        for i, name in enumerate(free):
+            if name not in self.info.inputs:
+                raise FMUError(f"{self.loop.fmu}: {name!r} is not an input of the FMU; "
+                               f"its inputs are {list(self.info.inputs)}")
+            v = np.asarray(inputs[name], dtype=np.float64)
+            u[:, :, len(self.driven) + i] = np.broadcast_to(v[:, None] if v.ndim == 1 else v, (m, K))
+        t = self.grid()
+        x = np.full((m, K, P + 1, n), np.nan)
+        errors: list[str | None] = [None] * m
+        vrs = [self.info.variable(name).value_reference for name in names]
+        batch = m if self._plant.shared else 1
+        for first in range(0, m, batch):
+            rows = list(range(first, min(m, first + batch)))
+            for j in rows:
+                x[j, 0, 0] = self._plant.start(x0[j])
+            for k in range(K):
+                live = [j for j in rows if errors[j] is None]
+                if not live:
+                    break
+                if k > 0:
+                    x[live, k, 0] = x[live, k - 1, P]
+                if self.controller is not None:
+                    u[live, k, :len(self.driven)] = self._control(x[live, k, 0])
+                for j in live:
+                    bad = ~np.isfinite(u[j, k])
+                    if bad.any():
+                        errors[j] = f"input {names[int(np.argmax(bad))]} = {u[j, k][bad][0]} at t = {t[k, 0]:g}"
+                        continue
+                    errors[j] = self._plant.advance(x[j, k], t[k], vrs, u[j, k])
+        return Trajectories(self.states, names, t, x, u, tuple(errors))
+
+    def _control(self, x: np.ndarray) -> np.ndarray:
+        net_in = np.stack(self._pre.evaluate([x[:, i] for i in range(x.shape[1])]), axis=1)
+        y = self.controller.evaluate(net_in)
+        return np.stack(self._post.evaluate([y[:, j] for j in range(y.shape[1])]), axis=1)
+
+
+class _ModelExchange:
+    """One model-exchange instance and one CVode integrator, shared by all trajectories."""
+
+    mode = "model exchange"
+    shared = True
+
+    def __init__(self, root: Path, info, parameters: dict[str, float]):
+        from fmpy.sundials import cvode as cv
+
+        self.info, self.n = info, len(info.states)
+        self.fmi3 = info.fmi_version.startswith("3")
+        self.model = _instantiate(root, info, parameters, "ModelExchange")
+        dll, self.component = self.model.dll, self.model.component
+        if self.fmi3:
+            self._set_time, self._set_x = dll.fmi3SetTime, dll.fmi3SetContinuousStates
+            self._get_dx, self._set_real = dll.fmi3GetContinuousStateDerivatives, dll.fmi3SetFloat64
+        else:
+            self._set_time, self._set_x = dll.fmi2SetTime, dll.fmi2SetContinuousStates
+            self._get_dx, self._set_real = dll.fmi2GetDerivatives, dll.fmi2SetReal
+        self.cvode = _CVode(cv, self.n, self._rhs)
+
+    def _rhs(self, t: float, y, ydot) -> int:
+        # CVode retries a smaller step after a positive (recoverable) return
+        if self._set_time(self.component, t) > 1 or self._set_x(self.component, y, self.n) > 1:
+            return -1
+        status = self._get_dx(self.component, ydot, self.n)
+        return 0 if status <= 1 else 1 if status == 2 else -1
+
+    def start(self, x0: np.ndarray) -> np.ndarray:
+        return x0
+
+    def advance(self, out: np.ndarray, times: np.ndarray, vrs: list[int], values: np.ndarray) -> str | None:
+        """Fill out[1:] with the states at times[1:] from out[0]; return an error message or None."""
+        if vrs:
+            refs = (ctypes.c_uint * len(vrs))(*vrs)
+            vals = (ctypes.c_double * len(vrs))(*values)
+            if self.fmi3:
+                status = self._set_real(self.component, refs, len(vrs), vals, len(vrs))
+            else:
+                status = self._set_real(self.component, refs, len(vrs), vals)
+            if status > 1:
+                return f"the FMU refused the inputs at t = {times[0]:g} (status {status})"
+        return self.cvode.integrate(out, times)
+
+    def close(self) -> None:
+        self.cvode.free()
+        _free(self.model)
+
+
+class _CoSimulation:
+    """One co-simulation instance, reset and re-initialised for every trajectory."""
+
+    mode = "co-simulation"
+    shared = False
+
+    def __init__(self, root: Path, info, parameters: dict[str, float]):
+        self.info, self.root, self.parameters = info, root, parameters
+        self.model = None
+        self.state_vrs = [info.variable(s).value_reference for s in info.states]
+
+    def start(self, x0: np.ndarray) -> np.ndarray:
+        start = dict(zip(self.info.states, map(float, x0)))
+        if self.model is None:
+            self.model = _instantiate(self.root, self.info, self.parameters, "CoSimulation", start)
+        else:
+            self.model.reset()
+            _initialise(self.model, self.info, {**self.parameters, **start}, False)
+        return self._states()
+
+    def _states(self) -> np.ndarray:
+        get = self.model.getFloat64 if self.info.fmi_version.startswith("3") else self.model.getReal
+        return np.array(get(self.state_vrs), dtype=np.float64)
+
+    def advance(self, out: np.ndarray, times: np.ndarray, vrs: list[int], values: np.ndarray) -> str | None:
+        """Fill out[1:] with the states at times[1:]; return an error message or None."""
+        from fmpy.fmi1 import FMICallException
+
+        try:
+            if vrs:
+                (self.model.setFloat64 if self.info.fmi_version.startswith("3") else self.model.setReal)(
+                    vrs, list(map(float, values)))
+            for i in range(1, len(times)):
+                self.model.doStep(currentCommunicationPoint=times[i - 1],
+                                  communicationStepSize=times[i] - times[i - 1])
+                out[i] = self._states()
+        except FMICallException as exc:
+            return f"co-simulation step failed at t = {times[i - 1]:g}: {exc}"
+        return None
+
+    def close(self) -> None:
+        if self.model is not None:
+            _free(self.model)
+
+
+def _instantiate(root: Path, info, parameters: dict[str, float], kind: str, start: dict | None = None):
+    """Return an initialised FMU instance (ME: in continuous-time mode; CS: ready to step)."""
+    from fmpy.fmi1 import FMICallException
+
+    identifier = info.model_identifiers[kind]
+    fmi3 = info.fmi_version.startswith("3")
+    try:
+        if fmi3:
+            from fmpy.fmi3 import FMU3Model, FMU3Slave
+            model = (FMU3Model if kind == "ModelExchange" else FMU3Slave)(
+                guid=info.guid, unzipDirectory=str(root), modelIdentifier=identifier, instanceName="fmireach")
+        else:
+            from fmpy.fmi2 import FMU2Model, FMU2Slave
+            model = (FMU2Model if kind == "ModelExchange" else FMU2Slave)(
+                guid=info.guid, unzipDirectory=str(root), modelIdentifier=identifier, instanceName="fmireach")
+        model.instantiate()
+        _initialise(model, info, {**parameters, **(start or {})}, kind == "ModelExchange")
+        if kind == "ModelExchange":
+            model.enterContinuousTimeMode()
+    except (FMICallException, OSError) as exc:
+        raise FMUError(f"{info.path}: the {kind} binary cannot be instantiated and initialised: {exc}") from None
+    return model
+
+
+def _initialise(model, info, values: dict[str, float], model_exchange: bool) -> None:
+    """Set ``values`` (parameters, start values), initialise at t = 0 and settle the discrete states."""
+    vrs = [info.variable(k).value_reference for k in values]
+    if info.fmi_version.startswith("3"):
+        model.enterInitializationMode(startTime=0.0)
+        if vrs:
+            model.setFloat64(vrs, list(values.values()))
+        model.exitInitializationMode()
+        if model_exchange:
+            while model.updateDiscreteStates()[0]:
+                pass
+    else:
+        model.setupExperiment(startTime=0.0)
+        if vrs:
+            model.setReal(vrs, list(values.values()))
+        model.enterInitializationMode()
+        model.exitInitializationMode()
+        if model_exchange:
+            while model.newDiscreteStates()[0]:
+                pass
+
+
+def _free(model) -> None:
+    model.terminate()
+    model.freeInstance()
+    model.freeLibrary()
+
+
+class _CVode:
+    """CVode (BDF, dense Newton) on ``n`` states with the right-hand side ``rhs(t, y, ydot) -> status``."""
+
+    def __init__(self, cv, n: int, rhs):
+        from fmpy.sundials.cvode_ls import CVodeSetLinearSolver
+        from fmpy.sundials.libraries import sundials_core
+        from fmpy.sundials.nvector_serial import NV_DATA_S, N_VNew_Serial
+        from fmpy.sundials.sundials_context import SUNContext_Create, SUNContext_PushErrHandler
+        from fmpy.sundials.sundials_types import SUN_COMM_NULL, SUNContext, SUNErrHandlerFn
+        from fmpy.sundials.sunlinsol_dense import SUNLinSol_Dense
+        from fmpy.sundials.sunmatrix_dense import SUNDenseMatrix
+
+        self.cv, self.core, self.n = cv, sundials_core, n
+        lib = cv.sundials_cvode
+        lib.CVodeSStolerances.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double]
+        lib.CVodeSetStopTime.argtypes = [ctypes.c_void_p, ctypes.c_double]
+        lib.CVodeGetNumRhsEvals.argtypes = [ctypes.c_void_p, ctypes.POINTER(ctypes.c_long)]
+        for name in ("N_VDestroy", "SUNMatDestroy", "SUNLinSolFree", "SUNContext_ClearErrHandlers"):
+            getattr(sundials_core, name).argtypes = [ctypes.c_void_p]
+        sundials_core.SUNContext_Free.argtypes = [ctypes.POINTER(ctypes.c_void_p)]
+        self.lib = lib
+        self.message = ""
+        self.context = SUNContext()
+        SUNContext_Create(SUN_COMM_NULL, ctypes.byref(self.context))
+        # errors become the trajectory's message instead of lines on stderr
+        sundials_core.SUNContext_ClearErrHandlers(self.context)
+        self._handler = SUNErrHandlerFn(self._error)
+        SUNContext_PushErrHandler(self.context, self._handler, None)
+        self.vector = N_VNew_Serial(n, self.context)
+        self.data = np.ctypeslib.as_array(NV_DATA_S(self.vector), (n,))
+        self._rhs = cv.CVRhsFn(lambda t, y, ydot, _: rhs(t, NV_DATA_S(y), NV_DATA_S(ydot)))
+        self.mem = cv.CVodeCreate(cv.CV_BDF, self.context)
+        cv.CVodeInit(self.mem, self._rhs, 0.0, self.vector)
+        lib.CVodeSStolerances(self.mem, RTOL, RTOL)
+        self.matrix = SUNDenseMatrix(n, n, self.context)
+        self.solver = SUNLinSol_Dense(self.vector, self.matrix, self.context)
+        CVodeSetLinearSolver(self.mem, self.solver, self.matrix)
+        cv.CVodeSetMaxNumSteps(self.mem, MAX_STEPS)
+
+    def _error(self, line, func, file, message, code, user_data, context) -> None:
+        self.message = (message or b"").decode("utf-8", "replace")
+
+    def rhs_evaluations(self) -> int:
+        """Return the number of right-hand-side evaluations so far (cost measurement)."""
+        count = ctypes.c_long(0)
+        self.lib.CVodeGetNumRhsEvals(self.mem, ctypes.byref(count))
+        return count.value
+
+    def integrate(self, out: np.ndarray, times: np.ndarray) -> str | None:
+        """Fill out[1:] with the solution at times[1:] from out[0] at times[0]; return an error or None."""
+        self.data[:] = out[0]
+        self.cv.CVodeReInit(self.mem, float(times[0]), self.vector)
+        self.lib.CVodeSetStopTime(self.mem, float(times[-1]))
+        reached = ctypes.c_double(0.0)
+        for i in range(1, len(times)):
+            flag = self.cv.CVode(self.mem, float(times[i]), self.vector, ctypes.byref(reached), self.cv.CV_NORMAL)
+            if flag < 0:
+                return f"CVode failed at t = {reached.value:g} (flag {flag}): {self.message}"
+            out[i] = self.data
+        return None
+
+    def free(self) -> None:
+        self.cv.CVodeFree(ctypes.byref(ctypes.c_void_p(self.mem)))
+        self.core.SUNLinSolFree(self.solver)
+        self.core.SUNMatDestroy(self.matrix)
+        self.core.N_VDestroy(self.vector)
+        self.core.SUNContext_Free(ctypes.byref(self.context))
