@@ -3,8 +3,9 @@
 Decision procedure for ``Z = {c + G xi : |xi|_inf <= 1}`` and points ``x``:
 
 1. Interval hull: a point outside the outward-rounded hull is outside (-1).
-   Then the minimum-norm coefficients ``pinv(G) (x - c)``, verified as in 3.,
-   settle most points that lie well inside (+1).
+   Then (unless there are no more facet candidates than generators) the
+   minimum-norm coefficients ``pinv(G) (x - c)``, verified as in 3., settle
+   most points that lie well inside (+1).
 2. Few facet candidates (``C(p, n-1) <= MAX_FACETS`` and a bounded cost of
    computing them, always the case for small ``n`` and ``p``): the
    half-space representation. Every facet normal of a full-dimensional
@@ -55,7 +56,7 @@ from fmireach.sets._error_bounds import (
 )
 
 #: Largest number of facet candidates for the half-space method (else linear programs).
-MAX_FACETS = 20_000
+MAX_FACETS = 50_000
 #: Largest integer-arithmetic work (candidates x minors x elimination steps) spent on exact normals.
 _MAX_NORMAL_WORK = 3_000_000
 #: Random approximate facet normals tried as separating directions before linear programs.
@@ -82,14 +83,16 @@ def membership(center: np.ndarray, generators: np.ndarray, points: np.ndarray) -
         # every coordinate is fixed and the point matches them all
         result[todo] = 1
         return result
-    # cheap first: the minimum-norm coefficients, verified, settle most points well inside
-    y, y_err = _difference(points[todo], center)
-    basis = _Basis(gens)
-    with np.errstate(over="ignore", invalid="ignore"):
-        xi = y @ np.linalg.pinv(gens).T
-    result[todo[_verify_inside(gens, basis, y, y_err, xi)]] = 1
-    todo = todo[result[todo] == 0]
-    if todo.size and _few_facets(n, gens.shape[1]):
+    few_facets = _few_facets(n, gens.shape[1])
+    if not (few_facets and math.comb(gens.shape[1], n - 1) <= gens.shape[1]):
+        # cheap first (unless the facets are as few as the generators): the minimum-norm
+        # coefficients, verified, settle most points well inside
+        y, y_err = _difference(points[todo], center)
+        with np.errstate(over="ignore", invalid="ignore"):
+            xi = y @ np.linalg.pinv(gens).T
+        result[todo[_verify_inside(gens, _Basis(gens), y, y_err, xi)]] = 1
+        todo = todo[result[todo] == 0]
+    if todo.size and few_facets:
         result[todo] = _by_facets(center, gens, points[todo])
     elif todo.size:
         result[todo] = _by_coefficients(center, gens, points[todo])
