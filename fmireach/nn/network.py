@@ -65,13 +65,12 @@ class Network:
     def evaluate(self, x) -> np.ndarray:
         """Return the outputs ``(N, n_outputs)`` for inputs ``x`` of shape ``(N, n_inputs)``, computed in ``precision``.
 
+        Any ``N`` is accepted, also for a network exported with a fixed batch size.
         Equals onnxruntime on the same inputs rounded to ``precision`` up to its own rounding.
         """
         x = np.asarray(x)
         if x.ndim != 2 or x.shape[1] != self.n_inputs:
             raise ONNXError(f"{self.path}: evaluate needs inputs of shape (N, {self.n_inputs}), got {x.shape}")
-        if isinstance(self.batch, int) and x.shape[0] != self.batch:
-            raise ONNXError(f"{self.path}: the network has a fixed batch of {self.batch}, got {x.shape[0]} inputs")
         y = x.astype(self.precision).reshape((x.shape[0],) + self.in_shape)
         for op in self.layers:
             y = op.evaluate(y)
@@ -99,6 +98,18 @@ class Network:
         rad = np.maximum(up(hi - mid), up(mid - lo))
         state = self._widen_input(deepz.State(mid, np.zeros((mid.size, 0)), rad, 0))
         return self._forward(state, PropagationOptions(tighten=False)).bounds()
+
+    def activation_bounds(self, center, generators, options: PropagationOptions = PropagationOptions()):
+        """Return, per activation node, the ``(lo, hi)`` bounds of its input that :meth:`propagate` relaxes on.
+
+        For every x of the zonotope, each activation's input lies in its ``[lo, hi]``.
+        """
+        state = self._input_state(center, generators)
+        box = deepz.State(state.c, np.zeros((state.c.size, 0)), state.radius(), 0)
+        interval_bounds, used = [], []
+        self._forward(box, PropagationOptions(tighten=False), collect=interval_bounds)
+        self._forward(state, options, given=interval_bounds, collect=used)
+        return used
 
     def _input_state(self, center, generators):
         c = np.asarray(center, dtype=np.float64).reshape(-1)
@@ -136,12 +147,12 @@ class Network:
                 records.append(backsub.PassRecord(noise))
                 continue
             lo, hi = state.bounds()
-            if collect is not None:
-                collect.append((lo, hi))
             if given is not None:
                 lo, hi = np.maximum(lo, given[k][0]), np.minimum(hi, given[k][1])
             if options.tighten and k > 0:
                 lo, hi = _tighten(op, lo, hi, records, x0)
+            if collect is not None:
+                collect.append((lo, hi))
             lam, g_lo, g_hi, img_lo, img_hi = op.relaxation(lo, hi)
             a_lo, b_lo, a_hi, b_hi = op.lines(lo, hi)
             records.append(backsub.ActivationRecord(a_lo, b_lo, a_hi, b_hi, np.maximum(np.abs(lo), np.abs(hi))))
