@@ -13,17 +13,16 @@ from fmireach.fmu.extract.dymola import split
 from models.fmubuild import build_fmu
 from models.mpeval import mp_eval
 
-SOURCES = ["dsmodel.c", "dsmodel_fmu.c", "fmi2Modes.c", "fmi2Unsupported.c"]
+def rlc(dest, fmi=2, replace=None, binary=True):
+    wrapper = ["fmi2Wrapper.c", "fmi2Unsupported.c"] if fmi == 2 else ["fmi3Wrapper.c", "fmi3Unsupported.c"]
+    return build_fmu("dymola", f"modelDescription{fmi}.xml", ["dsmodel.c", "dsmodel_fmu.c"] + wrapper, dest,
+                     identifier="RLC", headers=("dsblock.h", "model_api.h"), replace=replace, binary=binary,
+                     build_description="buildDescription.xml" if fmi == 3 else None)
 
 
-def rlc(dest, replace=None, binary=True):
-    return build_fmu("dymola", "modelDescription.xml", SOURCES, dest, identifier="RLC", headers=("dsblock.h",),
-                     replace=replace, binary=binary)
-
-
-@pytest.fixture(scope="module")
-def fmu(tmp_path_factory):
-    return rlc(tmp_path_factory.mktemp("dymola"))
+@pytest.fixture(scope="module", params=[2, 3])
+def fmu(request, tmp_path_factory):
+    return rlc(tmp_path_factory.mktemp(f"dymola{request.param}"), request.param)
 
 
 @pytest.fixture(scope="module")

@@ -12,20 +12,22 @@ from fmireach.fmu.extract import cross_check, extract
 from models.fmubuild import build_fmu
 from models.mpeval import mp_eval
 
-SOURCES = ["TwoMass.c", "TwoMass_03lsy.c", "TwoMass_06inz.c", "TwoMass_FMU.c", "omc_runtime.c",
-           "fmi2Modes.c", "fmi2Unsupported.c"]
-HEADERS = ("simulation_data.h", "TwoMass_model.h")
+MODEL_SOURCES = ["TwoMass.c", "TwoMass_03lsy.c", "TwoMass_06inz.c", "TwoMass_FMU.c", "omc_runtime.c"]
+HEADERS = ("simulation_data.h", "TwoMass_model.h", "model_api.h")
 
 
-def two_mass(dest, main="TwoMass.c", binary=True):
-    sources = [main if s == "TwoMass.c" else s for s in SOURCES]
-    return build_fmu("openmodelica", "modelDescription.xml", sources, dest, identifier="TwoMass", headers=HEADERS,
-                     binary=binary, replace={'<File name="TwoMass.c"/>': f'<File name="{main}"/>'})
+def two_mass(dest, fmi=2, main="TwoMass.c", binary=True):
+    wrapper = ["fmi2Wrapper.c", "fmi2Unsupported.c"] if fmi == 2 else ["fmi3Wrapper.c", "fmi3Unsupported.c"]
+    sources = [main if s == "TwoMass.c" else s for s in MODEL_SOURCES] + wrapper
+    return build_fmu("openmodelica", f"modelDescription{fmi}.xml", sources, dest, identifier="TwoMass",
+                     headers=HEADERS, binary=binary, replace={'<File name="TwoMass.c"/>': f'<File name="{main}"/>'},
+                     build_description="buildDescription.xml" if fmi == 3 else None,
+                     build_replace={'<SourceFile name="TwoMass.c"/>': f'<SourceFile name="{main}"/>'})
 
 
-@pytest.fixture(scope="module")
-def fmu(tmp_path_factory):
-    return two_mass(tmp_path_factory.mktemp("om"))
+@pytest.fixture(scope="module", params=[2, 3])
+def fmu(request, tmp_path_factory):
+    return two_mass(tmp_path_factory.mktemp(f"om{request.param}"), request.param)
 
 
 @pytest.fixture(scope="module")
@@ -41,7 +43,7 @@ def closed_form(env):
 
 
 def test_layout_names_and_bound_parameter(ode):
-    assert ode.layout == "openmodelica"
+    assert ode.layout == "openmodelica" and ode.fmi_version[0] in "23"
     assert ode.states == ("x", "v") and ode.inputs == ("u",)
     assert set(ode.parameters) == {"k", "k3", "m1", "m2", "zeta"}
     assert ode.derivatives["v"].variables() == {"u", "k", "x", "k3", "zeta", "m1", "m2", "v"}
@@ -72,15 +74,16 @@ def test_cross_check_with_parameters(fmu):
     assert cross_check(fmu, ode).passed
 
 
-def test_guarded_division_records_side_condition(tmp_path):
-    fmu = two_mass(tmp_path, main="TwoMass_division.c")
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_guarded_division_records_side_condition(tmp_path, fmi):
+    fmu = two_mass(tmp_path, fmi, main="TwoMass_division.c")
     ode = extract(fmu)
     assert "m1 + m2 != 0" in ode.side_conditions
     assert cross_check(fmu, ode).passed
 
 
 def test_nonlinear_loop_is_refused(tmp_path):
-    fmu = two_mass(tmp_path, main="TwoMass_nonlinear.c", binary=False)
+    fmu = two_mass(tmp_path, 3, main="TwoMass_nonlinear.c", binary=False)
     with pytest.raises(FMUError, match=r"nonlinear algebraic loop \(system 0, solve_nonlinear_system\).*"
                                        r"TwoMass_nonlinear.c:17"):
         extract(fmu)

@@ -36,7 +36,7 @@ def build_fmu(layout: str, description: str, sources: list[str], dest: Path, *, 
     if work.exists():
         shutil.rmtree(work)
     shutil.copytree(folder, work)
-    for shared in (MODELS / "common").glob("*.c"):
+    for shared in (MODELS / "common").iterdir():
         shutil.copy(shared, work / shared.name)
     text = (folder / description).read_text()
     for old, new in (replace or {}).items():

@@ -10,7 +10,7 @@ from models.fmubuild import build_fmu
 
 HEADERS = ("config.h", "model.h")
 FMI2_SOURCES = ["model.c", "equations.c", "fmi2Functions.c"]
-FMI3_SOURCES = ["model.c", "equations.c", "fmi3Functions.c", "fmi3Stubs.c"]
+FMI3_SOURCES = ["model.c", "equations.c", "fmi3Functions.c", "fmi3Unsupported.c"]
 
 
 def pendulum(dest: Path, fmi: int = 2, *, binary: bool = True, equations: str = "equations.c",

@@ -1,12 +1,14 @@
-/* A minimal FMI 2.0 model-exchange wrapper for the OpenModelica-style TwoMass model (tests only). */
+/* Glue of the OpenModelica-style TwoMass model to model_api.h (tests only): allocates the runtime
+   data, maps value references to realVars / realParameter, evaluates functionODE. */
 #include <stdlib.h>
-#include <string.h>
-#include "fmi2Functions.h"
+#include "model_api.h"
 #include "TwoMass_model.h"
 
 #define N_REALS 7
 #define N_PARAMETERS 6
-#define GUID "{0b7c5f43-2a55-4d8e-a4a4-3d6f0c2e9a71}"
+
+const char *const model_token = "{0b7c5f43-2a55-4d8e-a4a4-3d6f0c2e9a71}";
+const size_t model_nx = 2;
 
 typedef struct {
     DATA data;
@@ -27,10 +29,7 @@ static const double startValues[N_REALS + N_PARAMETERS] = {
     4, 0.5, 1, 3, 0.2, 0     /* k k3 m1 m2 zeta c */
 };
 
-fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String token, fmi2String resources,
-                              const fmi2CallbackFunctions *functions, fmi2Boolean visible, fmi2Boolean loggingOn) {
-    (void)name; (void)type; (void)resources; (void)functions; (void)visible; (void)loggingOn;
-    if (!token || strcmp(token, GUID) != 0) return NULL;
+void *model_new(void) {
     Instance *inst = calloc(1, sizeof(Instance));
     inst->current.realVars = inst->realVars;
     inst->local[0] = &inst->current;
@@ -48,59 +47,45 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String token, 
     return inst;
 }
 
-void fmi2FreeInstance(fmi2Component c) { free(c); }
+void model_free(void *model) { free(model); }
 
-fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDefined, fmi2Real tol, fmi2Real start,
-                               fmi2Boolean stopDefined, fmi2Real stop) {
-    (void)tolDefined; (void)tol; (void)stopDefined; (void)stop;
-    ((Instance *)c)->current.timeValue = start;
-    return fmi2OK;
-}
-
-fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
-    Instance *inst = c;
+void model_initialize(void *model) {
+    Instance *inst = model;
     TwoMass_updateBoundParameters(&inst->data, &inst->thread);
-    return fmi2OK;
 }
 
-fmi2Status fmi2Reset(fmi2Component c) { (void)c; return fmi2Error; }
-
-fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
-    Instance *inst = c;
-    TwoMass_functionODE(&inst->data, &inst->thread);
-    for (size_t i = 0; i < nvr; i++) {
-        if (vr[i] < N_REALS) value[i] = inst->realVars[vr[i]];
-        else if (vr[i] < N_REALS + N_PARAMETERS) value[i] = inst->realParameter[vr[i] - N_REALS];
-        else return fmi2Error;
-    }
-    return fmi2OK;
+static double *cell(Instance *inst, unsigned vr) {
+    if (vr < N_REALS) return &inst->realVars[vr];
+    if (vr < N_REALS + N_PARAMETERS) return &inst->realParameter[vr - N_REALS];
+    return NULL;
 }
 
-fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]) {
-    Instance *inst = c;
-    for (size_t i = 0; i < nvr; i++) {
-        if (vr[i] < N_REALS) inst->realVars[vr[i]] = value[i];
-        else if (vr[i] < N_REALS + N_PARAMETERS) inst->realParameter[vr[i] - N_REALS] = value[i];
-        else return fmi2Error;
-    }
-    return fmi2OK;
+int model_set_real(void *model, unsigned vr, double value) {
+    double *p = cell(model, vr);
+    if (!p) return 1;
+    *p = value;
+    return 0;
 }
 
-fmi2Status fmi2SetTime(fmi2Component c, fmi2Real time) { ((Instance *)c)->current.timeValue = time; return fmi2OK; }
-
-fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t nx) {
-    for (size_t i = 0; i < nx; i++) ((Instance *)c)->realVars[i] = x[i];
-    return fmi2OK;
+int model_get_real(void *model, unsigned vr, double *value) {
+    double *p = cell(model, vr);
+    if (!p) return 1;
+    *value = *p;
+    return 0;
 }
 
-fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx) {
-    for (size_t i = 0; i < nx; i++) x[i] = ((Instance *)c)->realVars[i];
-    return fmi2OK;
+void model_set_time(void *model, double time) { ((Instance *)model)->current.timeValue = time; }
+
+void model_set_states(void *model, const double x[], size_t nx) {
+    for (size_t i = 0; i < nx; i++) ((Instance *)model)->realVars[i] = x[i];
 }
 
-fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real dx[], size_t nx) {
-    Instance *inst = c;
+void model_get_states(void *model, double x[], size_t nx) {
+    for (size_t i = 0; i < nx; i++) x[i] = ((Instance *)model)->realVars[i];
+}
+
+void model_derivatives(void *model, double dx[], size_t nx) {
+    Instance *inst = model;
     TwoMass_functionODE(&inst->data, &inst->thread);
     for (size_t i = 0; i < nx; i++) dx[i] = inst->realVars[nx + i];
-    return fmi2OK;
 }

@@ -5,7 +5,7 @@
       <SourceFile name="model.c"/>
       <SourceFile name="equations.c"/>
       <SourceFile name="fmi3Functions.c"/>
-      <SourceFile name="fmi3Stubs.c"/>
+      <SourceFile name="fmi3Unsupported.c"/>
     </SourceFileSet>
   </BuildConfiguration>
 </fmiBuildDescription>

@@ -5,7 +5,7 @@
     <SourceFiles>
       <File name="dsmodel.c"/>
       <File name="dsmodel_fmu.c"/>
-      <File name="fmi2Modes.c"/>
+      <File name="fmi2Wrapper.c"/>
       <File name="fmi2Unsupported.c"/>
     </SourceFiles>
   </ModelExchange>

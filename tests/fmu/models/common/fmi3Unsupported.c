@@ -1,4 +1,4 @@
-/* FMI 3.0 entry points the test model does not support: each reports fmi3Error (3). The loader
+/* FMI 3.0 entry points the test models do not support: each reports fmi3Error (3). The loader
    binds every function of the standard by name, so they must exist; none is ever called. */
 #define UNSUPPORTED(name) int name(void) { return 3; }
 UNSUPPORTED(fmi3InstantiateCoSimulation)

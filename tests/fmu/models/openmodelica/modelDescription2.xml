@@ -8,7 +8,7 @@
       <File name="TwoMass_06inz.c"/>
       <File name="TwoMass_FMU.c"/>
       <File name="omc_runtime.c"/>
-      <File name="fmi2Modes.c"/>
+      <File name="fmi2Wrapper.c"/>
       <File name="fmi2Unsupported.c"/>
     </SourceFiles>
   </ModelExchange>
