@@ -10,15 +10,8 @@ from hypothesis import strategies as st
 from fmireach.errors import FMUError
 from fmireach.fmu.extract import cross_check, extract
 from fmireach.fmu.extract.dymola import split
-from models.fmubuild import build_fmu
+from models.builders import rlc
 from models.mpeval import mp_eval
-
-def rlc(dest, fmi=2, replace=None, binary=True):
-    wrapper = ["fmi2Wrapper.c", "fmi2Unsupported.c"] if fmi == 2 else ["fmi3Wrapper.c", "fmi3Unsupported.c"]
-    return build_fmu("dymola", f"modelDescription{fmi}.xml", ["dsmodel.c", "dsmodel_fmu.c"] + wrapper, dest,
-                     identifier="RLC", headers=("dsblock.h", "model_api.h"), replace=replace, binary=binary,
-                     build_description="buildDescription.xml" if fmi == 3 else None)
-
 
 @pytest.fixture(scope="module", params=[2, 3])
 def fmu(request, tmp_path_factory):

@@ -9,21 +9,8 @@ from hypothesis import strategies as st
 
 from fmireach.errors import FMUError
 from fmireach.fmu.extract import cross_check, extract
-from models.fmubuild import build_fmu
+from models.builders import two_mass
 from models.mpeval import mp_eval
-
-MODEL_SOURCES = ["TwoMass.c", "TwoMass_03lsy.c", "TwoMass_06inz.c", "TwoMass_FMU.c", "omc_runtime.c"]
-HEADERS = ("simulation_data.h", "TwoMass_model.h", "model_api.h")
-
-
-def two_mass(dest, fmi=2, main="TwoMass.c", binary=True):
-    wrapper = ["fmi2Wrapper.c", "fmi2Unsupported.c"] if fmi == 2 else ["fmi3Wrapper.c", "fmi3Unsupported.c"]
-    sources = [main if s == "TwoMass.c" else s for s in MODEL_SOURCES] + wrapper
-    return build_fmu("openmodelica", f"modelDescription{fmi}.xml", sources, dest, identifier="TwoMass",
-                     headers=HEADERS, binary=binary, replace={'<File name="TwoMass.c"/>': f'<File name="{main}"/>'},
-                     build_description="buildDescription.xml" if fmi == 3 else None,
-                     build_replace={'<SourceFile name="TwoMass.c"/>': f'<SourceFile name="{main}"/>'})
-
 
 @pytest.fixture(scope="module", params=[2, 3])
 def fmu(request, tmp_path_factory):

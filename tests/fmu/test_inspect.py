@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 
 from fmireach.cli import main
 from fmireach.expr import parse
 from fmireach.fmu.extract import extract
+from models.builders import rlc, two_mass
 from models.pendulum import pendulum
 
 
@@ -42,3 +44,32 @@ def test_human_output(fmu, capsys):
 def test_missing_file_is_exit_2(tmp_path, capsys):
     assert main(["inspect", str(tmp_path / "none.fmu")]) == 2
     assert capsys.readouterr().err.startswith("fmireach: ")
+
+
+def _all_test_fmus(dest):
+    for fmi in (2, 3):
+        yield f"reference-fmi{fmi}", pendulum(dest / f"ref{fmi}", fmi)
+        yield f"openmodelica-fmi{fmi}", two_mass(dest / f"om{fmi}", fmi)
+        yield f"dymola-fmi{fmi}", rlc(dest / f"dy{fmi}", fmi)
+        yield f"source-only-fmi{fmi}", pendulum(dest / f"src{fmi}", fmi, binary=False)
+
+
+def test_every_test_fmu_of_every_layout_passes(tmp_path, capsys):
+    layouts = set()
+    for label, path in _all_test_fmus(tmp_path):
+        assert main(["inspect", "--json", str(path)]) == 0, label
+        report = json.loads(capsys.readouterr().out)
+        assert report["cross_check"]["passed"] is True, label
+        assert report["fmi_version"][0] == label[-1], label
+        layouts.add(report["layout"])
+    assert layouts == {"reference", "openmodelica", "dymola"}
+
+
+FMUS = sorted((Path(__file__).parents[2] / "fmus").glob("*.fmu"))
+
+
+@pytest.mark.skipif(not FMUS, reason="no exported plants in fmus/")
+@pytest.mark.parametrize("path", FMUS, ids=[p.stem for p in FMUS])
+def test_every_plant_in_fmus_passes(path, capsys):
+    assert main(["inspect", "--json", str(path)]) == 0
+    assert json.loads(capsys.readouterr().out)["cross_check"]["passed"] is True

@@ -1,0 +1,26 @@
+"""Builders of the OpenModelica- and Dymola-style test FMUs (FMI 2.0 or 3.0, with or without binary)."""
+
+from __future__ import annotations
+
+from models.fmubuild import build_fmu
+
+MODEL_SOURCES = ["TwoMass.c", "TwoMass_03lsy.c", "TwoMass_06inz.c", "TwoMass_FMU.c", "omc_runtime.c"]
+HEADERS = ("simulation_data.h", "TwoMass_model.h", "model_api.h")
+
+
+def two_mass(dest, fmi=2, main="TwoMass.c", binary=True):
+    """Return the path of the OpenModelica-style TwoMass FMU whose main file is ``main``."""
+    wrapper = ["fmi2Wrapper.c", "fmi2Unsupported.c"] if fmi == 2 else ["fmi3Wrapper.c", "fmi3Unsupported.c"]
+    sources = [main if s == "TwoMass.c" else s for s in MODEL_SOURCES] + wrapper
+    return build_fmu("openmodelica", f"modelDescription{fmi}.xml", sources, dest, identifier="TwoMass",
+                     headers=HEADERS, binary=binary, replace={'<File name="TwoMass.c"/>': f'<File name="{main}"/>'},
+                     build_description="buildDescription.xml" if fmi == 3 else None,
+                     build_replace={'<SourceFile name="TwoMass.c"/>': f'<SourceFile name="{main}"/>'})
+
+
+def rlc(dest, fmi=2, replace=None, binary=True):
+    """Return the path of the Dymola-style RLC FMU (``replace`` edits its model description)."""
+    wrapper = ["fmi2Wrapper.c", "fmi2Unsupported.c"] if fmi == 2 else ["fmi3Wrapper.c", "fmi3Unsupported.c"]
+    return build_fmu("dymola", f"modelDescription{fmi}.xml", ["dsmodel.c", "dsmodel_fmu.c"] + wrapper, dest,
+                     identifier="RLC", headers=("dsblock.h", "model_api.h"), replace=replace, binary=binary,
+                     build_description="buildDescription.xml" if fmi == 3 else None)
