@@ -35,9 +35,23 @@ def nonneg_dot_up(computed, terms):
         return np.where(terms > 0, mul_up(padded, add_up(1.0, gamma_up(terms))), computed)
 
 
+#: Matrices up to this many entries get correctly rounded row sums; larger ones a gamma bound.
+_TIGHT_SUM_ENTRIES = 100_000
+
+
 def row_abs_sum_up(matrix) -> np.ndarray:
-    """Return per-row upper bounds of ``sum_j |matrix[i, j]|``: the smallest float64 above each exact sum."""
+    """Return per-row upper bounds of ``sum_j |matrix[i, j]|``; the smallest float64 above it for small matrices.
+
+    Exact sums stay exact either way for rows with at most one non-zero.
+    """
     a = np.abs(_f64(matrix))
+    if a.size > _TIGHT_SUM_ENTRIES:
+        with np.errstate(over="ignore", invalid="ignore"):
+            s = np.sum(a, axis=1)
+            nonzero = np.count_nonzero(a, axis=1)
+            # sums of non-negative floats never underflow inexactly: only the gamma factor is needed
+            bound = mul_up(s, add_up(1.0, gamma_up(np.maximum(nonzero - 1, 0))))
+        return np.where(nonzero > 1, bound, s)
     out = np.empty(a.shape[0])
     for i, row in enumerate(a.tolist()):
         # fsum is correctly rounded; the sign of the rounded residual says on which side the exact sum lies

@@ -69,6 +69,18 @@ def test_row_sums_bound_and_are_tight(a):
         assert Fraction(float(np.nextafter(u, -np.inf))) < exact  # the smallest float above
 
 
+def test_row_sums_of_large_matrices_bound(monkeypatch):
+    import fmireach.sets._error_bounds as eb
+
+    monkeypatch.setattr(eb, "_TIGHT_SUM_ENTRIES", 0)
+    rng = np.random.default_rng(5)
+    a = rng.normal(size=(20, 30)) * 2.0 ** rng.integers(-60, 60, size=(20, 30))
+    a[0, 1:] = 0.0
+    for row, u in zip(fr(np.abs(a)), eb.row_abs_sum_up(a)):
+        assert sum(row, Fraction(0)) <= Fraction(float(u))
+    assert eb.row_abs_sum_up(a)[0] == abs(a[0, 0])
+
+
 @SETTINGS
 @given(floats(-1074, 1023), floats(-1074, 1023))
 def test_tight_sums_are_the_nearest_outward_floats(a, b):
