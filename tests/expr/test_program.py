@@ -157,3 +157,31 @@ def test_taylor_model_evaluation_contains_true_values(e, boxes, fractions):
             except Undefined:
                 continue
             assert _mp(lo) <= v <= _mp(hi), (e.to_string(), point, lo, hi, v)
+
+
+@pytest.mark.bench
+def test_bench_program_evaluation():
+    """Print medians of parse, compile and evaluation of a TORA-like right-hand side."""
+    import statistics
+    import time
+
+    rhs = ["x2", "-x1 + 0.1 * sin(x3)", "x4", "11 * sigmoid(x1 * x2 - tanh(x4)) - 5.5 + x1 ** 2 / (1 + x3 ** 2)"]
+    names = ["x1", "x2", "x3", "x4"]
+
+    def median(fn, repeat=7):
+        times = []
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            fn()
+            times.append(time.perf_counter() - t0)
+        return statistics.median(times)
+
+    exprs = [parse(r) for r in rhs]
+    p = compile(exprs, names)
+    pts = [np.linspace(-1, 1, 100_000) + k for k in range(4)]
+    box = [Interval(np.linspace(-1, 1, 1000) + k, np.linspace(-1, 1, 1000) + k + 1e-3) for k in range(4)]
+    print(f"\nparse 4 equations: {median(lambda: [parse(r) for r in rhs]) * 1e6:.0f} us")
+    print(f"compile ({len(p.ops)} ops): {median(lambda: compile(exprs, names)) * 1e6:.0f} us")
+    print(f"float evaluation, 1e5 points: {median(lambda: p.evaluate(pts)) * 1e3:.2f} ms")
+    print(f"interval evaluation, 1e3 boxes: {median(lambda: p.evaluate(box)) * 1e3:.2f} ms")
+    print(f"interval evaluation, 1 box: {median(lambda: p.evaluate([b[0] for b in box])) * 1e6:.0f} us")
