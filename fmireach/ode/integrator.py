@@ -246,15 +246,26 @@ def integrate(field: VectorField, x0: TMVector, t_start: float, t_end: float,
     stops = sorted({float(t) for t in land_at if t_start < t < t_end} | {float(t_end)})
     pipe = Flowpipe(names, [], final=x0)
     t = float(t_start)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        # overflow becomes inf, which check_finite turns into "unknown"
+        _run(pipe, stepper, stops, t, keep)
+    return pipe
+
+
+def _run(pipe: Flowpipe, stepper: _Stepper, stops: list[float], t: float, keep) -> None:
+    """Return nothing; append the segments from ``t`` through every stop to ``pipe`` and set its outcome."""
+    opt = stepper.opt
     for stop in stops:
         while t < stop:
             if len(pipe.segments) >= opt.max_steps:
-                return _unknown(pipe, t, f"the step limit max_steps = {opt.max_steps} was reached", stepper)
+                _unknown(pipe, t, f"the step limit max_steps = {opt.max_steps} was reached", stepper)
+                return
             try:
                 jc, jl, jh = stepper.jet()
                 tm.check_finite(jc, jl, jh, "Taylor coefficients")
             except (DomainError, ValidationError) as exc:
-                return _unknown(pipe, t, f"the Taylor coefficients cannot be enclosed: {exc}", stepper)
+                _unknown(pipe, t, f"the Taylor coefficients cannot be enclosed: {exc}", stepper)
+                return
             rl, rh = tm.bound(stepper.b, jc, jl, jh)
             h = stepper.propose(rl, rh)
             while True:
@@ -267,23 +278,24 @@ def integrate(field: VectorField, x0: TMVector, t_start: float, t_end: float,
                     cause = str(exc)
                 h = 0.5 * min(h, t_next - t)
                 if h < opt.min_step:
-                    return _unknown(pipe, t, f"no step of at least min_step = {opt.min_step} could be "
+                    _unknown(pipe, t, f"no step of at least min_step = {opt.min_step} could be "
                                              f"validated ({cause}); the solution may blow up or leave "
                                              "the domain of the right-hand side", stepper)
+                    return
             try:
                 stepper.advance(jc, jl, jh, hl, hh, *lagrange)
             except (DomainError, ValidationError) as exc:
-                return _unknown(pipe, t, str(exc), stepper)
-            jet = tuple(TMVector(jc[:, k], jl[:, k], jh[:, k], x0.nvars, x0.order, stepper.b.extra)
+                _unknown(pipe, t, str(exc), stepper)
+                return
+            jet = tuple(TMVector(jc[:, k], jl[:, k], jh[:, k], stepper.nvars, stepper.order, stepper.b.extra)
                         for k in range(jc.shape[1]))
             pipe.segments.append(Segment((t, t_next), box[0][keep], box[1][keep], jet, lagrange[0], lagrange[1]))
             t = t_next
     pipe.final = stepper.final()
-    return pipe
 
 
-def _unknown(pipe: Flowpipe, t: float, cause: str, stepper: "_Stepper") -> Flowpipe:
+def _unknown(pipe: Flowpipe, t: float, cause: str, stepper: _Stepper) -> None:
+    """Return nothing; end ``pipe`` with status "unknown" and a reason naming the time and cause."""
     pipe.final = stepper.final()
     pipe.status = "unknown"
     pipe.reason = f"at t = {t!r}: {cause}"
-    return pipe

@@ -1,0 +1,146 @@
+"""Soundness of the validated integrator: true solutions lie in the segment covering their time."""
+
+import dataclasses
+import tomllib
+
+import mpmath
+import numpy as np
+import pytest
+from ode_reference import benchmarks_dir, check_flowpipe, sample_box
+
+from fmireach.ode import IntegratorOptions, reach_ode
+
+mpmath.mp.dps = 50
+
+FAST = IntegratorOptions(order_t=6, order_q=4, abs_tol=1e-10, max_step=0.1)
+
+NONLINEAR = {
+    "van_der_pol": ({"x": "y", "y": "(1 - x**2)*y - x"}, {"x": (1.1, 1.4), "y": (2.35, 2.45)}, 1.0),
+    "brusselator": ({"x": "1 + x**2*y - 2.5*x", "y": "1.5*x - x**2*y"}, {"x": (0.8, 1.0), "y": (0.0, 0.2)}, 1.0),
+    "lotka_volterra": ({"x": "1.5*x - x*y", "y": "-3*y + x*y"}, {"x": (4.8, 5.2), "y": (1.8, 2.2)}, 1.0),
+    "lorenz": ({"x": "10*(y - x)", "y": "x*(28 - z) - y", "z": "x*y - 8/3*z"},
+               {"x": (14.999, 15.001), "y": (14.999, 15.001), "z": (35.999, 36.001)}, 0.2),
+    "jet_engine": ({"x": "-y - 1.5*x**2 - 0.5*x**3 - 0.5", "y": "3*x - y"}, {"x": (0.8, 1.2), "y": (0.8, 1.2)}, 1.0),
+}
+
+
+@pytest.mark.parametrize("name", sorted(NONLINEAR))
+def test_nonlinear_trajectories_lie_in_segments(name):
+    equations, initial, t_end = NONLINEAR[name]
+    pipe = reach_ode(equations, initial, t_end, options=FAST)
+    assert pipe.status == "ok", pipe.reason
+    assert pipe.segments[0].t[0] == 0.0 and pipe.segments[-1].t[1] == t_end
+    assert all(a.t[1] == b.t[0] for a, b in zip(pipe.segments, pipe.segments[1:]))
+    points = sample_box([v[0] for v in initial.values()], [v[1] for v in initial.values()], 100)
+    assert check_flowpipe(pipe, equations, points) >= 20 * len(pipe.segments) * len(points)
+
+
+def test_final_taylor_models_contain_the_trajectories_at_t_end():
+    equations, initial, t_end = NONLINEAR["van_der_pol"]
+    pipe = reach_ode(equations, initial, t_end, options=FAST)
+    lo, hi = pipe.final.bounds()
+    seg = pipe.segments[-1]
+    assert np.all(lo >= seg.lo) or np.all(hi - lo <= seg.hi - seg.lo + 1e-12)
+    from scipy.integrate import solve_ivp
+
+    for p in sample_box([1.1, 2.35], [1.4, 2.45], 30):
+        z = solve_ivp(lambda t, v: [v[1], (1 - v[0] ** 2) * v[1] - v[0]], (0, t_end), p, method="DOP853",
+                      rtol=1e-12, atol=1e-12).y[:, -1]
+        assert np.all(z >= lo - 1e-9) and np.all(z <= hi + 1e-9)
+
+
+def _mp_contains(lo, hi, value):
+    return mpmath.mpf(float(lo)) <= value <= mpmath.mpf(float(hi))
+
+
+def test_linear_decay_closed_form_zero_slack():
+    k = mpmath.mpf(7) / 10
+    pipe = reach_ode({"x": "-0.7*x"}, {"x": (1.0, 2.0)}, 3.0, options=FAST)
+    assert pipe.status == "ok"
+    for seg in pipe.segments:
+        for t in np.linspace(seg.t[0], seg.t[1], 20):
+            for x0 in (1.0, 1.5, 2.0, 1.2345):
+                assert _mp_contains(seg.lo[0], seg.hi[0], mpmath.mpf(x0) * mpmath.exp(-k * mpmath.mpf(t)))
+
+
+def test_rotation_closed_form_zero_slack():
+    pipe = reach_ode({"x": "y", "y": "-x"}, {"x": (0.9, 1.1), "y": (-0.1, 0.1)}, 6.5, options=FAST)
+    assert pipe.status == "ok", pipe.reason
+    rng = np.random.default_rng(1)
+    starts = np.vstack([sample_box([0.9, -0.1], [1.1, 0.1], 0), rng.uniform([0.9, -0.1], [1.1, 0.1], (20, 2))])
+    for seg in pipe.segments[::3]:
+        for t in np.linspace(seg.t[0], seg.t[1], 20):
+            c, s = mpmath.cos(mpmath.mpf(t)), mpmath.sin(mpmath.mpf(t))
+            for x0, y0 in starts:
+                x0, y0 = mpmath.mpf(x0), mpmath.mpf(y0)
+                assert _mp_contains(seg.lo[0], seg.hi[0], x0 * c + y0 * s)
+                assert _mp_contains(seg.lo[1], seg.hi[1], -x0 * s + y0 * c)
+    # the rotation preserves the box's size: no blow-up of the remainder over a full turn
+    assert np.all(pipe.final.bounds()[1] - pipe.final.bounds()[0] < 0.35)
+
+
+def test_interval_parameter_covers_every_value():
+    pipe = reach_ode({"x": "-k*x + 1"}, {"x": (0.5, 0.6)}, 2.0, parameters={"k": (0.9, 1.1)}, options=FAST)
+    assert pipe.status == "ok"
+    for seg in pipe.segments:
+        for t in np.linspace(seg.t[0], seg.t[1], 20):
+            for k in (0.9, 1.0, 1.1):
+                for x0 in (0.5, 0.6):
+                    km, tm = mpmath.mpf(k), mpmath.mpf(t)
+                    exact = 1 / km + (mpmath.mpf(x0) - 1 / km) * mpmath.exp(-km * tm)
+                    assert _mp_contains(seg.lo[0], seg.hi[0], exact)
+
+
+def test_finite_time_blow_up_ends_unknown_with_time_and_cause():
+    pipe = reach_ode({"x": "x**2"}, {"x": (1.0, 1.0)}, 2.0, options=dataclasses.replace(FAST, min_step=1e-6))
+    assert pipe.status == "unknown"
+    assert "at t = 0.9" in pipe.reason and "could be validated" in pipe.reason
+    t_last = pipe.segments[-1].t[1]
+    assert 0.9 < t_last < 1.0
+    for seg in pipe.segments:
+        for t in np.linspace(seg.t[0], seg.t[1], 20):
+            assert _mp_contains(seg.lo[0], seg.hi[0], 1 / (1 - mpmath.mpf(t)))
+
+
+def test_landing_on_requested_times():
+    from fmireach.ode import TMVector, VectorField, integrate
+
+    field = VectorField.from_equations({"x": "y", "y": "-x"})
+    x0 = TMVector.from_box([0.9, -0.1], [1.1, 0.1], FAST.order_q)
+    pipe = integrate(field, x0, 0.0, 1.0, FAST, land_at=[0.1 * k for k in range(1, 10)])
+    ends = {s.t[1] for s in pipe.segments}
+    assert all(0.1 * k in ends for k in range(1, 11))
+    assert pipe.final.nvars == 2
+
+
+def _plant(folder):
+    spec_path = benchmarks_dir() / folder / "spec.toml"
+    if not spec_path.exists():
+        pytest.skip(f"benchmark data not found at {spec_path} (set FMIREACH_BENCHMARKS)")
+    spec = tomllib.loads(spec_path.read_text())
+    dyn = spec["dynamics"]
+    controls = {u: 0.25 for u in dyn.get("controls", [])}
+    params = {**dyn.get("parameters", {}), **controls}
+    params.update({w: tuple(b) for w, b in dyn.get("disturbance_bounds", {}).items()})
+    equations = dict(zip(dyn["states"], dyn["rhs"]))
+    box = spec["initial_set"]["box"]
+    initial = {s: tuple(box[s]) for s in dyn["states"]}
+    return equations, initial, params, float(spec["controller"]["period"])
+
+
+PLANTS = ["single_pendulum", "tora", "unicycle", "acc", "double_pendulum", "spacecraft_docking",
+          pytest.param("airplane", marks=pytest.mark.slow), pytest.param("quadrotor", marks=pytest.mark.slow)]
+
+
+@pytest.mark.parametrize("folder", PLANTS)
+def test_benchmark_plants_with_constant_controls(folder):
+    equations, initial, params, period = _plant(folder)
+    opt = IntegratorOptions(order_t=5, order_q=3, abs_tol=1e-9, max_step=0.1)
+    pipe = reach_ode(equations, initial, 2 * period, parameters=params, options=opt)
+    assert pipe.status == "ok", pipe.reason
+    held = [k for k, v in params.items() if isinstance(v, tuple)]
+    lo = [initial[s][0] for s in equations] + [params[k][0] for k in held]
+    hi = [initial[s][1] for s in equations] + [params[k][1] for k in held]
+    points = sample_box(lo, hi, 100) if len(lo) <= 6 else np.vstack(
+        [sample_box(lo, hi, 0)[:: max(1, 2 ** len(lo) // 64)], sample_box(lo, hi, 100)[2 ** len(lo):]])
+    assert check_flowpipe(pipe, equations, points, params) > 0
