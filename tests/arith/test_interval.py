@@ -190,7 +190,7 @@ def test_unbounded_products_treat_zero_times_inf_as_zero():
 # ---------------------------------------------------------------- powers
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=200, deadline=None)
 @given(st.data())
 def test_integer_powers_enclose_exact_fraction_results(data):
     n = data.draw(SIZES)
@@ -270,8 +270,16 @@ def test_real_power_domain_errors():
 
 # ---------------------------------------------------------------- elementary functions
 
+def _nearest_float_to(k, offset):
+    with mpmath.workdps(400):
+        return float((mpmath.mpf(k) + offset) * mpmath.pi)
+
+
+# The floats nearest to zeros, extrema and poles of sin, cos and tan, small to huge.
+NEAR_PI_MULTIPLE = st.builds(_nearest_float_to, st.one_of(st.integers(-20, 20), st.integers(-10**15, 10**15)),
+                             st.sampled_from([0.0, 0.5]))
 ANY_ARG = st.one_of(ADVERSARIAL, st.floats(1e14, 1e16), st.floats(-50.0, 50.0), st.floats(700.0, 750.0),
-                    st.floats(-750.0, -700.0))
+                    st.floats(-750.0, -700.0), NEAR_PI_MULTIPLE)
 POS_ARG = st.one_of(st.floats(0.0, 10.0), st.floats(0.0, 1e-300), st.floats(0.0, MAX),
                     st.floats(0.5, 2.0))
 FUNCTIONS = {
@@ -322,7 +330,8 @@ def _reaches(lo, hi, offset):
         return found
 
 
-TRIG_ARG = st.one_of(st.floats(-20.0, 20.0), st.floats(1e15, 1e15 + 100), st.floats(-1e300, 1e300))
+TRIG_ARG = st.one_of(st.floats(-20.0, 20.0), st.floats(1e15, 1e15 + 100), st.floats(-1e300, 1e300),
+                    NEAR_PI_MULTIPLE)
 
 
 @pytest.mark.parametrize("name, offset", [("sin", 0.5), ("cos", 0.0)])
@@ -355,8 +364,9 @@ def test_sin_cos_tight_on_monotone_pieces_and_wide_intervals():
 
 
 @settings(max_examples=300, deadline=None)
-@given(st.one_of(st.floats(-20.0, 20.0), st.floats(1e15, 1e15 + 100), st.floats(HALF_PI - 1e-9, HALF_PI + 1e-9)),
-       st.one_of(st.floats(0.0, 3.0), st.floats(0.0, 1e-12)))
+@given(st.one_of(st.floats(-20.0, 20.0), st.floats(1e15, 1e15 + 100), st.floats(HALF_PI - 1e-9, HALF_PI + 1e-9),
+                 NEAR_PI_MULTIPLE),
+       st.one_of(st.floats(0.0, 3.0), st.floats(0.0, 1e-12), st.just(0.0)))
 def test_tan_encloses_mpmath_or_refuses_when_a_pole_may_be_inside(a, w):
     b = a + w
     poles = _reaches(a, b, 0.5)

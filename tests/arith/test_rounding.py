@@ -134,6 +134,21 @@ def _log_uniform(lo_exp, hi_exp, n, signed=True):
     return x * _RNG.choice([-1.0, 1.0], n) if signed else x
 
 
+def _nearest_to_multiples_of_pi(offset, n=300):
+    """Return the floats nearest to ``(k + offset) pi`` for small, large and huge k.
+
+    Zeros and poles of sin, cos and tan: where poor argument reduction would
+    lose every digit of the result (the interval sign tests rely on it).
+    """
+    ks = np.concatenate([np.arange(1, n // 3), _RNG.integers(1, 10**7, n // 3),
+                         _RNG.integers(1, 10**15, n // 3)])
+    with mpmath.workdps(400):
+        return np.array([float((mpmath.mpf(int(k)) + offset) * mpmath.pi) for k in ks])
+
+
+_NEAR_K_PI = _nearest_to_multiples_of_pi(0.0)
+_NEAR_HALF_PI = _nearest_to_multiples_of_pi(0.5)
+
 LIBM_CASES = {
     "exp": (np.exp, mpmath.exp, [_RNG.uniform(-745, 709.7, 3000), _RNG.uniform(-1, 1, 1000),
                                   _log_uniform(-300, 0, 500)]),
@@ -141,12 +156,13 @@ LIBM_CASES = {
                                  _RNG.uniform(0.5, 2.0, 1500),
                                  np.array([5e-324, 1e-310, r.MAX, 1.0 + 2**-52, 1.0 - 2**-53])]),
     "sin": (np.sin, mpmath.sin, [_RNG.uniform(-10, 10, 1500), _log_uniform(0, 16, 1000),
-                                 _log_uniform(16, 308, 300), _log_uniform(-300, -1, 300)]),
+                                 _log_uniform(16, 308, 300), _log_uniform(-300, -1, 300), _NEAR_K_PI]),
     "cos": (np.cos, mpmath.cos, [_RNG.uniform(-10, 10, 1500), _log_uniform(0, 16, 1000),
-                                 _log_uniform(16, 308, 300)]),
+                                 _log_uniform(16, 308, 300), _NEAR_HALF_PI]),
     "tan": (np.tan, mpmath.tan, [_RNG.uniform(-10, 10, 1500), _log_uniform(0, 16, 800),
                                  np.pi / 2 + _RNG.uniform(-1e-8, 1e-8, 500),
-                                 np.nextafter(np.pi / 2, np.inf) + np.arange(-4, 5) * 2**-52]),
+                                 np.nextafter(np.pi / 2, np.inf) + np.arange(-4, 5) * 2**-52,
+                                 _NEAR_K_PI, _NEAR_HALF_PI]),
     "atan": (np.arctan, mpmath.atan, [_RNG.uniform(-10, 10, 1500), _log_uniform(-300, 300, 1000)]),
     "tanh": (np.tanh, mpmath.tanh, [_RNG.uniform(-20, 20, 1500), _log_uniform(-300, 1, 1000)]),
 }
