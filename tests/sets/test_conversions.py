@@ -88,7 +88,10 @@ def test_paper_example_zonotope_to_taylor_model_and_back():
 @given(
     st.integers(1, 3),
     st.integers(1, 4),
-    st.lists(floats(-20, 20), min_size=3 * 40, max_size=3 * 40),
+    st.one_of(
+        st.lists(floats(-20, 20), min_size=3 * 40, max_size=3 * 40),
+        st.lists(floats(-1070, 1000), min_size=3 * 40, max_size=3 * 40),
+    ),
     st.lists(floats(-30, 0), min_size=6, max_size=6),
     st.integers(0, 2**32 - 1),
 )
@@ -99,7 +102,13 @@ def test_to_zonotope_contains_the_models_range(q, order, coeff_pool, rem_pool, s
         coeffs = np.array(coeff_pool[j * 40 : j * 40 + size])
         lo, hi = sorted(rem_pool[2 * j : 2 * j + 2])
         models.append(TaylorModel(coeffs, (lo, hi), q, order))
-    z = to_zonotope(models)
+    try:
+        z = to_zonotope(models)
+    except DomainError:
+        assert any(not np.isfinite(float(tm.nonlinear_part().bound().hi)) for tm in models) or any(
+            abs(float(v)) > 1e300 for tm in models for v in tm.coeffs
+        )
+        return
     assert np.array_equal(z.tracked, np.array([tm.linear_coefficients() for tm in models]))
     rng = np.random.default_rng(seed)
     for x in _domain_points(rng, q, 10):
