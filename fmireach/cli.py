@@ -18,7 +18,8 @@ EXIT_INTERRUPTED = 130
 #: Modules that each define ``add_parser(subparsers)``: the parser it adds sets
 #: ``handler``, a function of the parsed arguments returning the exit code.
 #: Each command lives beside the layer it drives; this table is the only wiring.
-COMMANDS: tuple[str, ...] = ("fmireach.fmu.export", "fmireach.fmu.inspect", "fmireach.reach.simulate_command")
+COMMANDS: tuple[str, ...] = ("fmireach.fmu.export", "fmireach.fmu.inspect", "fmireach.reach.simulate_command",
+                             "fmireach.ode.command")
 
 
 def build_parser() -> argparse.ArgumentParser:
