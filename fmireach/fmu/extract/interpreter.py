@@ -68,7 +68,7 @@ class Program:
     def __init__(self, units: list[TranslationUnit]):
         self.units = units
         self.functions: dict[str, c_ast.FuncDef] = {}
-        self.declared: set[str] = set()
+        self.prototypes: set[str] = set()
         typedefs: dict[str, c_ast.Node] = {}
         structs: dict[str, c_ast.Node] = {}
         self.enumerators: dict[str, c_ast.Node] = {}
@@ -76,6 +76,7 @@ class Program:
         for unit in units:
             for name, fn in unit.functions.items():
                 self.functions.setdefault(name, fn)
+            self.prototypes |= unit.prototypes
             for name, t in unit.typedefs.items():
                 typedefs.setdefault(name, t)
             for name, s in unit.structs.items():
@@ -183,13 +184,13 @@ class Interpreter:
                 return scope[name]
         if name in self._globals:
             return self._globals[name]
-        if name in self.program.functions or name in self.builtins:
+        if name in self.program.functions or name in self.builtins or name in self.program.prototypes:
             return FuncRef(name)
         if name in self.program.enumerators:
             return self._enum_value(name)
         if name == "__func__":
             return Text("")
-        return FuncRef(name)
+        raise self.refuse(f"undeclared name {name}", node)
 
     def _declare(self, decl: c_ast.Decl, scope: dict, static: bool = False) -> None:
         if decl.name is None or isinstance(decl.type, c_ast.FuncDecl):

@@ -17,7 +17,7 @@ from fractions import Fraction
 import numpy as np
 
 from fmireach.fmu.extract import ctype
-from fmireach.fmu.extract.values import Aggregate, Obj, Opaque, Ptr
+from fmireach.fmu.extract.values import Aggregate, Expr, Obj, Opaque, Ptr
 
 
 class Memory:
@@ -99,8 +99,8 @@ def convert(value: object, t: tuple | None) -> object:
     if t is None:
         return value
     if t[0] == "float":
-        if isinstance(value, bool) or isinstance(value, int):
-            return Fraction(int(value))
+        if isinstance(value, int):
+            return Fraction(value)
         if t[1] == 4 and isinstance(value, Fraction):
             return Fraction(float(np.float32(float(value))))
         if t[1] == 4 and not isinstance(value, Opaque) and not isinstance(value, Fraction):
@@ -109,10 +109,6 @@ def convert(value: object, t: tuple | None) -> object:
     if t[0] == "int":
         if isinstance(value, Fraction):
             return int(value)
-        if isinstance(value, bool):
-            return int(value)
-        if t[1] == 1 and isinstance(value, Ptr):
-            return value
-        if not isinstance(value, (int, Ptr, Opaque)) and hasattr(value, "is_const"):
+        if isinstance(value, Expr):
             return Opaque("a symbolic real is converted to an integer")
     return value

@@ -11,7 +11,7 @@ expression over state, input and parameter names.
 from __future__ import annotations
 
 import tempfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
 
@@ -51,7 +51,6 @@ class ExtractedODE:
     derivatives: dict[str, Expr]
     side_conditions: tuple[str, ...] = ()
     origins: tuple[str, ...] = ()
-    notes: tuple[str, ...] = field(default=())
 
 
 def _sources(path: Path, info, root: Path) -> tuple[Path, list[Path]]:

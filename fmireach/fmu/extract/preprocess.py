@@ -37,6 +37,7 @@ class TranslationUnit:
     typedefs: dict[str, c_ast.Node] = field(default_factory=dict)
     structs: dict[str, c_ast.Node] = field(default_factory=dict)
     enumerators: dict[str, c_ast.Node] = field(default_factory=dict)
+    prototypes: set[str] = field(default_factory=set)
 
 
 def where(node: c_ast.Node | None) -> str:
@@ -87,7 +88,9 @@ def _index(unit: TranslationUnit) -> None:
             unit.typedefs[ext.name] = ext.type
         elif isinstance(ext, c_ast.Decl):
             if ext.name is not None and "typedef" not in ext.storage:
-                if not isinstance(ext.type, c_ast.FuncDecl):
+                if isinstance(ext.type, c_ast.FuncDecl):
+                    unit.prototypes.add(ext.name)
+                else:
                     unit.globals.append(ext)
         _index_tags(unit, ext)
 
