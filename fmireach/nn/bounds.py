@@ -28,7 +28,7 @@ TINY = {"float64": 2.0**-1022, "float32": 2.0**-126}
 #: Relative error margin assumed for tanh, sigmoid and softplus in the evaluator.
 EVAL_FUNC_REL = {"float64": 2.0**-44, "float32": 2.0**-16}
 #: Absolute error margin assumed for tanh, sigmoid and softplus in the evaluator.
-EVAL_FUNC_ABS = {"float64": 2.0**-60, "float32": 2.0**-23}
+EVAL_FUNC_ABS = {"float64": 2.0**-50, "float32": 2.0**-20}
 
 
 def gamma(n, unit: float = U):

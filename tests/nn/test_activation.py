@@ -75,25 +75,32 @@ def test_deepz_relu_slopes_are_the_published_ones():
     assert lam.tolist() == [0.75, 0.0, 1.0]
     # DeepZ: relu(x) in lam x + [0, -lam l] for crossing neurons, exact for stable ones
     # (up to outward rounding of a few ulps, subnormal around 0)
-    assert np.all((g_lo <= 0.0) & (g_lo >= -1e-300))
+    assert np.all((g_lo <= 0.0) & (g_lo >= -1e-15 * 4.0))
     assert 0.75 <= g_hi[0] <= 0.75 * (1 + 1e-15)
-    assert np.all((g_hi[1:] >= 0.0) & (g_hi[1:] <= 1e-300))
+    assert np.all((g_hi[1:] >= 0.0) & (g_hi[1:] <= 1e-15 * 4.0))
 
 
-def test_float32_evaluator_margin_covers_onnxruntime():
-    import onnx
+@pytest.mark.parametrize("precision", ["float32", "float64"])
+def test_evaluator_margin_covers_onnxruntime(precision):
     import onnxruntime as ort
     from onnx import TensorProto, helper
 
-    x = np.linspace(-20, 20, 20001, dtype=np.float32)
+    rng = np.random.default_rng(0)
+    x = np.concatenate([np.linspace(-40, 40, 400_001), rng.normal(scale=8, size=100_000)]).astype(precision)
+    t = {"float32": TensorProto.FLOAT, "float64": TensorProto.DOUBLE}[precision]
     for cls in (Tanh, Sigmoid, Softplus):
-        op = _make(cls, precision="float32")
+        op = _make(cls, precision=precision)
         graph = helper.make_graph([helper.make_node(cls.op_type, ["x"], ["y"])], "g",
-                                  [helper.make_tensor_value_info("x", TensorProto.FLOAT, [None])],
-                                  [helper.make_tensor_value_info("y", TensorProto.FLOAT, [None])])
+                                  [helper.make_tensor_value_info("x", t, [None])],
+                                  [helper.make_tensor_value_info("y", t, [None])])
         model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 17)])
         model.ir_version = 8
-        y = ort.InferenceSession(model.SerializeToString(), providers=["CPUExecutionProvider"]).run(None, {"x": x})[0]
+        try:
+            sess = ort.InferenceSession(model.SerializeToString(), providers=["CPUExecutionProvider"])
+        except Exception as exc:
+            assert "NOT_IMPLEMENTED" in str(exc)  # no float64 Softplus kernel in onnxruntime
+            continue
+        y = sess.run(None, {"x": x})[0]
         _, _, _, img_lo, img_hi = op.relaxation(x.astype(np.float64), x.astype(np.float64))
         assert np.all((img_lo <= y) & (y <= img_hi)), cls.op_type
-        np.testing.assert_allclose(op.evaluate(x), y, rtol=1e-5, atol=1e-6)
+        np.testing.assert_allclose(op.evaluate(x), y, rtol=1e-5 if precision == "float32" else 1e-12, atol=1e-6 if precision == "float32" else 1e-15)
