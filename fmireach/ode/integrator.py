@@ -147,6 +147,7 @@ class _Stepper:
         self.b = tm.basis(x.nvars, x.order, m)
         self.b0 = tm.basis(0, 0)
         self.dyn = np.array(field.dynamic)
+        self.last_lagrange = np.zeros(m)
         c = np.zeros((m, self.b.ncoef))
         c[:, : self.b.plain] = x.project().coeffs
         self.c, self.lo, self.hi = _frame(self.b, c, *x.project().lohi())
@@ -181,7 +182,9 @@ class _Stepper:
         tl, th = tm.imul(rl, rh, 0.0, p[None, : K + 1])
         tl[:, 0], th[:, 0] = rl[:, 0], rh[:, 0]
         pl, ph = tm.isum(tl, th, axis=1)
-        bl, bh = pl, ph
+        # first guess: the polynomial part plus twice the last step's Lagrange term, so one try usually suffices
+        guess = up(2.0 * self.last_lagrange * p[K + 1])
+        bl, bh = sub_down(pl, guess), add_up(ph, guess)
         f = self.field
         for _ in range(self.opt.picard_tries):
             c0, l0, h0 = tm.constant(self.b0, bl, bh)
@@ -191,6 +194,7 @@ class _Stepper:
             rem_l, rem_h = tm.imul(el, eh, 0.0, p[K + 1])
             nl, nh = add_down(pl, rem_l), add_up(ph, rem_h)
             if np.all((bl <= nl) & (nh <= bh)):
+                self.last_lagrange = np.maximum(np.abs(el), np.abs(eh))
                 return (nl, nh), (el, eh)
             w = np.maximum(sub_down(nh, nl), 0.0)
             pad = up(self.opt.inflation * w + 1e-12 * (1.0 + np.maximum(np.abs(nl), np.abs(nh))))
