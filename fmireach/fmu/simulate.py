@@ -181,21 +181,29 @@ class Simulator:
             self._pre = compile_program(list(loop.controller_inputs), self.states)
             y_names = [f"y[{j}]" for j in range(self.controller.n_outputs)]
             self._post = compile_program(list(loop.controller_outputs.values()), y_names)
-        self._dir = tempfile.TemporaryDirectory(prefix="fmireach-sim-")
-        root = archive.extract(loop.fmu, self._dir.name)
+        for name in self.driven:
+            if name not in self.info.inputs:
+                raise FMUError(f"{loop.fmu}: the controller drives {name!r}, which is not an input of the FMU; "
+                               f"its inputs are {list(self.info.inputs)}")
         platform = _PLATFORM.get(self.info.fmi_version[0])
         if platform not in self.info.platforms:
-            self._dir.cleanup()
             raise FMUError(f"{loop.fmu}: no {platform} binary; simulation runs the FMU's own binary, "
                            "so export or build the FMU for this platform")
-        if self.info.has_model_exchange and self.info.event_indicator_count == 0:
-            self._plant = _ModelExchange(root, self.info, dict(loop.parameters))
-        elif self.info.has_co_simulation:
-            self._plant = _CoSimulation(root, self.info, dict(loop.parameters))
-        else:
-            self._dir.cleanup()
+        if not (self.info.has_model_exchange and self.info.event_indicator_count == 0) and \
+                not self.info.has_co_simulation:
             raise FMUError(f"{loop.fmu}: model exchange with {self.info.event_indicator_count} event indicators "
                            "and no co-simulation; simulation handles events only through co-simulation")
+        self._plant = None
+        self._dir = tempfile.TemporaryDirectory(prefix="fmireach-sim-")
+        try:
+            root = archive.extract(loop.fmu, self._dir.name)
+            if self.info.has_model_exchange and self.info.event_indicator_count == 0:
+                self._plant = _ModelExchange(root, self.info, dict(loop.parameters))
+            else:
+                self._plant = _CoSimulation(root, self.info, dict(loop.parameters))
+        except BaseException:
+            self._dir.cleanup()
+            raise
 
     @property
     def mode(self) -> str:
@@ -336,12 +344,18 @@ class _CoSimulation:
         self.state_vrs = [info.variable(s).value_reference for s in info.states]
 
     def start(self, x0: np.ndarray) -> np.ndarray:
+        from fmpy.fmi1 import FMICallException
+
         start = dict(zip(self.info.states, map(float, x0)))
-        if self.model is None:
-            self.model = _instantiate(self.root, self.info, self.parameters, "CoSimulation", start)
-        else:
-            self.model.reset()
-            _initialise(self.model, self.info, {**self.parameters, **start}, False)
+        if self.model is not None:
+            try:
+                self.model.reset()
+                _initialise(self.model, self.info, {**self.parameters, **start}, False)
+                return self._states()
+            except FMICallException:
+                # an instance that cannot reset (or failed before) is replaced
+                _free(self.model)
+        self.model = _instantiate(self.root, self.info, self.parameters, "CoSimulation", start)
         return self._states()
 
     def _states(self) -> np.ndarray:
@@ -416,7 +430,12 @@ def _initialise(model, info, values: dict[str, float], model_exchange: bool) -> 
 
 
 def _free(model) -> None:
-    model.terminate()
+    from fmpy.fmi1 import FMICallException
+
+    try:
+        model.terminate()
+    except FMICallException:
+        pass  # an instance in error state cannot terminate; it is freed all the same
     model.freeInstance()
     model.freeLibrary()
 
@@ -426,8 +445,9 @@ class _CVode:
 
     def __init__(self, cv, n: int, rhs):
         from fmpy.sundials.cvode_ls import CVodeSetLinearSolver
-        from fmpy.sundials.libraries import sundials_core
-        from fmpy.sundials.nvector_serial import NV_DATA_S, N_VNew_Serial
+        from fmpy.sundials.libraries import sundials_core, sundials_nvecserial
+        from fmpy.sundials.nvector_serial import N_VNew_Serial
+        from fmpy.sundials.sundials_nvector import N_Vector
         from fmpy.sundials.sundials_context import SUNContext_Create, SUNContext_PushErrHandler
         from fmpy.sundials.sundials_types import SUN_COMM_NULL, SUNContext, SUNErrHandlerFn
         from fmpy.sundials.sunlinsol_dense import SUNLinSol_Dense
@@ -450,8 +470,11 @@ class _CVode:
         self._handler = SUNErrHandlerFn(self._error)
         SUNContext_PushErrHandler(self.context, self._handler, None)
         self.vector = N_VNew_Serial(n, self.context)
-        self.data = np.ctypeslib.as_array(NV_DATA_S(self.vector), (n,))
-        self._rhs = cv.CVRhsFn(lambda t, y, ydot, _: rhs(t, NV_DATA_S(y), NV_DATA_S(ydot)))
+        # the C accessor: fmpy's NV_DATA_S casts in Python and would cost a third of the run
+        data = sundials_nvecserial.N_VGetArrayPointer_Serial
+        data.argtypes, data.restype = [N_Vector], ctypes.POINTER(ctypes.c_double)
+        self.data = np.ctypeslib.as_array(data(self.vector), (n,))
+        self._rhs = cv.CVRhsFn(lambda t, y, ydot, _: rhs(t, data(y), data(ydot)))
         self.mem = cv.CVodeCreate(cv.CV_ADAMS, self.context)
         cv.CVodeInit(self.mem, self._rhs, 0.0, self.vector)
         lib.CVodeSStolerances(self.mem, RTOL, RTOL)

@@ -48,7 +48,8 @@ def rewrite_fmu(source: Path, target: Path, keep=lambda name: True, edit=lambda 
 
 def _drop(xml: str, tag: str) -> str:
     start = xml.index(f"<{tag}")
-    end = xml.index(f"</{tag}>", start) + len(f"</{tag}>")
+    head = xml.index(">", start)
+    end = head + 1 if xml[head - 1] == "/" else xml.index(f"</{tag}>", start) + len(f"</{tag}>")
     return xml[:start] + xml[end:]
 
 
@@ -186,3 +187,38 @@ def test_a_failing_integration_stops_only_its_trajectory():
     assert tr.errors[0] is None and np.all(np.isfinite(tr.x[0]))
     if tr.errors[1] is not None:
         assert "CVode failed" in tr.errors[1] and np.isnan(tr.x[1, -1, -1]).all()
+
+
+def test_fmi3_export_simulates_like_fmi2(tmp_path):
+    from fmireach.cli import main
+
+    assert main(["export", str(FMUS / "ACC.mo"), "-o", str(tmp_path / "ACC3.fmu"), "--fmi", "3"]) == 0
+    cs = rewrite_fmu(tmp_path / "ACC3.fmu", tmp_path / "ACC3cs.fmu", edit=lambda xml: _drop(xml, "ModelExchange"))
+    x0 = np.array([[100.0, 32.0, 0.0, 10.0, 30.0, 0.0]])
+    runs = {}
+    for name in ("ACC.fmu", "ACC3.fmu", "ACC3cs.fmu"):
+        fmu = FMUS / name if name == "ACC.fmu" else tmp_path / name
+        with Simulator(ClosedLoop(fmu, 0.25, 4, parameters={"mu": 0.0}), points_per_period=4) as sim:
+            runs[sim.mode, name] = sim.run(x0, {"a_ego": 0.75})
+    assert set(runs) == {("model exchange", "ACC.fmu"), ("model exchange", "ACC3.fmu"), ("co-simulation", "ACC3cs.fmu")}
+    np.testing.assert_array_equal(runs["model exchange", "ACC3.fmu"].x, runs["model exchange", "ACC.fmu"].x)
+    np.testing.assert_allclose(runs["co-simulation", "ACC3cs.fmu"].x, runs["model exchange", "ACC.fmu"].x,
+                               rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.bench
+def test_bench_trajectory_cost():
+    import time
+
+    loop = acc_loop(steps=50)
+    rng = np.random.default_rng(0)
+    lo, hi = np.array([90, 32, 0, 10, 30, 0.0]), np.array([110, 32.2, 0, 11, 30.2, 0])
+    with Simulator(loop) as sim:
+        for m in (1, 20):
+            times = []
+            for _ in range(5):
+                x0 = lo + (hi - lo) * rng.random((m, 6))
+                start = time.perf_counter()
+                sim.run(x0)
+                times.append((time.perf_counter() - start) / m)
+            print(f"ACC relu, 50 periods x 20 points, batch {m}: median {1e3 * np.median(times):.1f} ms per trajectory")
