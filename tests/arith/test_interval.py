@@ -558,3 +558,25 @@ def test_scalar_fast_paths_equal_the_array_kernels(data):
         pairs.append((c / a, np.array([c]) / va))
     for scalar, vector in pairs:
         assert scalar.shape == () and scalar == vector[0]
+
+
+@pytest.mark.bench
+def test_bench_interval_operations():
+    """Print median times per operation for scalar and vector intervals (run with -m bench -s)."""
+    import statistics
+    import timeit
+
+    s, t = Interval(1.0, 2.0), Interval(0.5, 3.0)
+    cases = {"scalar": (s, t)}
+    for n in (10, 1000):
+        base = np.linspace(0.1, 5.0, n)
+        cases[f"vector({n})"] = (Interval(base, base + 0.5), Interval(base + 1.0, base + 2.0))
+    ops = {"+": lambda a, b: a + b, "*": lambda a, b: a * b, "/": lambda a, b: a / b,
+           "**3": lambda a, b: a**3, "exp": lambda a, b: a.exp(), "sin": lambda a, b: a.sin(),
+           "tanh": lambda a, b: a.tanh(), "sqrt": lambda a, b: a.sqrt()}
+    for label, (a, b) in cases.items():
+        row = []
+        for name, op in ops.items():
+            times = timeit.repeat(lambda: op(a, b), number=200, repeat=7)
+            row.append(f"{name} {statistics.median(times) / 200 * 1e6:.1f}")
+        print(f"\n{label:13s} us/op: " + ", ".join(row))
