@@ -3,7 +3,9 @@
 Parentheses follow Python's precedence and associativity exactly as the parser
 reads them back: ``a - (b + c)`` keeps its parentheses, ``a - b + c`` needs none.
 Constants print as integers, as the shortest decimal that is the same float when
-the value is a float, and as ``(p/q)`` otherwise, so no digit is lost.
+the value is a float, and as ``(p/q)`` otherwise, so no digit is lost. Names
+print as they are: a dotted FMU name (``body.v``) reads back when it is among
+the parser's known ``names``.
 """
 
 from __future__ import annotations

@@ -124,6 +124,20 @@ class _Reader:
                     raise self.error(_join(key, k), f"unknown key; {hint}")
         return value
 
+    def names_table(self, value, key: str) -> dict:
+        """Return a table keyed by variable names, TOML's dotted keys joined back (``body.v = 1``)."""
+        flat: dict = {}
+
+        def walk(table: dict, prefix: str) -> None:
+            for k, v in table.items():
+                if isinstance(v, dict) and v:
+                    walk(v, prefix + k + ".")
+                else:
+                    flat[prefix + k] = v
+
+        walk(self.table(value, key), "")
+        return flat
+
     def number(self, value, key: str, *, positive=False, nonnegative=False) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise self.error(key, f"expected a number, got {_kind(value)}")
@@ -227,7 +241,7 @@ def load_problem(path, *, model_info=None, network=None) -> Problem:
         raise r.error("plant.fmu", "missing; expected the FMU path relative to the problem file")
     fmu = r.file(plant["fmu"], "plant.fmu")
     parameters = {}
-    for k, v in r.table(plant.get("parameters", {}), "plant.parameters").items():
+    for k, v in r.names_table(plant.get("parameters", {}), "plant.parameters").items():
         key = f"plant.parameters.{k}"
         parameters[r.name(k, key, fmu_parameters, "parameter of the FMU")] = r.number(v, key)
     values = {**(fmu_parameters or {}), **parameters}
@@ -240,7 +254,7 @@ def load_problem(path, *, model_info=None, network=None) -> Problem:
     driven = set(controller.outputs) if controller else set()
 
     inputs = {}
-    for k, v in r.table(doc.get("inputs", {}), "inputs").items():
+    for k, v in r.names_table(doc.get("inputs", {}), "inputs").items():
         key = f"inputs.{k}"
         r.name(k, key, fmu_inputs, "input of the FMU")
         if k in driven:
@@ -253,7 +267,7 @@ def load_problem(path, *, model_info=None, network=None) -> Problem:
                               f"expected e.g. {u} = 0.0 or {u} = [lo, hi] in [inputs]")
 
     initial = {}
-    for k, v in r.table(doc.get("initial", {}), "initial").items():
+    for k, v in r.names_table(doc.get("initial", {}), "initial").items():
         key = f"initial.{k}"
         initial[r.name(k, key, states, "state of the FMU")] = r.range(v, key, allow_number=True)
     if model_info is not None:
@@ -302,7 +316,7 @@ def _controller(r: _Reader, c: dict, expr_names, fmu_inputs, network, values) ->
                    for i, v in enumerate(c["inputs"]))
     y_names = None if network is None else {f"y[{j}]" for j in range(network.n_outputs)}
     outputs = {}
-    table = r.table(c["outputs"], "controller.outputs")
+    table = r.names_table(c["outputs"], "controller.outputs")
     if not table:
         raise r.error("controller.outputs", "empty; expected at least one FMU input = expression of y[j]")
     for k, v in table.items():
@@ -366,7 +380,7 @@ def _analysis(r: _Reader, a: dict, states, initial: dict) -> AnalysisOptions:
         kw["seed"] = r.integer(a["seed"], "analysis.seed", 0, 2**63 - 1)
     split = {}
     known = states if states is not None else (initial or None)
-    for k, v in r.table(a.get("split", {}), "analysis.split").items():
+    for k, v in r.names_table(a.get("split", {}), "analysis.split").items():
         key = f"analysis.split.{k}"
         split[r.name(k, key, known, "state")] = r.integer(v, key, 1, 10**4)
     cells = math.prod(split.values()) if split else 1

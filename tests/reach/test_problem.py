@@ -124,6 +124,24 @@ def test_names_checked_and_parameters_substituted_with_model_info(folder):
     assert p.specs[0].conditions[0].expr is parse("x_lead - 0.0002 * 1e6")
 
 
+def test_dotted_fmu_names_in_tables(folder):
+    info = model_info(states=("body.x", "body.v"), inputs=("u",), parameters={"body.m": 2.0},
+                      start={"body.x": 0.0, "body.v": 0.0})
+    text = to_toml({
+        "plant": {"fmu": "ACC.fmu"},
+        "controller": {"onnx": "controller.onnx", "period": 0.5, "inputs": ["body.x * body.m"],
+                       "outputs": {"u": "y[0]"}},
+        "spec": [{"kind": "always", "during": [0, 1], "where": "body.v <= 3"}],
+        "analysis": {"steps": 2},
+    }) + "[initial]\nbody.x = [0, 1]\n"
+    p = load_problem(write(folder, text), model_info=info, network=SimpleNamespace(n_inputs=1, n_outputs=1))
+    assert p.initial == {"body.x": (0.0, 1.0), "body.v": (0.0, 0.0)}
+    assert p.controller.inputs == (var("body.x") * 2.0,)
+    assert p.specs[0].conditions[0].expr is 3 - var("body.v")
+    with pytest.raises(ProblemFileError, match=r"initial.body.y: 'body.y' is not a state of the FMU; did you mean"):
+        load_problem(write(folder, text.replace("body.x = [0, 1]", "body.y = [0, 1]")), model_info=info)
+
+
 def test_overrides_are_substituted_without_model_info(folder):
     doc = base()
     doc["spec"][0]["where"] = "x_lead * mu >= T_gap"
