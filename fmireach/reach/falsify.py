@@ -138,7 +138,9 @@ def check(problem: Problem, trajectories: Trajectories) -> tuple[np.ndarray, np.
     for spec in problem.specs:
         r = spec.check_trajectory(times, values)
         for j in np.flatnonzero(~r.satisfied & ok):
-            when[j], which[j] = r.time[j], spec.describe()
+            # an 'eventually' never met is refuted at the window's end
+            when[j] = r.time[j] if np.isfinite(r.time[j]) else spec.window[1]
+            which[j] = spec.describe()
         ok &= r.satisfied
         rho = np.minimum(rho, r.robustness)
     failed = np.array([e is not None for e in trajectories.errors], dtype=bool)

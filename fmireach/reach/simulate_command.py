@@ -86,7 +86,7 @@ def _write(path: Path, problem, trajectories, ok, rho, when, which, witness, ela
             "initial": dict(zip(trajectories.states, trajectories.x[j, 0, 0].tolist())),
             "times": times,
             "states": {s: [_number(v) for v in samples[j, :, i]] for i, s in enumerate(trajectories.states)},
-            "controls": {u: trajectories.u[j, :, i].tolist() for i, u in enumerate(trajectories.inputs)},
+            "controls": {u: [_number(v) for v in trajectories.u[j, :, i]] for i, u in enumerate(trajectories.inputs)},
             "robustness": _number(rho[j]),
             "satisfied": bool(ok[j]),
             "violation": None if ok[j] else {"time": _number(when[j]), "spec": which[j]},

@@ -112,3 +112,17 @@ def test_simulate_command_on_a_binary_only_fmu(tmp_path):
     assert main(["simulate", str(folder / "problem.toml"), "--samples", "0", "--out", str(out)]) == 1
     doc = json.loads(out.read_text())
     assert doc["mode"] == "model exchange" and doc["witness"] is not None
+
+
+def test_eventually_never_met_fails_at_the_window_end(tmp_path):
+    text = (EXAMPLES / "tora_heterogeneous/problem.toml").read_text()
+    start = text.index("[[spec]]")
+    end = text.index("[analysis]")
+    spec = '[[spec]]\nkind = "eventually"\nduring = [1.0, 4.0]\nwhere = "x1 >= 5"\n\n'
+    text = text[:start] + spec + text[end:]
+    (tmp_path / "problem.toml").write_text(text.replace("../../fmus/TORA.fmu", str(REPO / "fmus/TORA.fmu")))
+    shutil.copy(EXAMPLES / "tora_heterogeneous/controller_relu_tanh.onnx", tmp_path)
+    problem, _ = load(tmp_path / "problem.toml")
+    result = falsify(problem, FalsificationOptions(samples=0, budget=0))
+    assert result.witness is not None and result.witness.time == 4.0 and result.witness.robustness < 0
+    json.dumps(result.witness.to_json(), allow_nan=False)
