@@ -180,3 +180,17 @@ def test_parameter_branch_at_its_boundary_is_refused(program):
     exact = Interpreter(program, builtins.library(), parameters={"x": 1.0})
     assert exact.call("branch", [var("x")]) is parse("2 * x")
     assert [c.to_string() for c, _ in exact.side_conditions] == ["x <= 1"]
+
+
+def test_static_names_stay_in_their_translation_unit(tmp_path):
+    (tmp_path / "a.c").write_text("static double scale(double x) { return 2 * x; }\n"
+                                  "static const int n = 3;\n"
+                                  "double from_a(double x) { return scale(x) + n; }\n")
+    (tmp_path / "b.c").write_text("static double scale(double x) { return 10 * x; }\n"
+                                  "static const int n = 7;\n"
+                                  "static double (*const op)(double) = scale;\n"
+                                  "double from_b(double x) { return op(x) + n; }\n")
+    program = Program([parse_file(tmp_path / f, tmp_path, {}) for f in ("a.c", "b.c")])
+    interp = Interpreter(program, builtins.library())
+    assert value(interp.call("from_a", [var("x")]), 1.0) == 5.0
+    assert value(interp.call("from_b", [var("x")]), 1.0) == 17.0

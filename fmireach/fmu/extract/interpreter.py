@@ -63,19 +63,33 @@ class _Return(Exception):
 
 
 class Program:
-    """The translation units of an FMU merged into one name space (first definition wins)."""
+    """The translation units of an FMU in one name space; ``static`` names stay in their own unit.
+
+    External (non-static) definitions are shared, the first one winning;
+    a call or name inside a unit sees that unit's static functions and
+    variables first, as the C linker would.
+    """
 
     def __init__(self, units: list[TranslationUnit]):
         self.units = units
         self.functions: dict[str, c_ast.FuncDef] = {}
+        self.statics: list[dict[str, c_ast.FuncDef]] = []
+        self.home: dict[int, int] = {}
         self.prototypes: set[str] = set()
         typedefs: dict[str, c_ast.Node] = {}
         structs: dict[str, c_ast.Node] = {}
         self.enumerators: dict[str, c_ast.Node] = {}
-        self.globals: list[c_ast.Decl] = []
-        for unit in units:
+        #: (unit index, declaration) of every file-scope variable.
+        self.globals: list[tuple[int, c_ast.Decl]] = []
+        for i, unit in enumerate(units):
+            own = {}
             for name, fn in unit.functions.items():
-                self.functions.setdefault(name, fn)
+                self.home[id(fn)] = i
+                if "static" in fn.decl.storage:
+                    own[name] = fn
+                else:
+                    self.functions.setdefault(name, fn)
+            self.statics.append(own)
             self.prototypes |= unit.prototypes
             for name, t in unit.typedefs.items():
                 typedefs.setdefault(name, t)
@@ -83,9 +97,17 @@ class Program:
                 structs.setdefault(name, s)
             for name, e in unit.enumerators.items():
                 self.enumerators.setdefault(name, e)
-            seen = {d.name for d in self.globals}
-            self.globals += [d for d in unit.globals if d.name not in seen]
+            self.globals += [(i, d) for d in unit.globals]
+        for own in self.statics:
+            for name, fn in own.items():
+                self.functions.setdefault(name, fn)
         self.types = ctype.TypeTable(typedefs, structs)
+
+    def function(self, name: str, unit: int | None) -> c_ast.FuncDef | None:
+        """Return the definition ``name`` denotes inside ``unit`` (its statics first)."""
+        if unit is not None and name in self.statics[unit]:
+            return self.statics[unit][name]
+        return self.functions.get(name)
 
     def find(self, suffix: str) -> str | None:
         """Return the defined function called ``suffix`` or ``<prefix>_suffix``, if exactly one."""
@@ -118,8 +140,15 @@ class Interpreter:
         self.linear_systems: dict = {}
         # Generated code nests expressions deeply; the AST walk recurses once per level.
         sys.setrecursionlimit(max(sys.getrecursionlimit(), 20_000))
-        for decl in program.globals:
-            self._declare(decl, self._globals, static=True)
+        self._unit: int | None = None
+        self._unit_statics: list[dict[str, Obj]] = [{} for _ in program.units]
+        for unit, decl in program.globals:
+            self._unit = unit
+            if "static" in decl.storage:
+                self._declare(decl, self._unit_statics[unit], static=True)
+            elif decl.name not in self._globals or decl.init is not None:
+                self._declare(decl, self._globals, static=True)
+        self._unit = None
 
     # -- errors and side conditions ------------------------------------------
 
@@ -182,8 +211,12 @@ class Interpreter:
         for scope in reversed(self._scopes):
             if name in scope:
                 return scope[name]
+        if self._unit is not None and name in self._unit_statics[self._unit]:
+            return self._unit_statics[self._unit][name]
         if name in self._globals:
             return self._globals[name]
+        if self._unit is not None and name in self.program.statics[self._unit]:
+            return FuncRef(name, self._unit)
         if name in self.program.functions or name in self.builtins or name in self.program.prototypes:
             return FuncRef(name)
         if name in self.program.enumerators:
@@ -234,13 +267,13 @@ class Interpreter:
 
     # -- calls ---------------------------------------------------------------
 
-    def call(self, name: str, args: list, node: c_ast.Node | None = None) -> object:
-        """Return the result of calling function ``name`` on ``args`` (inlined)."""
+    def call(self, name: str, args: list, node: c_ast.Node | None = None, unit: int | None = None) -> object:
+        """Return the result of calling function ``name`` (a static one of ``unit``) on ``args`` (inlined)."""
         if name not in self.builtins and ERROR_CALL.search(name):
             said = next((a.value for a in args if isinstance(a, Text)), "")
             raise self.refuse(f"the model reports an error on this path ({name}{': ' + said if said else ''}; "
                               "parameters or inputs out of range?)", node)
-        fn = self.program.functions.get(name)
+        fn = self.program.function(name, self._unit if unit is None else unit)
         if fn is None:
             builtin = self.builtins.get(name)
             if builtin is not None:
@@ -259,8 +292,9 @@ class Interpreter:
             self.memory.store(obj, (), args[i] if i < len(args) else Opaque("missing argument"))
         if self._depth >= MAX_CALL_DEPTH:
             raise self.refuse(f"calls nested deeper than {MAX_CALL_DEPTH} (recursion in {name})", node)
-        saved = self._scopes
+        saved, saved_unit = self._scopes, self._unit
         self._scopes = [scope]
+        self._unit = self.program.home[id(fn)]
         self._depth += 1
         try:
             self.execute(fn.body)
@@ -268,7 +302,7 @@ class Interpreter:
         except _Return as ret:
             result = ret.value
         finally:
-            self._scopes = saved
+            self._scopes, self._unit = saved, saved_unit
             self._depth -= 1
         t = self.types.resolve(fn.decl.type.type)
         return convert(result, t) if result is not None else None
@@ -536,7 +570,7 @@ class Interpreter:
             raise self.refuse(f"call through an unknown function pointer ({reason})", node)
         args = [self.eval(a) for a in node.args.exprs] if node.args is not None else []
         self.node = node
-        return self.call(callee.name, args, node)
+        return self.call(callee.name, args, node, callee.unit)
 
     def _e_UnaryOp(self, node: c_ast.UnaryOp) -> object:
         op = node.op

@@ -66,9 +66,10 @@ class Ptr:
 
 @dataclass(frozen=True)
 class FuncRef:
-    """A function designator or function pointer."""
+    """A function designator or function pointer; ``unit`` is set for a ``static`` function."""
 
     name: str
+    unit: int | None = None
 
 
 @dataclass(frozen=True)
