@@ -458,6 +458,7 @@ class _CVode:
         lib.CVodeSStolerances.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double]
         lib.CVodeSetStopTime.argtypes = [ctypes.c_void_p, ctypes.c_double]
         lib.CVodeGetNumRhsEvals.argtypes = [ctypes.c_void_p, ctypes.POINTER(ctypes.c_long)]
+        lib.CVodeSetMaxHnilWarns.argtypes = [ctypes.c_void_p, ctypes.c_int]
         for name in ("N_VDestroy", "SUNMatDestroy", "SUNLinSolFree", "SUNContext_ClearErrHandlers"):
             getattr(sundials_core, name).argtypes = [ctypes.c_void_p]
         sundials_core.SUNContext_Free.argtypes = [ctypes.POINTER(ctypes.c_void_p)]
@@ -482,6 +483,8 @@ class _CVode:
         self.solver = SUNLinSol_Dense(self.vector, self.matrix, self.context)
         CVodeSetLinearSolver(self.mem, self.solver, self.matrix)
         cv.CVodeSetMaxNumSteps(self.mem, MAX_STEPS)
+        # a step too small for t + h != t ends in a failure the trajectory reports; no warnings on stderr
+        lib.CVodeSetMaxHnilWarns(self.mem, -1)
 
     def _error(self, line, func, file, message, code, user_data, context) -> None:
         self.message = (message or b"").decode("utf-8", "replace")

@@ -177,16 +177,20 @@ def test_refusals_name_the_cause(tmp_path):
         Simulator(ClosedLoop(FMUS / "ACC.fmu", 0.1, 1, garbage))
 
 
-def test_a_failing_integration_stops_only_its_trajectory():
-    # theta' = cos(phi) q - sin(phi) r with huge rates drives psi' = (..)/cos(theta) through a pole
-    loop = ClosedLoop(FMUS / "Airplane.fmu", 0.5, 4)
-    x0 = np.zeros((2, 12))
-    inputs = {"Fx": 0.0, "Fy": 0.0, "Fz": 0.0, "Mx": 0.0, "Mz": np.array([0.0, 50.0]), "My": np.array([0.0, 50.0])}
-    with Simulator(loop, points_per_period=2) as sim:
-        tr = sim.run(x0, inputs)
-    assert tr.errors[0] is None and np.all(np.isfinite(tr.x[0]))
-    if tr.errors[1] is not None:
-        assert "CVode failed" in tr.errors[1] and np.isnan(tr.x[1, -1, -1]).all()
+def test_a_failing_integration_stops_only_its_trajectory(tmp_path, capfd):
+    from fmireach.cli import main
+
+    (tmp_path / "Blow.mo").write_text('model Blow "x\' = x^2 + u"\n  input Real u(start = 0.0) "input";\n'
+                                      '  Real x(start = 1.0) "state";\nequation\n  der(x) = x^2 + u;\nend Blow;\n')
+    assert main(["export", str(tmp_path / "Blow.mo"), "-o", str(tmp_path / "Blow.fmu")]) == 0
+    capfd.readouterr()
+    # x(0) = 1 blows up at t = 1; x(0) = -1 gives x = -1 / (1 + t)
+    with Simulator(ClosedLoop(tmp_path / "Blow.fmu", 0.5, 4), points_per_period=5) as sim:
+        tr = sim.run(np.array([[1.0], [-1.0]]), {"u": 0.0})
+    assert tr.errors[0].startswith("CVode failed at t = 1") and tr.errors[1] is None
+    assert np.all(np.isfinite(tr.x[0, :2, :-1])) and np.all(np.isnan(tr.x[0, 2:]))
+    np.testing.assert_allclose(tr.samples()[1, :, 0], -1 / (1 + tr.times()), rtol=1e-8)
+    assert capfd.readouterr().err == ""
 
 
 def test_fmi3_export_simulates_like_fmi2(tmp_path):
