@@ -70,6 +70,11 @@ double index(double x) { double a[2] = {1, 2}; return a[(int)x]; }
 double spin(void) { while (1) { } return 0; }
 int recurse(int n) { return recurse(n + 1); }
 double ternary(double x, int flag) { return flag ? x : -x; }
+double partial(void) { double a[4] = {1.5}; Pair p = {2.0}; return a[0] + a[3] + p.a + p.b[1]; }
+extern int later;
+int later = 4;
+int tentative;
+int externs(void) { return later + tentative; }
 """
 
 
@@ -194,3 +199,8 @@ def test_static_names_stay_in_their_translation_unit(tmp_path):
     interp = Interpreter(program, builtins.library())
     assert value(interp.call("from_a", [var("x")]), 1.0) == 5.0
     assert value(interp.call("from_b", [var("x")]), 1.0) == 17.0
+
+
+def test_partial_initialisers_and_extern_declarations(program):
+    assert run(program, "partial")[0] == Fraction(7, 2)
+    assert run(program, "externs")[0] == 4

@@ -142,12 +142,16 @@ class Interpreter:
         sys.setrecursionlimit(max(sys.getrecursionlimit(), 20_000))
         self._unit: int | None = None
         self._unit_statics: list[dict[str, Obj]] = [{} for _ in program.units]
+        defined: set[str] = set()
         for unit, decl in program.globals:
             self._unit = unit
             if "static" in decl.storage:
                 self._declare(decl, self._unit_statics[unit], static=True)
-            elif decl.name not in self._globals or decl.init is not None:
+            elif "extern" in decl.storage and decl.init is None:
+                self._declare(decl, self._globals)
+            elif decl.name not in defined or decl.init is not None:
                 self._declare(decl, self._globals, static=True)
+                defined.add(decl.name)
         self._unit = None
 
     # -- errors and side conditions ------------------------------------------
@@ -229,13 +233,18 @@ class Interpreter:
         if decl.name is None or isinstance(decl.type, c_ast.FuncDecl):
             return
         if "extern" in decl.storage and decl.init is None:
+            # A declaration only: the definition, when the sources hold one, replaces this placeholder.
             if decl.name not in self._globals:
-                self._globals[decl.name] = self.memory.new(decl.name, self.types.resolve(decl.type), zero=False)
+                self._globals[decl.name] = self.memory.new(decl.name, self.types.resolve(decl.type))
+            if scope is not self._globals:
+                scope[decl.name] = self._globals[decl.name]
             return
         t = self.types.resolve(decl.type)
-        if t[0] == "array" and t[2] is None and isinstance(decl.init, c_ast.InitList):
+        listed = isinstance(decl.init, c_ast.InitList)
+        if t[0] == "array" and t[2] is None and listed:
             t = ("array", t[1], len(decl.init.exprs))
-        obj = self.memory.new(decl.name, t, zero=static or "static" in decl.storage)
+        # Static storage and brace initialisers leave every element not given equal to zero.
+        obj = self.memory.new(decl.name, t, zero=static or listed or "static" in decl.storage)
         scope[decl.name] = obj
         if decl.init is not None:
             self._initialise(obj, (), t, decl.init)
@@ -253,7 +262,6 @@ class Interpreter:
                     i = self.eval(item.name[0])
                     item = item.expr
                 self._initialise(obj, path + (i,), t[1], item)
-            self.memory.clear(obj, path + (len(init.exprs),), zero=False)
         elif t[0] == "struct":
             names = list(self.types.fields(t[1]).items())
             for i, item in enumerate(init.exprs):
