@@ -302,10 +302,26 @@ def round_rational(v, upward: bool) -> float:
 
 @quiet
 def end_array(v, upward: bool) -> np.ndarray:
-    """Return ``v`` as a float64 array; Python ints and fractions are rounded outwards."""
-    if isinstance(v, numbers.Rational) and not isinstance(v, (bool, np.integer)):
+    """Return ``v`` as a float64 array; rationals float64 cannot hold are rounded outwards.
+
+    Floats pass unchanged; ints beyond 2**53 and fractions, alone, in lists or
+    in integer and object arrays, become the float64 bound on the side asked for.
+    """
+    if isinstance(v, (float, np.floating)):
+        return np.asarray(v, dtype=np.float64)
+    if _is_rational(v):
         return np.asarray(round_rational(v, upward), dtype=np.float64)
-    return np.asarray(v, dtype=np.float64)
+    arr = np.asarray(v)
+    if arr.dtype.kind in "iu" and ((arr >= -(2**53)) & (arr <= 2**53)).all():
+        return arr.astype(np.float64)
+    if arr.dtype.kind in "iuO":
+        ends = [round_rational(x, upward) if _is_rational(x) else x for x in arr.flat]
+        return np.asarray(ends, dtype=np.float64).reshape(arr.shape)
+    return np.asarray(arr, dtype=np.float64)
+
+
+def _is_rational(x) -> bool:
+    return isinstance(x, numbers.Rational) and not isinstance(x, (bool, np.bool_))
 
 
 def first_bad(mask, *arrays) -> str:

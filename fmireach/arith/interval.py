@@ -306,11 +306,12 @@ class Interval:
             return _from_floats(*_k.ipow_s(float(self.lo), float(self.hi), other))
         if isinstance(other, (numbers.Integral, np.integer)) and not isinstance(other, bool):
             return Interval._raw(*_k.ipow(self.lo, self.hi, int(other)))
-        if isinstance(other, (numbers.Real, np.floating)):
+        if isinstance(other, (float, np.floating)):
             r = float(other)
             if r.is_integer() and abs(r) < 2**31:
                 return Interval._raw(*_k.ipow(self.lo, self.hi, int(r)))
             return self._real_pow(Interval(r))
+        # Other exponents (fractions, arrays, intervals) are enclosed, never rounded.
         o = _coerce(other)
         if o is None:
             return NotImplemented

@@ -512,6 +512,22 @@ def test_outward_conversion_of_exact_numbers():
     assert Fraction(float(big.lo)) < 2**53 + 1 < Fraction(float(big.hi))
     assert Interval(10**400).hi == math.inf and Interval(10**400).lo == MAX
     assert Interval(3) == Interval(3.0)
+    many = Interval(np.array([2**53 + 1, 3]), [2**60 + 1, Fraction(7, 2)])
+    assert Fraction(float(many.lo[0])) < 2**53 + 1 and many.lo[1] == 3.0
+    assert Fraction(float(many.hi[0])) > 2**60 + 1 and many.hi[1] == 3.5
+    thirds = Interval([Fraction(1, 3), Fraction(2, 3)])
+    for i, v in enumerate((Fraction(1, 3), Fraction(2, 3))):
+        assert thirds.lo[i] < v < thirds.hi[i]
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.floats(1e-10, 1e10), st.integers(1, 9), st.integers(2, 9))
+def test_fraction_exponents_are_enclosed_not_rounded(x, p, q):
+    """``x ** (p/q)``: every end ``e`` satisfies ``lo**q <= x**p <= hi**q`` exactly."""
+    assume(p % q)
+    res = Interval(x) ** Fraction(p, q)
+    lo, hi = Fraction(float(res.lo)), Fraction(float(res.hi))
+    assert lo**q <= Fraction(x) ** p <= hi**q
 
 
 @pytest.mark.parametrize("lo, hi, what", [
