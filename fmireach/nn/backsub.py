@@ -16,8 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fmireach.arith.rounding import U, down, up
-from fmireach.nn.bounds import absdot_up, add_up, gamma, row_abs_sum_up
+from fmireach.arith.rounding import U, down
+from fmireach.nn.bounds import gamma, inflate
 
 
 @dataclass
@@ -30,8 +30,11 @@ class AffineRecord:
 
     def slack_vector(self):
         """Return ``v`` with the rounding and noise of one backward step bounded by ``|L| v``."""
-        n = 2 if self.form.diagonal else self.form.a.shape[0] + 1
-        return add_up(up(self.base * gamma(n)), self.noise)
+        v = getattr(self, "_slack", None)
+        if v is None:
+            n = 2 if self.form.diagonal else self.form.a.shape[0] + 1
+            v = self._slack = inflate(self.base * gamma(n) + self.noise)
+        return v
 
 
 @dataclass
@@ -56,43 +59,38 @@ def lower_bounds(lam, records, c, G, d):
     """Return a lower bound of ``lam @ y`` for each row of ``lam``, ``y`` the output of ``records``.
 
     ``records`` describe the nodes from the input zonotope ``{c + G e + diag(d) h}`` on.
+    ``slack`` and ``mag`` are sums of non-negative upper bounds, inflated once at the end.
     """
     rows = lam.shape[0]
     value = np.zeros(rows)
     slack = np.zeros(rows)
     mag = np.zeros(rows)
-    steps = 1
     for rec in reversed(records):
-        lam_abs = np.abs(lam)
         if isinstance(rec, AffineRecord):
             f = rec.form
-            slack = add_up(slack, absdot_up(lam_abs, rec.slack_vector()))
+            slack += np.abs(lam) @ rec.slack_vector()
             off = lam @ f.b
             lam = lam * f.a[None, :] if f.diagonal else lam @ f.a
         elif isinstance(rec, PassRecord):
-            slack = add_up(slack, absdot_up(lam_abs, rec.noise))
+            slack += np.abs(lam) @ rec.noise
             continue
         else:
             pos, neg = np.maximum(lam, 0.0), np.minimum(lam, 0.0)
             off = pos @ rec.b_lo + neg @ rec.b_hi
             lam = pos * rec.a_lo[None, :] + neg * rec.a_hi[None, :]
-            n = lam.shape[1] + 1
-            offsets = add_up(absdot_up(pos, np.abs(rec.b_lo)), absdot_up(-neg, np.abs(rec.b_hi)))
-            # one rounding per coefficient (the other term is an exact zero), times |x|
-            coeff = up(absdot_up(np.abs(lam), rec.magnitude) * (2.0 * U))
-            slack = add_up(slack, add_up(up(offsets * gamma(n)), coeff))
+            # offsets: a dot product each; coefficients: one rounding each (the other term is an exact 0), times |x|
+            offsets = pos @ np.abs(rec.b_lo) - neg @ np.abs(rec.b_hi)
+            slack += offsets * gamma(lam.shape[1] + 1) + (np.abs(lam) @ rec.magnitude) * (2.0 * U)
         value = value + off
-        mag = add_up(mag, add_up(np.abs(off), np.abs(value)))
-        steps += 1
+        mag += np.abs(off) + np.abs(value)
     lam_abs = np.abs(lam)
-    n = lam.shape[1] + 1
     centre = lam @ c
     t = lam @ G
     value = value + centre
-    mag = add_up(mag, add_up(np.abs(centre), np.abs(value)))
-    spread = add_up(row_abs_sum_up(t), absdot_up(lam_abs, d))
-    rounding = up(add_up(absdot_up(lam_abs, np.abs(c)), absdot_up(lam_abs, row_abs_sum_up(G))) * gamma(n))
-    total = add_up(add_up(slack, spread), add_up(rounding, up(mag * gamma(2))))
+    mag += np.abs(centre) + np.abs(value)
+    spread = np.abs(t).sum(axis=1) + lam_abs @ d
+    rounding = (lam_abs @ np.abs(c) + lam_abs @ np.abs(G).sum(axis=1)) * gamma(lam.shape[1] + 1)
+    total = inflate(slack + spread + rounding + mag * gamma(2))
     return down(value - total)
 
 

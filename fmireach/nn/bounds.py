@@ -17,9 +17,11 @@ of libm and MLAS approximations, and the test suite checks it against onnxruntim
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
-from fmireach.arith.rounding import ETA, U, up
+from fmireach.arith.rounding import U, up
 
 #: Unit roundoff per evaluation precision.
 UNIT = {"float64": U, "float32": 2.0**-24}
@@ -31,15 +33,28 @@ EVAL_FUNC_REL = {"float64": 2.0**-44, "float32": 2.0**-16}
 EVAL_FUNC_ABS = {"float64": 2.0**-50, "float32": 2.0**-20}
 
 
+@lru_cache(maxsize=None)
 def gamma(n, unit: float = U):
     """Return an upper bound of ``gamma(n) = n u / (1 - n u)`` for the unit roundoff ``unit``."""
     nu = up(np.multiply(float(n), unit))
     return float(up(nu / (1.0 - 2.0 * nu)))
 
 
-def mul_up(a, b):
-    """Return an upper bound of the exact elementwise product of non-negative ``a`` and ``b``."""
-    return up(np.multiply(a, b) + ETA)
+#: Inflation factor covering the rounding of any chain of at most ``MAX_CHAIN`` float64 ``+`` and ``*``
+#: on non-negative numbers: ``(1 + u)**k <= 1 + 2 k u <= INFLATE`` for ``k <= 2**22``.
+INFLATE = 1.0 + 2.0**-30
+MAX_CHAIN = 2**22
+#: Absolute floor added with the inflation: covers underflow of up to 2**70 operations (each errs by ETA / 2).
+FLOOR = 2.0**-1000
+
+
+def inflate(x):
+    """Return an upper bound of the exact value of a non-negative expression computed as ``x``.
+
+    ``x`` must come from at most ``MAX_CHAIN`` chained roundings of ``+`` and ``*``
+    on non-negative float64 operands that are themselves upper bounds.
+    """
+    return x * INFLATE + FLOOR
 
 
 def add_up(a, b):
@@ -48,18 +63,13 @@ def add_up(a, b):
 
 
 def absdot_up(a_abs, v):
-    """Return an upper bound of the exact product ``a_abs @ v`` of non-negative arrays."""
-    n = a_abs.shape[-1] if np.ndim(a_abs) else 1
-    s = a_abs @ v
-    factor = up(1.0 + 2.0 * gamma(max(n, 1)))
-    return up(up(s + n * ETA) * factor)
+    """Return an upper bound of the exact product ``a_abs @ v`` of non-negative arrays (inner size < 2**21)."""
+    return inflate(a_abs @ v)
 
 
 def row_abs_sum_up(g):
     """Return an upper bound of ``sum_j |g_ij|`` for each row ``i`` of the matrix ``g``."""
-    if g.shape[1] == 0:
-        return np.zeros(g.shape[0])
-    return absdot_up(np.abs(g), np.ones(g.shape[1]))
+    return inflate(np.abs(g).sum(axis=1))
 
 
 def eval_error(magnitude, n_ops: int, precision: str):

@@ -17,8 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fmireach.arith.rounding import ETA, down, up
-from fmireach.nn.bounds import absdot_up, add_up, eval_error, gamma, row_abs_sum_up
+from fmireach.arith.rounding import down, up
+from fmireach.nn.bounds import TINY, UNIT, gamma, inflate
 
 
 #: New generators smaller than this fraction of a coordinate's size go to the box instead.
@@ -38,7 +38,10 @@ class State:
 
     def radius(self):
         """Return an upper bound of each coordinate's deviation from ``c``."""
-        return add_up(row_abs_sum_up(self.G), self.d)
+        r = getattr(self, "_radius", None)
+        if r is None:
+            r = self._radius = inflate(np.abs(self.G).sum(axis=1) + self.d)
+        return r
 
     def bounds(self):
         """Return ``(lo, hi)`` such that the set lies in the box ``[lo, hi]``."""
@@ -47,7 +50,7 @@ class State:
 
     def magnitude(self):
         """Return an upper bound of ``|x|`` over the set, coordinatewise."""
-        return add_up(np.abs(self.c), self.radius())
+        return inflate(np.abs(self.c) + self.radius())
 
 
 def affine(state: State, form, precision: str):
@@ -61,33 +64,32 @@ def affine(state: State, form, precision: str):
     """
     mag = state.magnitude()
     a, b = form.a, form.b
-    a_abs = np.abs(a)
     if form.diagonal:
         c = a * state.c + b
         G = a[:, None] * state.G
         n = 2
-        base = add_up(up(a_abs * mag), np.abs(b))
-        deviation = add_up(up(form.a_rad * mag), form.b_rad)
-        carried = up(a_abs * state.d)
+        base = form.a_abs * mag + form.b_abs
+        deviation = form.a_rad * mag + form.b_rad
+        carried = form.a_abs * state.d
     else:
         c = a @ state.c + b
         G = a @ state.G
         n = a.shape[1] + 1
-        base = add_up(absdot_up(a_abs, mag), np.abs(b))
-        deviation = add_up(absdot_up(form.a_rad, mag), form.b_rad) if form.a_rad.any() else form.b_rad
-        carried = absdot_up(a_abs, state.d)
-    # our rounding of a x + b, centre and generators: gamma(n) (|a| |x| + |b|) covers both
-    err = up(base * gamma(n))
-    # the evaluator errs on the true map's value, of size <= base + deviation (+ its intermediates)
-    true_mag = add_up(add_up(base, deviation), form.eval_extra)
-    noise = add_up(eval_error(true_mag, form.n_eval_ops, precision), deviation)
-    err = add_up(add_up(err, noise), carried)
-    return State(c, G, up(err + (n + 1) * ETA), state.n_fixed), base, noise
+        base = form.a_abs @ mag + form.b_abs
+        deviation = (form.a_rad @ mag + form.b_rad) if form.inexact else form.b_rad
+        carried = form.a_abs @ state.d
+    # chains of non-negative roundings below are covered by one inflation each (see bounds.inflate)
+    g_eval = gamma(form.n_eval_ops, UNIT[precision])
+    true_mag = base + deviation + form.eval_extra
+    noise = inflate(true_mag * g_eval + deviation + form.n_eval_ops * TINY[precision])
+    # our rounding of a x + b, centre and generators alike: gamma(n) (|a| |x| + |b|)
+    d = inflate(base * gamma(n) + noise + carried)
+    return State(c, G, d, state.n_fixed), inflate(base), noise
 
 
 def widen(state: State, extra):
     """Return the state with the box ``extra >= 0`` added: exact Minkowski sum."""
-    return State(state.c, state.G, add_up(state.d, extra), state.n_fixed)
+    return State(state.c, state.G, inflate(state.d + extra), state.n_fixed)
 
 
 def relax(state: State, lam, g_lo, g_hi, image_lo, image_hi):
@@ -99,27 +101,30 @@ def relax(state: State, lam, g_lo, g_hi, image_lo, image_hi):
     ``lam x + mid(g) ± rad(g)`` with one new generator each.
     Returns Z such that f(X) ⊆ Z.
     """
-    boxed = ~np.any(state.G != 0.0, axis=1)
+    boxed = ~np.any(state.G, axis=1)
     mid = 0.5 * (g_lo + g_hi)
     rad = np.where(g_hi > g_lo, np.maximum(up(g_hi - mid), up(mid - g_lo)), 0.0)
     c_lam = lam * state.c
     c = c_lam + mid
     G = lam[:, None] * state.G
     lam_abs = np.abs(lam)
-    spread = add_up(add_up(np.abs(c_lam), up(lam_abs * row_abs_sum_up(state.G))), np.abs(mid))
-    d = add_up(up(lam_abs * state.d), up(up(spread * gamma(2)) + 2 * ETA))
-    # interval image for rows that carry only the box
-    box_mid = 0.5 * (image_lo + image_hi)
-    box_rad = np.maximum(up(image_hi - box_mid), up(box_mid - image_lo))
-    c = np.where(boxed, box_mid, c)
-    G[boxed] = 0.0
-    d = np.where(boxed, box_rad, d)
+    scale = lam_abs * state.radius()
+    # rounding of lam c + mid and of lam G (one product per entry): gamma(2) of their sizes
+    d = inflate(lam_abs * state.d + (np.abs(c_lam) + scale + np.abs(mid)) * gamma(2))
+    if boxed.any():
+        # interval image for rows that carry only the box
+        box_mid = 0.5 * (image_lo + image_hi)
+        box_rad = np.maximum(up(image_hi - box_mid), up(box_mid - image_lo))
+        c = np.where(boxed, box_mid, c)
+        d = np.where(boxed, box_rad, d)
+        rad = np.where(boxed, 0.0, rad)
     # a rounding-size relaxation (a stable neuron) joins the box instead of adding a column
-    tiny = (rad <= _COLUMN_THRESHOLD * add_up(np.abs(c), row_abs_sum_up(G))) | (rad < _COLUMN_FLOOR)
-    d = np.where(tiny & ~boxed, add_up(d, rad), d)
-    new = (~boxed) & ~tiny
-    cols = np.zeros((c.shape[0], int(new.sum())))
-    cols[np.flatnonzero(new), np.arange(cols.shape[1])] = rad[new]
+    tiny = (rad <= _COLUMN_THRESHOLD * (np.abs(c) + scale)) | (rad < _COLUMN_FLOOR)
+    if tiny.any():
+        d = np.where(tiny, inflate(d + rad), d)
+    new = np.flatnonzero(~tiny)
+    cols = np.zeros((c.shape[0], new.size))
+    cols[new, np.arange(new.size)] = rad[new]
     return State(c, np.hstack([G, cols]), d, state.n_fixed)
 
 
@@ -136,6 +141,6 @@ def reduce_generators(state: State, max_generators: int | None):
     tail = state.G[:, state.n_fixed:]
     order = np.argsort(-np.abs(tail).sum(axis=0), kind="stable")
     kept, dropped = np.sort(order[:keep]), order[keep:]
-    d = add_up(state.d, row_abs_sum_up(tail[:, dropped]))
+    d = inflate(state.d + np.abs(tail[:, dropped]).sum(axis=1))
     G = np.hstack([state.G[:, : state.n_fixed], tail[:, kept]])
     return State(state.c, G, d, state.n_fixed)

@@ -153,10 +153,10 @@ class Network:
                 lo, hi = _tighten(op, lo, hi, records, x0)
             if collect is not None:
                 collect.append((lo, hi))
-            lam, g_lo, g_hi, img_lo, img_hi = op.relaxation(lo, hi)
-            a_lo, b_lo, a_hi, b_hi = op.lines(lo, hi)
-            records.append(backsub.ActivationRecord(a_lo, b_lo, a_hi, b_hi, np.maximum(np.abs(lo), np.abs(hi))))
-            state = deepz.relax(state, lam, g_lo, g_hi, img_lo, img_hi)
+            relaxation = op.relaxation(lo, hi)
+            if options.tighten:
+                records.append(backsub.ActivationRecord(*op.lines(lo, hi, relaxation), np.maximum(np.abs(lo), np.abs(hi))))
+            state = deepz.relax(state, *relaxation)
             state = deepz.reduce_generators(state, options.max_generators)
             k += 1
         return state

@@ -85,6 +85,14 @@ class LinearForm:
     eval_extra: np.ndarray
     n_eval_ops: int
     diagonal: bool
+    a_abs: np.ndarray = field(init=False, repr=False)
+    b_abs: np.ndarray = field(init=False, repr=False)
+    inexact: bool = field(init=False, repr=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "a_abs", np.abs(self.a))
+        object.__setattr__(self, "b_abs", np.abs(self.b))
+        object.__setattr__(self, "inexact", bool(np.any(self.a_rad)))
 
 
 def features(shape: tuple) -> int:

@@ -33,9 +33,12 @@ class _Activation:
         self.out_shape = tuple(node.in_shape)
         self.precision = self.out_precision = node.precision
 
-    def lines(self, lo, hi):
-        """Return ``(a_lo, b_lo, a_hi, b_hi)`` with ``a_lo x + b_lo <= f(x) <= a_hi x + b_hi`` on ``[lo, hi]``."""
-        lam, g_lo, g_hi, _, _ = self.relaxation(lo, hi)
+    def lines(self, lo, hi, relaxation=None):
+        """Return ``(a_lo, b_lo, a_hi, b_hi)`` with ``a_lo x + b_lo <= f(x) <= a_hi x + b_hi`` on ``[lo, hi]``.
+
+        ``relaxation`` is this node's ``relaxation(lo, hi)`` when the caller has it already.
+        """
+        lam, g_lo, g_hi, _, _ = relaxation or self.relaxation(lo, hi)
         return lam, g_lo, lam, g_hi
 
 
@@ -108,9 +111,9 @@ class LeakyRelu(_PiecewiseLinear):
     def _eval_margin(self, magnitude):
         return eval_error(magnitude, 1, self.precision) if self.alpha != 0.0 else np.zeros_like(magnitude)
 
-    def lines(self, lo, hi):
+    def lines(self, lo, hi, relaxation=None):
         """Return the chord above and, below, the slope in ``{alpha, 1}`` of smaller area (CROWN's choice)."""
-        lam, g_lo, g_hi, _, _ = self.relaxation(lo, hi)
+        lam, g_lo, g_hi, _, _ = relaxation or self.relaxation(lo, hi)
         crossing = (lo < 0.0) & (hi > 0.0)
         if self.alpha > 1.0:
             return lam, g_lo, lam, g_hi
@@ -138,6 +141,25 @@ class Relu(LeakyRelu):
     def _f_bounds(self, x):
         y = np.maximum(x, 0.0)
         return y, y
+
+    def relaxation(self, lo, hi):
+        """Return DeepZ's ReLU relaxation: slope ``hi / (hi - lo)`` where the sign changes, 1 or 0 elsewhere.
+
+        For any slope in [0, 1], ``relu(x) - lam x`` lies in ``[0, max(-lam lo, (1 - lam) hi)]``;
+        both ends are exact for stable neurons.
+        """
+        crossing = (lo < 0.0) & (hi > 0.0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            lam = np.where(crossing, np.clip(hi / (hi - lo), 0.0, 1.0), np.where(lo >= 0.0, 1.0, 0.0))
+        top = np.maximum(up(lam * -lo), up(up(1.0 - lam) * hi))
+        g_hi = np.where(crossing, top, 0.0)
+        return lam, np.zeros_like(lo), g_hi, np.maximum(lo, 0.0), np.maximum(hi, 0.0)
+
+    def lines(self, lo, hi, relaxation=None):
+        """Return the chord above and, below, ``x`` or ``0`` whichever leaves less area (CROWN's choice)."""
+        lam, g_lo, g_hi, _, _ = relaxation or self.relaxation(lo, hi)
+        crossing = (lo < 0.0) & (hi > 0.0)
+        return np.where(crossing, np.where(hi > -lo, 1.0, 0.0), lam), g_lo, lam, g_hi
 
 
 @register
