@@ -115,6 +115,8 @@ class Interval:
     def hull_of_points(cls, x, axis: int = 0) -> Interval:
         """Return the smallest interval array containing the points of ``x`` along ``axis`` (exact)."""
         x = np.asarray(x, dtype=np.float64)
+        if x.ndim == 0 or x.shape[axis] == 0:
+            raise DomainError(f"hull_of_points: no points along axis {axis} of an array of shape {x.shape}")
         return cls(np.min(x, axis=axis), np.max(x, axis=axis))
 
     # -- shape

@@ -498,6 +498,10 @@ def test_construction_shapes_and_indexing():
     pts = np.array([[1.0, 5.0], [-2.0, 7.0], [0.5, 6.0]])
     assert Interval.hull_of_points(pts) == Interval([-2.0, 5.0], [1.0, 7.0])
     assert Interval.hull_of_points(pts, axis=1) == Interval([1.0, -2.0, 0.5], [5.0, 7.0, 6.0])
+    with pytest.raises(DomainError, match="no points"):
+        Interval.hull_of_points(np.zeros((0, 2)))
+    with pytest.raises(DomainError, match="nan"):
+        Interval.hull_of_points([1.0, math.nan])
     with pytest.raises(TypeError):
         len(Interval(1.0))
     assert Interval(1.0, 2.0) != Interval(1.0, 3.0) and Interval(1.0) != Interval([1.0])
