@@ -413,6 +413,11 @@ def _as_interval(x, name: str) -> Interval:
     return o
 
 
+#: The unary methods shared with ``TaylorModel`` (and, under numpy names, with
+#: float arrays) on which one expression evaluator relies; ``pow(x, r)`` joins them.
+ELEMENTARY_FUNCTIONS = ("sqrt", "exp", "log", "sin", "cos", "tan", "atan", "tanh", "sigmoid", "square")
+
+
 def _unary(name: str):
     method = getattr(Interval, name)
 
@@ -441,5 +446,5 @@ def pow(x, r) -> Interval:  # noqa: A001 - the protocol's name
     return _as_interval(x, "pow") ** r
 
 
-__all__ = ["Interval", "PI_LO", "PI_HI", "sqrt", "exp", "log", "sin", "cos", "tan", "atan",
+__all__ = ["Interval", "ELEMENTARY_FUNCTIONS", "PI_LO", "PI_HI", "sqrt", "exp", "log", "sin", "cos", "tan", "atan",
            "tanh", "sigmoid", "square", "pow"]

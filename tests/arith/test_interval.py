@@ -3,6 +3,7 @@ mpmath at 50 digits for the rest, zero slack; adversarial magnitudes, subnormals
 cancellation, singularities, divisors containing 0, huge trigonometric arguments."""
 
 import math
+import pickle
 from fractions import Fraction
 
 import mpmath
@@ -505,6 +506,7 @@ def test_construction_shapes_and_indexing():
     with pytest.raises(TypeError):
         len(Interval(1.0))
     assert Interval(1.0, 2.0) != Interval(1.0, 3.0) and Interval(1.0) != Interval([1.0])
+    assert pickle.loads(pickle.dumps(x)) == x
     assert eval(repr(x), {"Interval": Interval}) == x
     assert eval(repr(Interval(0.1, 0.3)), {"Interval": Interval}) == Interval(0.1, 0.3)
 
@@ -550,10 +552,7 @@ def test_numpy_defers_to_interval_operators():
     assert (np.array([1.0, 2.0]) + x) == Interval([2.0, 3.0], [3.0, 4.0])
 
 
-PROTOCOL = ["sqrt", "exp", "log", "sin", "cos", "tan", "atan", "tanh", "sigmoid", "square"]
-
-
-@pytest.mark.parametrize("name", PROTOCOL)
+@pytest.mark.parametrize("name", iv.ELEMENTARY_FUNCTIONS)
 def test_protocol_functions_and_methods_agree(name):
     x = Interval([0.25, 0.5], [0.75, 1.25])
     assert getattr(iv, name)(x) == getattr(x, name)()
