@@ -31,3 +31,16 @@ def test_missing_header_is_an_fmu_error(tmp_path):
     (tmp_path / "m.c").write_text('#include "absent.h"\n')
     with pytest.raises(FMUError, match=r"m.c: cannot preprocess: .*absent.h"):
         parse_file(tmp_path / "m.c", tmp_path, {})
+
+
+def test_unknown_system_headers_are_empty_stand_ins(tmp_path):
+    (tmp_path / "r.c").write_text("#include <omc_platform/threads.h>\n#include <pthread.h>\n"
+                                  "pthread_mutex_t lock;\ndouble f(double x) { return x; }\n")
+    unit = parse_file(tmp_path / "r.c", tmp_path, {})
+    assert "f" in unit.functions
+
+
+def test_declarations_missing_from_a_stand_in_header_are_refused_with_file_line(tmp_path):
+    (tmp_path / "s.c").write_text("#include <gc.h>\nGC_word counter;\n")
+    with pytest.raises(FMUError, match=r"unsupported C construct: s.c:2"):
+        parse_file(tmp_path / "s.c", tmp_path, {})

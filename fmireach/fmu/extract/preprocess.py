@@ -10,8 +10,10 @@ markers are kept, so every AST node's ``coord`` names the original file:line.
 
 from __future__ import annotations
 
+import re
 import shutil
 import subprocess
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -55,8 +57,34 @@ def include_dirs(sources: Path, extra: tuple[str, ...] = ()) -> list[Path]:
     return list(dict.fromkeys(dirs))
 
 
+_SYSTEM_INCLUDE = re.compile(r'^\s*#\s*include\s*<([^>]+)>', re.MULTILINE)
+
+
+def _empty_headers(source: Path, sources: Path, folder: Path) -> None:
+    """Create an empty stand-in in ``folder`` for each system header the sources name that is not provided.
+
+    Declarations a model really uses from such a header then fail to parse, naming file:line;
+    headers only included (threads, platform APIs of the runtime) cost nothing.
+    """
+    for path in [source, *sources.rglob("*.h")]:
+        for name in _SYSTEM_INCLUDE.findall(path.read_text(errors="replace")):
+            if ".." in name or name.startswith("/"):
+                continue
+            if not (INCLUDE_DIR / name).exists() and not (sources / name).exists():
+                target = folder / name
+                target.parent.mkdir(parents=True, exist_ok=True)
+                target.touch()
+
+
 def preprocess(source: Path, sources: Path, defines: dict[str, str | None], extra_includes: tuple[str, ...] = ()) -> str:
     """Return the preprocessed text of ``source``; FMUError with gcc's first error line on failure."""
+    with tempfile.TemporaryDirectory(prefix="fmireach-headers-") as stand_ins:
+        _empty_headers(source, sources, Path(stand_ins))
+        return _run_gcc(source, sources, defines, extra_includes, Path(stand_ins))
+
+
+def _run_gcc(source: Path, sources: Path, defines: dict[str, str | None], extra_includes: tuple[str, ...],
+             stand_ins: Path) -> str:
     gcc = shutil.which("gcc")
     if gcc is None:
         raise FMUError(f"{source.name}: gcc is needed to preprocess FMU sources but is not on PATH")
@@ -67,7 +95,7 @@ def preprocess(source: Path, sources: Path, defines: dict[str, str | None], extr
         command.append(f"-D{name}" if value is None else f"-D{name}={value}")
     for folder in include_dirs(sources, extra_includes):
         command += ["-I", str(folder)]
-    command += ["-I", str(FMI_HEADERS), str(source)]
+    command += ["-I", str(FMI_HEADERS), "-idirafter", str(stand_ins), str(source)]
     try:
         done = subprocess.run(command, capture_output=True, text=True, timeout=GCC_TIMEOUT, check=False)
     except subprocess.TimeoutExpired:
