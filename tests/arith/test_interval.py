@@ -368,23 +368,15 @@ def test_sin_cos_tight_on_monotone_pieces_and_wide_intervals():
 @given(st.one_of(st.floats(-20.0, 20.0), st.floats(1e15, 1e15 + 100), st.floats(HALF_PI - 1e-9, HALF_PI + 1e-9),
                  NEAR_PI_MULTIPLE),
        st.one_of(st.floats(0.0, 3.0), st.floats(0.0, 1e-12), st.just(0.0)))
-def test_tan_encloses_mpmath_or_refuses_when_a_pole_may_be_inside(a, w):
+def test_tan_encloses_mpmath_and_refuses_exactly_the_intervals_with_a_pole(a, w):
+    """Narrower than pi, an interval is refused if and only if it holds a pole, even at 1e15."""
     b = a + w
-    poles = _reaches(a, b, 0.5)
     x = Interval(a, b)
-    if poles:
+    if _reaches(a, b, 0.5):
         with pytest.raises(DomainError, match="tan"):
             x.tan()
         return
-    try:
-        res = x.tan()
-    except DomainError:
-        # a refusal is only allowed within a hair of a pole or when the width is near pi
-        with mpmath.workdps(400):
-            n = int(mpmath.floor(mpmath.mpf(a) / mpmath.pi + 0.5))
-            gap = min(abs(mpmath.mpf(e) - (mpmath.mpf(n) + k) * mpmath.pi) for e in (a, b) for k in (-0.5, 0.5))
-        assert gap < 1e-6 * max(1.0, abs(a))
-        return
+    res = x.tan()
     assert_valid(res)
     for p in (a, float(np.nextafter(a, np.inf)) if a < b else a, b):
         assert encloses(res, 0, mpmath.tan(mpmath.mpf(p)))
