@@ -75,6 +75,7 @@ extern int later;
 int later = 4;
 int tentative;
 int externs(void) { return later + tentative; }
+int strings(void) { char name[8]; strcpy(name, "abc"); return (int)strlen("ab\n"); }
 """
 
 
@@ -204,3 +205,7 @@ def test_static_names_stay_in_their_translation_unit(tmp_path):
 def test_partial_initialisers_and_extern_declarations(program):
     assert run(program, "partial")[0] == Fraction(7, 2)
     assert run(program, "externs")[0] == 4
+
+
+def test_string_functions_touch_no_model_data(program):
+    assert run(program, "strings")[0] == 3

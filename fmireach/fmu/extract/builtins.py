@@ -16,7 +16,7 @@ from fractions import Fraction
 from fmireach.fmu.extract import ctype
 from fmireach.fmu.extract.preprocess import where
 from fmireach.fmu.extract.values import (
-    Expr, Opaque, Ptr, SymCond, arith, call, concrete, const, is_real, negate, power,
+    Expr, Opaque, Ptr, SymCond, Text, arith, call, concrete, const, is_real, negate, power,
 )
 
 _SMOOTH = ("exp", "sin", "cos", "atan", "tanh")
@@ -181,6 +181,17 @@ def _setjmp(interp, args, node):
     return 0
 
 
+def _string_copy(interp, args, node):
+    # Strings never hold model reals: copying one changes nothing the derivatives can read.
+    return args[0]
+
+
+def _string_length(interp, args, node):
+    if isinstance(args[0], Text):
+        return len(args[0].value.encode().decode("unicode_escape"))
+    return Opaque(f"length of a string not known here at {interp_where(interp, node)}")
+
+
 def library() -> dict:
     """Return the builtin functions by C name: each takes (interpreter, args, node)."""
     table: dict = {name: _math(name) for name in _SMOOTH + ("sqrt", "log", "log10", "tan", "sinh", "cosh")}
@@ -189,5 +200,6 @@ def library() -> dict:
     table.update({"pow": _pow, "isnan": _finite_test(0), "isinf": _finite_test(0), "isfinite": _finite_test(1),
                   "abort": _abort, "exit": _abort, "longjmp": _abort, "fmireach_assert": _assert,
                   "malloc": _malloc, "calloc": _calloc, "memcpy": _memcpy, "memmove": _memcpy,
-                  "memset": _memset, "setjmp": _setjmp})
+                  "memset": _memset, "setjmp": _setjmp, "strlen": _string_length})
+    table.update({name: _string_copy for name in ("strcpy", "strncpy", "strcat", "strncat")})
     return table
