@@ -1,0 +1,318 @@
+"""Algorithm 1 of Schilling, Forets and Guadalupe (AAAI 2022) on one cell of the initial set.
+
+Per control period k, from the Taylor models ``TM_x`` of the states at
+``t = k tau`` over the cell's domain variables ``xi`` in ``[-1, 1]^q``:
+
+1. pre-processing: the controller's input expressions evaluated on ``TM_x``
+   (Taylor-model arithmetic, so affine ones are exact and non-affine ones keep
+   their dependencies);
+2. ``to_zonotope`` (linear part exact, the rest boxed), the network's zonotope
+   propagation, ``structured(q)`` keeping the q columns of the domain variables;
+3. ``to_taylor_model`` in the *same* domain variables, then post-processing
+   (the output expressions of ``y[j]``) on those Taylor models: the controls
+   keep their dependency on the states (the paper's point: the control set is
+   never boxed);
+4. merge states, controls (held: zero dynamics) and free inputs, integrate one
+   period with the validated integrator, and take the Taylor models at its end.
+
+Free inputs with an interval (disturbances) are held within a period but free
+between periods: each period enters them as a Taylor model with a zero
+polynomial and the interval as remainder, so no period claims the value of
+another. Fixed inputs are substituted exactly.
+
+Side conditions of the extracted right-hand side (divisors non-zero, domains of
+sqrt and log) are guarded by the rigorous evaluation itself: an enclosure that
+reaches a pole or leaves a domain raises ``DomainError`` in the integrator,
+which ends the cell as unknown. Conditions on parameters alone are checked once
+when the plant is loaded.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+
+from fmireach.arith import Interval, TaylorModel
+from fmireach.arith.rounding import add_down, add_up, down, mul_down, mul_up, up
+from fmireach.errors import DomainError, FMUError, ValidationError
+from fmireach.expr import RIGOROUS, compile, parse
+from fmireach.ode import IntegratorOptions, TMVector, VectorField, integrate
+from fmireach.ode import tmarray as tm
+from fmireach.reach.problem import Problem
+from fmireach.reach.spec import HOLDS, UNKNOWN, VIOLATED, SegmentCheck, Spec, SpecResult
+from fmireach.sets import to_taylor_model, to_zonotope
+
+
+@dataclass(frozen=True)
+class CellResult:
+    """What one cell produced, as plain picklable data.
+
+    ``segments`` are ``(t0, t1, lo, hi)`` (interval hulls of the states over
+    ``[t0, t1]``, order ``states``); ``controls`` are ``(k, lo, hi)`` (interval
+    hulls of the controls held over period k); ``specs`` one
+    ``(status, time, reason)`` per spec; ``status`` the cell's verdict, with the
+    first time it failed or could not be decided and why; ``sensitivity`` the
+    size of each state's influence on the last Taylor models (which side of the
+    cell to split first); ``elapsed_s`` the cell's analysis time.
+    """
+
+    lo: tuple[float, ...]
+    hi: tuple[float, ...]
+    status: str
+    time: float | None
+    reason: str
+    segments: list[tuple[float, float, list[float], list[float]]] = field(default_factory=list)
+    controls: list[tuple[int, list[float], list[float]]] = field(default_factory=list)
+    specs: list[tuple[str, float | None, str]] = field(default_factory=list)
+    sensitivity: tuple[float, ...] = ()
+    elapsed_s: float = 0.0
+
+
+class Plant:
+    """The loaded closed loop of a problem: vector field, network, pre- and post-processing programs.
+
+    Built once per process and problem (it extracts and cross-checks the FMU's
+    equations and loads the network); ``reach_cell`` then runs any cell.
+    """
+
+    def __init__(self, problem: Problem):
+        from fmireach.fmu.extract import cross_check, extract
+        from fmireach.nn import load as load_network
+
+        self.problem = problem
+        self.states = problem.states
+        ode = extract(problem.fmu, parameters=problem.parameters or None)
+        cross_check(problem.fmu, ode, region=_region(problem))
+        if any("time" in e.variables() for e in ode.derivatives.values()):
+            raise FMUError(f"{problem.fmu}: the right-hand side depends on time; only autonomous plants "
+                           "can be verified")
+        _check_parameter_conditions(problem, ode)
+        c = problem.controller
+        self.controls = tuple(c.outputs) if c is not None else ()
+        fixed = {u: lo for u, (lo, hi) in problem.inputs.items() if lo == hi}
+        self.free = tuple(u for u, (lo, hi) in problem.inputs.items() if lo < hi)
+        self.free_lo = np.array([problem.inputs[u][0] for u in self.free], dtype=np.float64)
+        self.free_hi = np.array([problem.inputs[u][1] for u in self.free], dtype=np.float64)
+        held = self.controls + self.free
+        unused = [u for u in ode.inputs if u not in held and u not in fixed]
+        if unused:
+            raise FMUError(f"{problem.fmu}: input(s) {unused} neither driven by the controller nor given in [inputs]")
+        equations = {s: ode.derivatives[s] for s in self.states}
+        self.field = VectorField.from_equations(equations, constants=held, parameters={**ode.parameters, **fixed})
+        a = problem.analysis
+        self.period = c.period if c is not None else problem.horizon
+        self.steps = problem.steps if c is not None else 1
+        self.options = IntegratorOptions(order_t=a.taylor_order, order_q=a.space_order, abs_tol=a.abs_tol,
+                                         max_step=a.max_step or self.period,
+                                         min_step=min(a.min_step, a.max_step or self.period))
+        if c is not None:
+            self.network = load_network(c.onnx)
+            self.network.check_inputs(len(c.inputs))
+            self.pre = compile(list(c.inputs), self.states)
+            self.post = compile(list(c.outputs.values()), [f"y[{j}]" for j in range(self.network.n_outputs)])
+
+    # -- one period of the controller ------------------------------------
+    def control(self, x: TMVector) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return ``(coeffs, lo, hi)`` of the controls' Taylor models over ``x``'s domain variables (enclosure)."""
+        q, order = x.nvars, x.order
+        tms = [TaylorModel(x.coeffs[i], (float(x.lo[i]), float(x.hi[i])), q, order) for i in range(len(self.states))]
+        net_in = [_as_tm(v, q, order) for v in self.pre.evaluate(tms, RIGOROUS)]
+        z = to_zonotope(net_in)
+        out = self.network.propagate(z)
+        y = to_taylor_model(out.structured(q), order)
+        u = [_as_tm(v, q, order) for v in self.post.evaluate(y, RIGOROUS)]
+        return (np.array([m.coeffs for m in u]).reshape(len(u), -1),
+                np.array([m.remainder.lo for m in u], dtype=np.float64),
+                np.array([m.remainder.hi for m in u], dtype=np.float64))
+
+    def reach_cell(self, lo: Sequence[float], hi: Sequence[float]) -> CellResult:
+        """Return the flowpipe and verdict of the cell ``[lo, hi]`` (states in ``self.states`` order).
+
+        Every true closed-loop trajectory from the cell lies, at each covered
+        time, in a segment covering it; a step that cannot be proved ends the
+        cell as unknown with its reason.
+        """
+        start = time.perf_counter()
+        lo = tuple(float(v) for v in lo)
+        hi = tuple(float(v) for v in hi)
+        x = TMVector.from_box(lo, hi, self.options.order_q)
+        n = len(self.states)
+        checks: list[list[SegmentCheck]] = [[] for _ in self.problem.specs]
+        segments, controls = [], []
+        status, when, reason = None, None, ""
+        width = np.array(hi) - np.array(lo)
+        for k in range(self.steps):
+            t0 = k * self.period
+            t1 = (k + 1) * self.period if k + 1 < self.steps else self.problem.horizon
+            try:
+                merged = self._merge(x, k, controls)
+                pipe = integrate(self.field, merged, t0, t1, self.options,
+                                 land_at=_landings(self.problem.specs, t0, t1), states=self.states)
+            except (DomainError, ValidationError, ZeroDivisionError) as exc:
+                status, when, reason = UNKNOWN, t0, f"period {k} at t = {t0:g}: {exc}"
+                break
+            for s in pipe.segments:
+                segments.append((s.t[0], s.t[1], s.lo.tolist(), s.hi.tolist()))
+                for spec, found in zip(self.problem.specs, checks):
+                    c = _check(spec, s, self.states)
+                    if c is not None:
+                        found.append(c)
+            if pipe.status != "ok":
+                status, when, reason = UNKNOWN, pipe.segments[-1].t[1] if pipe.segments else t0, \
+                    f"period {k}: {pipe.reason}"
+                break
+            f = pipe.final
+            x = TMVector(f.coeffs[:n].copy(), f.lo[:n].copy(), f.hi[:n].copy(), f.nvars, f.order)
+            if _decided(self.problem.specs, t1):
+                break
+        results = [spec.check_flowpipe(found) for spec, found in zip(self.problem.specs, checks)]
+        if self.problem.specs:
+            verdict, vtime, vreason = _combine(results)
+            if verdict == UNKNOWN and status is not None:
+                vtime, vreason = when, reason
+        elif status is None:
+            verdict, vtime, vreason = HOLDS, None, "no specification: the flowpipe covers the horizon"
+        else:
+            verdict, vtime, vreason = status, when, reason
+        sens = _sensitivity(x, width)
+        return CellResult(lo, hi, verdict, vtime, vreason, segments, controls,
+                          [(r.status, r.time, r.reason) for r in results], sens, time.perf_counter() - start)
+
+    def _merge(self, x: TMVector, k: int, controls: list) -> TMVector:
+        """Return the Taylor models of states, controls and free inputs for period ``k`` (enclosure)."""
+        rows_c, rows_lo, rows_hi = [x.coeffs], [x.lo], [x.hi]
+        if self.controls:
+            uc, ul, uh = self.control(x)
+            tm.check_finite(uc, ul, uh, "controls")
+            rows_c.append(uc)
+            rows_lo.append(ul)
+            rows_hi.append(uh)
+            b = tm.basis(x.nvars, x.order)
+            clo, chi = tm.bound(b, uc, ul, uh)
+            controls.append((k, clo.tolist(), chi.tolist()))
+        if self.free:
+            rows_c.append(np.zeros((len(self.free), x.coeffs.shape[1])))
+            rows_lo.append(self.free_lo)
+            rows_hi.append(self.free_hi)
+        return TMVector(np.vstack(rows_c), np.concatenate(rows_lo), np.concatenate(rows_hi), x.nvars, x.order)
+
+
+def _as_tm(v, q: int, order: int) -> TaylorModel:
+    """Return ``v`` (TaylorModel, Interval or float) as a Taylor model in q variables: exact."""
+    if isinstance(v, TaylorModel):
+        return v
+    if isinstance(v, Interval):
+        return TaylorModel(np.zeros(_ncoef(q, order)), (float(v.lo), float(v.hi)), q, order)
+    return TaylorModel.constant(float(v), q, order)
+
+
+def _ncoef(q: int, order: int) -> int:
+    return math.comb(q + order, order)
+
+
+def _region(problem: Problem) -> dict[str, tuple[float, float]]:
+    """Return the cross-check region: the initial box and the free inputs' intervals."""
+    region = {s: problem.initial[s] for s in problem.states}
+    region.update({u: v for u, v in problem.inputs.items()})
+    return region
+
+
+def _check_parameter_conditions(problem: Problem, ode) -> None:
+    """Raise FMUError when a side condition over parameters alone fails (states' ones are guarded in the integrator)."""
+    for text, origin in zip(ode.side_conditions, ode.origins or [""] * len(ode.side_conditions)):
+        op = next((o for o in (" != ", " >= ", " > ") if o in text), None)
+        if op is None:
+            continue
+        left, right = text.split(op, 1)
+        e = parse(f"({left}) - ({right})")
+        if e.variables() - set(ode.parameters):
+            continue
+        v = e.substitute({k: ode.parameters[k] for k in e.variables()})
+        value = compile([v], []).evaluate([], RIGOROUS)[0]
+        lo, hi = (value, value) if isinstance(value, float) else (float(value.lo), float(value.hi))
+        ok = {" != ": lo > 0 or hi < 0, " >= ": lo >= 0, " > ": lo > 0}[op]
+        if not ok:
+            raise FMUError(f"{problem.fmu}: side condition {text} ({origin}) fails for the parameters; "
+                           "the equations are not valid for them")
+
+
+def _landings(specs: Sequence[Spec], t0: float, t1: float) -> list[float]:
+    """Return the spec window ends inside the period, so that segments start and stop on them."""
+    return sorted({t for s in specs for t in s.window if t0 < t < t1})
+
+
+def _segment_models(seg, n: int, sl: float, sh: float) -> TMVector:
+    """Return Taylor models over the domain variables enclosing the first ``n`` variables at every local time
+    ``s`` in ``[sl, sh]`` of the segment (``s = t - t0``): returns T such that {x(t0 + s)} ⊆ T.
+
+    Horner's scheme in the interval ``[sl, sh]`` on the jet, plus ``[sl, sh]^(K+1)`` times the Lagrange factor.
+    """
+    j = [v.project() for v in seg.jet]
+    c, lo, hi = j[-1].coeffs[:n], j[-1].lo[:n], j[-1].hi[:n]
+    for x in reversed(j[:-1]):
+        c, lo, hi = tm.add(*tm.scale(c, lo, hi, sl, sh), x.coeffs[:n], x.lo[:n], x.hi[:n])
+    pl, ph = 1.0, 1.0
+    for _ in range(len(j)):
+        pl, ph = float(mul_down(pl, sl)), float(mul_up(ph, sh))
+    el, eh = tm.imul(seg.lagrange_lo[:n], seg.lagrange_hi[:n], pl, ph)
+    return TMVector(c, add_down(lo, el), add_up(hi, eh), j[0].nvars, j[0].order)
+
+
+def _local(seg, t0: float, t1: float) -> tuple[float, float]:
+    """Return ``[sl, sh]`` enclosing the local times ``t - seg.t[0]`` for t in ``[t0, t1]``."""
+    a = float(t0) - seg.t[0]
+    b = float(t1) - seg.t[0]
+    return max(float(down(a)), 0.0), float(up(b))
+
+
+def _models(x: TMVector, names: Sequence[str], wanted: Sequence[str]) -> dict[str, TaylorModel]:
+    idx = {s: i for i, s in enumerate(names)}
+    return {v: TaylorModel(x.coeffs[idx[v]], (float(x.lo[idx[v]]), float(x.hi[idx[v]])), x.nvars, x.order)
+            for v in wanted}
+
+
+def _check(spec: Spec, seg, names: Sequence[str]) -> SegmentCheck | None:
+    """Return the spec's check on the segment (Taylor-model bounds where the hull leaves it undecided)."""
+    t0, t1 = spec.window
+    s0, s1 = seg.t
+    n = len(names)
+    if s1 < t0 or s0 > t1:
+        return None
+    if spec.kind == "at":
+        tms = _models(_segment_models(seg, n, *_local(seg, t0, t0)), names, spec.variables)
+        return spec.check_segment((t0, t0), bounds=spec.condition_bounds(tms))
+    hull = {v: (float(seg.lo[i]), float(seg.hi[i])) for i, v in enumerate(names) if v in spec.variables}
+    c = spec.check_segment(seg.t, hull=hull)
+    if c.status != UNKNOWN:
+        return c
+    tms = _models(_segment_models(seg, n, *_local(seg, s0, s1)), names, spec.variables)
+    return spec.check_segment(seg.t, hull=hull, bounds=spec.condition_bounds(tms))
+
+
+def _decided(specs: Sequence[Spec], t: float) -> bool:
+    """Return True when every spec's window is over at time ``t`` (later periods cannot change the verdict)."""
+    return bool(specs) and all(spec.window[1] <= t for spec in specs)
+
+
+def _combine(results: Sequence[SpecResult]) -> tuple[str, float | None, str]:
+    """Return the conjunction of spec results: violated if any is, holds if all do, else unknown."""
+    for status in (VIOLATED, UNKNOWN):
+        hit = [r for r in results if r.status == status]
+        if hit:
+            first = min(hit, key=lambda r: math.inf if r.time is None else r.time)
+            return status, first.time, first.reason
+    return HOLDS, None, "every specification proved"
+
+
+def _sensitivity(x: TMVector, width: np.ndarray) -> tuple[float, ...]:
+    """Return, per state of the cell, the summed magnitude of its domain variable's linear coefficients."""
+    wide = np.flatnonzero(width > 0)
+    out = np.zeros(width.size)
+    if x.nvars == len(wide) and x.order >= 1 and np.all(np.isfinite(x.coeffs)):
+        out[wide] = np.sum(np.abs(x.coeffs[:, 1:1 + x.nvars]), axis=0)
+    return tuple(float(v) for v in out)
+
