@@ -11,6 +11,7 @@ import json
 
 from fmireach.fmu import read_model_description
 from fmireach.fmu.extract import cross_check, extract
+from fmireach.fmu.extract.crosscheck import MIN_POINTS
 
 
 def inspect_fmu(path: str, points: int = 100) -> dict:
@@ -70,5 +71,6 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                     "Exit 0 when extracted and matched, 2 when the FMU cannot be analysed.")
     parser.add_argument("fmu", help="the FMU file (FMI 2.0 or 3.0, with C sources)")
     parser.add_argument("--json", action="store_true", help="print the report as JSON")
-    parser.add_argument("--points", type=int, default=100, help="random points of the cross-check (default 100)")
+    parser.add_argument("--points", type=int, default=MIN_POINTS,
+                        help=f"random points of the cross-check (at least and by default {MIN_POINTS})")
     parser.set_defaults(handler=run)

@@ -41,6 +41,11 @@ def test_human_output(fmu, capsys):
     assert "parameters: g = 9.81" in out
 
 
+def test_too_few_points_is_exit_2(fmu, capsys):
+    assert main(["inspect", str(fmu), "--points", "10"]) == 2
+    assert "at least 100 points" in capsys.readouterr().err
+
+
 def test_missing_file_is_exit_2(tmp_path, capsys):
     assert main(["inspect", str(tmp_path / "none.fmu")]) == 2
     assert capsys.readouterr().err.startswith("fmireach: ")

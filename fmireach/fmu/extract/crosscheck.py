@@ -34,6 +34,8 @@ from fmireach.fmu.extract.preprocess import FMI_HEADERS, include_dirs
 
 #: Largest accepted error (see the module docstring).
 TOLERANCE = 1e-9
+#: Fewest random points a cross-check may use.
+MIN_POINTS = 100
 #: Points at which directional derivatives are compared (each costs one call per state).
 JACOBIAN_POINTS = 10
 #: This platform's binaries folder, by FMI major version.
@@ -161,6 +163,8 @@ def cross_check(path: str | Path, ode: ExtractedODE, region: dict[str, tuple[flo
                 points: int = 100, seed: int = 0) -> CrossCheckResult:
     """Return the comparison of ``ode`` with the FMU binary; FMUError naming the worst point on mismatch."""
     path = Path(path)
+    if points < MIN_POINTS:
+        raise FMUError(f"{path}: a cross-check needs at least {MIN_POINTS} points (got {points})")
     info = read_model_description(path)
     if not info.has_model_exchange:
         raise FMUError(f"{path}: no model-exchange interface: the binary's derivatives cannot be compared")
