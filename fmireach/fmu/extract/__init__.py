@@ -1,10 +1,20 @@
 """Equation extraction from source-code FMUs, behind a cross-check against the FMU binary.
 
 ``extract(path, parameters=None) -> ExtractedODE`` interprets the FMU's C
-sources symbolically (``gcc -E`` + pycparser, one interpreter, one thin adapter
-per code layout); ``cross_check(path, ode, region=None, points=100)`` compares
-the extracted right-hand side with the binary's derivatives and raises
-``FMUError`` on a mismatch. An extracted ODE is only used after it matched.
+sources symbolically (``gcc -E`` against fmireach's own C99 declaration
+headers, pycparser, one interpreter, one thin adapter per code layout:
+``reference``, ``openmodelica``, ``dymola``); ``cross_check(path, ode,
+region=None, points=100) -> CrossCheckResult`` compares the extracted
+right-hand side with the binary's derivatives (and directional derivatives
+where provided) and raises ``FMUError`` on a mismatch. An extracted ODE is only
+used after it matched.
+
+What the extracted equations mean: the real-number function the C code
+denotes (literals exact, arithmetic exact), valid where every side condition
+holds (divisors non-zero, square-root and logarithm arguments in their domain,
+assertion guards, parameter-only branches as decided for the given
+parameters). Callers that rely on the equations over a set must check the side
+conditions over that set. What ties these reals to the binary is the gate.
 """
 
 from fmireach.fmu.extract.crosscheck import CrossCheckResult, cross_check
