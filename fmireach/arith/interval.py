@@ -180,11 +180,19 @@ class Interval:
         return self.lo == self.hi
 
     def contains(self, x) -> np.ndarray:
-        """Return where ``x`` (points or an Interval) lies inside self (elementwise)."""
+        """Return where ``x`` (points or an Interval) lies inside self (elementwise, exact).
+
+        Points that are not floats (ints, fractions, mpmath numbers) are compared
+        exactly, through Python's mixed comparisons, never rounded to float64 first.
+        """
         if isinstance(x, Interval):
             return (self.lo <= x.lo) & (x.hi <= self.hi)
-        x = np.asarray(x, dtype=np.float64)
-        return (self.lo <= x) & (x <= self.hi)
+        arr = np.asarray(x)
+        if arr.dtype.kind == "f":
+            return (self.lo <= arr) & (arr <= self.hi)
+        arr = np.asarray(x, dtype=object)
+        inside = (self.lo.astype(object) <= arr) & (arr <= self.hi.astype(object))
+        return np.asarray(inside, dtype=bool)
 
     def subset(self, other) -> np.ndarray:
         """Return where self lies inside ``other`` (elementwise)."""

@@ -591,3 +591,14 @@ def test_bench_interval_operations():
             times = timeit.repeat(lambda: op(a, b), number=200, repeat=7)
             row.append(f"{name} {statistics.median(times) / 200 * 1e6:.1f}")
         print(f"\n{label:13s} us/op: " + ", ".join(row))
+
+
+def test_contains_compares_non_float_points_exactly():
+    third = Interval(1 / 3)
+    assert not third.contains(Fraction(1, 3))
+    assert Interval(1 / 3, float(np.nextafter(1 / 3, 1.0))).contains(Fraction(1, 3))
+    assert not Interval(2.0**53).contains(2**53 + 1)
+    assert Interval(2.0**53, 2.0**53 + 2).contains(2**53 + 1)
+    assert not third.contains(mpmath.mpf(1) / 3)  # at 50 digits it is not the float 1/3
+    assert list(Interval([0.0, 1.0], [1.0, 2.0]).contains([Fraction(1, 2), Fraction(5, 2)])) == [True, False]
+    assert list(Interval(0.0, 1.0).contains(np.array([0.5, 2.0]))) == [True, False]
