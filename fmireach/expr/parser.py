@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import ast
 import difflib
+import warnings
 from dataclasses import dataclass
 from typing import Collection
 
@@ -97,7 +98,13 @@ class _Reader:
                                   f"at most {MAX_LENGTH} characters are accepted")
         deep = f"nested too deeply or too long a chain for the parser; at most {MAX_DEPTH} levels are accepted"
         try:
-            return ast.parse(self.text.strip(), mode="eval").body
+            with warnings.catch_warnings():
+                # "1and x" parses with a warning in Python; here it is an error, and nothing is printed
+                warnings.simplefilter("error", SyntaxWarning)
+                return ast.parse(self.text.strip(), mode="eval").body
+        except SyntaxWarning as exc:
+            raise self.fail(None, f"syntax error ({exc}); expected numbers, names, + - * / **, "
+                            "parentheses and function calls") from None
         except SyntaxError as exc:
             if "nested" in str(exc.msg):
                 raise self.fail(None, deep, exc.offset) from None

@@ -55,6 +55,7 @@ def test_accepted_forms():
     ("x / 0", "division by the constant zero"),
     ("sqrt(-1)", "square root of a negative constant"),
     ("not x", "'not' is not allowed"),
+    ("1and x", r"syntax error \(invalid decimal literal\)"),
 ])
 def test_refusals_name_text_position_and_expectation(text, message):
     with pytest.raises(ExpressionError, match=message) as info:
