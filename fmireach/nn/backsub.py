@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fmireach.arith.rounding import U, down
+from fmireach.arith.rounding import U, down, up
 from fmireach.nn.bounds import gamma, inflate
 
 
@@ -88,10 +88,10 @@ def lower_bounds(lam, records, c, G, d):
     t = lam @ G
     value = value + centre
     mag += np.abs(centre) + np.abs(value)
-    spread = np.abs(t).sum(axis=1) + lam_abs @ d
+    spread = inflate(np.abs(t).sum(axis=1) + lam_abs @ d, G.shape[1] + lam.shape[1] + 1)
     rounding = (lam_abs @ np.abs(c) + lam_abs @ np.abs(G).sum(axis=1)) * gamma(lam.shape[1] + 1)
-    total = inflate(slack + spread + rounding + mag * gamma(2))
-    return down(value - total)
+    errors = inflate(slack + rounding + mag * gamma(2))
+    return down(value - up(spread + errors))
 
 
 def bounds(rows, records, c, G, d):

@@ -48,13 +48,23 @@ MAX_CHAIN = 2**22
 FLOOR = 2.0**-1000
 
 
-def inflate(x):
+def inflate(x, chain: int | None = None):
     """Return an upper bound of the exact value of a non-negative expression computed as ``x``.
 
-    ``x`` must come from at most ``MAX_CHAIN`` chained roundings of ``+`` and ``*``
-    on non-negative float64 operands that are themselves upper bounds.
+    ``x`` must come from at most ``chain`` (default ``MAX_CHAIN``) chained roundings
+    of ``+`` and ``*`` on non-negative float64 operands that are themselves upper
+    bounds. A known short ``chain`` (a sum of ``n`` terms: ``n``) keeps large
+    values tight: the factor is then ``1 + 2 gamma(chain)``.
     """
-    return x * INFLATE + FLOOR
+    if chain is None:
+        return x * INFLATE + FLOOR
+    return x * _chain_factor(chain) + FLOOR
+
+
+@lru_cache(maxsize=None)
+def _chain_factor(chain: int) -> float:
+    """Return ``fl(1 + 2 gamma(max(chain, 3)))``; with its own rounding it still exceeds ``1 + gamma``."""
+    return 1.0 + 2.0 * gamma(max(chain, 3))
 
 
 def add_up(a, b):

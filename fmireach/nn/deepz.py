@@ -40,7 +40,7 @@ class State:
         """Return an upper bound of each coordinate's deviation from ``c``."""
         r = getattr(self, "_radius", None)
         if r is None:
-            r = self._radius = inflate(np.abs(self.G).sum(axis=1) + self.d)
+            r = self._radius = inflate(np.abs(self.G).sum(axis=1) + self.d, self.G.shape[1] + 1)
         return r
 
     def bounds(self):
@@ -50,7 +50,7 @@ class State:
 
     def magnitude(self):
         """Return an upper bound of ``|x|`` over the set, coordinatewise."""
-        return inflate(np.abs(self.c) + self.radius())
+        return inflate(np.abs(self.c) + self.radius(), 2)
 
 
 def affine(state: State, form, precision: str):
