@@ -366,6 +366,7 @@ class _CoSimulation:
         """Fill out[1:] with the states at times[1:]; return an error message or None."""
         from fmpy.fmi1 import FMICallException
 
+        reached = times[0]
         try:
             if vrs:
                 (self.model.setFloat64 if self.info.fmi_version.startswith("3") else self.model.setReal)(
@@ -374,8 +375,9 @@ class _CoSimulation:
                 self.model.doStep(currentCommunicationPoint=times[i - 1],
                                   communicationStepSize=times[i] - times[i - 1])
                 out[i] = self._states()
+                reached = times[i]
         except FMICallException as exc:
-            return f"co-simulation step failed at t = {times[i - 1]:g}: {exc}"
+            return f"co-simulation failed after t = {reached:g}: {exc}"
         return None
 
     def close(self) -> None:
@@ -457,7 +459,6 @@ class _CVode:
         lib = cv.sundials_cvode
         lib.CVodeSStolerances.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double]
         lib.CVodeSetStopTime.argtypes = [ctypes.c_void_p, ctypes.c_double]
-        lib.CVodeGetNumRhsEvals.argtypes = [ctypes.c_void_p, ctypes.POINTER(ctypes.c_long)]
         lib.CVodeSetMaxHnilWarns.argtypes = [ctypes.c_void_p, ctypes.c_int]
         for name in ("N_VDestroy", "SUNMatDestroy", "SUNLinSolFree", "SUNContext_ClearErrHandlers"):
             getattr(sundials_core, name).argtypes = [ctypes.c_void_p]
@@ -488,12 +489,6 @@ class _CVode:
 
     def _error(self, line, func, file, message, code, user_data, context) -> None:
         self.message = (message or b"").decode("utf-8", "replace")
-
-    def rhs_evaluations(self) -> int:
-        """Return the number of right-hand-side evaluations so far (cost measurement)."""
-        count = ctypes.c_long(0)
-        self.lib.CVodeGetNumRhsEvals(self.mem, ctypes.byref(count))
-        return count.value
 
     def integrate(self, out: np.ndarray, times: np.ndarray) -> str | None:
         """Fill out[1:] with the solution at times[1:] from out[0] at times[0]; return an error or None."""
