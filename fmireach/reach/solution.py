@@ -1,0 +1,151 @@
+"""The whole analysis of a problem (``fmireach.reach``): falsification, cells, refinement, verdict.
+
+Order of work: closed-loop simulations of corners and random points of X0
+first (cheap; a replayed violation settles the verdict), then Algorithm 1 on
+every cell, then, only if some cell stays unknown or is refuted by its
+flowpipe, the falsifier's optimisation for a witness. "holds" needs every cell
+proved; "violated" needs a witness replayed on the FMU binary with onnxruntime;
+anything else is "unknown" with the first time and reason a cell gave.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from fmireach.reach.cells import Cell, refine
+from fmireach.reach.engine import CellResult
+from fmireach.reach.problem import Problem
+from fmireach.reach.spec import HOLDS, UNKNOWN, VIOLATED
+
+
+@dataclass(frozen=True)
+class ReachOptions:
+    """Settings of ``reach`` beyond the problem file's ``[analysis]``.
+
+    - ``jobs`` (None: the number of cores; 1: in this process): local worker processes;
+    - ``scheduler`` (None): address ``tcp://HOST:PORT`` of a Dask scheduler, instead of local processes;
+    - ``max_cells`` (None: the problem's ``max_cells``, at least its manual grid): refinement budget;
+    - ``falsify`` (True): simulate before and after the proof; False proves only (never "violated");
+    - ``budget`` (400): simulations the falsifier's optimisation may spend when the proof fails.
+    """
+
+    jobs: int | None = None
+    scheduler: str | None = None
+    max_cells: int | None = None
+    falsify: bool = True
+    budget: int = 400
+
+
+@dataclass
+class Solution:
+    """Result of ``reach``: verdict, reason and time, the cells with their flowpipes, the witness, timings."""
+
+    problem: Problem
+    verdict: str
+    reason: str
+    time: float | None
+    states: tuple[str, ...]
+    controls: tuple[str, ...]
+    cells: list[tuple[Cell, CellResult]] = field(default_factory=list)
+    witness: object | None = None
+    elapsed_s: float = 0.0
+    falsification_s: float = 0.0
+    settings: dict = field(default_factory=dict)
+
+    @property
+    def segments(self) -> list[dict]:
+        """Return every segment of every cell: ``{"cell", "t", "lo", "hi"}`` (interval hulls, order ``states``)."""
+        return [{"cell": i, "t": [t0, t1], "lo": lo, "hi": hi}
+                for i, (_, r) in enumerate(self.cells) for t0, t1, lo, hi in r.segments]
+
+    @property
+    def control_sets(self) -> list[dict]:
+        """Return the interval hulls of the controls of every period of every cell: ``{"cell", "k", "lo", "hi"}``."""
+        return [{"cell": i, "k": k, "lo": lo, "hi": hi}
+                for i, (_, r) in enumerate(self.cells) for k, lo, hi in r.controls]
+
+
+def load_problem(path) -> Problem:
+    """Return the problem at ``path`` checked against its FMU's model description and its network."""
+    from fmireach.fmu import read_model_description
+    from fmireach.nn import load as load_network
+    from fmireach.reach.problem import load_problem as load_file
+
+    bare = load_file(path)
+    info = read_model_description(bare.fmu)
+    network = load_network(bare.controller.onnx) if bare.controller is not None else None
+    return load_file(path, model_info=info, network=network)
+
+
+def reach(problem: Problem, options: ReachOptions = ReachOptions(),
+          progress: Callable[[int, int, int], None] | None = None) -> Solution:
+    """Return the Solution of ``problem``: three-valued verdict, every cell's flowpipe, a witness when violated."""
+    from fmireach.reach import executor as ex
+
+    start = time.perf_counter()
+    plant = ex.plant(problem)  # loads and cross-checks here, so bad input fails before any work
+    a = problem.analysis
+    max_cells = options.max_cells if options.max_cells is not None else a.max_cells
+    grid_cells = int(np.prod([a.split.get(s, 1) for s in problem.states]))
+    settings = {"taylor_order": a.taylor_order, "space_order": a.space_order, "abs_tol": a.abs_tol,
+                "max_step": plant.options.max_step, "min_step": plant.options.min_step,
+                "split": dict(a.split), "max_cells": max(max_cells, grid_cells), "samples": a.samples,
+                "seed": a.seed, "jobs": options.jobs, "scheduler": options.scheduler,
+                "falsify": options.falsify}
+    solution = Solution(problem, UNKNOWN, "", None, problem.states, plant.controls, settings=settings)
+    falsifiable = options.falsify and bool(problem.specs)
+    if falsifiable and a.samples > 0:
+        t = time.perf_counter()
+        solution.witness = _falsify(problem, a.samples, a.seed, 0)
+        solution.falsification_s += time.perf_counter() - t
+        if solution.witness is not None:
+            return _violated(solution, start)
+    runner = ex.executor(options.jobs, options.scheduler)
+    try:
+        solution.cells = refine(problem, lambda cells: runner.map([(problem, c.lo, c.hi) for c in cells]),
+                                max(max_cells, grid_cells), progress)
+    finally:
+        runner.close()
+    results = [r for _, r in solution.cells]
+    if all(r.status == HOLDS for r in results):
+        solution.verdict, solution.reason = HOLDS, _holds_reason(problem, len(results))
+    else:
+        if falsifiable:
+            t = time.perf_counter()
+            solution.witness = _falsify(problem, a.samples, a.seed, options.budget)
+            solution.falsification_s += time.perf_counter() - t
+            if solution.witness is not None:
+                return _violated(solution, start)
+        open_ = [(i, r) for i, r in enumerate(results) if r.status != HOLDS]
+        i, first = min(open_, key=lambda ir: (np.inf if ir[1].time is None else ir[1].time, ir[0]))
+        refuted = " (its flowpipe shows a violation that no simulation replayed)" if first.status == VIOLATED else ""
+        when = "" if first.time is None else f" at t = {first.time:g}"
+        solution.verdict, solution.time = UNKNOWN, first.time
+        solution.reason = f"{len(open_)} of {len(results)} cells not proved; cell {i}{refuted}{when}: {first.reason}"
+    solution.elapsed_s = time.perf_counter() - start
+    return solution
+
+
+def _falsify(problem: Problem, samples: int, seed: int, budget: int):
+    """Return a replayed witness of a violation, or None."""
+    from fmireach.reach.falsify import FalsificationOptions, falsify
+
+    return falsify(problem, FalsificationOptions(samples=samples, seed=seed, budget=budget)).witness
+
+
+def _violated(solution: Solution, start: float) -> Solution:
+    w = solution.witness
+    solution.verdict, solution.time = VIOLATED, w.time
+    solution.reason = f"a simulation replayed on the FMU violates {w.spec} at t = {w.time:g}"
+    solution.elapsed_s = time.perf_counter() - start
+    return solution
+
+
+def _holds_reason(problem: Problem, cells: int) -> str:
+    what = "; ".join(s.describe() for s in problem.specs) or "the flowpipe covers the horizon"
+    return f"proved on every segment of {cells} cell{'s' if cells != 1 else ''}: {what}"
+
