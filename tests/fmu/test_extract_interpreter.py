@@ -209,3 +209,12 @@ def test_partial_initialisers_and_extern_declarations(program):
 
 def test_string_functions_touch_no_model_data(program):
     assert run(program, "strings")[0] == 3
+
+
+def test_side_conditions_normalise_to_sign_conditions():
+    from fmireach.expr import const
+    from fmireach.fmu.extract.values import SymCond
+
+    assert SymCond("<", var("x"), const(1)).normalised() == (">", parse("1 - x"))
+    assert SymCond(">=", var("x"), const(2)).normalised() == (">=", parse("x - 2"))
+    assert SymCond("!=", var("x"), const(0)).normalised() == ("!=", var("x"))

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fmireach.errors import FMUError
-from fmireach.expr import Expr
+from fmireach.expr import Expr, parse
 from fmireach.fmu.extract import cross_check, extract
 from models.mpeval import mp_eval
 from models.pendulum import closed_form, pendulum
@@ -60,6 +60,8 @@ def test_guards_and_divisions_are_side_conditions(ode):
     assert "m * L * L != 0" in ode.side_conditions
     i = ode.side_conditions.index("L > 0")
     assert ode.origins[i] == "equations.c:14"
+    assert ode.constraints[i] == (">", parse("L"))
+    assert len(ode.constraints) == len(ode.side_conditions) == len(ode.origins)
 
 
 def test_parameter_override_and_unknown_parameter(fmu):

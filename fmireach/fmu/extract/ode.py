@@ -38,7 +38,9 @@ class ExtractedODE:
     ``derivatives`` maps each state (model-description order) to an expression
     over ``states``, ``inputs``, the names of ``parameters`` and possibly
     ``time``; it is valid where every ``side_conditions`` entry holds
-    (``origins[i]`` is the file:line that imposed condition ``i``).
+    (``origins[i]`` is the file:line that imposed condition ``i``;
+    ``constraints[i] = (op, g)`` is the same condition as ``g op 0``, op in
+    ``> >= != ==``, for checking over sets).
     """
 
     path: str
@@ -51,6 +53,7 @@ class ExtractedODE:
     derivatives: dict[str, Expr]
     side_conditions: tuple[str, ...] = ()
     origins: tuple[str, ...] = ()
+    constraints: tuple[tuple[str, Expr], ...] = ()
 
 
 def _sources(path: Path, info, root: Path) -> tuple[Path, list[Path]]:
@@ -133,6 +136,7 @@ def extract(path: str | Path, parameters: dict[str, float] | None = None) -> Ext
         parameters=values, derivatives=derivatives,
         side_conditions=tuple(c.to_string() for c, _ in conditions),
         origins=tuple(w for _, w in conditions),
+        constraints=tuple(c.normalised() for c, _ in conditions),
     )
 
 

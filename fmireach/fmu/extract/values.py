@@ -110,6 +110,12 @@ class SymCond:
         """Return ``lhs op rhs`` in the problem-file expression language."""
         return f"{self.lhs.to_string()} {self.op} {self.rhs.to_string()}"
 
+    def normalised(self) -> tuple[str, Expr]:
+        """Return ``(op, g)`` with ``g op 0`` equivalent to this comparison, op in ``> >= != ==`` (exact)."""
+        if self.op in ("<", "<="):
+            return {"<": ">", "<=": ">="}[self.op], _expr.sub(self.rhs, self.lhs)
+        return self.op, _expr.sub(self.lhs, self.rhs)
+
 
 def is_real(v: object) -> bool:
     """Return whether ``v`` is a real value (concrete or symbolic)."""
