@@ -29,7 +29,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from fmireach.arith.rounding import ETA, U, abs_sum_up, add_down, add_up, down, gamma_up, mul_up, sub_down, sub_up, sum_up, up
+from fmireach.arith.rounding import ETA, U, abs_sum_up, add_down, add_up, down, gamma_up, mul_up, sub_down, sub_up, up
 from fmireach.errors import ValidationError
 
 
@@ -117,13 +117,22 @@ def isum(lo, hi, axis=0):
     return slo, shi
 
 
+# U with a relative margin that covers the rounding of a float sum of fewer than 2**30 terms and of the product.
+_U_SAFE = U * (1.0 + 2.0**-20)
+
+
 def _err_sum(c):
     # |fl(a + b) - (a + b)| <= U |fl(a + b)| in round to nearest, and additions never underflow.
-    return mul_up(sum_up(np.abs(c), axis=-1), U)
+    return np.abs(c).sum(axis=-1) * _U_SAFE
 
 
 def _err_prod(c):
-    return add_up(mul_up(sum_up(np.abs(c), axis=-1), U), c.shape[-1] * ETA)
+    return np.abs(c).sum(axis=-1) * _U_SAFE + c.shape[-1] * ETA
+
+
+def _norm_up(c):
+    """Return an upper bound of the 1-norms along the last axis (fewer than 2**30 terms)."""
+    return up(np.abs(c).sum(axis=-1) * (1.0 + 2.0**-20))
 
 
 def _widen(lo, hi, err):
@@ -161,7 +170,7 @@ def affine(b: Basis, lo, hi, var: int):
 
 def bound(b: Basis, c, lo, hi):
     """Return ``(lo, hi)`` such that the Taylor models' ranges over the box lie in ``[lo, hi]``."""
-    s = abs_sum_up(c[..., 1:], axis=-1)
+    s = _norm_up(c[..., 1:])
     c0 = c[..., 0]
     return add_down(sub_down(c0, s), lo), add_up(add_up(c0, s), hi)
 
@@ -190,7 +199,7 @@ def scale(c, lo, hi, sl, sh):
     m = 0.5 * sl + 0.5 * sh
     r = np.maximum(sub_up(sh, m), sub_up(m, sl))
     cn = c * m[..., None]
-    err = add_up(_err_prod(cn), mul_up(abs_sum_up(c, axis=-1), r))
+    err = add_up(_err_prod(cn), mul_up(_norm_up(c), r))
     return (cn, *_widen(*imul(lo, hi, sl, sh), err))
 
 

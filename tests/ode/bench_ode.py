@@ -11,7 +11,6 @@ enclosure at the horizon, Flow*'s figures, and the ratios (goal: width ratio
 import statistics
 import time
 
-import numpy as np
 import pytest
 
 from fmireach.ode import IntegratorOptions, reach_ode
