@@ -8,10 +8,11 @@ import numpy as np
 import pytest
 
 from fmireach.errors import FMUError
-from fmireach.expr import parse, var
+from fmireach.expr import const, parse, var
 from fmireach.fmu.extract import builtins
 from fmireach.fmu.extract.interpreter import Interpreter, Program
 from fmireach.fmu.extract.preprocess import parse_file
+from fmireach.fmu.extract.values import SymCond
 from models.mpeval import mp_eval
 
 PROGRAM = r"""
@@ -212,9 +213,6 @@ def test_string_functions_touch_no_model_data(program):
 
 
 def test_side_conditions_normalise_to_sign_conditions():
-    from fmireach.expr import const
-    from fmireach.fmu.extract.values import SymCond
-
     assert SymCond("<", var("x"), const(1)).normalised() == (">", parse("1 - x"))
     assert SymCond(">=", var("x"), const(2)).normalised() == (">=", parse("x - 2"))
     assert SymCond("!=", var("x"), const(0)).normalised() == ("!=", var("x"))
