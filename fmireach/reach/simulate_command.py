@@ -24,7 +24,9 @@ EXIT_NONE, EXIT_VIOLATED = 0, 1
 def add_parser(subparsers) -> None:
     """Add the ``simulate`` sub-command."""
     p = subparsers.add_parser("simulate", help="closed-loop FMU + onnxruntime simulations from corners and random points of X0",
-                              description=__doc__.split("\n\n")[0])
+                              description="Simulate the FMU binary in closed loop with the controller in onnxruntime "
+                              "from the corners and seeded random points of the initial set; exit 1 if one violates "
+                              "a spec (replayed from scratch), 0 if none does, 2 on bad input.")
     p.add_argument("problem", type=Path, help="problem file (TOML)")
     p.add_argument("--samples", type=int, default=None, help="random initial points after the corners "
                    "(default: [analysis].samples of the problem file)")
