@@ -61,6 +61,29 @@ class TMVector:
         return down(val - err + self.lo), up(val + err + self.hi)
 
     @classmethod
+    def from_taylor_models(cls, models) -> "TMVector":
+        """Return the vector of ``fmireach.arith.TaylorModel`` s (same nvars and order): exact."""
+        models = list(models)
+        if not models:
+            raise InputError("from_taylor_models: expected at least one Taylor model")
+        nvars, order = models[0].nvars, models[0].order
+        if any(m.nvars != nvars or m.order != order for m in models):
+            raise InputError("from_taylor_models: the Taylor models differ in nvars or order; embed them first")
+        _check_layout(nvars, order)
+        lo = np.array([float(m.remainder.lo) for m in models])
+        hi = np.array([float(m.remainder.hi) for m in models])
+        return cls(np.array([m.coeffs for m in models], dtype=np.float64), lo, hi, nvars, order)
+
+    def to_taylor_models(self) -> list:
+        """Return one ``fmireach.arith.TaylorModel`` per component (extra variables bounded): exact."""
+        from fmireach.arith import TaylorModel
+
+        x = self.project()
+        _check_layout(x.nvars, x.order)
+        return [TaylorModel(x.coeffs[i], (float(x.lo[i]), float(x.hi[i])), x.nvars, x.order)
+                for i in range(x.coeffs.shape[0])]
+
+    @classmethod
     def from_box(cls, lo, hi, order: int) -> "TMVector":
         """Return the Taylor models of a box, one domain variable per non-degenerate side: exact enclosure."""
         lo = np.asarray(lo, dtype=np.float64)
@@ -73,6 +96,13 @@ class TMVector:
         for v, i in enumerate(wide):
             c[i], rl[i], rh[i] = tm.affine(b, lo[i], hi[i], v)
         return cls(c, np.asarray(rl, dtype=np.float64), np.asarray(rh, dtype=np.float64), len(wide), order)
+
+
+def _check_layout(nvars: int, order: int) -> None:
+    from fmireach.arith import poly
+
+    if not np.array_equal(poly.monomial_table(nvars, order).exponents, tm.basis(nvars, order).exponents):
+        raise AssertionError("the monomial layouts of fmireach.arith.poly and fmireach.ode.tmarray differ")
 
 
 @dataclass(frozen=True)

@@ -94,3 +94,16 @@ def test_command_exit_codes_for_unknown_and_bad_input(tmp_path, capsys):
     bad = _write(tmp_path, "[equations]\nx = 'x +'\n[initial]\nx = 1\n[analysis]\nt_end = 2\n")
     assert main(["reach-ode", str(bad)]) == 2
     assert str(bad) in capsys.readouterr().err
+
+
+def test_taylor_model_round_trip_with_the_arithmetic_layer():
+    from fmireach.ode import TMVector
+
+    x = TMVector.from_box([1.0, -2.0, 0.5], [1.5, -1.0, 0.5], 3)
+    models = x.to_taylor_models()
+    back = TMVector.from_taylor_models(models)
+    assert np.array_equal(back.coeffs, x.coeffs)
+    assert np.array_equal(back.lo, x.lo) and np.array_equal(back.hi, x.hi)
+    for m, l, h in zip(models, [1.0, -2.0, 0.5], [1.5, -1.0, 0.5]):
+        b = m.bound()
+        assert float(b.lo) <= l and h <= float(b.hi)
