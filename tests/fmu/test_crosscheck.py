@@ -87,3 +87,15 @@ def test_wrong_directional_derivative_is_refused(tmp_path):
     ode = extract(fmu)
     with pytest.raises(FMUError, match="directional derivatives differ from the extracted Jacobian"):
         cross_check(fmu, ode)
+
+
+def test_declared_input_range_is_sampled(tmp_path):
+    fmu = pendulum(tmp_path, 2, replace={'<Real start="0"/></ScalarVariable>\n    <ScalarVariable name="g"':
+                                         '<Real start="0" min="50" max="60"/></ScalarVariable>\n    <ScalarVariable name="g"'})
+    ode = extract(fmu)
+    bad = dataclasses.replace(ode, derivatives={**ode.derivatives,
+                                                "omega": ode.derivatives["omega"].substitute({"u": const(55)})})
+    # Inputs are drawn from the declared [50, 60] widened by 10 % of its width on each side.
+    with pytest.raises(FMUError, match=r"der\(omega\).* u=(49|5\d|60)\."):
+        cross_check(fmu, bad)
+    assert cross_check(fmu, ode).passed

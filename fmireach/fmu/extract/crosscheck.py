@@ -3,9 +3,10 @@
 The binary for this platform is loaded through fmpy, or compiled from the
 sources with gcc when the FMU ships none. It is instantiated for model
 exchange, given the parameter values, initialised and put in continuous-time
-mode; then at ``points`` random points (states from the region, widened by 10 %
-of its width on each side; inputs from theirs; time in [0, 1]) its derivatives
-are compared with the extracted expressions evaluated in float64. The error of
+mode; then at ``points`` random points (states and inputs from the region,
+by default a box around the start values and an input's declared [min, max],
+widened by 10 % of its width on each side; time in [0, 1]) its derivatives are
+compared with the extracted expressions evaluated in float64. The error of
 component ``i`` at a point is ``|a - b| / max(|a|, |b|, s_i)``, ``s_i`` the root
 mean square of the binary's values of component ``i`` over all points, so that
 derivatives passing through zero are judged on their own scale rather than on
@@ -23,6 +24,7 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+import fmpy
 import numpy as np
 
 from fmireach.errors import FMUError
@@ -57,10 +59,33 @@ class CrossCheckResult:
     jacobian_checked: bool
 
 
-def default_region(ode: ExtractedODE, info) -> dict[str, tuple[float, float]]:
-    """Return a box around the start values: start ± (|start|/2 + 1/2) for states and inputs."""
+def _declared_ranges(path: Path) -> dict[str, tuple[float, float]]:
+    """Return the finite ``min``/``max`` ranges the model description declares, by variable name."""
+    md = fmpy.read_model_description(str(path), validate=False)
+    ranges = {}
+    for v in md.modelVariables:
+        lo, hi = _number(v.min), _number(v.max)
+        if lo is not None and hi is not None and lo < hi:
+            ranges[v.name] = (lo, hi)
+    return ranges
+
+
+def _number(text: object) -> float | None:
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        return None
+    return value if np.isfinite(value) else None
+
+
+def default_region(ode: ExtractedODE, info, declared: dict[str, tuple[float, float]] | None = None
+                   ) -> dict[str, tuple[float, float]]:
+    """Return the sampling box: an input's declared [min, max], else start ± (|start|/2 + 1/2)."""
     region = {}
     for name in ode.states + ode.inputs:
+        if name in ode.inputs and declared and name in declared:
+            region[name] = declared[name]
+            continue
         start = info.variable(name).start
         c = float(start) if isinstance(start, (int, float)) else 0.0
         r = abs(c) / 2 + 0.5
@@ -168,7 +193,7 @@ def cross_check(path: str | Path, ode: ExtractedODE, region: dict[str, tuple[flo
     info = read_model_description(path)
     if not info.has_model_exchange:
         raise FMUError(f"{path}: no model-exchange interface: the binary's derivatives cannot be compared")
-    box = default_region(ode, info)
+    box = default_region(ode, info, _declared_ranges(path))
     box.update(region or {})
     rng = np.random.default_rng(seed)
     names = ode.states + ode.inputs
