@@ -104,11 +104,12 @@ class Trajectories:
         s = self.samples()
         return {name: s[:, :, i].T for i, name in enumerate(self.states)}
 
-    def subset(self, rows) -> "Trajectories":
-        """Return the trajectories ``rows`` (indices or a boolean mask), exact."""
-        idx = np.arange(self.count)[rows]
-        return Trajectories(self.states, self.inputs, self.t, self.x[idx], self.u[idx],
-                            tuple(self.errors[i] for i in idx))
+    def join(self, other: "Trajectories") -> "Trajectories":
+        """Return these trajectories followed by ``other`` (same loop and grid), exact."""
+        if other.states != self.states or other.inputs != self.inputs or not np.array_equal(other.t, self.t):
+            raise ValueError("join: trajectories of different loops or grids")
+        return Trajectories(self.states, self.inputs, self.t, np.concatenate([self.x, other.x]),
+                            np.concatenate([self.u, other.u]), self.errors + other.errors)
 
 
 class OnnxController:
@@ -256,7 +257,7 @@ class Simulator:
         x = np.full((m, K, P + 1, n), np.nan)
         errors: list[str | None] = [None] * m
         vrs = [self.info.variable(name).value_reference for name in names]
-        batch = m if self._plant.shared else 1
+        batch = max(m, 1) if self._plant.shared else 1
         for first in range(0, m, batch):
             rows = list(range(first, min(m, first + batch)))
             for j in rows:

@@ -1,9 +1,9 @@
 """Falsification: closed-loop simulations of the FMU binary searching for a violation of the specs.
 
 Corners of the initial set (with the free inputs at corners of their
-intervals, held for the run) and seeded random points (free inputs drawn per
-period) are simulated first; every trajectory gets the robustness of the specs
-(``Spec.check_trajectory``, minimum over specs). If none violates, scipy's
+intervals, held for the run), then, if no corner violates, seeded random
+points (free inputs drawn per period) are simulated; every trajectory gets
+the robustness of the specs (``Spec.check_trajectory``, minimum over specs). If none violates, scipy's
 differential evolution minimises that robustness over the initial box (free
 inputs as constants of the run), seeded with the best samples, within an
 evaluation budget; the search stops at the first violation. A violation counts
@@ -132,7 +132,7 @@ def check(problem: Problem, trajectories: Trajectories) -> tuple[np.ndarray, np.
     rho = np.full(m, np.inf)
     when = np.full(m, np.nan)
     which = [""] * m
-    if not problem.specs:
+    if not problem.specs or m == 0:
         return ok, rho, when, which
     times, values = trajectories.times(), trajectories.values()
     for spec in problem.specs:
@@ -149,22 +149,31 @@ def check(problem: Problem, trajectories: Trajectories) -> tuple[np.ndarray, np.
 
 
 def falsify(problem: Problem, options: FalsificationOptions = FalsificationOptions()) -> Falsification:
-    """Return the sampled trajectories and, if a violation was found and replayed, its witness."""
+    """Return the trajectories simulated and, if a violation was found and replayed, its witness.
+
+    Corners run first and the random points only when no corner violates, so
+    a violation at a corner (the usual case) costs the corners alone.
+    """
     loop = closed_loop(problem)
     with Simulator(loop, options.points_per_period) as simulator:
         x0, inputs = initial_points(problem, options.samples, options.seed, loop.steps, options.max_corners)
-        trajectories = simulator.run(x0, inputs)
+        corners = len(x0) - options.samples
+        trajectories = simulator.run(x0[:corners], {u: v[:corners] for u, v in inputs.items()})
         ok, rho, _, _ = check(problem, trajectories)
+        if ok.all() and options.samples:
+            trajectories = trajectories.join(simulator.run(x0[corners:], {u: v[corners:] for u, v in inputs.items()}))
+            ok, rho, _, _ = check(problem, trajectories)
         evaluations = trajectories.count
+        x0, inputs = x0[:evaluations], {u: v[:evaluations] for u, v in inputs.items()}
         candidate = _first_violation(ok, rho)
+        start = held = None
         if candidate is not None:
             start, held = x0[candidate], {u: v[candidate] for u, v in inputs.items()}
         elif options.budget > 0 and problem.specs:
             found, spent = _optimise(problem, simulator, x0, inputs, rho, options)
             evaluations += spent
-            start, held = found if found is not None else (None, None)
-        else:
-            start = None
+            if found is not None:
+                start, held = found
     witness = None if start is None else replay(problem, start, held, options.points_per_period)
     return Falsification(trajectories, ok, rho, evaluations, witness)
 

@@ -130,6 +130,10 @@ def test_layout_period_ends_coincide_and_flatten_once():
     np.testing.assert_array_equal(tr.x[:, :-1, -1], tr.x[:, 1:, 0])
     assert tr.times().shape == (16,) and np.all(np.diff(tr.times()) > 0)
     assert tr.times()[-1] == tr.t[-1, -1] and tr.values()["v_ego"].shape == (16, 1)
+    both = tr.join(tr)
+    assert both.count == 2 and both.errors == (None, None)
+    np.testing.assert_array_equal(both.x[1], tr.x[0])
+    np.testing.assert_array_equal(both.values()["x_ego"][:, 1], tr.values()["x_ego"][:, 0])
 
 
 def test_co_simulation_only_fmu_agrees_with_model_exchange(tmp_path):

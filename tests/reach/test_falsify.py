@@ -126,3 +126,19 @@ def test_eventually_never_met_fails_at_the_window_end(tmp_path):
     result = falsify(problem, FalsificationOptions(samples=0, budget=0))
     assert result.witness is not None and result.witness.time == 4.0 and result.witness.robustness < 0
     json.dumps(result.witness.to_json(), allow_nan=False)
+
+
+@pytest.mark.bench
+def test_bench_falsification_time():
+    import time
+
+    for name in ("single_pendulum/problem_2021-2023.toml", "double_pendulum/problem_more-robust.toml",
+                 "double_pendulum/problem_less-robust-2020-2023.toml", "airplane/problem.toml"):
+        problem, _ = load(EXAMPLES / name)
+        times = []
+        for _ in range(3):
+            start = time.perf_counter()
+            result = falsify(problem, FalsificationOptions(samples=problem.analysis.samples))
+            times.append(time.perf_counter() - start)
+            assert result.witness is not None
+        print(f"{name}: witness after {result.evaluations} simulations + replay, median {np.median(times):.2f} s")
