@@ -87,18 +87,17 @@ def prod_bounds(a, b):
     return np.where(zero, 0.0, down(p)), np.where(zero, 0.0, up(p))
 
 
-def hull4(pairs):
-    (l1, h1), (l2, h2), (l3, h3), (l4, h4) = pairs
-    lo = np.minimum(np.minimum(l1, l2), np.minimum(l3, l4))
-    hi = np.maximum(np.maximum(h1, h2), np.maximum(h3, h4))
-    return lo, hi
+def corner_hull(bounds, alo, ahi, blo, bhi):
+    """Return the hull of ``bounds(a, b)`` over the four end pairs, in one vectorised call."""
+    alo, ahi, blo, bhi = np.broadcast_arrays(alo, ahi, blo, bhi)
+    lo, hi = bounds(np.stack((alo, alo, ahi, ahi)), np.stack((blo, bhi, blo, bhi)))
+    return lo.min(axis=0), hi.max(axis=0)
 
 
 @quiet
 def mul(alo, ahi, blo, bhi):
     """Return bounds of ``[alo, ahi] * [blo, bhi]``: the hull of the four end products."""
-    return hull4([prod_bounds(alo, blo), prod_bounds(alo, bhi),
-                   prod_bounds(ahi, blo), prod_bounds(ahi, bhi)])
+    return corner_hull(prod_bounds, alo, ahi, blo, bhi)
 
 
 def quot_bounds(a, b):
@@ -119,8 +118,7 @@ def div(alo, ahi, blo, bhi):
     alo, ahi, blo, bhi = np.broadcast_arrays(alo, ahi, blo, bhi)
     straddle = (blo <= 0) & (bhi >= 0)
     sblo, sbhi = np.where(straddle, 1.0, blo), np.where(straddle, 1.0, bhi)
-    lo, hi = hull4([quot_bounds(alo, sblo), quot_bounds(alo, sbhi),
-                     quot_bounds(ahi, sblo), quot_bounds(ahi, sbhi)])
+    lo, hi = corner_hull(quot_bounds, alo, ahi, sblo, sbhi)
     if not straddle.any():
         return lo, hi
     # Divisor [0, d] or [c, 0] and a dividend of one sign: a ray from the quotient

@@ -345,8 +345,7 @@ class Interval:
         if np.array_equal(y.lo, y.hi):
             (l1, h1), (l2, h2) = _k.rpow_corner(self.lo, y.lo), _k.rpow_corner(self.hi, y.lo)
             return Interval._raw(np.minimum(l1, l2), np.maximum(h1, h2))
-        return Interval._raw(*_k.hull4([_k.rpow_corner(self.lo, y.lo), _k.rpow_corner(self.lo, y.hi),
-                                      _k.rpow_corner(self.hi, y.lo), _k.rpow_corner(self.hi, y.hi)]))
+        return Interval._raw(*_k.corner_hull(_k.rpow_corner, self.lo, self.hi, y.lo, y.hi))
 
     # -- elementary functions (the protocol shared with TaylorModel and numpy)
 
