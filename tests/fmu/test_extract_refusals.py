@@ -72,6 +72,13 @@ def test_event_indicators(tmp_path, capsys):
     assert "hybrid model: 2 event indicator(s)" in err
 
 
+def test_discrete_time_variable(tmp_path, capsys):
+    fmu = pendulum(tmp_path, replace={'name="energy" valueReference="10" causality="output" variability="continuous"':
+                                      'name="energy" valueReference="10" causality="output" variability="discrete"'})
+    err = _refusal(fmu, capsys)
+    assert "hybrid model: 'energy' is a discrete-time variable" in err
+
+
 def test_state_dependent_branch(tmp_path, capsys):
     err = _refusal(pendulum(tmp_path, binary=False, equations="equations_event.c"), capsys)
     assert "branch on the symbolic condition theta > 0" in err and "equations_event.c:7" in err

@@ -1,7 +1,7 @@
 """``extract``: the right-hand side of a source-code FMU as expressions, or a refusal naming why.
 
-Steps: read the model description; refuse hybrid models (event indicators) and
-FMUs without sources; unpack the archive; recognise the code layout from the
+Steps: read the model description; refuse hybrid models (event indicators,
+discrete-time variables) and FMUs without sources; unpack the archive; recognise the code layout from the
 sources' text (Reference FMUs, OpenModelica, Dymola; anything else is a
 generic wrapper); parse the layout's translation units; run the layout's
 adapter over the symbolic interpreter; check that every derivative is a real
@@ -101,6 +101,10 @@ def extract(path: str | Path, parameters: dict[str, float] | None = None) -> Ext
     if info.event_indicator_count > 0:
         raise FMUError(f"{path}: hybrid model: {info.event_indicator_count} event indicator(s) (when-clauses "
                        "or state events); only continuous ODEs can be verified")
+    discrete = next((v for v in info.variables if v.variability == "discrete" and v.causality != "input"), None)
+    if discrete is not None:
+        raise FMUError(f"{path}: hybrid model: {discrete.name!r} is a discrete-time variable (time events, "
+                       "sampled or when-equations); only continuous ODEs can be verified")
     if not info.states:
         raise FMUError(f"{path}: the model has no continuous states")
     values = _parameter_values(path, info, parameters)
