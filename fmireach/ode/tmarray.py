@@ -220,7 +220,7 @@ def conv(b: Basis, a, al, ah, bb, bl, bh, w):
     s = (wa[:, b.pair_i] * bb[:, b.pair_j]).sum(axis=0)
     c = np.bincount(b.pair_k, weights=s, minlength=b.ncoef)
     # Everything below is plain float arithmetic on short chains of non-negative
-    # terms or on signed sums whose magnitude is tracked in ``mag``; one relative
+    # terms or on signed sums whose magnitude is bounded by ``mag``; one relative
     # margin gamma_N (N = the longest chain) covers all of its rounding at once.
     aw = np.abs(w)
     abs_a, abs_b = np.abs(a), np.abs(bb)
@@ -232,27 +232,23 @@ def conv(b: Basis, a, al, ah, bb, bl, bh, w):
     if b.ncoef > 1:
         ga = np.add.reduceat(abs_a, b.starts[:-1], axis=1)
         gb = np.add.reduceat(abs_b, b.starts[:-1], axis=1)
-        dropped = float(np.dot(aw, np.einsum("jd,de,je->j", ga, b.dropped, gb)))
+        dropped = float(np.dot(aw, ((ga @ b.dropped) * gb).sum(axis=1)))
     else:
         dropped = 0.0
-    # (pA + RA)(pB + RB) - pA pB = pA RB + RA (pB + RB)
+    # (pA + RA)(pB + RB) - pA pB = pA RB + RA (pB + RB), in midpoint-radius form:
+    # pA = a0 +- sa, RB = mb +- rb, RA = ma +- ra, pB + RB = (b0 + mb) +- (sb + rb)
     a0, b0 = a[:, 0], bb[:, 0]
-    t1 = _pmul(a0 - sa, a0 + sa, bl, bh)
-    t2 = _pmul(al, ah, b0 - sb + bl, b0 + sb + bh)
-    lo = np.minimum(w * (t1[0] + t2[0]), w * (t1[1] + t2[1]))
-    hi = np.maximum(w * (t1[0] + t2[0]), w * (t1[1] + t2[1]))
-    mag = float(np.dot(aw, (na + np.abs(bl) + np.abs(bh)) * (nb + np.abs(bl) + np.abs(bh))
-                       + (np.abs(al) + np.abs(ah)) * (nb + np.abs(bl) + np.abs(bh))))
+    ma, ra = 0.5 * (al + ah), 0.5 * (ah - al)
+    mb, rb = 0.5 * (bl + bh), 0.5 * (bh - bl)
+    cb = b0 + mb
+    centre = np.dot(w, a0 * mb + ma * cb)
+    radius = np.dot(aw, np.abs(a0) * rb + sa * (np.abs(mb) + rb) + np.abs(ma) * (sb + rb) + ra * (np.abs(cb) + sb + rb))
+    rem_b = np.abs(bl) + np.abs(bh)
+    mag = float(np.dot(aw, (na + np.abs(al) + np.abs(ah)) * (nb + 2.0 * rem_b) + na * rem_b))
     g = b.conv_gamma(m)
     # coefficient rounding <= gamma * total; dropped terms <= dropped; all computed values within gamma
-    err = dropped + g * (2.0 * total + 2.0 * dropped + 2.0 * mag) + (4 * m * b.npairs + 64) * ETA
-    return c, float(down(lo.sum() - err)), float(up(hi.sum() + err))
-
-
-def _pmul(al, ah, bl, bh):
-    """Return the round-to-nearest ends of interval products (callers add the rounding margin)."""
-    p1, p2, p3, p4 = al * bl, al * bh, ah * bl, ah * bh
-    return np.minimum(np.minimum(p1, p2), np.minimum(p3, p4)), np.maximum(np.maximum(p1, p2), np.maximum(p3, p4))
+    err = dropped + g * (2.0 * total + 2.0 * dropped + 4.0 * mag) + (4 * m * b.npairs + 64) * ETA
+    return c, float(down(centre - radius - err)), float(up(centre + radius + err))
 
 
 def mul(b: Basis, c1, l1, h1, c2, l2, h2):
