@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fmireach.arith.rounding import U, down, up
-from fmireach.nn.bounds import gamma, inflate
+from fmireach.nn.bounds import dot, gamma, inflate
 
 
 @dataclass
@@ -70,7 +70,7 @@ def lower_bounds(lam, records, c, G, d):
             f = rec.form
             slack += np.abs(lam) @ rec.slack_vector()
             off = lam @ f.b
-            lam = lam * f.a[None, :] if f.diagonal else lam @ f.a
+            lam = lam * f.a[None, :] if f.diagonal else dot(lam, f.a)
         elif isinstance(rec, PassRecord):
             slack += np.abs(lam) @ rec.noise
             continue
@@ -85,7 +85,7 @@ def lower_bounds(lam, records, c, G, d):
         mag += np.abs(off) + np.abs(value)
     lam_abs = np.abs(lam)
     centre = lam @ c
-    t = lam @ G
+    t = dot(lam, G)
     value = value + centre
     mag += np.abs(centre) + np.abs(value)
     spread = inflate(np.abs(t).sum(axis=1) + lam_abs @ d, G.shape[1] + lam.shape[1] + 1)

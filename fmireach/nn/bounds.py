@@ -67,19 +67,22 @@ def _chain_factor(chain: int) -> float:
     return 1.0 + 2.0 * gamma(max(chain, 3))
 
 
-def add_up(a, b):
-    """Return an upper bound of the exact elementwise sum of non-negative ``a`` and ``b``."""
-    return up(np.add(a, b))
+#: Largest matrix product (multiply-adds) done in one BLAS call; OpenBLAS goes multi-threaded above
+#: about 2.6e5, which on the small matrices here costs far more than it saves (by 100x on busy cores).
+_GEMM_CHUNK = 2**18
 
 
-def absdot_up(a_abs, v):
-    """Return an upper bound of the exact product ``a_abs @ v`` of non-negative arrays (inner size < 2**21)."""
-    return inflate(a_abs @ v)
-
-
-def row_abs_sum_up(g):
-    """Return an upper bound of ``sum_j |g_ij|`` for each row ``i`` of the matrix ``g``."""
-    return inflate(np.abs(g).sum(axis=1))
+def dot(a, b):
+    """Return ``a @ b`` for a matrix ``a`` and a matrix or vector ``b``, in single-threaded chunks."""
+    if b.ndim == 1 or a.shape[0] * a.shape[1] * b.shape[1] <= _GEMM_CHUNK:
+        return a @ b
+    m, k = a.shape
+    n = b.shape[1]
+    if m >= n:
+        step = max(1, _GEMM_CHUNK // max(k * n, 1))
+        return np.vstack([a[i : i + step] @ b for i in range(0, m, step)])
+    step = max(1, _GEMM_CHUNK // max(m * k, 1))
+    return np.hstack([a @ b[:, j : j + step] for j in range(0, n, step)])
 
 
 def eval_error(magnitude, n_ops: int, precision: str):

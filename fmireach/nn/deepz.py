@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fmireach.arith.rounding import down, up
-from fmireach.nn.bounds import TINY, UNIT, gamma, inflate
+from fmireach.nn.bounds import TINY, UNIT, dot, gamma, inflate
 
 
 #: New generators smaller than this fraction of a coordinate's size go to the box instead.
@@ -73,7 +73,7 @@ def affine(state: State, form, precision: str):
         carried = form.a_abs * state.d
     else:
         c = a @ state.c + b
-        G = a @ state.G
+        G = dot(a, state.G)
         n = a.shape[1] + 1
         base = form.a_abs @ mag + form.b_abs
         deviation = (form.a_rad @ mag + form.b_rad) if form.inexact else form.b_rad
