@@ -1,0 +1,112 @@
+"""``fmireach verify``: verdicts and exit codes (0 / 1 / 3 / 2 / 4), the JSON report of DESIGN §4, atomic writes."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from fmireach import cli
+from fmireach.reach import report
+from fmireach.reach.cells import Cell
+from fmireach.reach.engine import CellResult
+from fmireach.reach.solution import Solution, load_problem
+
+ROOT = Path(__file__).parents[2]
+TORA_H = ROOT / "examples" / "tora_heterogeneous" / "problem.toml"
+PENDULUM_VIOLATED = ROOT / "examples" / "single_pendulum" / "problem_2021-2023.toml"
+KEYS = {"fmireach_version", "problem", "verdict", "reason", "elapsed_s", "states", "controls", "cells",
+        "segments", "control_sets", "witness", "settings"}
+
+
+def _variant(tmp_path: Path, source: Path, old: str, new: str) -> Path:
+    """Return a copy of an example problem file with absolute paths and one text replaced."""
+    text = source.read_text()
+    assert old in text
+    text = text.replace(old, new)
+    text = text.replace('fmu = "../../fmus/', f'fmu = "{(ROOT / "fmus").as_posix()}/')
+    text = text.replace('onnx = "', f'onnx = "{source.parent.as_posix()}/')
+    path = tmp_path / source.name
+    path.write_text(text)
+    return path
+
+
+def test_holds_exit_0_and_the_report_has_every_segment(tmp_path, capsys):
+    out = tmp_path / "r.json"
+    assert cli.main(["verify", str(TORA_H), "--jobs", "1", "--report", str(out)]) == 0
+    assert "holds" in capsys.readouterr().out
+    r = json.loads(out.read_text())
+    assert KEYS <= set(r) and r["verdict"] == "holds" and r["witness"] is None
+    assert r["states"] == ["x1", "x2", "x3", "x4"] and r["controls"] == ["u"] and r["cells"] == 1
+    t = [s["t"] for s in r["segments"]]
+    assert t[0][0] == 0.0 and t[-1][1] == 5.0
+    assert all(a[1] == b[0] and a[0] < a[1] for a, b in zip(t, t[1:]))  # contiguous, in time order
+    assert all(len(s["lo"]) == 4 and all(lo <= hi for lo, hi in zip(s["lo"], s["hi"])) for s in r["segments"])
+    assert [c["k"] for c in r["control_sets"]] == list(range(10))
+    assert r["settings"]["taylor_order"] == 8
+    assert [p.name for p in tmp_path.iterdir()] == ["r.json"]  # no temporary file left behind
+
+
+def test_violated_exit_1_with_a_replayed_witness(tmp_path):
+    out = tmp_path / "r.json"
+    assert cli.main(["verify", str(PENDULUM_VIOLATED), "--jobs", "1", "--report", str(out)]) == 1
+    r = json.loads(out.read_text())
+    w = r["witness"]
+    assert r["verdict"] == "violated" and w["robustness"] < 0
+    assert set(w["states"]) == {"theta", "omega"} and len(w["times"]) == len(w["states"]["theta"])
+    theta = dict(zip(w["times"], w["states"]["theta"]))
+    assert any(t >= 0.5 and not (0.0 <= v <= 1.0) for t, v in theta.items())
+
+
+def test_unknown_exit_3_when_a_refutation_has_no_witness(tmp_path, capsys):
+    # every reachable state misses the target, but without simulations there is no witness: never "violated"
+    path = _variant(tmp_path, TORA_H, 'where = "-0.1 <= x1', 'where = "10 <= x1 and -0.1 <= x1')
+    assert cli.main(["verify", str(path), "--jobs", "1", "--no-falsify"]) == 3
+    out = capsys.readouterr().out
+    assert "unknown" in out and "no simulation replayed" in out
+
+
+@pytest.mark.parametrize("args, message", [
+    (["verify", "missing.toml"], "missing.toml"),
+    (["verify", str(TORA_H), "--jobs", "0"], "--jobs 0"),
+    (["verify", str(TORA_H), "--max-cells", "0"], "--max-cells 0"),
+])
+def test_bad_input_exit_2_with_one_line(args, message, capsys):
+    assert cli.main(args) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1
+
+
+def test_bad_problem_key_is_named(tmp_path, capsys):
+    path = _variant(tmp_path, TORA_H, "steps = 10", "steps = 10\ntaylor_ordr = 8")
+    assert cli.main(["verify", str(path)]) == 2
+    assert "analysis.taylor_ordr" in capsys.readouterr().err
+
+
+def test_internal_error_exit_4_with_one_line(monkeypatch, capsys):
+    from fmireach.reach import solution
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("engine broke")
+
+    monkeypatch.setattr(solution, "reach", broken)
+    assert cli.main(["verify", str(TORA_H), "--jobs", "1"]) == 4
+    err = capsys.readouterr().err.strip()
+    assert "internal error" in err and "engine broke" in err and len(err.splitlines()) == 1
+
+
+def test_report_is_written_atomically_and_without_non_finite_numbers(tmp_path):
+    problem = load_problem(TORA_H)
+    cell = Cell((0,), (0.0,) * 4, (1.0,) * 4)
+    result = CellResult(cell.lo, cell.hi, "unknown", math.inf, "r", [(0.0, 0.5, [0.0] * 4, [math.inf] * 4)])
+    sol = Solution(problem, "unknown", "r", math.nan, problem.states, ("u",), [(cell, result)])
+    out = tmp_path / "r.json"
+    out.write_text("old")
+    report.write(sol, out)
+    r = json.loads(out.read_text())
+    assert r["time"] is None and r["segments"] == [{"cell": 0, "t": [0.0, 0.5], "lo": [0.0] * 4, "hi": [None] * 4}]
+    assert [p.name for p in tmp_path.iterdir()] == ["r.json"]
+    with pytest.raises(Exception, match="cannot be written"):
+        report.write(sol, tmp_path / "no" / "such" / "dir" / "r.json")
