@@ -15,8 +15,13 @@ One step from Taylor models ``X0`` (domain variables ``xi``), of length ``h``:
    ``B`` starts as the range of the polynomial part and is inflated at most
    ``picard_tries`` times; then the step is halved; below ``min_step`` the
    flowpipe ends with status "unknown" and the reason.
-3. The Taylor models at ``s = h`` start the next step, after shrink wrapping
-   (``fmireach.ode.shrink_wrap``) when that is proved.
+3. The Taylor models at ``s = h`` start the next step. Their remainder is
+   not boxed: it lives in ``m`` extra, linear-only domain variables
+   ("remainder coordinates", one per component) whose coefficient matrix is
+   re-orthogonalised every step (``_frame``, Lohner's QR method), so the
+   wrapping effect does not compound over long horizons. The Taylor models
+   returned at the end bound those coordinates into the remainder and are
+   then shrink wrapped (``fmireach.ode.shrink_wrap``) when that is proved.
 
 Times are float64; a step ends exactly on the next requested time point. A
 step whose length ``t1 - t0`` is not a float is handled as the enclosing

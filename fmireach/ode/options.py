@@ -17,15 +17,17 @@ class IntegratorOptions:
     2019): jet transport of the initial Taylor model to ``order_t`` in time
     with coefficients truncated at ``order_q`` in the domain variables, the
     step proved by a Picard-operator inclusion (Corliss & Rihm, 1996;
-    Nedialkov, Jackson & Corliss, 1999, Theorem 3.1), and shrink wrapping
-    (Berz & Makino, 2009; Bünger, 2020) against the wrapping effect.
+    Nedialkov, Jackson & Corliss, 1999, Theorem 3.1). Remainder control for
+    long horizons: the remainder is carried in linear remainder coordinates
+    re-framed by QR every step (Lohner, 1988), and the returned Taylor models
+    are shrink wrapped (Berz & Makino, 2005; Bünger, 2018).
 
     Fields, with defaults:
 
     - ``order_t = 8``: degree of the Taylor polynomial in time; the Lagrange
       remainder uses the coefficient of order ``order_t + 1``.
     - ``order_q = 6``: total degree of the coefficients in the domain variables.
-    - ``abs_tol = 1e-12``: target size of the last Taylor term on a step; the
+    - ``abs_tol = 1e-9``: target size of the last Taylor term on a step; the
       step is ``0.9 * min_i (abs_tol / |x_i,k|) ** (1 / k)`` over ``k = order_t - 1, order_t``.
     - ``fixed_step = None``: a step to take instead of the adaptive one (still
       halved when it cannot be validated).
@@ -34,14 +36,15 @@ class IntegratorOptions:
     - ``picard_tries = 8``: inflations of the a-priori enclosure before the step is halved.
     - ``inflation = 0.05``: relative growth of the enclosure per inflation
       (plus ``1e-12`` absolute, so that a point enclosure can grow).
-    - ``shrink_wrap = True``: absorb the remainder into the polynomial after
-      every step when that is proved possible (reparametrises the domain).
+    - ``shrink_wrap = True``: absorb the remainder of the returned Taylor
+      models (``Flowpipe.final``) into their polynomial when that is proved
+      possible; this reparametrises the domain variables.
     - ``max_steps = 1_000_000``: a guard against runaway step counts.
     """
 
     order_t: int = 8
     order_q: int = 6
-    abs_tol: float = 1e-12
+    abs_tol: float = 1e-9
     fixed_step: float | None = None
     max_step: float = 1.0
     min_step: float = 1e-8
