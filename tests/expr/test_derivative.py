@@ -51,9 +51,12 @@ def test_derivatives_match_50_digit_numerical_differentiation(e, pts, name):
             x0 = point[name]
             left, right = (f(x0) - f(x0 - h)) / h, (f(x0 + h) - f(x0)) / h
             numeric = (f(x0 + h) - f(x0 - h)) / (2 * h)
+            value = f(x0)
         except (Undefined, ZeroDivisionError, ValueError):
             assume(False)
         assume(abs(left - right) <= mpmath.mpf(10) ** -15 * (1 + abs(numeric)))
+        # 50 digits over a step of 1e-22 leave enough digits only for moderate values
+        assume(abs(value) < 1e10)
         assume(abs(exact) < 1e12)
         assert abs(exact - numeric) <= mpmath.mpf(10) ** -12 * (1 + abs(exact)), (e.to_string(), name)
 
