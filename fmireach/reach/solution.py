@@ -1,9 +1,10 @@
 """The whole analysis of a problem (``fmireach.reach``): falsification, cells, refinement, verdict.
 
-Order of work: closed-loop simulations of corners and random points of X0
-first (cheap; a replayed violation settles the verdict), then Algorithm 1 on
-every cell, then, only if some cell stays unknown or is refuted by its
-flowpipe, the falsifier's optimisation for a witness. "holds" needs every cell
+Order of work: closed-loop simulations of the corners of X0 and a few random
+points first (cheap; a replayed violation settles the verdict), then Algorithm 1
+on every cell, then, only if some cell stays unknown or is refuted by its
+flowpipe, all ``[analysis].samples`` random points and the falsifier's
+optimisation for a witness. "holds" needs every cell
 proved; "violated" needs a witness replayed on the FMU binary with onnxruntime;
 anything else is "unknown" with the first time and reason a cell gave.
 """
@@ -20,6 +21,10 @@ from fmireach.reach.cells import Cell, refine
 from fmireach.reach.engine import CellResult
 from fmireach.reach.problem import Problem
 from fmireach.reach.spec import HOLDS, UNKNOWN, VIOLATED
+
+
+#: Random points simulated (after the corners) before the proof; the rest only if the proof fails.
+QUICK_SAMPLES = 16
 
 
 @dataclass(frozen=True)
@@ -100,7 +105,7 @@ def reach(problem: Problem, options: ReachOptions = ReachOptions(),
     falsifiable = options.falsify and bool(problem.specs)
     if falsifiable and a.samples > 0:
         t = time.perf_counter()
-        solution.witness = _falsify(problem, a.samples, a.seed, 0)
+        solution.witness = _falsify(problem, min(a.samples, QUICK_SAMPLES), a.seed, 0)
         solution.falsification_s += time.perf_counter() - t
         if solution.witness is not None:
             return _violated(solution, start)
