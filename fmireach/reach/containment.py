@@ -1,0 +1,120 @@
+"""The containment alarm: every simulated state must lie in the reach tube at its sample time.
+
+The report promises (DESIGN §4) that any true closed-loop trajectory from X0
+lies, at each time t, in some segment whose time interval contains t. A
+simulation of the FMU binary is such a trajectory up to its integration error,
+so a sample outside every segment covering its time is a soundness bug of the
+reachability (or of the equation extraction), never a plotting matter: the
+check raises ``SoundnessAlarm`` naming the time, the state variable, the value
+and the nearest segment.
+
+Only the times a flowpipe promises are checked: a cell whose flowpipe stopped
+early (unknown) promises nothing after its last segment. With the report's
+``cell_boxes`` a trajectory is held to the cells its initial state lies in;
+without them, to the time every cell covers.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from fmireach.errors import SoundnessAlarm
+
+#: Slack for the simulations' own error, relative to the value (CVode runs at 1e-10; its global drift stays far below).
+RTOL = 1e-6
+#: Absolute part of that slack.
+ATOL = 1e-9
+
+
+def check_containment(report_or_segments: Mapping | Sequence[Mapping], trajectories, states: Sequence[str],
+                      *, rtol: float = RTOL, atol: float = ATOL) -> int:
+    """Return the number of samples checked; raise ``SoundnessAlarm`` at the first one outside every covering segment.
+
+    ``report_or_segments`` is the report dict (its ``segments``, and
+    ``cell_boxes`` when present) or the list of segments ``{"cell", "t", "lo",
+    "hi"}`` with ``lo``/``hi`` in the order of ``states`` (None for an
+    unbounded end); ``trajectories`` a ``fmireach.fmu.simulate.Trajectories``
+    (or any object with ``states``, ``times()``, ``samples()``). A sample counts
+    as inside when it lies in one segment's box, every state at once, widened by
+    ``atol + rtol * |value|``. Samples of trajectories that stopped early (NaN)
+    are skipped.
+    """
+    report = report_or_segments if isinstance(report_or_segments, Mapping) else {"segments": report_or_segments}
+    segments = list(report["segments"])
+    if not segments:
+        return 0
+    cells = np.array([int(s.get("cell", 0)) for s in segments])
+    t0, t1 = (np.array([float(s["t"][i]) for s in segments]) for i in (0, 1))
+    lo = _bounds(segments, "lo", -math.inf, len(states))
+    hi = _bounds(segments, "hi", math.inf, len(states))
+    missing = [s for s in states if s not in trajectories.states]
+    if missing:
+        raise ValueError(f"check_containment: states {missing} are not simulated (simulated: {list(trajectories.states)})")
+    columns = [trajectories.states.index(s) for s in states]
+    times = np.asarray(trajectories.times(), dtype=np.float64)
+    x = np.asarray(trajectories.samples(), dtype=np.float64)[:, :, columns]  # (m, S, n)
+    start, end = _promised(report, cells, t0, t1, x[:, 0, :])
+    covering = (t0[None, :] <= times[:, None]) & (times[:, None] <= t1[None, :])  # (S, G)
+    checked = 0
+    for s, t in enumerate(times):
+        active = (start <= t) & (t <= end) & np.all(np.isfinite(x[:, s]), axis=1)
+        if not np.any(active):
+            continue
+        points = x[active, s]  # (a, n)
+        slack = atol + rtol * np.abs(points)
+        idx = np.flatnonzero(covering[s])
+        inside = np.all((points[:, None, :] >= lo[idx] - slack[:, None, :])
+                        & (points[:, None, :] <= hi[idx] + slack[:, None, :]), axis=2)
+        ok = np.any(inside, axis=1)
+        checked += points.shape[0]
+        if not np.all(ok):
+            j = int(np.flatnonzero(active)[np.argmin(ok)])
+            raise SoundnessAlarm(_message(j, float(t), x[j, s], states, idx, cells, t0, t1, lo, hi))
+    return checked
+
+
+def _bounds(segments, key: str, missing: float, n: int) -> np.ndarray:
+    """Return the (G, n) array of one side of the segments' boxes, None as ``missing``."""
+    out = np.array([[missing if v is None else float(v) for v in s[key]] for s in segments], dtype=np.float64)
+    if out.shape != (len(segments), n):
+        raise ValueError(f"check_containment: segment {key} has {out.shape[-1]} entries for {n} states")
+    return out
+
+
+def _promised(report: Mapping, cells: np.ndarray, t0: np.ndarray, t1: np.ndarray,
+              x0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Return per trajectory the time interval over which the report promises to contain it."""
+    ids = np.unique(cells)
+    first = {c: float(np.min(t0[cells == c])) for c in ids}
+    last = {c: float(np.max(t1[cells == c])) for c in ids}
+    m = x0.shape[0]
+    start = np.full(m, max(first.values()))
+    end = np.full(m, min(last.values()))
+    boxes = report.get("cell_boxes") or []
+    for j in range(m):
+        mine = [int(b["cell"]) for b in boxes if int(b["cell"]) in last
+                and np.all(np.array(b["lo"], dtype=np.float64) <= x0[j])
+                and np.all(x0[j] <= np.array(b["hi"], dtype=np.float64))]
+        if mine:
+            start[j] = min(first[c] for c in mine)
+            end[j] = max(last[c] for c in mine)
+    return start, end
+
+
+def _message(j: int, t: float, point: np.ndarray, states, idx, cells, t0, t1, lo, hi) -> str:
+    """Return the alarm's text: time, state, value, and the nearest segment covering the time."""
+    if idx.size == 0:
+        return (f"soundness alarm: simulation {j} at t = {t!r} is covered by no reach segment, "
+                f"though the flowpipe promises this time; state {dict(zip(states, point.tolist()))}")
+    excess = np.maximum(np.maximum(lo[idx] - point, point - hi[idx]), 0.0)  # (C, n)
+    g = int(np.argmin(np.max(excess, axis=1)))
+    i = int(np.argmax(excess[g]))
+    seg = int(idx[g])
+    value, a, b = float(point[i]), float(lo[seg, i]), float(hi[seg, i])
+    return (f"soundness alarm: simulation {j} at t = {t!r}: {states[i]} = {value!r} lies outside every reach "
+            f"segment covering that time; nearest: cell {int(cells[seg])}, t = [{float(t0[seg])!r}, {float(t1[seg])!r}], "
+            f"{states[i]} in [{a!r}, {b!r}] (missed by {excess[g, i]:.3g}); "
+            "the reach tube is unsound: report this problem with its files")

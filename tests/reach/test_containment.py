@@ -1,0 +1,110 @@
+"""The containment alarm against real flowpipes (``reach_ode``) and deliberately unsound test doubles."""
+
+import re
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from fmireach.errors import SoundnessAlarm
+from fmireach.fmu.simulate import Trajectories
+from fmireach.ode.problem import reach_ode
+from fmireach.reach.containment import check_containment
+
+STATES = ("x", "y")
+EQUATIONS = {"x": "y", "y": "(1 - x**2)*y - x"}  # Van der Pol, mu = 1
+BOX = {"x": (1.1, 1.4), "y": (2.35, 2.45)}
+PERIOD, STEPS, POINTS = 0.2, 10, 10
+
+
+def _rhs(_t, z):
+    x, y = z.reshape(2, -1)
+    return np.concatenate([y, (1 - x ** 2) * y - x])
+
+
+def _simulate(lo, hi, random=12, seed=1) -> Trajectories:
+    """Return scipy trajectories (DOP853 at 1e-12) from the corners and random points of a box, per period."""
+    lo, hi = np.asarray(lo), np.asarray(hi)
+    corners = np.array([[lo[0], lo[1]], [lo[0], hi[1]], [hi[0], lo[1]], [hi[0], hi[1]]])
+    x0 = np.vstack([corners, np.random.default_rng(seed).uniform(lo, hi, (random, 2))])
+    t = np.array([[PERIOD * k + PERIOD * p / POINTS for p in range(POINTS + 1)] for k in range(STEPS)])
+    t[:, -1] = PERIOD * np.arange(1, STEPS + 1)
+    grid = np.unique(t)
+    sol = solve_ivp(_rhs, (0.0, grid[-1]), x0.T.reshape(-1), method="DOP853", rtol=1e-12, atol=1e-12, t_eval=grid)
+    assert sol.success
+    traj = sol.y.reshape(2, len(x0), grid.size).transpose(1, 2, 0)  # (m, S, n)
+    pos = np.searchsorted(grid, t)
+    return Trajectories(STATES, (), t, traj[:, pos], np.zeros((len(x0), STEPS, 0)), (None,) * len(x0))
+
+
+def _segments(lo, hi, cell=0, t_end=PERIOD * STEPS):
+    pipe = reach_ode(EQUATIONS, {"x": (lo[0], hi[0]), "y": (lo[1], hi[1])}, t_end)
+    assert pipe.status == "ok"
+    return [{"cell": cell, "t": list(s.t), "lo": s.lo.tolist(), "hi": s.hi.tolist()} for s in pipe.segments]
+
+
+@pytest.fixture(scope="module")
+def real():
+    lo, hi = [BOX[s][0] for s in STATES], [BOX[s][1] for s in STATES]
+    return _segments(lo, hi), _simulate(lo, hi)
+
+
+def test_real_flowpipe_contains_every_simulation(real):
+    segments, trajectories = real
+    checked = check_containment(segments, trajectories, STATES)
+    assert checked == trajectories.count * trajectories.times().size
+
+
+def test_report_dict_and_state_order(real):
+    segments, trajectories = real
+    swapped = [dict(s, lo=s["lo"][::-1], hi=s["hi"][::-1]) for s in segments]
+    assert check_containment({"segments": swapped}, trajectories, STATES[::-1]) > 0
+
+
+def test_shrunk_flowpipe_triggers_the_alarm(real):
+    segments, trajectories = real
+    shrunk = []
+    for s in segments:
+        lo, hi = np.array(s["lo"]), np.array(s["hi"])
+        pad = 0.1 * (hi - lo)
+        shrunk.append(dict(s, lo=(lo + pad).tolist(), hi=(hi - pad).tolist()))
+    with pytest.raises(SoundnessAlarm) as alarm:
+        check_containment(shrunk, trajectories, STATES)
+    assert alarm.value.exit_code == 4
+    assert re.search(r"at t = 0\.0: [xy] = [-0-9.e]+ lies outside", str(alarm.value))
+
+
+def test_one_shrunk_segment_is_named(real):
+    """Only one segment is made unsound: the alarm names its state, its time interval and its bounds."""
+    segments, trajectories = real
+    times = trajectories.times()
+    g = next(i for i, s in enumerate(segments)
+             if np.any((times > s["t"][0]) & (times < s["t"][1])) and s["t"][0] > 0.5)
+    hi = list(segments[g]["hi"])
+    hi[1] = segments[g]["lo"][1]
+    doubled = [dict(s) for s in segments]
+    doubled[g] = dict(segments[g], hi=hi)
+    with pytest.raises(SoundnessAlarm) as alarm:
+        check_containment(doubled, trajectories, STATES)
+    text = str(alarm.value)
+    t0, t1 = segments[g]["t"]
+    assert f"t = [{t0!r}, {t1!r}]" in text
+    assert ": y = " in text and f"y in [{segments[g]['lo'][1]!r}, {hi[1]!r}]" in text
+    when = float(re.search(r"at t = ([0-9.e-]+):", text).group(1))
+    assert t0 < when < t1
+
+
+def test_truncated_cell_promises_nothing_after_its_end():
+    """Two cells; one flowpipe stops early (an unknown cell): later samples are not held to it."""
+    lo, hi = [BOX[s][0] for s in STATES], [BOX[s][1] for s in STATES]
+    mid = 0.5 * (lo[0] + hi[0])
+    a = _segments(lo, [mid, hi[1]], cell=0)
+    b = _segments([mid, lo[1]], hi, cell=1, t_end=1.0)
+    ta, tb = _simulate(lo, [mid, hi[1]], random=4), _simulate([mid, lo[1]], hi, random=4, seed=2)
+    both = ta.join(tb)
+    boxes = [{"cell": 0, "lo": lo, "hi": [mid, hi[1]]}, {"cell": 1, "lo": [mid, lo[1]], "hi": hi}]
+    with_boxes = check_containment({"segments": a + b, "cell_boxes": boxes}, both, STATES)
+    without = check_containment(a + b, both, STATES)
+    samples = both.times()
+    assert without == both.count * np.count_nonzero(samples <= b[-1]["t"][1])
+    assert without < with_boxes < both.count * samples.size
