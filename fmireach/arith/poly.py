@@ -36,6 +36,7 @@ __all__ = [
     "add_bounds",
     "nonneg_sum_up",
     "box_bounds",
+    "point_bounds",
     "power_bounds",
     "mul",
     "rounding_bound",
@@ -155,6 +156,15 @@ class MonomialTable:
     def block_factors(self) -> np.ndarray:
         """Return per degree block ``1 + 2 gamma(len - 1)`` rounded up: fl-sum times it bounds a non-negative sum."""
         return up(1.0 + 2.0 * gamma_up(np.maximum(np.diff(self.starts) - 1, 0)))
+
+    @cached_property
+    def chain(self):
+        """Return ``(parent, var)``: monomial k >= 1 is monomial ``parent[k]`` (one degree lower) times x_var[k]."""
+        var = np.argmax(self.exponents > 0, axis=1)
+        e = self.exponents.copy()
+        e[np.arange(self.size), var] -= 1
+        parent = np.where(self.degrees > 0, self.index(np.maximum(e, 0)), 0)
+        return parent, var
 
     def raised(self, var: int) -> np.ndarray:
         """Return, per monomial, the index of itself times ``x_var`` (-1 where the degree exceeds d)."""
@@ -320,22 +330,67 @@ def box_bounds(coeffs, table: MonomialTable, lo, hi):
     """Return ``(lo, hi)`` of shape (N,) such that p([lo_r, hi_r]) ⊆ [lo_r, hi_r] for each box row r.
 
     ``lo`` and ``hi`` have shape (N, n): one sub-box of the domain per row (points when lo = hi).
-    Monomials are bounded as products of per-variable power enclosures.
+    Monomials are bounded as products of per-variable power enclosures; rows are
+    processed in chunks so that memory stays bounded for many points.
     """
     lo = np.atleast_2d(np.asarray(lo, dtype=np.float64))
     hi = np.atleast_2d(np.asarray(hi, dtype=np.float64))
+    c = np.asarray(coeffs, dtype=np.float64)
+    chunk = max(1, _BOX_CHUNK_ELEMENTS // table.size)
+    out_lo, out_hi = np.empty(len(lo)), np.empty(len(lo))
+    for start in range(0, len(lo), chunk):
+        rows = slice(start, start + chunk)
+        out_lo[rows], out_hi[rows] = _box_bounds_chunk(c, table, lo[rows], hi[rows])
+    return out_lo, out_hi
+
+
+#: Monomial enclosures held at once by ``box_bounds`` (rows times monomials).
+_BOX_CHUNK_ELEMENTS = 1 << 18
+
+
+def _box_bounds_chunk(c, table: MonomialTable, lo, hi):
     plo, phi = power_bounds(lo, hi, table.degree)
-    nbox = lo.shape[0]
-    mlo = np.ones((nbox, table.size))
-    mhi = np.ones((nbox, table.size))
+    mlo = np.ones((len(lo), table.size))
+    mhi = np.ones((len(lo), table.size))
     for v in range(table.nvars):
         e = table.exponents[:, v]
-        if not e.any():
-            continue
-        mlo, mhi = imul(mlo, mhi, plo[:, v, e], phi[:, v, e])
-    c = np.asarray(coeffs, dtype=np.float64)
+        if e.any():
+            mlo, mhi = imul(mlo, mhi, plo[:, v, e], phi[:, v, e])
     tlo, thi = imul(c, c, mlo, mhi)
     return sum_bounds(tlo, axis=1)[0], sum_bounds(thi, axis=1)[1]
+
+
+def point_bounds(coeffs, table: MonomialTable, x):
+    """Return ``(lo, hi)`` of shape (N,) with p(x_r) ∈ [lo_r, hi_r] for the points x of shape (N, n) in [-1, 1]^n.
+
+    Monomials are float products along ``table.chain`` (degree g: g - 1 roundings),
+    p is one matrix-vector product. Error bound (Higham §3.1, |x_v| <= 1): a
+    monomial errs by at most 2 gamma_d |m̂| + 2 d ETA, the dot product by
+    gamma_M sum |c_k m̂_k| + M ETA, with M monomials and degree d.
+    """
+    x = np.atleast_2d(np.asarray(x, dtype=np.float64))
+    c = np.asarray(coeffs, dtype=np.float64)
+    parent, var = table.chain
+    out_lo, out_hi = np.empty(len(x)), np.empty(len(x))
+    m_count, d = table.size, table.degree
+    factor = up(up(gamma_up(m_count) + up(2.0 * gamma_up(max(d, 1)))) * up(1.0 + 2.0 * gamma_up(m_count)))
+    floor = up(up(m_count * ETA) + up(2.0 * d * ETA * up(nonneg_sum_up(np.abs(c)))))
+    chunk = max(1, _BOX_CHUNK_ELEMENTS // table.size)
+    for start in range(0, len(x), chunk):
+        pts = x[start:start + chunk]
+        mono = np.ones((len(pts), table.size))
+        with np.errstate(under="ignore", over="ignore", invalid="ignore"):
+            for k in range(1, d + 1):
+                block = table.block(k)
+                mono[:, block] = mono[:, parent[block]] * pts[:, var[block]]
+            value = mono @ c
+            size = np.abs(mono) @ np.abs(c)
+            err = up(up(factor * up(size + m_count * ETA)) + floor)
+            lo, hi = down(value - err), up(value + err)
+        # an overflowed value (inf - inf) bounds nothing
+        out_lo[start:start + chunk] = np.where(np.isnan(lo), -np.inf, lo)
+        out_hi[start:start + chunk] = np.where(np.isnan(hi), np.inf, hi)
+    return out_lo, out_hi
 
 
 def rounding_bound(values):

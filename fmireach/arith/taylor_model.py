@@ -29,8 +29,6 @@ __all__ = ["TaylorModel", "compose"]
 
 compose = tm_functions.compose
 _INF = math.inf
-#: Products whose factors are both at least this large in magnitude cannot underflow.
-_NO_UNDERFLOW = 2.0**-511
 
 
 def _dn(x: float) -> float:
@@ -179,13 +177,13 @@ class TaylorModel:
         """Return mid + rad·x_i mapping x_i ∈ [-1, 1] onto a superset of [lo, hi] (rounding in the remainder)."""
         if not lo <= hi:
             raise ValueError(f"affine: need lo <= hi, got [{lo}, {hi}]")
-        tm = cls.variable(i, nvars, order) if hi > lo else cls.constant(0.0, nvars, order)
-        iv = Interval(lo, hi)
-        mid = float(iv.mid())
+        if lo == hi:
+            return cls.constant(lo, nvars, order)
+        tm = cls.variable(i, nvars, order)
+        mid = float(Interval(lo, hi).mid())
         rad = 0.5 * float(hi) - 0.5 * float(lo)
         tm.coeffs[0] = mid
-        if hi > lo:
-            tm.coeffs[1 + i] = rad
+        tm.coeffs[1 + i] = rad
         # mid + rad*x covers [mid - rad, mid + rad]; widen the remainder by what that misses.
         miss_lo = max(0.0, _upf(_upf(mid - rad) - lo)) if lo > -_INF else _INF
         miss_hi = max(0.0, _upf(hi - _dn(mid + rad))) if hi < _INF else _INF
@@ -468,7 +466,7 @@ class TaylorModel:
         """Return Z ∋ f(x) for every f in the model: point (nvars,) gives a scalar, (N, nvars) shape (N,)."""
         pts = np.asarray(point, dtype=np.float64)
         lo, hi = self._domain_box(pts, pts, "evaluate")
-        vlo, vhi = poly.box_bounds(self.coeffs, self._table, lo.reshape(-1, self.nvars), hi.reshape(-1, self.nvars))
+        vlo, vhi = poly.point_bounds(self.coeffs, self._table, lo.reshape(-1, self.nvars))
         out = Interval(vlo, vhi) + Interval(self._rlo, self._rhi)
         return out[0] if pts.ndim == 1 else out
 
@@ -568,8 +566,8 @@ class TaylorModel:
         c = np.zeros(self._table.size)
         c[target[kept]] = q[kept]
         # |x^a| <= 1 on the domain; the quotients' exact values lie within one ulp of q
-        dropped = np.abs(q[~kept])
-        over = float(poly.nonneg_sum_up(np.where(dropped == 0, 0.0, up(dropped))))
+        dropped = np.where(self.coeffs[~kept] == 0, 0.0, up(np.abs(q[~kept])))  # q may have underflowed
+        over = float(poly.nonneg_sum_up(dropped))
         inexact = kept & ~_exact_scaling(self.coeffs, q, k)
         err = _err_sum(float(poly.rounding_bound(q[inexact])), over)
         # ∫_0^{x_i} r ds = x_i * (mean of r) with |x_i| <= 1

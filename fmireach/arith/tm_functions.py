@@ -71,8 +71,13 @@ def compose(coefficients, remainder, tm):
     return result + (Interval(-dev, dev) + remainder)
 
 
-def _expand(tm, series_fn, check=None):
-    """Return the Taylor expansion of f(tm) of order tm.order with its Lagrange remainder."""
+def _expand(tm, series_fn, range_fn, check=None):
+    """Return a TM of f(tm): the expansion of order tm.order around the constant term, Lagrange remainder.
+
+    ``range_fn`` is f over intervals; when the expansion's remainder comes out
+    wider than f(range(tm)), that constant enclosure is returned instead (it is
+    then the tighter model, e.g. sin of a model with a huge range).
+    """
     tm = tm.centred()
     d = tm.order
     c = tm.constant_term
@@ -85,7 +90,11 @@ def _expand(tm, series_fn, check=None):
         check(xi)
     coeffs = series_fn(Interval(c), d)
     top = series_fn(xi, d + 1)[d + 1]
-    return compose(coeffs, top * hb ** (d + 1), tm)
+    result = compose(coeffs, top * hb ** (d + 1), tm)
+    whole = range_fn(tm.bound())
+    if not float(result.remainder.width()) < float(whole.width()):
+        return type(tm).constant(whole, tm.nvars, tm.order)
+    return result
 
 
 def _stack(items) -> Interval:
@@ -249,27 +258,28 @@ _SERIES = {"exp": series_exp, "log": series_log, "reciprocal": series_reciprocal
 
 def exp(tm):
     """Return a TM of exp(tm)."""
-    return _expand(tm, series_exp)
+    return _expand(tm, series_exp, Interval.exp)
 
 
 def sin(tm):
     """Return a TM of sin(tm)."""
-    return _expand(tm, lambda x, n: series_sin_cos(x, n)[0])
+    return _expand(tm, lambda x, n: series_sin_cos(x, n)[0], Interval.sin)
 
 
 def cos(tm):
     """Return a TM of cos(tm)."""
-    return _expand(tm, lambda x, n: series_sin_cos(x, n)[1])
+    return _expand(tm, lambda x, n: series_sin_cos(x, n)[1], Interval.cos)
 
 
 def log(tm):
     """Return a TM of log(tm); raises DomainError if the range reaches 0 or below."""
-    return _expand(tm, series_log, lambda xi: _domain("log", xi, float(xi.lo) <= 0, "reaches 0 or below"))
+    return _expand(tm, series_log, Interval.log,
+                   lambda xi: _domain("log", xi, float(xi.lo) <= 0, "reaches 0 or below"))
 
 
 def reciprocal(tm):
     """Return a TM of 1/tm; raises DomainError if the range reaches 0."""
-    return _expand(tm, series_reciprocal,
+    return _expand(tm, series_reciprocal, lambda x: 1.0 / x,
                    lambda xi: _domain("reciprocal", xi, float(xi.lo) <= 0 <= float(xi.hi), "contains 0"))
 
 
@@ -279,20 +289,27 @@ def sqrt(tm):
     A range touching 0 has no bounded Lagrange remainder; the result is then the
     constant enclosure [0, sqrt(sup)].
     """
-    b = tm.bound()
-    _domain("sqrt", b, float(b.lo) < 0, "reaches below 0")
-    if float(b.lo) == 0:
-        return type(tm).constant(Interval(0.0, float(b.sqrt().hi)), tm.nvars, tm.order)
-    return _expand(tm, _SERIES["sqrt"])
+    return power(tm, 0.5)
 
 
 def power(tm, r):
-    """Return a TM of tm**r: integers by repeated squaring, other reals need a range > 0."""
+    """Return a TM of tm**r: integers by repeated squaring; other reals need a range >= 0 (> 0 if r < 0).
+
+    For r > 0 a range touching 0 has no bounded Lagrange remainder; the result is
+    then the constant enclosure of range(tm)**r.
+    """
     r = float(r)
     if r.is_integer() and abs(r) < 2**31:
         return tm ** int(r)
-    return _expand(tm, lambda x, n: series_power(x, n, r),
-                   lambda xi: _domain(f"pow({r})", xi, float(xi.lo) <= 0, "reaches 0 or below"))
+    name = "sqrt" if r == 0.5 else f"pow({r!r})"
+    range_fn = Interval.sqrt if r == 0.5 else (lambda x: x ** r)
+    b = tm.bound()
+    _domain(name, b, float(b.lo) < 0 or (r < 0 and float(b.lo) == 0),
+            "reaches below 0" if r > 0 else "reaches 0 or below")
+    if float(b.lo) == 0:
+        return type(tm).constant(range_fn(b), tm.nvars, tm.order)
+    return _expand(tm, lambda x, n: series_power(x, n, r), range_fn,
+                   lambda xi: _domain(name, xi, float(xi.lo) <= 0, "reaches 0 or below"))
 
 
 def _tan_check(xi: Interval) -> None:
@@ -309,19 +326,19 @@ def _tan_check(xi: Interval) -> None:
 
 def tan(tm):
     """Return a TM of tan(tm); raises DomainError if the range may contain a pole."""
-    return _expand(tm, series_tan, _tan_check)
+    return _expand(tm, series_tan, Interval.tan, _tan_check)
 
 
 def atan(tm):
     """Return a TM of atan(tm)."""
-    return _expand(tm, series_atan)
+    return _expand(tm, series_atan, Interval.atan)
 
 
 def tanh(tm):
     """Return a TM of tanh(tm)."""
-    return _expand(tm, series_tanh)
+    return _expand(tm, series_tanh, Interval.tanh)
 
 
 def sigmoid(tm):
     """Return a TM of 1 / (1 + exp(-tm))."""
-    return _expand(tm, series_sigmoid)
+    return _expand(tm, series_sigmoid, Interval.sigmoid)

@@ -155,6 +155,27 @@ def test_box_bounds_enclose(tc, data):
     assert inside(plo[0], phi[0], exact_value(c, table, pts))
 
 
+@settings(max_examples=150, deadline=None)
+@given(polys(), st.data())
+def test_point_bounds_enclose(tc, data):
+    table, c = tc
+    xs = [data.draw(st.lists(unit, min_size=table.nvars, max_size=table.nvars)) for _ in range(3)]
+    with np.errstate(over="ignore", invalid="ignore"):
+        lo, hi = poly.point_bounds(c, table, xs)
+    for x, a, b in zip(xs, lo, hi):
+        assert inside(a, b, exact_value(c, table, x))
+    assert lo.shape == (3,)
+
+
+def test_point_bounds_are_tight():
+    table = poly.monomial_table(6, 8)
+    c = np.random.default_rng(2).uniform(-1, 1, table.size)
+    x = np.random.default_rng(3).uniform(-1, 1, (5, 6))
+    lo, hi = poly.point_bounds(c, table, x)
+    blo, bhi = poly.box_bounds(c, table, x, x)
+    assert ((hi - lo) < 1e-10).all() and ((hi - lo) <= 1.01 * (bhi - blo)).all()
+
+
 @settings(max_examples=200, deadline=None)
 @given(unit, unit, st.fractions(0, 1), st.integers(0, 9))
 def test_power_bounds_enclose(a, b, t, e):

@@ -2,7 +2,7 @@
 
 Every test draws Taylor models, a point x of the domain and a function f of each
 model (its polynomial plus a constant inside its remainder), computes the true
-result at x exactly (``fractions.Fraction``) or with mpmath at 50 digits, and
+result at x exactly (``fractions.Fraction``) or with mpmath (50 digits or more), and
 checks that it minus the result's polynomial at x (exact) lies in the result's
 remainder.
 """
@@ -87,6 +87,18 @@ def encloses(tm, x, value) -> bool:
 
 def mp(v: Fraction):
     return mpmath.mpf(v.numerator) / v.denominator
+
+
+def encloses_f(tm, x, f, arg: Fraction) -> bool:
+    """Return whether f(arg) - p(x) lies in the remainder, f evaluated by mpmath.
+
+    At least 50 digits; more when the rationals involved carry more bits (an
+    argument 1 + 1e-57 needs them), so the comparison is decided correctly.
+    """
+    ends = [Fraction(float(e)) for e in (tm.remainder.lo, tm.remainder.hi) if math.isfinite(float(e))]
+    bits = max(max(v.numerator.bit_length(), v.denominator.bit_length()) for v in [arg, p_exact(tm, x), *ends])
+    with mpmath.workprec(max(170, bits + 128)):
+        return encloses(tm, x, f(mp(arg)))
 
 
 def point(data, n):
@@ -253,7 +265,7 @@ def test_functions_enclose(name, data):
     except DomainError:
         assert domain == "tan"  # the range came too close to a pole to be proved free of it
         return
-    assert encloses(res, x, f(mp(fa)))
+    assert encloses_f(res, x, f, fa)
     assert math.isfinite(float(res.remainder.lo)) and math.isfinite(float(res.remainder.hi))
 
 
@@ -268,12 +280,21 @@ def test_function_domains():
     with pytest.raises(DomainError, match="tan"):
         (x * 0.1 + 1.55).tan()
     with pytest.raises(DomainError, match="pow"):
-        (x + 1.0).pow(0.5)
+        (x + 0.5).pow(0.25)
+    with pytest.raises(DomainError, match="pow"):
+        (x + 1.0).pow(-0.5)
     with pytest.raises(DomainError, match="domain"):
         x.evaluate([1.5, 0.0])
     # a range touching 0 still has a (coarse) square root
     r = (x * 0.5 + 0.5).sqrt()
     assert encloses(r, [0.3, 0.0], mpmath.sqrt(mpmath.mpf("0.65")))
+    assert encloses((x + 1.0).pow(0.25), [-1.0, 0.0], mpmath.mpf(0))
+
+
+def test_wide_arguments_fall_back_to_the_range():
+    # an expansion of sin around 0 over [-100, 100] is useless; the constant [-1, 1] is the model
+    s = (TaylorModel.variable(0, 1, 6) * 100.0).sin()
+    assert s.remainder == Interval(-1.0, 1.0) and not s.coeffs.any()
 
 
 @pytest.mark.parametrize("name,scale,gap", [("log", 1e-3, 1e-7), ("reciprocal", 1e-3, 1e-6),
@@ -285,8 +306,8 @@ def test_near_singularities(name, scale, gap):
     a = TaylorModel.variable(0, 2, 5) * scale + TaylorModel.variable(1, 2, 5) * (scale / 10) + shift
     res = getattr(a, name)()
     for x in ([1.0, 1.0], [-1.0, -1.0], [0.3, -0.7], [-1.0, 0.0]):
-        assert encloses(res, x, f(mp(f_exact(a, Fraction(float(a.remainder.lo)), x))))
-        assert encloses(res, x, f(mp(f_exact(a, Fraction(float(a.remainder.hi)), x))))
+        assert encloses_f(res, x, f, f_exact(a, Fraction(float(a.remainder.lo)), x))
+        assert encloses_f(res, x, f, f_exact(a, Fraction(float(a.remainder.hi)), x))
 
 
 @SETTINGS
@@ -297,7 +318,7 @@ def test_real_powers(data):
     r = data.draw(st.floats(-3, 3).filter(lambda v: not float(v).is_integer()))
     x = point(data, shape[0])
     fa = f_exact(a, data.draw(members(a)), x)
-    assert encloses(a ** r, x, mp(fa) ** mpmath.mpf(r))
+    assert encloses_f(a ** r, x, lambda v: v ** mpmath.mpf(r), fa)
     assert encloses(a.pow(2.0), x, fa ** 2)
 
 
