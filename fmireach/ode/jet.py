@@ -93,6 +93,8 @@ class Plan:
             return self._emit("shift", (args[1 - k],), c[k])
         if kind == "sub" and c[1]:
             return self._emit("shift", (args[0],), (-c[1][1], -c[1][0]))
+        if kind == "sub" and c[0]:
+            return self._emit("shift", (self._emit("neg", (args[1],)),), c[0])
         if kind == "div" and c[1] and (c[1][0] > 0 or c[1][1] < 0):
             inv = Interval(1.0) / Interval(*c[1])
             return self._emit("scale", (args[0],), (float(inv.lo), float(inv.hi)))
@@ -170,6 +172,10 @@ def tm_function(b: tm.Basis, kind: str, c, lo, hi):
 # ------------------------------------------------------------ the jet
 
 
+_RANGES = [np.arange(j, 64) for j in range(64)]
+_ONES = np.ones(64)
+
+
 class _Jet:
     """Coefficient arrays of every slot up to ``n`` orders, filled order by order."""
 
@@ -202,8 +208,8 @@ class _Jet:
         j1 = min(j1, int(self.deg[sa]))
         if j1 < j0:
             return np.zeros(self.b.ncoef), 0.0, 0.0
-        js = np.arange(j0, j1 + 1)
-        w = (js.astype(np.float64) if weighted else np.ones(len(js))) * sign
+        js = _RANGES[j0][: j1 + 1 - j0]
+        w = (js.astype(np.float64) if weighted else _ONES[: len(js)]) * sign
         return tm.conv(self.b, self.c[sa, js], self.lo[sa, js], self.hi[sa, js],
                        self.c[sb, k - js], self.lo[sb, k - js], self.hi[sb, k - js], w)
 
