@@ -136,7 +136,7 @@ class Segment:
         for x in reversed(j[:-1]):
             c, lo, hi = tm.add(*tm.scale(c, lo, hi, sl, sh), x.coeffs, x.lo, x.hi)
         pl, ph = sl, sh
-        for _ in range(len(j)):
+        for _ in range(len(j) - 1):  # (t - t0) ** (K + 1)
             pl, ph = float(mul_down(pl, sl)), float(mul_up(ph, sh))
         el, eh = tm.imul(self.lagrange_lo, self.lagrange_hi, pl, ph)
         x0 = j[0]

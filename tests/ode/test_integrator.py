@@ -39,14 +39,30 @@ def test_final_taylor_models_contain_the_trajectories_at_t_end():
     equations, initial, t_end = NONLINEAR["van_der_pol"]
     pipe = reach_ode(equations, initial, t_end, options=FAST)
     lo, hi = pipe.final.bounds()
-    seg = pipe.segments[-1]
-    assert np.all(lo >= seg.lo) or np.all(hi - lo <= seg.hi - seg.lo + 1e-12)
     from scipy.integrate import solve_ivp
 
     for p in sample_box([1.1, 2.35], [1.4, 2.45], 30):
         z = solve_ivp(lambda t, v: [v[1], (1 - v[0] ** 2) * v[1] - v[0]], (0, t_end), p, method="DOP853",
                       rtol=1e-12, atol=1e-12).y[:, -1]
         assert np.all(z >= lo - 1e-9) and np.all(z <= hi + 1e-9)
+
+
+def test_evaluation_inside_segments_contains_the_trajectories():
+    equations, initial, t_end = NONLINEAR["van_der_pol"]
+    pipe = reach_ode(equations, initial, t_end, options=FAST)
+    from scipy.integrate import solve_ivp
+
+    times = np.sort(np.random.default_rng(5).uniform(0, t_end, 12))
+    starts = sample_box([1.1, 2.35], [1.4, 2.45], 20)
+    for p in starts:
+        z = solve_ivp(lambda t, v: [v[1], (1 - v[0] ** 2) * v[1] - v[0]], (0, t_end), p, method="DOP853",
+                      rtol=1e-12, atol=1e-12, t_eval=times).y
+        for i, t in enumerate(times):
+            lo, hi = pipe.at(float(t)).bounds()
+            assert np.all(z[:, i] >= lo - 1e-9) and np.all(z[:, i] <= hi + 1e-9)
+    seg = pipe.segments[len(pipe.segments) // 2]
+    lo, hi = seg.at(seg.t[1]).bounds()
+    assert np.all(hi - lo <= (seg.hi - seg.lo) * 1.01)
 
 
 def _mp_contains(lo, hi, value):
