@@ -50,11 +50,11 @@ def _prove_inside(cz, Gz, y, e):
 
     The zonotope is split into the Cartesian product of its blocks of coordinates
     that share generators. A one-coordinate block is an interval, decided exactly
-    in Fractions (clipped outputs sit exactly on its ends). Larger blocks go to the
-    rigorous membership test; points it leaves undecided (sets flat up to rounding
-    boxes) get a second chance with a witness: the sample's own input coefficients
-    ``e`` for the input's columns and a least-squares fit for the others, checked
-    by ``verify_coefficients``.
+    in Fractions (clipped outputs sit exactly on its ends). In larger blocks a
+    witness is tried first: the sample's own input coefficients ``e`` for the
+    input's columns and a least-squares fit for the others, proved or not by
+    ``verify_coefficients`` (this also decides sets flat up to rounding boxes);
+    the general rigorous membership test takes the points left over.
     """
     verdict = np.ones(y.shape[0], dtype=np.int8)
     for rows in _blocks(Gz):
@@ -66,15 +66,17 @@ def _prove_inside(cz, Gz, y, e):
             verdict = np.minimum(verdict, np.where(inside, 1, -1).astype(np.int8))
             continue
         c, G, p = cz[rows], Gz[np.ix_(rows, cols)], y[:, rows]
-        part = membership(c, G, p)
-        open_ = np.flatnonzero(part == 0)
+        part = np.zeros(y.shape[0], dtype=np.int8)
         fixed = cols < e.shape[1]
-        if open_.size and fixed.any():
-            residual = p[open_] - c - e[np.ix_(open_, cols[fixed])] @ G[:, fixed].T
+        if fixed.any() and (~fixed).any():
+            residual = p - c - e[:, cols[fixed]] @ G[:, fixed].T
             rest = np.linalg.lstsq(G[:, ~fixed], residual.T, rcond=None)[0].T
-            xi = np.empty((open_.size, cols.size))
-            xi[:, fixed], xi[:, ~fixed] = e[np.ix_(open_, cols[fixed])], rest
-            part[open_[verify_coefficients(c, G, p[open_], xi)]] = 1
+            xi = np.empty((y.shape[0], cols.size))
+            xi[:, fixed], xi[:, ~fixed] = e[:, cols[fixed]], rest
+            part[verify_coefficients(c, G, p, xi)] = 1
+        open_ = np.flatnonzero(part == 0)
+        if open_.size:
+            part[open_] = membership(c, G, p[open_])
         verdict = np.minimum(verdict, part)
     return verdict
 
