@@ -21,8 +21,13 @@ def benchmarks_dir() -> Path:
 def sample_box(lo, hi, n_random, seed=0):
     """Return the corners of the box and ``n_random`` uniform points in it, shape (npoints, dim)."""
     lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    wide = np.flatnonzero(hi > lo)
+    corners = np.tile(lo, (2 ** len(wide), 1))
+    for k in range(2 ** len(wide)):
+        for bit, i in enumerate(wide):
+            if (k >> bit) & 1:
+                corners[k, i] = hi[i]
     d = len(lo)
-    corners = np.array([[hi[i] if (k >> i) & 1 else lo[i] for i in range(d)] for k in range(2 ** d)])
     rng = np.random.default_rng(seed)
     return np.vstack([corners, rng.uniform(lo, hi, size=(n_random, d))])
 

@@ -144,7 +144,8 @@ def _plant(folder):
     return equations, initial, params, float(spec["controller"]["period"])
 
 
-PLANTS = ["single_pendulum", "tora", "unicycle", "acc", "double_pendulum", "spacecraft_docking",
+PLANTS = ["single_pendulum", "tora", "unicycle", "acc", "spacecraft_docking",
+          pytest.param("double_pendulum", marks=pytest.mark.slow),
           pytest.param("airplane", marks=pytest.mark.slow), pytest.param("quadrotor", marks=pytest.mark.slow)]
 
 
@@ -157,6 +158,5 @@ def test_benchmark_plants_with_constant_controls(folder):
     held = [k for k, v in params.items() if isinstance(v, tuple)]
     lo = [initial[s][0] for s in equations] + [params[k][0] for k in held]
     hi = [initial[s][1] for s in equations] + [params[k][1] for k in held]
-    points = sample_box(lo, hi, 100) if len(lo) <= 6 else np.vstack(
-        [sample_box(lo, hi, 0)[:: max(1, 2 ** len(lo) // 64)], sample_box(lo, hi, 100)[2 ** len(lo):]])
+    points = sample_box(lo, hi, 100)
     assert check_flowpipe(pipe, equations, points, params) > 0
