@@ -148,6 +148,11 @@ class MonomialTable:
             eta=float(up(len(k) * ETA)))
 
     @cached_property
+    def squares(self) -> np.ndarray:
+        """Return the indices of x_0^2 .. x_{n-1}^2 (degree >= 2)."""
+        return self.index(2 * np.eye(self.nvars, dtype=np.int64))
+
+    @cached_property
     def single_blocks(self) -> np.ndarray:
         """Return, per degree, whether its block holds one monomial."""
         return np.diff(self.starts) <= 1
@@ -261,10 +266,43 @@ def _signed_parts(c, even):
 
 
 def range_bound(coeffs, table: MonomialTable):
-    """Return ``(lo, hi)`` such that {p(x) : x in [-1,1]^n} ⊆ [lo, hi] (x^2 over [-1, 1] gives [0, 1])."""
+    """Return ``(lo, hi)`` such that {p(x) : x in [-1,1]^n} ⊆ [lo, hi].
+
+    Each variable's own terms a x_i + b x_i^2 are bounded by their exact range
+    (ends and vertex, rounded outwards); every other monomial by the sign rule
+    (x^a ∈ [0, 1] for even exponents, [-1, 1] otherwise), so x^2 gives [0, 1].
+    """
     c = np.asarray(coeffs, dtype=np.float64)
-    pos, neg = _signed_parts(c[1:], table.even[1:])
-    return add_bounds(c[0], -nonneg_sum_up(neg))[0], add_bounds(c[0], nonneg_sum_up(pos))[1]
+    n = table.nvars
+    if table.degree < 2 or n == 0:
+        pos, neg = _signed_parts(c[1:], table.even[1:])
+        return add_bounds(c[0], -nonneg_sum_up(neg))[0], add_bounds(c[0], nonneg_sum_up(pos))[1]
+    squares = table.squares
+    a, b = c[1:n + 1], c[squares]
+    qlo, qhi = _quadratic_range(a, b)
+    rest = c.copy()
+    rest[:n + 1] = 0.0
+    rest[squares] = 0.0
+    pos, neg = _signed_parts(rest, table.even)
+    # the constant added last and exactly when it can be: p = 0.5 + 0.5 x has range [0, 1]
+    lo = add_bounds(c[0], sum_bounds(np.concatenate([qlo, [-nonneg_sum_up(neg)]]))[0])[0]
+    hi = add_bounds(c[0], sum_bounds(np.concatenate([qhi, [nonneg_sum_up(pos)]]))[1])[1]
+    return lo, hi
+
+
+def _quadratic_range(a, b):
+    """Return ``(lo, hi)`` enclosing {a x + b x^2 : x ∈ [-1, 1]} elementwise (exact where the floats allow)."""
+    e1lo, e1hi = add_bounds(b, a)
+    e2lo, e2hi = add_bounds(b, -a)
+    lo, hi = np.minimum(e1lo, e2lo), np.maximum(e1hi, e2hi)
+    # the vertex -a^2 / (4b) at x = -a / (2b) lies inside when |a| <= 2|b|; 4b is exact
+    inside = (b != 0) & (np.abs(a) <= 2.0 * np.abs(b))
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        a2 = np.where(a == 0, 0.0, up(a * a))
+        vertex = np.where(a2 == 0, 0.0, up(a2 / (4.0 * np.abs(b))))
+    lo = np.where(inside & (b > 0), np.minimum(lo, -vertex), lo)
+    hi = np.where(inside & (b < 0), np.maximum(hi, vertex), hi)
+    return lo, hi
 
 
 def nonneg_sum_up(x):
@@ -278,12 +316,15 @@ def nonneg_sum_up(x):
 
 
 def add_bounds(a, b):
-    """Return ``(lo, hi)`` enclosing the exact ``a + b``; an exact float sum is returned as it is."""
+    """Return ``(lo, hi)`` enclosing the exact ``a + b`` elementwise; exact float sums are returned as they are."""
     with np.errstate(invalid="ignore", over="ignore"):
-        s, e = two_sum(a, b)
-    if np.isinf(s) or np.isnan(e):
-        return (MAX if s > 0 else s), (-MAX if s < 0 else s)
-    return (s if e >= 0 else down(s)), (s if e <= 0 else up(s))
+        s, e = two_sum(np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64))
+    lo = np.where(e >= 0, s, down(s))
+    hi = np.where(e <= 0, s, up(s))
+    # an overflowed sum: MAX still bounds it from the inner side
+    lo = np.where(s == np.inf, MAX, np.where(np.isnan(s), -np.inf, lo))
+    hi = np.where(s == -np.inf, -MAX, np.where(np.isnan(s), np.inf, hi))
+    return lo, hi
 
 
 def _mul_nonneg(a, b, step):

@@ -246,3 +246,27 @@ def test_mul_error_is_tiny_for_ordinary_coefficients():
     _, err, _, _, _, _ = poly.mul(a, b, table)
     scale = float(np.abs(a).sum() * np.abs(b).sum())
     assert 0 < err < 64 * U * scale
+
+
+def test_range_of_the_paper_polynomial_is_tight():
+    # p1 = 0.6 x1^2 - 0.5 x1 + 0.4 x2 + 1.7: min at x1 = 5/12, x2 = -1 is 1.7 - 0.25/2.4 - 0.4
+    t = poly.monomial_table(2, 2)
+    c = np.array([1.7, -0.5, 0.4, 0.6, 0.0, 0.0])
+    lo, hi = poly.range_bound(c, t)
+    true_min = exact_value(c, t, [Fraction(5, 12), -1])
+    assert Fraction(float(lo)) <= true_min and float(lo) > float(true_min) - 1e-15
+    assert Fraction(float(hi)) >= exact_value(c, t, [-1, 1]) and float(hi) < 3.2 + 1e-15
+
+
+@settings(max_examples=200, deadline=None)
+@given(coef, coef, st.fractions(-1, 1))
+def test_quadratic_terms_enclose_their_vertex(a, b, t):
+    table = poly.monomial_table(1, 2)
+    c = np.array([0.0, a, b])
+    with np.errstate(over="ignore", invalid="ignore"):
+        lo, hi = poly.range_bound(c, table)
+    points = [Fraction(-1), Fraction(1), t]
+    if b != 0 and abs(a) <= 2 * abs(b):
+        points.append(-Fraction(a) / (2 * Fraction(b)))
+    for x in points:
+        assert inside(lo, hi, Fraction(a) * x + Fraction(b) * x * x)

@@ -85,6 +85,11 @@ def encloses(tm, x, value) -> bool:
     return (lo == -math.inf or mpmath.mpf(lo) <= gap) and (hi == math.inf or gap <= mpmath.mpf(hi))
 
 
+def in_interval(iv: Interval, v: Fraction) -> bool:
+    lo, hi = float(iv.lo), float(iv.hi)
+    return (lo == -math.inf or Fraction(lo) <= v) and (hi == math.inf or v <= Fraction(hi))
+
+
 def mp(v: Fraction):
     return mpmath.mpf(v.numerator) / v.denominator
 
@@ -365,10 +370,8 @@ def test_bounds_truncation_and_orders(data):
     ra = data.draw(members(a))
     x = point(data, shape[0])
     fa = f_exact(a, ra, x)
-    b = a.bound()
-    assert Fraction(float(b.lo)) <= fa <= Fraction(float(b.hi))
-    pb = a.polynomial_bound()
-    assert Fraction(float(pb.lo)) <= p_exact(a, x) <= Fraction(float(pb.hi))
+    assert in_interval(a.bound(), fa)
+    assert in_interval(a.polynomial_bound(), p_exact(a, x))
     k = data.draw(st.integers(0, shape[1]))
     assert encloses(a.truncate(k), x, fa)
     lower = a.with_order(k)
@@ -392,16 +395,13 @@ def test_evaluate_points_and_boxes(data):
         fa = f_exact(a, ra, x)
         one = a.evaluate(x)
         assert one.shape == ()
-        for iv in (one, many[i]):
-            assert (float(iv.lo) == -math.inf or Fraction(float(iv.lo)) <= fa) and \
-                   (float(iv.hi) == math.inf or fa <= Fraction(float(iv.hi)))
+        assert in_interval(one, fa) and in_interval(many[i], fa)
     ends = [sorted(data.draw(st.lists(unit, min_size=2, max_size=2))) for _ in range(n)]
     ts = [data.draw(st.fractions(0, 1)) for _ in range(n)]
     x = [Fraction(lo) + t * (Fraction(hi) - Fraction(lo)) for (lo, hi), t in zip(ends, ts)]
     box = a.evaluate_box(Interval([lo for lo, _ in ends], [hi for _, hi in ends]))
     fa = p_exact(a, x) + ra
-    assert (float(box.lo) == -math.inf or Fraction(float(box.lo)) <= fa) and \
-           (float(box.hi) == math.inf or fa <= Fraction(float(box.hi)))
+    assert in_interval(box, fa)
 
 
 # ---------------------------------------------------------------- substitution and calculus
