@@ -1,6 +1,6 @@
-"""Tighter pre-activation bounds by back-substitution (CROWN: Zhang et al., NeurIPS 2018; DeepPoly: Singh et al., POPL 2019).
+"""Tighter pre-activation bounds by back-substitution.
 
-A linear functional ``L y`` of a tensor is pushed backwards through the nodes
+As in CROWN (Zhang et al., NeurIPS 2018) and DeepPoly (Singh et al., POPL 2019), a linear functional ``L y`` of a tensor is pushed backwards through the nodes
 recorded so far, replacing each activation by one of its two lines (the lower
 line where a coefficient is positive, the upper where negative), down to the
 input zonotope, where it is minimised exactly. The coefficients are plain

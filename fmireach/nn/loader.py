@@ -33,7 +33,8 @@ def read_model(path) -> tuple[onnx.ModelProto, int]:
     opsets = {o.domain: o.version for o in model.opset_import}
     opset = opsets.get("", opsets.get("ai.onnx"))
     if opset is None or opset not in OPSETS:
-        raise ONNXError(f"{path}: opset {opset} of the default domain is not supported (need {OPSETS.start}..{OPSETS.stop - 1}); re-export the network")
+        raise ONNXError(f"{path}: opset {opset} of the default domain is not supported "
+                        f"(need {OPSETS.start}..{OPSETS.stop - 1}); re-export the network")
     return model, opset
 
 
@@ -41,11 +42,13 @@ def _input_signature(graph, constants, path):
     """Return ``(name, batch, feature_shape, precision)`` of the graph's one non-constant input."""
     inputs = [i for i in graph.input if i.name not in constants]
     if len(inputs) != 1:
-        raise ONNXError(f"{path}: the graph has {len(inputs)} inputs {[i.name for i in inputs]}; a controller takes exactly one")
+        names = [i.name for i in inputs]
+        raise ONNXError(f"{path}: the graph has {len(inputs)} inputs {names}; a controller takes exactly one")
     inp = inputs[0]
     ttype = inp.type.tensor_type
     if ttype.elem_type not in _PRECISIONS:
-        raise ONNXError(f"{path}: input '{inp.name}' has element type {TensorProto.DataType.Name(ttype.elem_type)}; need FLOAT or DOUBLE")
+        kind = TensorProto.DataType.Name(ttype.elem_type)
+        raise ONNXError(f"{path}: input '{inp.name}' has element type {kind}; need FLOAT or DOUBLE")
     if not ttype.HasField("shape") or len(ttype.shape.dim) < 2:
         raise ONNXError(f"{path}: input '{inp.name}' must have shape (batch, features...), rank >= 2")
     dims = list(ttype.shape.dim)
@@ -53,7 +56,8 @@ def _input_signature(graph, constants, path):
     feats = []
     for i, d in enumerate(dims[1:], start=1):
         if not d.HasField("dim_value") or d.dim_value <= 0:
-            raise ONNXError(f"{path}: input '{inp.name}' axis {i} has no fixed size; only the batch axis may be symbolic")
+            raise ONNXError(f"{path}: input '{inp.name}' axis {i} has no fixed size; "
+                            "only the batch axis may be symbolic")
         feats.append(d.dim_value)
     return inp.name, batch, tuple(feats), _PRECISIONS[ttype.elem_type]
 
@@ -114,7 +118,8 @@ def parse(path):
     for node in graph.node:
         label = node.name or (node.output[0] if node.output else "?")
         if node.domain not in ("", "ai.onnx"):
-            raise ONNXError(f"{path}: node '{label}' ({node.op_type}) is in domain '{node.domain}'; only standard ONNX operators are supported")
+            raise ONNXError(f"{path}: node '{label}' ({node.op_type}) is in domain '{node.domain}'; "
+                            "only standard ONNX operators are supported")
         attrs = {a.name: helper.get_attribute_value(a) for a in node.attribute}
         if node.op_type == "Constant":
             constants[node.output[0]] = _constant_node(node, path)
@@ -124,16 +129,20 @@ def parse(path):
         if missing:
             raise ONNXError(f"{path}: node '{label}' ({node.op_type}) reads undefined tensors {missing}")
         if not on_data:
-            constants[node.output[0]] = _fold(node, [constants[n] if n else None for n in node.input], attrs, opset, path)
+            values = [constants[n] if n else None for n in node.input]
+            constants[node.output[0]] = _fold(node, values, attrs, opset, path)
             continue
         cls = REGISTRY.get(node.op_type)
         if cls is None:
-            raise ONNXError(f"{path}: node '{label}' uses operator {node.op_type}, which is not supported (supported: {', '.join(sorted(REGISTRY))})")
+            raise ONNXError(f"{path}: node '{label}' uses operator {node.op_type}, which is not supported "
+                            f"(supported: {', '.join(sorted(REGISTRY))})")
         if len(set(on_data)) > 1 or len(on_data) > 1:
-            raise ONNXError(f"{path}: node '{label}' ({node.op_type}) combines several tensors that depend on the network input; only chains are supported")
+            raise ONNXError(f"{path}: node '{label}' ({node.op_type}) combines several tensors that depend on "
+                            "the network input; only chains are supported")
         src = on_data[0]
         if src in consumed:
-            raise ONNXError(f"{path}: node '{label}' ({node.op_type}) reads '{src}', which another node already read; branching graphs are not supported")
+            raise ONNXError(f"{path}: node '{label}' ({node.op_type}) reads '{src}', which another node already "
+                            "read; branching graphs are not supported")
         consumed.add(src)
         shape, prec = data[src]
         inputs = [None if n == src else (... if not n else constants[n]) for n in node.input]

@@ -55,12 +55,14 @@ class Network:
         self.n_inputs, self.n_outputs = features(self.in_shape), features(self.out_shape)
 
     def __repr__(self):
-        return f"Network({str(self.path)!r}, {self.n_inputs} -> {self.n_outputs}, {len(self.layers)} nodes, {self.precision})"
+        sizes = f"{self.n_inputs} -> {self.n_outputs}, {len(self.layers)} nodes"
+        return f"Network({str(self.path)!r}, {sizes}, {self.precision})"
 
     def check_inputs(self, n: int, what: str = "controller inputs") -> None:
         """Raise ``ONNXError`` unless the network takes ``n`` inputs."""
         if n != self.n_inputs:
-            raise ONNXError(f"{self.path}: the network takes {self.n_inputs} inputs (shape (batch,) + {self.in_shape}) but the problem gives {n} {what}")
+            raise ONNXError(f"{self.path}: the network takes {self.n_inputs} inputs (shape (batch,) + {self.in_shape}) "
+                            f"but the problem gives {n} {what}")
 
     def evaluate(self, x) -> np.ndarray:
         """Return the outputs ``(N, n_outputs)`` for inputs ``x`` of shape ``(N, n_inputs)``, computed in ``precision``.
@@ -131,7 +133,10 @@ class Network:
         return self._forward(state, options, given=interval_bounds), box
 
     def _forward(self, state, options, given=None, collect=None):
-        """Return the state after all layers; activations intersect their bounds with ``given``, log them to ``collect``."""
+        """Return the state after all layers.
+
+        Activations intersect their input bounds with ``given`` and append the bounds used to ``collect``.
+        """
         records = []
         x0 = (state.c, state.G, state.d)
         k = 0
@@ -155,7 +160,8 @@ class Network:
                 collect.append((lo, hi))
             relaxation = op.relaxation(lo, hi)
             if options.tighten:
-                records.append(backsub.ActivationRecord(*op.lines(lo, hi, relaxation), np.maximum(np.abs(lo), np.abs(hi))))
+                magnitude = np.maximum(np.abs(lo), np.abs(hi))
+                records.append(backsub.ActivationRecord(*op.lines(lo, hi, relaxation), magnitude))
             state = deepz.relax(state, *relaxation)
             state = deepz.reduce_generators(state, options.max_generators)
             k += 1

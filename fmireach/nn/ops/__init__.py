@@ -61,7 +61,8 @@ class NodeInput:
             return None
         value = self.inputs[index]
         if value is None:
-            raise self.error(f"its {what} (input {index}) depends on the network input; only constants are supported there")
+            raise self.error(f"its {what} (input {index}) depends on the network input; "
+                             "only constants are supported there")
         return value
 
     def data_index(self) -> int:

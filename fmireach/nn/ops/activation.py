@@ -81,7 +81,8 @@ class _PiecewiseLinear(_Activation):
             fb_lo, fb_hi = self._f_bounds(np.full(lo.shape, b))
             gb_lo, gb_hi = _offsets(fb_lo, fb_hi, lam, np.full(lo.shape, b))
             g_lo, g_hi = np.where(mask, np.minimum(g_lo, gb_lo), g_lo), np.where(mask, np.maximum(g_hi, gb_hi), g_hi)
-            img_lo, img_hi = np.where(mask, np.minimum(img_lo, fb_lo), img_lo), np.where(mask, np.maximum(img_hi, fb_hi), img_hi)
+            img_lo = np.where(mask, np.minimum(img_lo, fb_lo), img_lo)
+            img_hi = np.where(mask, np.maximum(img_hi, fb_hi), img_hi)
         e = self._eval_margin(np.maximum(np.abs(img_lo), np.abs(img_hi)))
         return lam, sub_down(g_lo, e), sub_up(g_hi, -e), sub_down(img_lo, e), sub_up(img_hi, -e)
 
@@ -102,7 +103,8 @@ class LeakyRelu(_PiecewiseLinear):
         return np.where(x >= 0, x, x * x.dtype.type(self.alpha))
 
     def _f_bounds(self, x):
-        neg_lo, neg_hi = np.minimum(mul_down(self.alpha, x), mul_up(self.alpha, x)), np.maximum(mul_down(self.alpha, x), mul_up(self.alpha, x))
+        lo, hi = mul_down(self.alpha, x), mul_up(self.alpha, x)
+        neg_lo, neg_hi = np.minimum(lo, hi), np.maximum(lo, hi)
         return np.where(x >= 0, x, neg_lo), np.where(x >= 0, x, neg_hi)
 
     def _piece_slope(self, x):

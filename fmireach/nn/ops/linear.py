@@ -4,7 +4,20 @@ from __future__ import annotations
 
 import numpy as np
 
-from fmireach.arith.rounding import U, add_down, add_up, div_down, div_up, mul_down, mul_up, sqrt_down, sqrt_up, sub_down, sub_up, up
+from fmireach.arith.rounding import (
+    U,
+    add_down,
+    add_up,
+    div_down,
+    div_up,
+    mul_down,
+    mul_up,
+    sqrt_down,
+    sqrt_up,
+    sub_down,
+    sub_up,
+    up,
+)
 from fmireach.nn.ops import LinearForm, NodeInput, features, register
 
 
@@ -121,9 +134,11 @@ class _Elementwise(_Affine):
         try:
             out = np.broadcast_shapes(full, k.shape)
         except ValueError:
-            raise node.error(f"constant of shape {k.shape} does not broadcast with data of shape (batch,) + {node.in_shape}") from None
+            raise node.error(f"constant of shape {k.shape} does not broadcast with data of shape "
+                             f"(batch,) + {node.in_shape}") from None
         if out != full:
-            raise node.error(f"constant of shape {k.shape} would broadcast the data to shape {out}; only constants that keep the data shape are supported")
+            raise node.error(f"constant of shape {k.shape} would broadcast the data to shape {out}; "
+                             "only constants that keep the data shape are supported")
         self.k = k
         kv = np.broadcast_to(k, full).reshape(-1).astype(np.float64)
         s, s_rad, t, t_rad = self._coefficients(node, kv)
@@ -204,7 +219,8 @@ class BatchNormalization(_Affine):
         if node.inputs[0] is not None or any(v is None for v in node.inputs[1:]):
             raise node.error("only input X may depend on the network input")
         if node.attrs.get("training_mode", 0) or node.extra.get("n_outputs", 1) > 1:
-            raise node.error("training mode (running statistics as outputs) is not supported; export the network in eval mode")
+            raise node.error("training mode (running statistics as outputs) is not supported; "
+                             "export the network in eval mode")
         if not node.in_shape:
             raise node.error("the data has no channel axis")
         if node.opset < 9 and not node.attrs.get("spatial", 1):

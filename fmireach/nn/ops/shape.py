@@ -83,7 +83,8 @@ class Reshape(_Pass):
         head, tail = target[0], target[1:]
         if allow_zero and 0 in target:
             raise node.error("allowzero = 1 with a 0 in the shape would make an empty tensor")
-        keeps_batch = head == 0 or (head == -1 and -1 not in tail and 0 not in tail) or (isinstance(node.batch, int) and head == node.batch)
+        inferred = head == -1 and -1 not in tail and 0 not in tail
+        keeps_batch = head == 0 or inferred or (isinstance(node.batch, int) and head == node.batch)
         if not keeps_batch:
             raise node.error(f"target shape {target} changes the batch dimension ({node.batch})")
         dims = []
@@ -100,7 +101,8 @@ class Reshape(_Pass):
                 raise node.error(f"cannot infer the -1 in {target} from {n} features")
             dims[dims.index(-1)] = n // known
         if features(dims) != n:
-            raise node.error(f"target shape {target} does not hold the {n} features per sample of shape {node.in_shape}")
+            raise node.error(f"target shape {target} does not hold the {n} features "
+                             f"per sample of shape {node.in_shape}")
         self._setup(node, dims)
 
 
