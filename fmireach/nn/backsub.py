@@ -1,7 +1,8 @@
 """Tighter pre-activation bounds by back-substitution.
 
-As in CROWN (Zhang et al., NeurIPS 2018) and DeepPoly (Singh et al., POPL 2019), a linear functional ``L y`` of a tensor is pushed backwards through the nodes
-recorded so far, replacing each activation by one of its two lines (the lower
+As in CROWN (Zhang et al., NeurIPS 2018) and DeepPoly (Singh et al., POPL
+2019), a linear functional ``L y`` of a tensor is pushed backwards through the
+nodes recorded so far, replacing each activation by one of its two lines (the lower
 line where a coefficient is positive, the upper where negative), down to the
 input zonotope, where it is minimised exactly. The coefficients are plain
 floats: every product and sum is followed by a rigorous bound of its rounding,
