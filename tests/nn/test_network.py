@@ -265,3 +265,13 @@ def test_check_inputs_and_evaluate_shapes():
         net.evaluate(np.zeros((3, 4)))
     with pytest.raises(ONNXError, match="5 inputs .* 3 zonotope dimensions"):
         net.propagate_arrays(np.zeros(3), np.eye(3))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [11, 12, 13])
+@pytest.mark.parametrize("options", [PropagationOptions(), PropagationOptions(tighten=False), PropagationOptions(max_generators=8)])
+@pytest.mark.parametrize("name", sorted(BENCHMARK_BOXES))
+def test_benchmark_sampling_soundness_on_wider_boxes(name, options, seed):
+    lo, hi = (np.asarray(v, float) for v in BENCHMARK_BOXES[name])
+    mid, half = (lo + hi) / 2, (hi - lo) / 2 * 3 + 0.01 * (hi > lo)
+    _assert_sound(_benchmark(name), mid - half, mid + half, seed=seed, options=options)
