@@ -33,6 +33,7 @@ LIBM_ULPS = 4
 
 _NEG_INF = -np.inf
 _POS_INF = np.inf
+_BELOW_MAX = float(np.nextafter(MAX, 0.0))
 
 
 def down(x):
@@ -99,11 +100,17 @@ def widen_ulps(r, ulps: int = LIBM_ULPS):
     """Return ``(lo, hi)`` with ``lo <= r - ulps*ulp(r)`` and ``hi >= r + ulps*ulp(r)``.
 
     Used on results of libm functions; the extra ``nextafter`` covers the case
-    where ``r +- ulps*ulp(r)`` crosses into a binade with a coarser spacing.
+    where ``r +- ulps*ulp(r)`` crosses into a binade with a coarser spacing. An
+    infinite ``r`` (an overflowed result) keeps its infinite end and gets the
+    finite other end ``+-(MAX - ulps*ulp(MAX))``, since the exact value may lie
+    within the margin below the overflow threshold.
     """
     r = np.asarray(r, dtype=np.float64)
-    step = ulps * np.spacing(np.abs(r))
-    return down(r - step), up(r + step)
+    finite = np.clip(r, -MAX, MAX)
+    # spacing(MAX) is inf (its upper neighbour overflows); the binade's spacing is that below MAX
+    step = ulps * np.spacing(np.minimum(np.abs(finite), _BELOW_MAX))
+    with np.errstate(over="ignore"):
+        return down(np.where(r == _POS_INF, finite, r) - step), up(np.where(r == _NEG_INF, finite, r) + step)
 
 
 def gamma_up(n):
@@ -130,11 +137,21 @@ def abs_sum_up(x, axis=None):
 
 
 def two_sum(a, b):
-    """Return ``(s, e)`` with ``s = fl(a + b)`` and ``a + b = s + e`` exactly (Knuth's TwoSum).
+    """Return ``(s, e)`` with ``s = fl(a + b)`` and ``a + b = s + e`` exactly.
 
-    Exact unless ``a + b`` overflows.
+    Dekker's Fast2Sum on the operands ordered by magnitude, which never
+    overflows in an intermediate step: exact whenever ``s`` is finite. When
+    ``a + b`` overflows, ``e`` is not finite and callers must treat the error
+    as unbounded.
     """
-    s = np.add(a, b)
-    bb = s - a
-    e = (a - (s - bb)) + (b - bb)
+    a = np.asarray(a, dtype=np.float64)
+    b = np.asarray(b, dtype=np.float64)
+    swap = np.abs(b) > np.abs(a)
+    big = np.where(swap, b, a)
+    small = np.where(swap, a, b)
+    with np.errstate(over="ignore", invalid="ignore"):
+        s = big + small
+        e = small - (s - big)
+    if s.ndim == 0:
+        return s[()], e[()]
     return s, e

@@ -73,11 +73,9 @@ def test_down_up_at_the_ends_of_the_range():
 def test_widen_ulps_covers_the_stated_margin(x, ulps):
     with np.errstate(over="ignore"):
         lo, hi = r.widen_ulps(x, ulps)
-    if abs(x) >= r.MAX / 2:
-        assume(np.isfinite(lo) and np.isfinite(hi))
-    margin = ulps * Fraction(float(np.spacing(abs(x))))
-    assert float(lo) <= Fraction(x) - margin
-    assert Fraction(x) + margin <= float(hi)
+    margin = ulps * Fraction(float(np.spacing(min(abs(x), float(np.nextafter(r.MAX, 0))))))
+    assert lo == -np.inf or Fraction(float(lo)) <= Fraction(x) - margin
+    assert hi == np.inf or Fraction(x) + margin <= Fraction(float(hi))
 
 
 @pytest.mark.parametrize("n", [1, 2, 3, 10, 1000, 2**20, 2**40, 2**51])
@@ -106,21 +104,29 @@ def test_sum_up_and_abs_sum_up_along_an_axis(xs, cols):
 @settings(max_examples=400, deadline=None)
 @given(ADVERSARIAL, ADVERSARIAL)
 def test_two_sum_is_exact(a, b):
-    with np.errstate(over="ignore", invalid="ignore"):
-        s, e = r.two_sum(a, b)
+    s, e = r.two_sum(a, b)
     assume(np.isfinite(s))
     assert s == a + b
-    # An intermediate difference can overflow when |b| is next to MAX although s
-    # is finite; e is NaN then, never a wrong finite number.
-    assert np.isnan(e) or Fraction(s) + Fraction(e) == Fraction(a) + Fraction(b)
-    if max(abs(a), abs(b)) <= r.MAX / 2:
-        assert np.isfinite(e)
+    assert np.isfinite(e) and Fraction(s) + Fraction(e) == Fraction(a) + Fraction(b)
 
 
-def test_two_sum_error_term_is_nan_when_an_intermediate_overflows():
-    with np.errstate(over="ignore", invalid="ignore"):
-        s, e = r.two_sum(3.6431837600426685e307, -r.MAX)
-    assert np.isfinite(s) and np.isnan(e)
+def test_two_sum_stays_exact_when_an_operand_is_next_to_max():
+    # Knuth's TwoSum overflows in an intermediate difference here although s is finite
+    s, e = r.two_sum(3.6431837600426685e307, -r.MAX)
+    assert np.isfinite(s) and np.isfinite(e)
+    assert Fraction(s) + Fraction(e) == Fraction(3.6431837600426685e307) - Fraction(r.MAX)
+
+
+def test_two_sum_error_is_not_finite_on_overflow():
+    s, e = r.two_sum(r.MAX, r.MAX)
+    assert s == np.inf and not np.isfinite(e)
+
+
+def test_widen_ulps_of_overflowed_results_keeps_a_finite_end():
+    lo, hi = r.widen_ulps(np.array([np.inf, -np.inf, r.MAX]))
+    assert hi[0] == np.inf and lo[0] < r.MAX and np.isfinite(lo[0])
+    assert lo[1] == -np.inf and hi[1] > -r.MAX and np.isfinite(hi[1])
+    assert hi[2] == np.inf and lo[2] < r.MAX
 
 
 # ---- LIBM_ULPS against mpmath: the margin interval arithmetic relies on.
