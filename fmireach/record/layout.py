@@ -1,0 +1,153 @@
+"""What a recording draws, as plain data: views, drawable specification regions, segment groups, plot ranges.
+
+Nothing here imports rerun, so the choices (which pairs get a phase plane,
+which conditions can be drawn, how segments are batched) are testable alone.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from fmireach.expr import compile as compile_program
+
+#: Colours (RGBA) of cell statuses; "none" when the report gives no status per cell.
+STATUS_COLOURS = {"holds": (46, 160, 67, 200), "violated": (214, 39, 40, 220),
+                  "unknown": (255, 127, 14, 200), "none": (31, 119, 180, 200)}
+#: Colour of specification regions a trajectory must stay in or reach, and of forbidden ones (``never``).
+SPEC_COLOUR, FORBIDDEN_COLOUR = (230, 180, 0, 255), (214, 39, 40, 255)
+#: Colour of simulations and of the witness.
+SIMULATION_COLOUR, WITNESS_COLOUR = (120, 120, 230, 160), (214, 39, 40, 255)
+#: Groups of segments per horizon when there is no control period (open loop).
+OPEN_LOOP_GROUPS = 100
+
+
+@dataclass(frozen=True)
+class Region:
+    """A drawable part of a spec: the box ``bounds`` (name -> (lo, hi), infinite sides allowed) over ``window``."""
+
+    spec: int
+    kind: str
+    window: tuple[float, float]
+    bounds: dict[str, tuple[float, float]]
+
+    @property
+    def colour(self) -> tuple[int, int, int, int]:
+        """Return the region's colour: forbidden (never) or required (always, eventually, at)."""
+        return FORBIDDEN_COLOUR if self.kind == "never" else SPEC_COLOUR
+
+
+def phase_pairs(states: Sequence[str], specs: Sequence) -> list[tuple[str, str]]:
+    """Return the phase-plane pairs: consecutive spec variables (in state order), else consecutive states."""
+    used = set().union(*(set(s.variables) for s in specs)) if specs else set()
+    names = [s for s in states if s in used]
+    if len(names) < 2:
+        names = list(states)
+    if len(names) < 2:
+        return []
+    pairs = [(names[i], names[i + 1]) for i in range(0, len(names) - 1, 2)]
+    if len(names) % 2:
+        pairs.append((names[-2], names[-1]))
+    return pairs
+
+
+def _affine(expr, name: str) -> tuple[float, float] | None:
+    """Return (a, b) with expr == a * name + b when it looks affine at a few points, else None."""
+    program = compile_program([expr], [name])
+    probe = np.array([0.0, 1.0, 2.0, -3.5, 10.0])
+    with np.errstate(all="ignore"):
+        g = np.broadcast_to(np.asarray(program.evaluate([probe])[0], dtype=np.float64), probe.shape)
+    b, a = g[0], g[1] - g[0]
+    if not (np.all(np.isfinite(g)) and a != 0):
+        return None
+    scale = 1e-9 * (abs(a) + abs(b) + 1.0)
+    return (float(a), float(b)) if np.all(np.abs(g - (a * probe + b)) <= scale * (1 + np.abs(probe))) else None
+
+
+def regions(specs: Sequence, states: Sequence[str]) -> tuple[list[Region], list[str]]:
+    """Return the drawable regions of the specs and the conditions that cannot be drawn (as text).
+
+    A conjunct is drawable when it depends on one state and is affine in it
+    (``x <= 0.6``, ``2 * v - 1 >= 0``): it bounds that state. The region of a
+    spec is the box of its drawable conjuncts; the others are listed.
+    """
+    out, undrawn = [], []
+    for i, spec in enumerate(specs):
+        bounds: dict[str, tuple[float, float]] = {}
+        for q in spec.conditions:
+            names = sorted(q.expr.variables())
+            ab = _affine(q.expr, names[0]) if len(names) == 1 and names[0] in states else None
+            if ab is None:
+                undrawn.append(f"spec {i + 1}: {q.to_string()}")
+                continue
+            a, b = ab
+            lo, hi = bounds.get(names[0], (-math.inf, math.inf))
+            edge = -b / a
+            bounds[names[0]] = (max(lo, edge), hi) if a > 0 else (lo, min(hi, edge))
+        if bounds:
+            out.append(Region(i, spec.kind, tuple(spec.window), bounds))
+    return out, undrawn
+
+
+def group_width(problem) -> float:
+    """Return the time width of a segment group: the control period, or a hundredth of the horizon."""
+    if problem.controller is not None:
+        return float(problem.controller.period)
+    return float(problem.horizon) / OPEN_LOOP_GROUPS
+
+
+def segment_arrays(segments: Sequence[Mapping], n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Return cells (G,), times (G, 2), lo (G, n), hi (G, n) of the report's segments (None as -inf / inf)."""
+    cells = np.array([int(s.get("cell", 0)) for s in segments], dtype=np.int64)
+    t = np.array([[float(s["t"][0]), float(s["t"][1])] for s in segments], dtype=np.float64).reshape(-1, 2)
+    lo = np.array([[-math.inf if v is None else float(v) for v in s["lo"]] for s in segments]).reshape(-1, n)
+    hi = np.array([[math.inf if v is None else float(v) for v in s["hi"]] for s in segments]).reshape(-1, n)
+    return cells, t, lo, hi
+
+
+def groups(t: np.ndarray, width: float) -> np.ndarray:
+    """Return the group index of each segment: the control period (or time slice) its start lies in."""
+    return np.floor(t[:, 0] / width * (1 + 1e-12) + 1e-9).astype(np.int64)
+
+
+def cell_statuses(report: Mapping) -> dict[int, str]:
+    """Return cell -> status from the report's ``cell_boxes`` (empty when the report has none)."""
+    return {int(b["cell"]): str(b.get("status", "none")) for b in report.get("cell_boxes") or []}
+
+
+def plot_range(values: Sequence[np.ndarray], tube: Sequence[np.ndarray] = ()) -> tuple[float, float]:
+    """Return the (lo, hi) a plot axis spans: every finite value, the reach tube without its far outliers.
+
+    Tube values more than ten times the 1 %-99 % quantile span beyond those
+    quantiles (one exploding segment of an unknown cell) do not squash the
+    view; such boxes still reach beyond the frame.
+    """
+    parts = [np.asarray(v, dtype=np.float64).ravel() for v in values]
+    for v in tube:
+        v = np.asarray(v, dtype=np.float64).ravel()
+        v = v[np.isfinite(v)]
+        if v.size:
+            q0, q1 = np.quantile(v, [0.01, 0.99])
+            span = 10 * (q1 - q0)
+            parts.append(v[(v >= q0 - span) & (v <= q1 + span)])
+    finite = np.concatenate([p[np.isfinite(p)] for p in parts]) if parts else np.zeros(0)
+    if finite.size == 0:
+        return (0.0, 1.0)
+    lo, hi = float(np.min(finite)), float(np.max(finite))
+    pad = 0.05 * (hi - lo) if hi > lo else max(abs(lo) * 0.05, 0.5)
+    return (lo - pad, hi + pad)
+
+
+def ticks(lo: float, hi: float, count: int = 5) -> list[float]:
+    """Return about ``count`` round tick values inside [lo, hi] (steps of 1, 2 or 5 times a power of ten)."""
+    span = hi - lo
+    if not (span > 0 and math.isfinite(span)):
+        return [lo]
+    raw = span / count
+    power = 10.0 ** math.floor(math.log10(raw))
+    step = next(m * power for m in (1, 2, 5, 10) if m * power >= raw)
+    first = math.ceil(lo / step) * step
+    return [round(first + i * step, 12) for i in range(int((hi - first) / step) + 1)]
