@@ -42,15 +42,21 @@ def compose(coefficients, remainder, tm):
         coef = Interval(np.atleast_1d(coefficients.lo), np.atleast_1d(coefficients.hi))
     else:
         coef = Interval(np.atleast_1d(np.asarray(coefficients, dtype=np.float64)))
-    mid = [float(m) for m in coef.mid()]
-    rad = coef.rad()
     h = tm.copy()
     h.coeffs[0] = 0.0
+    return _compose(coef, remainder, h, h.bound())
+
+
+def _compose(coef: Interval, remainder, h, hb: Interval):
+    """Return ``compose`` for h = tm - c (no constant term) with range(h) ⊆ hb."""
+    mid = [float(m) for m in coef.mid()]
+    rad = coef.rad()
     # a coefficient's deviation from its float, times |h|^j with |h| <= hmag
-    hmag = float(h.bound().mag())
+    hmag = float(hb.mag())
     dev, power = 0.0, 1.0
     for j in range(len(mid)):
-        dev = math.nextafter(dev + math.nextafter(float(rad[j]) * power, math.inf), math.inf)
+        if rad[j] != 0:
+            dev = math.nextafter(dev + math.nextafter(float(rad[j]) * power, math.inf), math.inf)
         power = math.nextafter(power * hmag, math.inf)
     if math.isnan(dev):
         dev = math.inf
@@ -60,7 +66,7 @@ def compose(coefficients, remainder, tm):
         powers.append(powers[-1] * h)
     blocks = []
     for start in range(0, len(mid), step):
-        block = type(tm).constant(mid[start], tm.nvars, tm.order)
+        block = type(h).constant(mid[start], h.nvars, h.order)
         for t, g in enumerate(mid[start + 1:start + step]):
             if g != 0:
                 block = block + powers[t] * g
@@ -90,8 +96,8 @@ def _expand(tm, series_fn, range_fn, check=None):
         check(xi)
     coeffs = series_fn(Interval(c), d)
     top = series_fn(xi, d + 1)[d + 1]
-    result = compose(coeffs, top * hb ** (d + 1), tm)
-    whole = range_fn(tm.bound())
+    result = _compose(coeffs, top * hb ** (d + 1), h, hb)
+    whole = range_fn(hb + c)
     if not float(result.remainder.width()) < float(whole.width()):
         return type(tm).constant(whole, tm.nvars, tm.order)
     return result

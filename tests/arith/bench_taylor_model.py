@@ -25,34 +25,41 @@ def dense_models(seed: int = 0):
     """Return two dense Taylor models (3,003 terms each) with small remainders."""
     rng = np.random.default_rng(seed)
     size = poly.monomial_table(NVARS, ORDER).size
-    decay = 0.5 ** poly.monomial_table(NVARS, ORDER).degrees  # coefficients shrinking with the degree
-    a = TaylorModel(rng.uniform(-1, 1, size) * decay * 0.2, Interval(-1e-9, 1e-9), NVARS, ORDER)
-    b = TaylorModel(rng.uniform(-1, 1, size) * decay * 0.2, Interval(-1e-9, 1e-9), NVARS, ORDER)
+    # coefficients shrinking with the degree, as in the flowpipe of a small initial set
+    decay = 0.05 ** poly.monomial_table(NVARS, ORDER).degrees
+    a = TaylorModel(rng.uniform(-1, 1, size) * decay, Interval(-1e-9, 1e-9), NVARS, ORDER)
+    b = TaylorModel(rng.uniform(-1, 1, size) * decay, Interval(-1e-9, 1e-9), NVARS, ORDER)
     return a, b
 
 
-def median_ms(fn, repeats: int) -> float:
-    """Return the median wall time of ``fn()`` in milliseconds (one warm-up call first)."""
+def median_ms(fn, repeats: int, clock=time.perf_counter) -> float:
+    """Return the median time of ``fn()`` by ``clock`` in milliseconds (one warm-up call first)."""
     fn()
     times = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        times.append(time.perf_counter() - t0)
+        times.append(clock() - t0)
     return 1e3 * statistics.median(times)
 
 
 def run(repeats: int = 50) -> dict:
-    """Return and print the medians (ms) of one product and one ``sin`` of dense models."""
+    """Return and print the medians (ms, wall clock) of one product and one ``sin`` of dense models.
+
+    CPU-time medians are printed beside them: on a shared machine the wall clock
+    also counts the time the process waited for a core.
+    """
     a, b = dense_models()
-    figures = {"product": median_ms(lambda: a * b, repeats), "sin": median_ms(a.sin, max(5, repeats // 5))}
+    cases = {"product": (lambda: a * b, repeats), "sin": (a.sin, max(5, repeats // 5))}
+    figures = {}
     terms = a.coeffs.size
-    for name, ms in figures.items():
-        print(f"{name:8s} {NVARS} vars order {ORDER} ({terms} terms): median {ms:7.3f} ms "
-              f"(target <= {TARGET_MS[name]:g} ms)")
+    for name, (fn, n) in cases.items():
+        figures[name] = median_ms(fn, n)
+        cpu = median_ms(fn, n, time.process_time)
+        print(f"{name:8s} {NVARS} vars order {ORDER} ({terms} terms): median {figures[name]:7.3f} ms wall, "
+              f"{cpu:7.3f} ms CPU (target <= {TARGET_MS[name]:g} ms)")
     prod, s = a * b, a.sin()
-    print(f"remainder widths: product {float(prod.remainder.hi - prod.remainder.lo):.3e}, "
-          f"sin {float(s.remainder.hi - s.remainder.lo):.3e}")
+    print(f"remainder widths: product {float(prod.remainder.width()):.3e}, sin {float(s.remainder.width()):.3e}")
     return figures
 
 
