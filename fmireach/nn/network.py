@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from fmireach.arith.rounding import up
-from fmireach.errors import ONNXError
+from fmireach.errors import DomainError, ONNXError
 from fmireach.nn import backsub, deepz
 from fmireach.nn.bounds import eval_error
 from fmireach.nn.loader import parse
@@ -140,32 +140,43 @@ class Network:
         records = []
         x0 = (state.c, state.G, state.d)
         k = 0
-        for op in self.layers:
-            if op.kind == "affine":
-                form = op.linear_form()
-                state, base, noise = deepz.affine(state, form, op.in_precision)
-                records.append(backsub.AffineRecord(form, base, noise))
-                continue
-            if op.kind == "pass":
-                noise = op.pass_error(state.magnitude())
-                state = deepz.widen(state, noise)
-                records.append(backsub.PassRecord(noise))
-                continue
-            lo, hi = state.bounds()
-            if given is not None:
-                lo, hi = np.maximum(lo, given[k][0]), np.minimum(hi, given[k][1])
-            if options.tighten and k > 0:
-                lo, hi = _tighten(op, lo, hi, records, x0)
-            if collect is not None:
-                collect.append((lo, hi))
-            relaxation = op.relaxation(lo, hi)
-            if options.tighten:
-                magnitude = np.maximum(np.abs(lo), np.abs(hi))
-                records.append(backsub.ActivationRecord(*op.lines(lo, hi, relaxation), magnitude))
-            state = deepz.relax(state, *relaxation)
-            state = deepz.reduce_generators(state, options.max_generators)
-            k += 1
+        with np.errstate(over="ignore", invalid="ignore"):
+            for op in self.layers:
+                self._check_finite(state, op)
+                if op.kind == "affine":
+                    form = op.linear_form()
+                    state, base, noise = deepz.affine(state, form, op.in_precision)
+                    records.append(backsub.AffineRecord(form, base, noise))
+                    continue
+                if op.kind == "pass":
+                    noise = op.pass_error(state.magnitude())
+                    state = deepz.widen(state, noise)
+                    records.append(backsub.PassRecord(noise))
+                    continue
+                lo, hi = state.bounds()
+                if given is not None:
+                    lo, hi = np.maximum(lo, given[k][0]), np.minimum(hi, given[k][1])
+                if options.tighten and k > 0:
+                    lo, hi = _tighten(op, lo, hi, records, x0)
+                if collect is not None:
+                    collect.append((lo, hi))
+                relaxation = op.relaxation(lo, hi)
+                if options.tighten:
+                    magnitude = np.maximum(np.abs(lo), np.abs(hi))
+                    records.append(backsub.ActivationRecord(*op.lines(lo, hi, relaxation), magnitude))
+                state = deepz.relax(state, *relaxation)
+                state = deepz.reduce_generators(state, options.max_generators)
+                k += 1
+            self._check_finite(state, None)
         return state
+
+    def _check_finite(self, state, op):
+        """Raise ``DomainError`` when the set reaching ``op`` (None: the output) overflowed float64."""
+        if np.all(np.isfinite(state.c)) and np.all(np.isfinite(state.radius())):
+            return
+        where = f"node '{op.name}' ({op.op_type})" if op is not None else "the output"
+        raise DomainError(f"{self.path}: the propagated set overflows float64 before {where}; "
+                          "split or shrink the input set")
 
 
 def _tighten(op, lo, hi, records, x0):

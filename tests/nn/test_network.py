@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from nn_nets import BENCHMARK_BOXES, GENERATED, benchmark_path, generated, reference_outputs
 
-from fmireach.errors import ONNXError
+from fmireach.errors import DomainError, ONNXError
 from fmireach.nn import PropagationOptions, load
 from fmireach.sets import Zonotope
 from fmireach.sets.membership import membership, verify_coefficients
@@ -275,3 +275,13 @@ def test_benchmark_sampling_soundness_on_wider_boxes(name, options, seed):
     lo, hi = (np.asarray(v, float) for v in BENCHMARK_BOXES[name])
     mid, half = (lo + hi) / 2, (hi - lo) / 2 * 3 + 0.01 * (hi > lo)
     _assert_sound(_benchmark(name), mid - half, mid + half, seed=seed, options=options)
+
+
+def test_overflow_is_a_domain_error_and_a_point_stays_a_tiny_set():
+    net = load(_benchmark("acc/controller_tanh.onnx"))
+    with pytest.raises(DomainError, match=r"controller_tanh.onnx: the propagated set overflows float64 before node .*\(Tanh\)"):
+        net.propagate_arrays(np.array([30, 1.4, 30, 1e308, 2.0]), np.eye(5) * 1e308)
+    x = np.array([30, 1.4, 30.1, 90, 2.0])
+    cz, Gz = net.propagate_arrays(x, np.zeros((5, 0)))
+    y = reference_outputs(_benchmark("acc/controller_tanh.onnx"), x[None], "float64")[0]
+    assert np.all(np.abs(y - cz) <= np.abs(Gz).sum(axis=1)) and np.all(np.abs(Gz).sum(axis=1) <= 1e-10 * (1 + np.abs(y)))
