@@ -1,0 +1,149 @@
+"""Recordings read back with rerun's own reader: every view, the spec, the simulations, the verdict, the blueprint.
+
+The report is built by hand from closed-loop simulations of the ACC example
+(two cells along ``x_lead``; each segment the hull of that cell's simulations
+over one sampling interval): the recording only draws what a report holds, so
+its segments need not come from the engine here.
+"""
+
+import dataclasses
+import shutil
+import subprocess
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rerun.chunk import RrdReader
+
+from fmireach.expr import parse_condition
+from fmireach.reach.falsify import FalsificationOptions, falsify, load
+from fmireach.reach.spec import Spec
+from fmireach.record import add_rerun_argument, write_recording
+
+REPO = Path(__file__).parents[2]
+ACC = REPO / "examples" / "acc" / "problem.toml"
+
+
+def _report(problem, trajectories, witness=None):
+    states = list(problem.states)
+    cols = [trajectories.states.index(s) for s in states]
+    x = trajectories.x[..., cols]
+    split = 0.5 * sum(problem.initial["x_lead"])
+    cell_of = (x[:, 0, 0, states.index("x_lead")] > split).astype(int)
+    segments, control_sets = [], []
+    for c in (0, 1):
+        mine = x[cell_of == c]
+        for k in range(trajectories.t.shape[0]):
+            for p in range(trajectories.t.shape[1] - 1):
+                part = mine[:, k, p:p + 2]
+                segments.append({"cell": c, "t": [trajectories.t[k, p], trajectories.t[k, p + 1]],
+                                 "lo": part.min(axis=(0, 1)).tolist(), "hi": part.max(axis=(0, 1)).tolist()})
+            u = trajectories.u[cell_of == c, k, :1]
+            control_sets.append({"cell": c, "k": k, "lo": u.min(axis=0).tolist(), "hi": u.max(axis=0).tolist()})
+    lo, hi = problem.initial["x_lead"]
+    boxes = [{"cell": 0, "lo": [problem.initial[s][0] for s in states], "status": "holds"},
+             {"cell": 1, "lo": [problem.initial[s][0] for s in states], "status": "unknown"}]
+    boxes[0]["hi"] = [split if s == "x_lead" else problem.initial[s][1] for s in states]
+    boxes[1]["lo"] = [split if s == "x_lead" else problem.initial[s][0] for s in states]
+    boxes[1]["hi"] = [problem.initial[s][1] for s in states]
+    return {"problem": problem.name, "verdict": "unknown", "reason": "1 of 2 cells not proved (test report)",
+            "states": states, "controls": ["a_ego"], "cells": 2, "cell_boxes": boxes, "segments": segments,
+            "control_sets": control_sets, "witness": witness, "settings": {"taylor_order": 8}}
+
+
+def _entities(path):
+    """Return entity -> list of (static, timelines, record batch) of the recording store."""
+    out = defaultdict(list)
+    for chunk in RrdReader(path).stream().to_chunks():
+        out[chunk.entity_path].append((chunk.is_static, tuple(chunk.timeline_names), chunk.to_record_batch()))
+    return out
+
+
+def _instances(chunks, column):
+    """Return the number of instances (boxes, strips) of ``column`` over every row of the chunks."""
+    return sum(len(v) for _, _, batch in chunks for v in batch.column(column).to_pylist() if v is not None)
+
+
+@pytest.fixture(scope="module")
+def acc():
+    problem, _ = load(ACC)
+    band = Spec("always", (0.0, 5.0), parse_condition("v_ego >= 20").inequalities, "v_ego >= 20")
+    problem = dataclasses.replace(problem, specs=problem.specs + (band,))
+    run = falsify(problem, FalsificationOptions(samples=6, seed=0, budget=0))
+    return problem, run.trajectories
+
+
+def test_recording_reads_back_with_every_view(acc, tmp_path):
+    problem, trajectories = acc
+    report = _report(problem, trajectories)
+    path = tmp_path / "acc.rrd"
+    size = write_recording(path, problem=problem, report=report, trajectories=trajectories)
+    assert size == path.stat().st_size > 0
+    entities = _entities(path)
+    periods = trajectories.t.shape[0]
+    for s in problem.states:
+        reach = entities[f"/state/{s}/plot/reach"]
+        assert _instances(reach, "Boxes2D:half_sizes") == len(report["segments"])
+        assert all(not static and "time" in timelines for static, timelines, _ in reach)
+        sims = entities[f"/state/{s}/plot/simulations"]
+        assert _instances(sims, "LineStrips2D:strips") == trajectories.count * periods
+        assert entities[f"/state/{s}/plot"] and entities[f"/state/{s}/plot/ticks"]
+    for a, b in [("x_lead", "x_ego"), ("x_ego", "v_ego")]:
+        assert _instances(entities[f"/phase/{a}__{b}/plot/reach"], "Boxes2D:half_sizes") == len(report["segments"])
+        assert _instances(entities[f"/phase/{a}__{b}/plot/simulations"], "LineStrips2D:strips") == trajectories.count * periods
+    assert _instances(entities["/control/a_ego/plot/reach"], "Boxes2D:half_sizes") == len(report["control_sets"])
+    assert _instances(entities["/control/a_ego/plot/simulations"], "LineStrips2D:strips") == trajectories.count * periods
+    (static, _, spec), = entities["/state/v_ego/plot/spec"]
+    assert static and spec.column("Boxes2D:labels").to_pylist() == [["spec 2 (always)"]]
+    (mins_y,) = [c[1] - h[1] for c, h in zip(spec.column("Boxes2D:centers").to_pylist()[0],
+                                                 spec.column("Boxes2D:half_sizes").to_pylist()[0])]
+    assert abs(mins_y - 20.0) <= 2.0 ** -21 * 32  # rerun stores positions in float32: centre and half size rounded
+    (_, _, cells), = entities["/cells/plot/cells"]
+    assert cells.column("Boxes2D:labels").to_pylist() == [["cell 0", "cell 1"]]
+    (_, _, text), = entities["/verdict"]
+    doc = text.column("TextDocument:text").to_pylist()[0][0]
+    assert doc.startswith("# ACC relu: unknown") and report["reason"] in doc
+    assert "1. always during [0, 5]: x_lead - x_ego - 1.4 * v_ego - 10 >= 0" in doc and "1 holds, 1 unknown" in doc
+    timelines = {t for chunks in entities.values() for _, ts, _ in chunks for t in ts}
+    assert timelines == {"time"}
+    assert RrdReader(path).blueprints()
+
+
+def test_witness_and_rerun_verify(acc, tmp_path):
+    problem, trajectories = acc
+    one = dataclasses.replace(trajectories, x=trajectories.x[:1], u=trajectories.u[:1], errors=trajectories.errors[:1])
+    times = one.times().tolist()
+    samples = one.samples()[0]
+    witness = {"initial": {}, "times": times, "states": {s: samples[:, i].tolist() for i, s in enumerate(one.states)},
+               "controls": {"a_ego": one.u[0, :, 0].tolist()}, "inputs": {}, "robustness": -1.0, "time": 1.0,
+               "spec": problem.specs[0].describe()}
+    path = tmp_path / "witness.rrd"
+    write_recording(path, problem=problem, report=_report(problem, trajectories, witness), trajectories=None)
+    entities = _entities(path)
+    assert "/state/x_lead/plot/simulations" not in entities
+    assert _instances(entities["/state/x_lead/plot/witness"], "LineStrips2D:strips") == one.t.shape[0]
+    assert _instances(entities["/control/a_ego/plot/witness"], "LineStrips2D:strips") == one.t.shape[0]
+    rerun = shutil.which("rerun", path=str(Path(sys.executable).parent)) or shutil.which("rerun")
+    if rerun is None:
+        pytest.skip("the rerun command (shipped with rerun-sdk) is not installed")
+    done = subprocess.run([rerun, "rrd", "verify", str(path)], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+
+
+def test_unwritable_path_is_an_input_error(acc, tmp_path):
+    from fmireach.errors import InputError
+
+    problem, trajectories = acc
+    with pytest.raises(InputError, match="--rerun .*missing.*existing, writable directory"):
+        write_recording(tmp_path / "missing" / "r.rrd", problem=problem, report=_report(problem, trajectories))
+
+
+def test_add_rerun_argument():
+    import argparse
+
+    parser = argparse.ArgumentParser()
+    add_rerun_argument(parser)
+    assert parser.parse_args([]).rerun is None
+    assert parser.parse_args(["--rerun", "r.rrd"]).rerun == Path("r.rrd")
