@@ -19,7 +19,8 @@ EXIT_INTERRUPTED = 130
 #: ``handler``, a function of the parsed arguments returning the exit code.
 #: Each command lives beside the layer it drives; this table is the only wiring.
 COMMANDS: tuple[str, ...] = ("fmireach.fmu.export", "fmireach.fmu.inspect", "fmireach.reach.simulate_command",
-                             "fmireach.ode.command", "fmireach.reach.verify_command", "fmireach.reach.bench")
+                             "fmireach.ode.command", "fmireach.reach.verify_command", "fmireach.reach.bench",
+                             "fmireach.reach.compare")
 
 
 def build_parser() -> argparse.ArgumentParser:
