@@ -26,7 +26,7 @@ from fmireach.arith.interval import PI_HI, PI_LO, Interval
 from fmireach.errors import DomainError
 
 __all__ = ["compose", "reciprocal", "power", "sqrt", "exp", "log", "sin", "cos", "tan", "atan",
-           "tanh", "sigmoid", "series"]
+           "tanh", "sigmoid"]
 
 
 def compose(coefficients, remainder, tm):
@@ -243,20 +243,6 @@ def series_sigmoid(x: Interval, n: int) -> Interval:
         scale *= 0.5  # exact powers of two
         out.append(t[j] * scale)
     return _stack(out)
-
-
-def series(name: str, x: Interval, n: int) -> Interval:
-    """Return enclosures of f^(j)(ξ)/j! over ξ ∈ x, j = 0..n, for the function called ``name``."""
-    if name == "sin":
-        return series_sin_cos(x, n)[0]
-    if name == "cos":
-        return series_sin_cos(x, n)[1]
-    return _SERIES[name](x, n)
-
-
-_SERIES = {"exp": series_exp, "log": series_log, "reciprocal": series_reciprocal, "tan": series_tan,
-           "tanh": series_tanh, "atan": series_atan, "sigmoid": series_sigmoid,
-           "sqrt": lambda x, n: series_power(x, n, 0.5)}
 
 
 # ---------------------------------------------------------------- the functions
