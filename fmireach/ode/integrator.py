@@ -104,7 +104,8 @@ def _frame(b: tm.Basis, c, lo, hi):
 
     Lohner's QR method ("Einschliessung der Lösung gewöhnlicher Anfangs- und
     Randwertaufgaben", 1988) applied to the remainder coordinates ``rho`` of a
-    Taylor model ``p(xi) + C rho + [w]``: with ``Q`` orthonormal from the QR
+    Taylor model ``p(xi) + C rho + D (rho x xi) + [w]`` (the cross terms ``D``
+    kept during the step are boxed into ``w`` here): with ``Q`` orthonormal from the QR
     decomposition of ``C`` (columns sorted by norm), ``C rho + w = Q diag(s) rho'``
     for some ``rho'`` in ``[-1, 1]^m`` when ``s >= |Q^-1 C| 1 + |Q^-1| |w|``. The
     remainder's shape is thus carried through the flow by the polynomial
@@ -116,9 +117,11 @@ def _frame(b: tm.Basis, c, lo, hi):
     c = c.copy()
     c0 = c[:, 0] + mid
     shift_err = np.abs(c0) * 2.0**-53
-    r = up((np.maximum(hi - mid, mid - lo) + shift_err) * (1.0 + 2.0**-50))
+    cross = np.abs(c[:, plain + m:]).sum(axis=1)  # rho_j x_i terms, |x_i| <= 1: boxed into the remainder
+    r = up((np.maximum(hi - mid, mid - lo) + shift_err + cross) * (1.0 + 2.0**-50))
     c[:, 0] = c0
-    C = c[:, plain:]
+    c[:, plain + m:] = 0.0
+    C = c[:, plain:plain + m]
     order = np.argsort(-np.sum(C * C, axis=0), kind="stable")
     Q, _ = np.linalg.qr(C[:, order])
     Qt = Q.T
@@ -135,7 +138,7 @@ def _frame(b: tm.Basis, c, lo, hi):
     s = up(s * (1.0 + 4 * g * (m + 2)))
     newC = Q * s[None, :]
     err = up(np.sum(np.abs(newC), axis=1) * (2.0**-52) + m * 2.0**-1074)
-    c[:, plain:] = newC
+    c[:, plain:plain + m] = newC
     return c, -err, err
 
 

@@ -34,21 +34,23 @@ from fmireach.errors import ValidationError
 
 
 class Basis:
-    """The monomials of total degree at most ``order`` in ``nvars`` variables, then ``extra`` linear-only ones.
+    """The monomials of total degree at most ``order`` in ``nvars`` variables, then those of ``extra`` more.
 
     The ``extra`` variables (remainder coordinates, see ``fmireach.ode.integrator``)
-    carry weight ``order``: only their degree-1 monomials belong to the basis, so a
-    product of one of them with anything but a constant is dropped into the
-    remainder. Monomials are sorted by weighted degree; the first
-    ``basis(nvars, order).ncoef`` are exactly those of the plain basis.
+    weigh ``order - 1`` (``order`` when ``order < 3``): the basis holds each of
+    them alone and, from order 3, times one plain variable; any other product
+    with them is dropped into the remainder. Monomials are grouped by weighted
+    degree only through ``degree``; the first ``plain`` of them are exactly
+    those of ``basis(nvars, order)``, then come ``rho_j``, then ``rho_j x_i``.
     """
 
     def __init__(self, nvars: int, order: int, extra: int = 0):
         self.nvars, self.order, self.extra = nvars, order, extra
+        width = nvars + extra
         rows, degree = [], []
         for d in range(order + 1):
             for combo in itertools.combinations_with_replacement(range(nvars), d):
-                e = [0] * (nvars + extra)
+                e = [0] * width
                 for v in combo:
                     e[v] += 1
                 rows.append(e)
@@ -56,24 +58,28 @@ class Basis:
                 if nvars == 0:
                     break
         self.plain = len(rows)
+        weight = order - 1 if order >= 3 else order
         for v in range(extra):
-            e = [0] * (nvars + extra)
+            e = [0] * width
             e[nvars + v] = 1
             rows.append(e)
-            degree.append(order)
-        self.exponents = np.array(rows, dtype=np.int64).reshape(len(rows), nvars + extra)
+            degree.append(weight)
+        if weight < order:
+            for v in range(extra):
+                for i in range(nvars):
+                    e = [0] * width
+                    e[nvars + v] = 1
+                    e[i] = 1
+                    rows.append(e)
+                    degree.append(order)
+        self.exponents = np.array(rows, dtype=np.int64).reshape(len(rows), width)
         self.ncoef = len(rows)
         self.degree = np.array(degree, dtype=np.int64)
-        #: ``starts[d]`` is the index of the first monomial of degree ``d``; ``starts[order + 1] = ncoef``.
-        self.starts = np.searchsorted(self.degree, np.arange(order + 2))
+        #: ``groups[i, d]``: whether monomial ``i`` has weighted degree ``d``.
+        self.groups = (self.degree[:, None] == np.arange(order + 1)[None, :]).astype(np.float64)
         index = {tuple(e): i for i, e in enumerate(rows)}
-        pi, pj = [], []
-        for i in range(self.ncoef):
-            n_j = int(self.starts[order - self.degree[i] + 1])
-            pi.append(np.full(n_j, i))
-            pj.append(np.arange(n_j))
-        self.pair_i = np.concatenate(pi)
-        self.pair_j = np.concatenate(pj)
+        keep = (self.degree[:, None] + self.degree[None, :]) <= order
+        self.pair_i, self.pair_j = (a.astype(np.int64) for a in np.nonzero(keep))
         sums = self.exponents[self.pair_i] + self.exponents[self.pair_j]
         self.pair_k = np.array([index[tuple(s)] for s in sums.tolist()], dtype=np.int64)
         self.npairs = len(self.pair_i)
@@ -230,8 +236,8 @@ def conv(b: Basis, a, al, ah, bb, bl, bh, w):
     nb = sb + abs_b[:, 0]
     total = float(np.dot(aw, na * nb))
     if b.ncoef > 1:
-        ga = np.add.reduceat(abs_a, b.starts[:-1], axis=1)
-        gb = np.add.reduceat(abs_b, b.starts[:-1], axis=1)
+        ga = abs_a @ b.groups
+        gb = abs_b @ b.groups
         dropped = float(np.dot(aw, ((ga @ b.dropped) * gb).sum(axis=1)))
     else:
         dropped = 0.0

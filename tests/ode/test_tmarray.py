@@ -98,9 +98,9 @@ def test_constant_and_affine_enclose():
             assert contains(B, (coeffs, rlo, rhi), (0, xi), x)
 
 
-def test_extra_variables_drop_their_products_into_the_remainder():
+def test_extra_variables_keep_first_order_cross_terms_and_drop_the_rest():
     b = tm.basis(1, 3, extra=2)
-    assert b.plain == tm.basis(1, 3).ncoef and b.ncoef == b.plain + 2
+    assert b.plain == tm.basis(1, 3).ncoef and b.ncoef == b.plain + 2 + 2 * 1  # rho_j, then rho_j x_0
     rng = np.random.default_rng(3)
     for _ in range(30):
         a = (rng.uniform(-1, 1, b.ncoef), -1e-4, 1e-4)
