@@ -1,0 +1,148 @@
+"""Algorithm 1 on one cell: controls in the states' domain variables, disturbances per period, segment models."""
+
+from __future__ import annotations
+
+import itertools
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fmireach.ode import TMVector
+from fmireach.ode import tmarray as tm
+from fmireach.reach import executor as ex
+from fmireach.reach.cells import Cell, bisect, grid, split_dimension
+from fmireach.reach.engine import CellResult, _local, _segment_models
+from fmireach.reach.solution import load_problem
+
+ROOT = Path(__file__).parents[2]
+TORA_H = ROOT / "examples" / "tora_heterogeneous" / "problem.toml"
+UNICYCLE = ROOT / "examples" / "unicycle" / "problem.toml"
+
+
+@pytest.fixture(scope="module")
+def tora():
+    problem = load_problem(TORA_H)
+    return problem, ex.plant(problem)
+
+
+def _exact(x: TMVector, i: int, xi) -> tuple[Fraction, Fraction]:
+    """Return the exact range [p_i(xi) + lo_i, p_i(xi) + hi_i] of component i at the point xi."""
+    e = tm.basis(x.nvars, x.order).exponents
+    p = sum((Fraction(float(c)) * np.prod([Fraction(v) ** int(k) for v, k in zip(xi, row)], dtype=object)
+             for c, row in zip(x.coeffs[i], e)), Fraction(0))
+    return p + Fraction(float(x.lo[i])), p + Fraction(float(x.hi[i]))
+
+
+def test_controls_enclose_the_network_at_the_same_domain_point(tora):
+    from fmireach.fmu.simulate import OnnxController
+
+    problem, plant = tora
+    lo = [problem.initial[s][0] for s in problem.states]
+    hi = [problem.initial[s][1] for s in problem.states]
+    x = TMVector.from_box(lo, hi, plant.options.order_q)
+    uc, ul, uh = plant.control(x)
+    u = TMVector(uc, ul, uh, x.nvars, x.order)
+    onnx = OnnxController(problem.controller.onnx)
+    # float states of the cell (corners, then random), each with its exact domain point xi = 2 (s - lo) / (hi - lo) - 1
+    rng = np.random.default_rng(5)
+    states = [list(c) for c in itertools.product(*zip(lo, hi))]
+    states += [[float(a + (b - a) * r) for a, b, r in zip(lo, hi, rng.random(len(lo)))] for _ in range(60)]
+    points = []
+    for st in states:
+        xi = [2 * (Fraction(v) - Fraction(a)) / (Fraction(b) - Fraction(a)) - 1 for v, a, b in zip(st, lo, hi)]
+        for i, v in enumerate(st):  # the premise: the states' models enclose the box's affine parametrisation
+            a, b = _exact(x, i, xi)
+            assert a <= Fraction(v) <= b
+        points.append((xi, st))
+    y = onnx.evaluate(np.array([st for _, st in points]))
+    for (xi, _), yj in zip(points, y):
+        true_u = 11 * Fraction(float(yj[0]))  # outputs = { u = "11 * y[0]" }
+        a, b = _exact(u, 0, xi)
+        assert a <= true_u <= b
+    # the control is not boxed: its remainder is a fraction of its range over the cell
+    blo, bhi = u.bounds()
+    assert (uh[0] - ul[0]) < 0.5 * (bhi[0] - blo[0])
+
+
+def test_segment_models_enclose_the_jet_over_the_segment(tora):
+    problem, plant = tora
+    lo = [problem.initial[s][0] for s in problem.states]
+    hi = [problem.initial[s][1] for s in problem.states]
+    x = TMVector.from_box(lo, hi, plant.options.order_q)
+    from fmireach.ode import integrate
+
+    pipe = integrate(plant.field, plant._merge(x, 0, []), 0.0, plant.period, plant.options, states=plant.states)
+    seg = pipe.segments[0]
+    n = len(plant.states)
+    jet = [j.project() for j in seg.jet]
+    K1 = len(jet)
+    h = Fraction(seg.t[1]) - Fraction(seg.t[0])
+    whole = _segment_models(seg, n, *_local(seg, *seg.t))
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        xi = [Fraction(int(k), 16) for k in rng.integers(-16, 17, size=x.nvars)]
+        for s in (Fraction(0), h / 3, h):
+            for i in range(n):
+                parts = [_exact(j, i, xi) for j in jet]
+                lo_v = sum((min(a * s**k, b * s**k) for k, (a, b) in enumerate(parts)), Fraction(0))
+                hi_v = sum((max(a * s**k, b * s**k) for k, (a, b) in enumerate(parts)), Fraction(0))
+                e = [Fraction(float(seg.lagrange_lo[i])) * s**K1, Fraction(float(seg.lagrange_hi[i])) * s**K1]
+                lo_v, hi_v = lo_v + min(e), hi_v + max(e)
+                a, b = _exact(whole, i, xi)
+                assert a <= lo_v and hi_v <= b
+                if s == h:
+                    at_end = _segment_models(seg, n, *_local(seg, seg.t[1], seg.t[1]))
+                    a2, b2 = _exact(at_end, i, xi)
+                    assert a2 <= lo_v and hi_v <= b2 and b2 - a2 <= b - a
+
+
+def test_disturbances_enter_each_period_as_an_interval_constant():
+    problem = load_problem(UNICYCLE)
+    plant = ex.plant(problem)
+    assert plant.free == ("w",) and plant.controls == ("u1", "u2")
+    lo = [problem.initial[s][0] for s in problem.states]
+    hi = [problem.initial[s][1] for s in problem.states]
+    x = TMVector.from_box(lo, hi, plant.options.order_q)
+    controls = []
+    merged = plant._merge(x, 3, controls)
+    w = merged.coeffs.shape[0] - 1
+    assert np.all(merged.coeffs[w] == 0.0)  # no domain variable: free between periods
+    assert (merged.lo[w], merged.hi[w]) == problem.inputs["w"]
+    assert controls and controls[0][0] == 3 and len(controls[0][1]) == 2
+
+
+def test_cell_result_and_verdict(tora):
+    problem, plant = tora
+    lo = [problem.initial[s][0] for s in problem.states]
+    hi = [problem.initial[s][1] for s in problem.states]
+    r = plant.reach_cell(lo, hi)
+    assert r.status == "holds" and r.specs[0][0] == "holds"
+    assert r.segments[0][0] == 0.0 and r.segments[-1][1] == problem.horizon
+    assert [k for k, _, _ in r.controls] == list(range(problem.steps))
+    # the start box is in the first segment; the sensitivity names every non-degenerate side
+    assert all(a <= l and h <= b for a, b, l, h in zip(r.segments[0][2], r.segments[0][3], lo, hi))
+    assert all(v > 0 for v in r.sensitivity)
+
+
+def test_grid_and_bisection_cover_the_box_exactly():
+    problem = load_problem(UNICYCLE)
+    cells = grid(problem)
+    assert len(cells) == 21 and [c.id for c in cells] == [(i,) for i in range(21)]
+    i = problem.states.index("x")
+    xs = sorted({(c.lo[i], c.hi[i]) for c in cells})
+    assert xs[0][0] == 9.5 and xs[-1][1] == 9.55 and all(a[1] == b[0] for a, b in zip(xs, xs[1:]))
+    left, right = bisect(cells[0], i)
+    assert left.lo == cells[0].lo and right.hi == cells[0].hi and left.hi[i] == right.lo[i]
+    assert left.id == (0, 0) and right.id == (0, 1)
+
+
+def test_split_dimension_prefers_sensitivity_then_relative_width():
+    cell = Cell((0,), (0.0, 0.0, 1.0), (1.0, 0.1, 1.0))
+    r = CellResult(cell.lo, cell.hi, "unknown", 0.0, "", sensitivity=(0.1, 5.0, 9.0))
+    assert split_dimension(cell, r, (1.0, 0.1, 0.0)) == 1  # the point side (index 2) is never split
+    flat = CellResult(cell.lo, cell.hi, "unknown", 0.0, "")
+    assert split_dimension(cell, flat, (4.0, 0.1, 0.0)) == 1  # 0.1 of 0.1 beats 1 of 4
+    point = Cell((0,), (1.0, 1.0), (1.0, 1.0))
+    assert split_dimension(point, flat, (0.0, 0.0)) is None
