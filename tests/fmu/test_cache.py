@@ -1,0 +1,195 @@
+"""Extraction cache: served only for the same FMU bytes, parameters, region, points and version; damage is repaired."""
+
+from __future__ import annotations
+
+import shutil
+import statistics
+import time
+from pathlib import Path
+
+import pytest
+
+import fmireach
+from fmireach.fmu import cache
+from fmireach.fmu.export import export_file
+from fmireach.fmu.extract import cross_check, extract
+
+FMUS = Path(__file__).parents[2] / "fmus"
+PENDULUM = FMUS / "SinglePendulum.fmu"
+
+pytestmark = pytest.mark.skipif(not PENDULUM.is_file(), reason="fmus/SinglePendulum.fmu is not in the tree")
+
+
+@pytest.fixture
+def counted(monkeypatch):
+    """Return a list that grows by one FMU path per real extraction done through the cache."""
+    calls = []
+
+    def counting(path, parameters=None):
+        calls.append(Path(path))
+        return extract(path, parameters)
+
+    monkeypatch.setattr(cache, "extract", counting)
+    return calls
+
+
+def _same(a, b) -> None:
+    assert a.states == b.states and a.inputs == b.inputs and a.parameters == b.parameters
+    assert {s: e.to_string() for s, e in a.derivatives.items()} == {s: e.to_string() for s, e in b.derivatives.items()}
+    assert a.side_conditions == b.side_conditions and a.constraints == b.constraints
+
+
+def test_second_call_is_served_from_the_cache_and_equals_a_fresh_extraction(tmp_path, counted):
+    fmu = tmp_path / "P.fmu"
+    shutil.copy(PENDULUM, fmu)
+    first, check1 = cache.extract_cached(fmu, cache_dir=tmp_path / "c")
+    second, check2 = cache.extract_cached(fmu, cache_dir=tmp_path / "c")
+    assert counted == [fmu]
+    assert check1 == check2 and check2.passed
+    _same(first, second)
+    _same(second, extract(fmu))
+    assert all(second.derivatives[s] is first.derivatives[s] for s in first.states)  # hash-consed on load
+
+
+def test_an_identical_copy_elsewhere_hits_and_reports_its_own_path(tmp_path, counted):
+    a, b = tmp_path / "a.fmu", tmp_path / "b" / "P.fmu"
+    b.parent.mkdir()
+    shutil.copy(PENDULUM, a)
+    shutil.copy(PENDULUM, b)
+    cache.extract_cached(a, cache_dir=tmp_path / "c")
+    ode, _ = cache.extract_cached(b, cache_dir=tmp_path / "c")
+    assert counted == [a] and ode.path == str(b)
+
+
+def test_a_re_exported_fmu_with_a_changed_parameter_misses_the_cache(tmp_path, counted):
+    source = (FMUS / "SinglePendulum.mo").read_text()
+    assert "parameter Real g = 1.0" in source
+    fmu = tmp_path / "SinglePendulum.fmu"
+    shutil.copy(PENDULUM, fmu)
+    old, _ = cache.extract_cached(fmu, cache_dir=tmp_path / "c")
+    changed = tmp_path / "SinglePendulum.mo"
+    changed.write_text(source.replace("parameter Real g = 1.0", "parameter Real g = 3.0"))
+    export_file(changed, fmu)
+    new, check = cache.extract_cached(fmu, cache_dir=tmp_path / "c")
+    assert counted == [fmu, fmu]
+    assert old.parameters["g"] == 1.0 and new.parameters["g"] == 3.0 and check.passed
+    _same(new, extract(fmu))
+
+
+def test_a_single_changed_byte_misses_the_cache(tmp_path, counted):
+    fmu = tmp_path / "P.fmu"
+    shutil.copy(PENDULUM, fmu)
+    cache.extract_cached(fmu, cache_dir=tmp_path / "c")
+    data = bytearray(fmu.read_bytes())
+    data[-1] ^= 1  # the zip archive's comment length/trailer: a different file, same model
+    fmu.write_bytes(bytes(data))
+    assert cache.content_hash(fmu) != cache.content_hash(PENDULUM)
+    try:
+        cache.extract_cached(fmu, cache_dir=tmp_path / "c")
+    except fmireach.FmireachError:
+        pass  # a damaged archive may be refused; either way it was not served from the cache
+    assert counted == [fmu, fmu]
+
+
+@pytest.mark.parametrize("change", ["parameters", "region", "points", "version"])
+def test_the_key_covers_parameters_region_points_and_version(tmp_path, counted, monkeypatch, change):
+    fmu = tmp_path / "P.fmu"
+    shutil.copy(PENDULUM, fmu)
+    base = {"parameters": None, "region": None, "points": 100}
+    cache.extract_cached(fmu, cache_dir=tmp_path / "c", **base)
+    if change == "version":
+        monkeypatch.setattr(fmireach, "__version__", fmireach.__version__ + ".post1")
+    else:
+        base[change] = {"parameters": {"g": 2.0}, "region": {"theta": (-0.5, 0.5)}, "points": 101}[change]
+    ode, check = cache.extract_cached(fmu, cache_dir=tmp_path / "c", **base)
+    assert len(counted) == 2
+    assert check.points == base["points"]
+    if change == "parameters":
+        assert ode.parameters["g"] == 2.0
+    cache.extract_cached(fmu, cache_dir=tmp_path / "c", **base)
+    assert len(counted) == 2
+
+
+@pytest.mark.parametrize("damage", [b"", b"not a pickle", None])
+def test_a_corrupt_entry_is_ignored_and_rewritten(tmp_path, counted, damage):
+    fmu = tmp_path / "P.fmu"
+    shutil.copy(PENDULUM, fmu)
+    cache.extract_cached(fmu, cache_dir=tmp_path / "c")
+    (entry,) = (tmp_path / "c" / "extract").iterdir()
+    good = entry.read_bytes()
+    entry.write_bytes(good[: len(good) // 2] if damage is None else damage)
+    ode, check = cache.extract_cached(fmu, cache_dir=tmp_path / "c")
+    assert len(counted) == 2 and check.passed
+    _same(ode, extract(fmu))
+    assert entry.read_bytes() == good
+    cache.extract_cached(fmu, cache_dir=tmp_path / "c")
+    assert len(counted) == 2
+
+
+def test_an_entry_stored_under_another_key_is_not_served(tmp_path, counted):
+    a, b = tmp_path / "a.fmu", tmp_path / "b.fmu"
+    shutil.copy(PENDULUM, a)
+    shutil.copy(FMUS / "TORA.fmu", b)
+    cache.extract_cached(a, cache_dir=tmp_path / "c")
+    cache.extract_cached(b, cache_dir=tmp_path / "c")
+    entry_a, entry_b = (cache.cache_key(cache.content_hash(p), None, None, 100) for p in (a, b))
+    directory = tmp_path / "c" / "extract"
+    shutil.copy(directory / f"{entry_a}.pickle", directory / f"{entry_b}.pickle")
+    ode, _ = cache.extract_cached(b, cache_dir=tmp_path / "c")
+    assert len(counted) == 3 and ode.states == ("x1", "x2", "x3", "x4")
+
+
+def test_disabled_cache_neither_reads_nor_writes(tmp_path, counted):
+    fmu = tmp_path / "P.fmu"
+    shutil.copy(PENDULUM, fmu)
+    cache.extract_cached(fmu, cache_dir=tmp_path / "c", enabled=False)
+    assert not (tmp_path / "c").exists()
+    cache.extract_cached(fmu, cache_dir=tmp_path / "c")
+    cache.extract_cached(fmu, cache_dir=tmp_path / "c", enabled=False)
+    assert len(counted) == 3
+
+
+def test_an_unwritable_cache_directory_does_not_fail_the_extraction(tmp_path, counted):
+    fmu = tmp_path / "P.fmu"
+    shutil.copy(PENDULUM, fmu)
+    blocker = tmp_path / "c"
+    blocker.write_text("a file where the cache directory should be")
+    ode, check = cache.extract_cached(fmu, cache_dir=blocker)
+    assert check.passed and ode.states == ("theta", "omega")
+
+
+def test_a_missing_fmu_names_the_file(tmp_path):
+    with pytest.raises(fmireach.errors.FMUError, match="missing.fmu: cannot be read"):
+        cache.extract_cached(tmp_path / "missing.fmu", cache_dir=tmp_path / "c")
+
+
+def test_default_cache_dir_precedence(monkeypatch, tmp_path):
+    monkeypatch.setenv("FMIREACH_CACHE_DIR", str(tmp_path / "own"))
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert cache.default_cache_dir() == tmp_path / "own"
+    monkeypatch.delenv("FMIREACH_CACHE_DIR")
+    assert cache.default_cache_dir() == tmp_path / "xdg" / "fmireach"
+    monkeypatch.delenv("XDG_CACHE_HOME")
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    assert cache.default_cache_dir() == tmp_path / "home" / ".cache" / "fmireach"
+
+
+@pytest.mark.bench
+@pytest.mark.parametrize("name", ["SinglePendulum", "ACC", "Quadrotor"])
+def test_bench_cached_versus_first_extraction(tmp_path, name):
+    fmu = FMUS / f"{name}.fmu"
+    first, second = [], []
+    for run in range(5):
+        directory = tmp_path / f"c{run}"
+        t = time.perf_counter()
+        cache.extract_cached(fmu, cache_dir=directory)
+        first.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        cache.extract_cached(fmu, cache_dir=directory)
+        second.append(time.perf_counter() - t)
+    uncached = statistics.median(first)
+    t = time.perf_counter()
+    cross_check(fmu, extract(fmu))
+    print(f"\n{name}: first (extract + cross-check) median {uncached:.3f} s, "
+          f"cached median {statistics.median(second) * 1e3:.2f} ms, "
+          f"speed-up x{uncached / statistics.median(second):.0f} (one uncached run {time.perf_counter() - t:.3f} s)")
