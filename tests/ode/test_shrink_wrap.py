@@ -24,15 +24,17 @@ def poly_value(b, c, xi):
 
 
 @pytest.mark.parametrize("seed", range(6))
-def test_frame_covers_every_point(seed):
+@pytest.mark.parametrize("order", [2, 3])
+def test_frame_covers_every_point(seed, order):
     rng = np.random.default_rng(seed)
-    b = tm.basis(1, 2, extra=2)
+    b = tm.basis(1, order, extra=2)
     c = rng.uniform(-1, 1, (2, b.ncoef))
     c[:, b.plain:] *= 1e-3
     lo, hi = -rng.uniform(0, 1e-3, 2), rng.uniform(0, 1e-3, 2)
     nc, nlo, nhi = _frame(b, c, lo, hi)
     assert np.all(nc[:, : b.plain - 0][:, 1:] == c[:, 1 : b.plain])
-    C = [[Fraction(v) for v in row] for row in nc[:, b.plain:]]
+    assert np.all(nc[:, b.plain + 2:] == 0)  # cross terms boxed
+    C = [[Fraction(v) for v in row] for row in nc[:, b.plain:b.plain + 2]]
     det = C[0][0] * C[1][1] - C[0][1] * C[1][0]
     assert det != 0
     for _ in range(40):
@@ -41,7 +43,8 @@ def test_frame_covers_every_point(seed):
         e = [Fraction(lo[i]) + (Fraction(hi[i]) - Fraction(lo[i])) * Fraction(rng.uniform()) for i in range(2)]
         x = [poly_value(b, c[i], (xi, rho[0], rho[1])) + e[i] for i in range(2)]
         # the new model must reach x with new coordinates in [-1, 1] (its rounding remainder left unused)
-        r = [x[i] - poly_value(b, np.concatenate([nc[i, : b.plain], [0.0, 0.0]]), (xi, 0.0, 0.0)) for i in range(2)]
+        r = [x[i] - poly_value(b, np.concatenate([nc[i, : b.plain], np.zeros(b.ncoef - b.plain)]), (xi, 0.0, 0.0))
+             for i in range(2)]
         rho_new = [(C[1][1] * r[0] - C[0][1] * r[1]) / det, (-C[1][0] * r[0] + C[0][0] * r[1]) / det]
         assert all(abs(v) <= 1 for v in rho_new)
     assert np.all(nlo <= 0) and np.all(nhi >= 0) and np.all(nhi < 1e-12)
