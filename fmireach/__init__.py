@@ -9,4 +9,16 @@ try:
 except PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0.0.0+unknown"
 
-__all__ = ["FmireachError", "__version__"]
+__all__ = ["FmireachError", "__version__", "load_problem", "reach"]
+
+
+def __getattr__(name):
+    """Return the API functions lazily, so that ``import fmireach`` stays light."""
+    import importlib
+
+    if name == "load_problem":
+        return importlib.import_module("fmireach.reach.solution").load_problem
+    if name == "reach":
+        # the subpackage is callable: fmireach.reach(problem, options) -> Solution
+        return importlib.import_module("fmireach.reach")
+    raise AttributeError(f"module 'fmireach' has no attribute {name!r}")

@@ -110,3 +110,18 @@ def test_report_is_written_atomically_and_without_non_finite_numbers(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["r.json"]
     with pytest.raises(Exception, match="cannot be written"):
         report.write(sol, tmp_path / "no" / "such" / "dir" / "r.json")
+
+
+def test_python_api_load_problem_and_reach():
+    import subprocess
+    import sys
+
+    import fmireach
+
+    solution = fmireach.reach(fmireach.load_problem(TORA_H), fmireach.reach.ReachOptions(jobs=1, falsify=False))
+    assert isinstance(solution, fmireach.reach.Solution)
+    assert solution.verdict == "holds" and len(solution.segments) > 0 and len(solution.control_sets) == 10
+    light = subprocess.run([sys.executable, "-c", "import fmireach, sys; print(sorted(m for m in sys.modules "
+                            "if m.split('.')[0] in ('numpy', 'onnx', 'fmpy', 'scipy')))"],
+                           capture_output=True, text=True, check=True)
+    assert light.stdout.strip() == "[]"
