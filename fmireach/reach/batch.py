@@ -192,8 +192,8 @@ def junit_xml(results) -> ET.ElementTree:
     suite = ET.SubElement(suites, "testsuite", name="fmireach verify", tests=str(len(results)),
                           failures=str(failures), errors=str(errors), skipped="0", time=f"{total:.3f}")
     for r in results:
-        case = ET.SubElement(suite, "testcase", name=r.name, classname=Path(r.path).parent.as_posix(),
-                             file=r.path, time=f"{r.elapsed_s:.3f}")
+        case = ET.SubElement(suite, "testcase", name=r.name, classname=Path(r.path).as_posix(),
+                             time=f"{r.elapsed_s:.3f}")
         if r.outcome not in _PASSED:
             tag = "error" if r.outcome in _ERRORS else "failure"
             verdict = r.verdict or "no verdict"
