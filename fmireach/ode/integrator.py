@@ -37,6 +37,7 @@ import numpy as np
 
 from fmireach.arith.rounding import add_down, add_up, down, gamma_up, mul_down, mul_up, sub_down, two_sum, up
 from fmireach.errors import DomainError, ExpressionError, InputError, ValidationError
+from fmireach.expr import Expr, compile, parse
 from fmireach.ode import tmarray as tm
 from fmireach.ode.flowpipe import Flowpipe, Segment, TMVector
 from fmireach.ode.jet import Plan, run_jet
@@ -61,14 +62,15 @@ class VectorField:
         Variables are ordered as ``equations`` then ``constants``; ``parameters``
         (name -> number) are substituted exactly.
         """
-        from fmireach.expr import Expr, compile, parse
-
         names = tuple(equations) + tuple(constants)
         if len(set(names)) != len(names):
             raise InputError(f"variables {list(names)}: a name is both a state and a constant")
         exprs = []
         for name, rhs in equations.items():
-            e = rhs if isinstance(rhs, Expr) else parse(str(rhs))
+            try:
+                e = rhs if isinstance(rhs, Expr) else parse(str(rhs))
+            except ExpressionError as exc:
+                raise ExpressionError(f"equation for {name!r}: {exc}") from None
             if parameters:
                 e = e.substitute({k: v for k, v in parameters.items() if k in e.variables()})
             unknown = sorted(e.variables() - set(names))
