@@ -17,6 +17,7 @@ import numpy as np
 from fmireach.errors import InputError
 from fmireach.fmu.simulate import Simulator
 from fmireach.reach.falsify import FalsificationOptions, check, closed_loop, initial_points, load, replay
+from fmireach.record import add_rerun_argument
 
 EXIT_NONE, EXIT_VIOLATED = 0, 1
 
@@ -32,6 +33,7 @@ def add_parser(subparsers) -> None:
                    "(default: [analysis].samples of the problem file)")
     p.add_argument("--seed", type=int, default=None, help="seed of the random points (default: [analysis].seed)")
     p.add_argument("--out", type=Path, default=None, help="write every trajectory to this JSON file")
+    add_rerun_argument(p)
     p.set_defaults(handler=run)
 
 
@@ -59,8 +61,11 @@ def run(args) -> int:
     failed = [j for j, e in enumerate(trajectories.errors) if e is not None]
     if args.out is not None:
         _write(args.out, problem, trajectories, ok, rho, when, which, witness, elapsed, mode)
-    print(f"{problem.name}: {trajectories.count} simulations ({mode}, {elapsed:.2f} s), "
-          f"{bad.size} violating, worst robustness {_fmt(np.nanmin(rho) if np.isfinite(rho).any() else math.inf)}")
+    summary = (f"{trajectories.count} simulations ({mode}, {elapsed:.2f} s), {bad.size} violating, "
+               f"worst robustness {_fmt(np.nanmin(rho) if np.isfinite(rho).any() else math.inf)}")
+    if args.rerun is not None:
+        _record(args.rerun, problem, trajectories, witness, summary, failed, samples, seed, mode)
+    print(f"{problem.name}: {summary}")
     for j in failed[:3]:
         print(f"  trajectory {j} stopped early: {trajectories.errors[j]}", file=sys.stderr)
     if witness is not None:
@@ -69,6 +74,20 @@ def run(args) -> int:
     if bad.size:
         print("  the violation did not reproduce on replay; not counted", file=sys.stderr)
     return EXIT_NONE
+
+
+def _record(path: Path, problem, trajectories, witness, summary: str, failed: list[int], samples: int, seed: int,
+            mode: str) -> None:
+    """Return nothing; write the simulations, the spec regions and the outcome as a Rerun recording."""
+    from fmireach.record import write_recording
+
+    verdict = "violated (replayed)" if witness is not None else "no violation found"
+    report = {"problem": problem.name, "verdict": verdict, "reason": summary, "states": list(problem.states),
+              "controls": list(problem.controller.outputs) if problem.controller is not None else [],
+              "segments": [], "control_sets": [], "witness": None if witness is None else witness.to_json(),
+              "settings": {"samples": samples, "seed": seed, "mode": mode},
+              "warnings": [f"trajectory {j} stopped early: {trajectories.errors[j]}" for j in failed]}
+    write_recording(path, problem=problem, report=report, trajectories=trajectories)
 
 
 def _fmt(x: float) -> str:

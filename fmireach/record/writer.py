@@ -138,11 +138,11 @@ class _Recording:
         boxes = [(r, _widen_at(r.window, self.time_range), r.bounds[name]) for r in self.regions if name in r.bounds]
         _regions(rec, axes, boxes, time_axis=True)
         self._log_tube(rec, axes, self.t[:, 0], self.t[:, 1] - self.t[:, 0], self.lo[:, i], self.hi[:, i])
-        for sims, path, colour, radius in self._strips():
+        for sims, path, colour, radius, order in self._strips():
             if sims.has(name):
                 for k, t0, strips in sims.strips_over_time(name):
                     rec.set_time(TIMELINE, duration=t0)
-                    rec.log(f"{axes.origin}/plot/{path}", rr.LineStrips2D(strips, radii=radius, colors=colour, draw_order=30))
+                    rec.log(f"{axes.origin}/plot/{path}", rr.LineStrips2D(strips, radii=radius, colors=colour, draw_order=order))
 
     def log_phase(self, rec, axes: _Axes, ia: int, ib: int) -> None:
         a, b = self.states[ia], self.states[ib]
@@ -152,11 +152,11 @@ class _Recording:
                 boxes.append((r, r.bounds.get(a, (-math.inf, math.inf)), r.bounds.get(b, (-math.inf, math.inf))))
         _regions(rec, axes, boxes, time_axis=False)
         self._log_tube(rec, axes, self.lo[:, ia], self.hi[:, ia] - self.lo[:, ia], self.lo[:, ib], self.hi[:, ib])
-        for sims, path, colour, radius in self._strips():
+        for sims, path, colour, radius, order in self._strips():
             if sims.has(a) and sims.has(b):
                 for k, t0, strips in sims.strips_phase(a, b):
                     rec.set_time(TIMELINE, duration=t0)
-                    rec.log(f"{axes.origin}/plot/{path}", rr.LineStrips2D(strips, radii=radius, colors=colour, draw_order=30))
+                    rec.log(f"{axes.origin}/plot/{path}", rr.LineStrips2D(strips, radii=radius, colors=colour, draw_order=order))
 
     def log_control(self, rec, axes: _Axes, j: int) -> None:
         if self.control_sets:
@@ -174,18 +174,19 @@ class _Recording:
                         mins=np.c_[np.full(sel.sum(), step * self.width), lo[sel]],
                         sizes=np.c_[np.full(sel.sum(), self.width), hi[sel] - lo[sel]],
                         colors=colours[sel], radii=_BOX, draw_order=20))
-        for sims, path, colour, radius in self._strips():
+        for sims, path, colour, radius, order in self._strips():
             if sims.u is not None:
                 for k, t0, strips in sims.strips_control(j):
                     rec.set_time(TIMELINE, duration=t0)
-                    rec.log(f"{axes.origin}/plot/{path}", rr.LineStrips2D(strips, radii=radius, colors=colour, draw_order=30))
+                    rec.log(f"{axes.origin}/plot/{path}", rr.LineStrips2D(strips, radii=radius, colors=colour, draw_order=order))
 
     def _strips(self):
+        """Return (simulations, entity name, colour, radius, draw order) of what is drawn as line strips."""
         out = []
         if self.sim is not None:
-            out.append((self.sim, "simulations", layout.SIMULATION_COLOUR, _LINE))
+            out.append((self.sim, "simulations", layout.SIMULATION_COLOUR, _LINE, 30))
         if self.witness is not None:
-            out.append((self.witness, "witness", layout.WITNESS_COLOUR, 2 * _LINE))
+            out.append((self.witness, "witness", layout.WITNESS_COLOUR, 2 * _LINE, 40))
         return out
 
     def _log_tube(self, rec, axes: _Axes, x, w, lo, hi) -> None:
@@ -240,9 +241,11 @@ class _Recording:
         lines = [f"# {self.problem.name}: {r.get('verdict', '?')}", "", str(r.get("reason", "")), ""]
         statuses = layout.cell_statuses(r)
         counts = {s: list(statuses.values()).count(s) for s in ("holds", "unknown", "violated") if s in statuses.values()}
-        lines.append(f"- cells: {r.get('cells', len(statuses) or '-')}"
-                     + (" (" + ", ".join(f"{v} {k}" for k, v in counts.items()) + ")" if counts else ""))
-        lines.append(f"- reach segments: {len(self.t)}, control sets: {len(self.control_sets)}")
+        if r.get("cells") or statuses:
+            lines.append(f"- cells: {r.get('cells', len(statuses))}"
+                         + (" (" + ", ".join(f"{v} {k}" for k, v in counts.items()) + ")" if counts else ""))
+        if len(self.t) or self.control_sets:
+            lines.append(f"- reach segments: {len(self.t)}, control sets: {len(self.control_sets)}")
         if self.sim is not None:
             lines.append(f"- simulations: {self.sim.count}")
         if r.get("witness"):

@@ -1,9 +1,7 @@
 """Recordings read back with rerun's own reader: every view, the spec, the simulations, the verdict, the blueprint.
 
-The report is built by hand from closed-loop simulations of the ACC example
-(two cells along ``x_lead``; each segment the hull of that cell's simulations
-over one sampling interval): the recording only draws what a report holds, so
-its segments need not come from the engine here.
+The report comes from closed-loop simulations of the ACC example split in two
+cells along ``x_lead`` (``record_reports``).
 """
 
 import dataclasses
@@ -15,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from record_reports import report_from_simulations
 from rerun.chunk import RrdReader
 
 from fmireach.expr import parse_condition
@@ -24,33 +23,6 @@ from fmireach.record import add_rerun_argument, write_recording
 
 REPO = Path(__file__).parents[2]
 ACC = REPO / "examples" / "acc" / "problem.toml"
-
-
-def _report(problem, trajectories, witness=None):
-    states = list(problem.states)
-    cols = [trajectories.states.index(s) for s in states]
-    x = trajectories.x[..., cols]
-    split = 0.5 * sum(problem.initial["x_lead"])
-    cell_of = (x[:, 0, 0, states.index("x_lead")] > split).astype(int)
-    segments, control_sets = [], []
-    for c in (0, 1):
-        mine = x[cell_of == c]
-        for k in range(trajectories.t.shape[0]):
-            for p in range(trajectories.t.shape[1] - 1):
-                part = mine[:, k, p:p + 2]
-                segments.append({"cell": c, "t": [trajectories.t[k, p], trajectories.t[k, p + 1]],
-                                 "lo": part.min(axis=(0, 1)).tolist(), "hi": part.max(axis=(0, 1)).tolist()})
-            u = trajectories.u[cell_of == c, k, :1]
-            control_sets.append({"cell": c, "k": k, "lo": u.min(axis=0).tolist(), "hi": u.max(axis=0).tolist()})
-    lo, hi = problem.initial["x_lead"]
-    boxes = [{"cell": 0, "lo": [problem.initial[s][0] for s in states], "status": "holds"},
-             {"cell": 1, "lo": [problem.initial[s][0] for s in states], "status": "unknown"}]
-    boxes[0]["hi"] = [split if s == "x_lead" else problem.initial[s][1] for s in states]
-    boxes[1]["lo"] = [split if s == "x_lead" else problem.initial[s][0] for s in states]
-    boxes[1]["hi"] = [problem.initial[s][1] for s in states]
-    return {"problem": problem.name, "verdict": "unknown", "reason": "1 of 2 cells not proved (test report)",
-            "states": states, "controls": ["a_ego"], "cells": 2, "cell_boxes": boxes, "segments": segments,
-            "control_sets": control_sets, "witness": witness, "settings": {"taylor_order": 8}}
 
 
 def _entities(path):
@@ -70,14 +42,15 @@ def _instances(chunks, column):
 def acc():
     problem, _ = load(ACC)
     band = Spec("always", (0.0, 5.0), parse_condition("v_ego >= 20").inequalities, "v_ego >= 20")
-    problem = dataclasses.replace(problem, specs=problem.specs + (band,))
+    problem = dataclasses.replace(problem, specs=problem.specs + (band,),
+                                  analysis=dataclasses.replace(problem.analysis, split={"x_lead": 2}))
     run = falsify(problem, FalsificationOptions(samples=6, seed=0, budget=0))
     return problem, run.trajectories
 
 
 def test_recording_reads_back_with_every_view(acc, tmp_path):
     problem, trajectories = acc
-    report = _report(problem, trajectories)
+    report = report_from_simulations(problem, trajectories, points=2)
     path = tmp_path / "acc.rrd"
     size = write_recording(path, problem=problem, report=report, trajectories=trajectories)
     assert size == path.stat().st_size > 0
@@ -92,7 +65,8 @@ def test_recording_reads_back_with_every_view(acc, tmp_path):
         assert entities[f"/state/{s}/plot"] and entities[f"/state/{s}/plot/ticks"]
     for a, b in [("x_lead", "x_ego"), ("x_ego", "v_ego")]:
         assert _instances(entities[f"/phase/{a}__{b}/plot/reach"], "Boxes2D:half_sizes") == len(report["segments"])
-        assert _instances(entities[f"/phase/{a}__{b}/plot/simulations"], "LineStrips2D:strips") == trajectories.count * periods
+        strips = _instances(entities[f"/phase/{a}__{b}/plot/simulations"], "LineStrips2D:strips")
+        assert strips == trajectories.count * periods
     assert _instances(entities["/control/a_ego/plot/reach"], "Boxes2D:half_sizes") == len(report["control_sets"])
     assert _instances(entities["/control/a_ego/plot/simulations"], "LineStrips2D:strips") == trajectories.count * periods
     (static, _, spec), = entities["/state/v_ego/plot/spec"]
@@ -105,6 +79,7 @@ def test_recording_reads_back_with_every_view(acc, tmp_path):
     (_, _, text), = entities["/verdict"]
     doc = text.column("TextDocument:text").to_pylist()[0][0]
     assert doc.startswith("# ACC relu: unknown") and report["reason"] in doc
+    assert f"reach segments: {len(report['segments'])}, control sets: {len(report['control_sets'])}" in doc
     assert "1. always during [0, 5]: x_lead - x_ego - 1.4 * v_ego - 10 >= 0" in doc and "1 holds, 1 unknown" in doc
     timelines = {t for chunks in entities.values() for _, ts, _ in chunks for t in ts}
     assert timelines == {"time"}
@@ -120,7 +95,8 @@ def test_witness_and_rerun_verify(acc, tmp_path):
                "controls": {"a_ego": one.u[0, :, 0].tolist()}, "inputs": {}, "robustness": -1.0, "time": 1.0,
                "spec": problem.specs[0].describe()}
     path = tmp_path / "witness.rrd"
-    write_recording(path, problem=problem, report=_report(problem, trajectories, witness), trajectories=None)
+    report = report_from_simulations(problem, trajectories, witness=witness)
+    write_recording(path, problem=problem, report=report, trajectories=None)
     entities = _entities(path)
     assert "/state/x_lead/plot/simulations" not in entities
     assert _instances(entities["/state/x_lead/plot/witness"], "LineStrips2D:strips") == one.t.shape[0]
@@ -137,7 +113,8 @@ def test_unwritable_path_is_an_input_error(acc, tmp_path):
 
     problem, trajectories = acc
     with pytest.raises(InputError, match="--rerun .*missing.*existing, writable directory"):
-        write_recording(tmp_path / "missing" / "r.rrd", problem=problem, report=_report(problem, trajectories))
+        write_recording(tmp_path / "missing" / "r.rrd", problem=problem,
+                        report=report_from_simulations(problem, trajectories))
 
 
 def test_add_rerun_argument():
@@ -147,3 +124,16 @@ def test_add_rerun_argument():
     add_rerun_argument(parser)
     assert parser.parse_args([]).rerun is None
     assert parser.parse_args(["--rerun", "r.rrd"]).rerun == Path("r.rrd")
+
+
+def test_simulate_command_writes_a_recording(tmp_path):
+    from fmireach.cli import main
+
+    path = tmp_path / "sim.rrd"
+    assert main(["simulate", str(ACC), "--samples", "2", "--rerun", str(path)]) == 0
+    entities = _entities(path)
+    (_, _, text), = entities["/verdict"]
+    doc = text.column("TextDocument:text").to_pylist()[0][0]
+    assert doc.startswith("# ACC relu: no violation found") and "18 simulations" in doc
+    assert _instances(entities["/state/v_ego/plot/simulations"], "LineStrips2D:strips") == 18 * 50
+    assert "/state/v_ego/plot/reach" not in entities
