@@ -127,6 +127,10 @@ def isum(lo, hi, axis=0):
 _U_SAFE = U * (1.0 + 2.0**-20)
 
 
+# relative rounding margin of the chains in ``scale`` (a few dozen operations, sums of < 2**30 terms)
+_SCALE_MARGIN = 2.0**-40
+
+
 def _err_sum(c):
     # |fl(a + b) - (a + b)| <= U |fl(a + b)| in round to nearest, and additions never underflow.
     return np.abs(c).sum(axis=-1) * _U_SAFE
@@ -202,11 +206,16 @@ def scale(c, lo, hi, sl, sh):
     """Return the Taylor models times the intervals ``[sl, sh]`` (enclosure)."""
     sl = np.asarray(sl, dtype=np.float64)
     sh = np.asarray(sh, dtype=np.float64)
-    m = 0.5 * sl + 0.5 * sh
-    r = np.maximum(sub_up(sh, m), sub_up(m, sl))
+    # plain float in midpoint-radius form; _SCALE_MARGIN * mag bounds the rounding of these short chains
+    m, r = 0.5 * (sl + sh), 0.5 * (sh - sl)
     cn = c * m[..., None]
-    err = add_up(_err_prod(cn), mul_up(_norm_up(c), r))
-    return (cn, *_widen(*imul(lo, hi, sl, sh), err))
+    norm = np.abs(c).sum(axis=-1)
+    mid, rad = 0.5 * (lo + hi), 0.5 * (hi - lo)
+    centre = mid * m
+    radius = np.abs(mid) * r + rad * (np.abs(m) + r) + norm * r
+    mag = (norm + np.abs(lo) + np.abs(hi)) * (np.abs(sl) + np.abs(sh))
+    err = radius + _SCALE_MARGIN * mag + (c.shape[-1] + 4) * ETA
+    return cn, down(centre - err), up(centre + err)
 
 
 def div_int(c, lo, hi, k):
