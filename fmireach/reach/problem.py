@@ -222,6 +222,10 @@ def _read_toml(path: Path) -> dict:
         raise ProblemFileError(f"{path}: not UTF-8 text; expected a TOML problem file") from None
     except tomllib.TOMLDecodeError as exc:
         raise ProblemFileError(f"{path}: TOML syntax: {exc}; expected a TOML problem file") from None
+    except RecursionError:
+        # tomllib recurses once per level of nested arrays or inline tables
+        raise ProblemFileError(f"{path}: arrays or inline tables nested too deeply; "
+                               "expected a TOML problem file") from None
 
 
 def load_problem(path, *, model_info=None, network=None) -> Problem:

@@ -1,0 +1,11 @@
+"""Print how many inputs each fuzz suite tried, so a run states its count."""
+
+from fuzz_support import TRIED
+
+
+def pytest_terminal_summary(terminalreporter):
+    if TRIED:
+        terminalreporter.section("fuzz inputs tried")
+        for suite, count in sorted(TRIED.items()):
+            terminalreporter.write_line(f"{suite}: {count}")
+        terminalreporter.write_line(f"total: {sum(TRIED.values())}")
