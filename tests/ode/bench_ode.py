@@ -19,13 +19,13 @@ from fmireach.ode import IntegratorOptions, reach_ode
 PROBLEMS = {
     "Van der Pol": (
         {"x": "y", "y": "(1 - x**2)*y - x"}, {"x": (1.1, 1.4), "y": (2.35, 2.45)}, 10.0,
-        IntegratorOptions(order_t=8, order_q=6, abs_tol=1e-8, max_step=0.2), 0.26, (0.294, 0.411)),
+        IntegratorOptions(order_t=8, order_q=6, abs_tol=1e-7, max_step=0.2), 0.26, (0.294, 0.411)),
     "Brusselator": (
         {"x": "1 + x*(x*y - 4)", "y": "x*(3 - x*y)"}, {"x": (1.48, 1.52), "y": (2.98, 3.02)}, 20.0,
         IntegratorOptions(order_t=8, order_q=4, abs_tol=1e-9, max_step=0.2), 7.9, (0.0065, 0.0159)),
     "Jet engine": (
         {"x": "-0.5 - y - x**2*(1.5 + 0.5*x)", "y": "3*x - y"}, {"x": (0.8, 1.2), "y": (0.8, 1.2)}, 20.0,
-        IntegratorOptions(order_t=8, order_q=6, abs_tol=1e-9, max_step=0.2), 0.37, (0.0026, 0.0072)),
+        IntegratorOptions(order_t=8, order_q=6, abs_tol=1e-7, max_step=0.2), 0.37, (0.0026, 0.0072)),
     "Lorenz": (
         {"x": "10*(y - x)", "y": "x*(28 - z) - y", "z": "x*y - 2.67*z"},
         {"x": (14.999, 15.001), "y": (14.999, 15.001), "z": (35.999, 36.001)}, 7.0,
