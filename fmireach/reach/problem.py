@@ -141,7 +141,10 @@ class _Reader:
     def number(self, value, key: str, *, positive=False, nonnegative=False) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise self.error(key, f"expected a number, got {_kind(value)}")
-        x = float(value)
+        try:
+            x = float(value)
+        except OverflowError:  # TOML integers are unbounded; float64 ends near 1.8e308
+            raise self.error(key, "integer too large for float64; expected a finite number") from None
         if not math.isfinite(x):
             raise self.error(key, f"{value!r} is not finite; expected a finite number")
         if positive and not x > 0:
