@@ -108,3 +108,21 @@ def test_truncated_cell_promises_nothing_after_its_end():
     samples = both.times()
     assert without == both.count * np.count_nonzero(samples <= b[-1]["t"][1])
     assert without < with_boxes < both.count * samples.size
+
+
+@pytest.mark.slow
+def test_engine_report_contains_fmu_simulations():
+    """The engine's ACC report (one cell) against 200 closed-loop simulations of the FMU binary."""
+    from pathlib import Path
+
+    from fmireach.reach import report
+    from fmireach.reach.falsify import FalsificationOptions, falsify
+    from fmireach.reach.solution import ReachOptions, load_problem, reach
+
+    problem = load_problem(Path(__file__).parents[2] / "examples" / "acc" / "problem.toml")
+    solution = reach(problem, ReachOptions(jobs=1, falsify=False))
+    assert solution.verdict == "holds"
+    doc = report.to_json(solution)
+    run = falsify(problem, FalsificationOptions(samples=200, seed=1, budget=0))
+    checked = check_containment(doc, run.trajectories, doc["states"])
+    assert checked == run.trajectories.count * run.trajectories.times().size
