@@ -359,11 +359,22 @@ def _horizon(r: _Reader, a: dict, controller: Controller | None) -> tuple[float,
         if controller is None:
             raise r.error("analysis.steps", "counts control periods but there is no [controller]; "
                           "expected horizon = SECONDS")
-        return steps * controller.period, steps
+        try:
+            horizon = steps * controller.period
+        except OverflowError:  # steps beyond float64
+            horizon = math.inf
+        if not math.isfinite(horizon):
+            raise r.error("analysis.steps", f"{steps} periods of {controller.period:g} s overflow float64; "
+                          "expected fewer steps")
+        return horizon, steps
     horizon = r.number(a["horizon"], "analysis.horizon", positive=True)
     if controller is None:
         return horizon, None
-    steps = round(horizon / controller.period)
+    periods = horizon / controller.period
+    if not math.isfinite(periods):
+        raise r.error("analysis.horizon", f"{horizon:g} s is {periods} control periods of {controller.period:g} s; "
+                      "expected a horizon of finitely many periods")
+    steps = round(periods)
     if steps < 1 or not math.isclose(steps * controller.period, horizon, rel_tol=1e-9, abs_tol=0.0):
         raise r.error("analysis.horizon", f"{horizon:g} s is not a whole number of control periods "
                       f"({controller.period:g} s); expected a multiple of the period, or steps = N")

@@ -205,6 +205,8 @@ def test_unreadable_bytes_and_oversized_files_fail_cleanly(tmp_path):
     (("controller", "period"), math.nan, "controller.period"),
     (("analysis", "steps"), 0, "analysis.steps"),
     (("analysis", "steps"), 10**400, "analysis.steps"),
+    (("analysis", "steps"), 10**309, "overflow float64"),
+    (("analysis", "horizon"), 1e308, "analysis.horizon"),
     (("initial", "x_lead"), [110.0, 90.0], "initial.x_lead"),
     (("initial", "x_lead"), [10**400, 10**401], "initial.x_lead"),
     (("plant", "fmu"), "nowhere.fmu", "plant.fmu"),
@@ -216,6 +218,8 @@ def test_named_mutations_name_the_key(tmp_path, key, value, fragment):
         pytest.skip("the ACC example is absent")
     doc = tomllib.loads(toml_document(_base(source)))
     doc[key[0]][key[1]] = value
+    if key == ("analysis", "horizon"):
+        del doc["analysis"]["steps"]
     path = tmp_path / "problem.toml"
     path.write_text(toml_document(doc), encoding="utf-8")
     info, network = _context(source)
