@@ -9,41 +9,44 @@ outcome        exit  meaning
 ``holds``      0     proved (no ``expect``)
 ``unknown``    3     neither proved nor refuted (no ``expect``)
 ``violated``   1     a replayed counterexample (no ``expect``)
+``regressed``  6     worse than its baseline report (``fmireach compare``)
 ``unexpected`` 5     the verdict differs from the file's ``expect``
 ``bad_input``  2     the problem, FMU or network could not be used
 ``internal``   4     fmireach itself failed
 =============  ====  ==================================================
 
 The exit code of a batch is that of its most severe outcome, in the order
-(least to most severe) expected = holds < unknown < violated < unexpected <
-bad_input < internal: a broken pipeline hides nothing, a broken expectation
-outranks any verdict nobody asked about. A ``holds`` or ``expected`` outcome
-is a passed JUnit test case, ``unknown``, ``violated`` and ``unexpected`` are
-failures, ``bad_input`` and ``internal`` errors.
+(least to most severe) expected = holds < unknown < violated < regressed <
+unexpected < bad_input < internal: a broken pipeline hides nothing, a broken
+expectation outranks any verdict nobody asked about, and a tube that grew is
+worse than a verdict that stayed. A ``holds`` or ``expected`` outcome is a
+passed JUnit test case, ``unknown``, ``violated``, ``regressed`` and
+``unexpected`` are failures, ``bad_input`` and ``internal`` errors.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import tempfile
 import time
 import tomllib
 import xml.etree.ElementTree as ET
-from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import fmireach
 from fmireach.errors import InputError
 
 #: Outcomes from least to most severe, with their exit codes.
-SEVERITY = ("expected", "holds", "unknown", "violated", "unexpected", "bad_input", "internal")
-EXIT_CODES = {"expected": 0, "holds": 0, "unknown": 3, "violated": 1, "unexpected": 5, "bad_input": 2, "internal": 4}
+SEVERITY = ("expected", "holds", "unknown", "violated", "regressed", "unexpected", "bad_input", "internal")
+EXIT_CODES = {"expected": 0, "holds": 0, "unknown": 3, "violated": 1, "regressed": 6, "unexpected": 5,
+              "bad_input": 2, "internal": 4}
 _PASSED = ("expected", "holds")
 _ERRORS = ("bad_input", "internal")
 
 
-@dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True)
 class ProblemResult:
     """One problem of a batch: its file, name, verdict (None when it could not run), expectation, outcome, reason."""
 
@@ -78,6 +81,18 @@ def failed_result(path, error: BaseException, internal: bool = False, elapsed_s:
     reason = f"internal error: {type(error).__name__}: {error}" if internal else str(error)
     return ProblemResult(str(path), Path(path).stem, None, None, "internal" if internal else "bad_input",
                          reason, elapsed_s)
+
+
+def with_baseline(result: ProblemResult, comparison) -> ProblemResult:
+    """Return ``result`` marked ``regressed`` when ``comparison`` (a ``compare.Comparison``) found a regression.
+
+    A more severe outcome stays as it is; the regression is added to the reason either way.
+    """
+    if not comparison.regression or result.verdict is None:
+        return result
+    outcome = max(result.outcome, "regressed", key=SEVERITY.index)
+    reason = f"{result.reason}; against the baseline: {'; '.join(comparison.reasons)}"
+    return dataclasses.replace(result, outcome=outcome, reason=reason)
 
 
 def run_all(paths, verify_one) -> list[ProblemResult]:
@@ -173,7 +188,7 @@ def summary(results) -> dict:
     results = list(results)
     return {"fmireach_version": fmireach.__version__, "exit_code": outcome_exit_code(results),
             "counts": {o: sum(r.outcome == o for r in results) for o in SEVERITY},
-            "problems": [{**asdict(r), "exit_code": r.exit_code} for r in results]}
+            "problems": [{**dataclasses.asdict(r), "exit_code": r.exit_code} for r in results]}
 
 
 def write_summary(results, path) -> None:

@@ -80,7 +80,7 @@ class Comparison:
         return EXIT_REGRESSION if self.regression else EXIT_WITHIN
 
     def table(self) -> str:
-        """Return the short text table: verdicts, then per state the largest widths and the largest ratio with its time."""
+        """Return the short text table: verdicts; per state the largest widths, the largest ratio and its time."""
         lines = [f"{self.problem}: verdict {self.old_verdict} -> {self.new_verdict}",
                  f"  {'state':<16} {'old max width':>14} {'new max width':>14} {'max ratio':>10} {'at t':>10}"]
         for j, state in enumerate(self.states):
@@ -92,6 +92,8 @@ class Comparison:
                          f"{self.ratio[i, j]:>10.4g} {self.times[i]:>10.6g}")
         if self.max_time is not None:
             lines.append(f"  largest growth: x{self.max_ratio:.4g} in {self.max_state} at t = {self.max_time:g}")
+        else:
+            lines.append("  no time covered by both tubes: widths not compared")
         verdict = "REGRESSION: " + "; ".join(self.reasons) if self.reasons else \
             f"within tolerance (width ratios <= 1 + {self.tolerance:g})"
         lines.append(f"  {verdict}")
@@ -138,7 +140,7 @@ def _bounds(values, fill: float) -> np.ndarray:
 
 
 def tube(report: dict, times) -> Tube:
-    """Return the bounds of ``report``'s tube at ``times``: the hull of the segments whose interval contains each time."""
+    """Return the bounds of ``report``'s tube at ``times``: the hull of the segments whose interval contains each."""
     times = np.asarray(times, dtype=np.float64)
     n = len(report["states"])
     lo = np.full((len(times), n), np.inf)
@@ -168,7 +170,7 @@ def _covered_until(report: dict) -> float:
 
 
 def common_grid(old: dict, new: dict) -> np.ndarray:
-    """Return the sorted segment end points of both reports and the midpoints between them, where both tubes are defined."""
+    """Return the segment end points of both reports and the midpoints between them, where both tubes are defined."""
     ends = np.unique([float(t) for r in (old, new) for s in r["segments"] for t in s["t"]])
     grid = np.union1d(ends, (ends[:-1] + ends[1:]) / 2) if len(ends) else ends
     if not len(grid):

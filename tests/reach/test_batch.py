@@ -11,6 +11,7 @@ from lxml import etree
 
 from fmireach.errors import InputError, ProblemFileError, SoundnessAlarm
 from fmireach.reach import batch
+from fmireach.reach.compare import compare_reports
 
 ROOT = Path(__file__).parents[2]
 
@@ -207,3 +208,19 @@ def test_run_all_turns_errors_into_results_and_goes_on():
     assert results[1].reason == "bad: [initial]: expected a table"
     assert results[2].reason == "internal error: SoundnessAlarm: a sample left the flowpipe"
     assert batch.outcome_exit_code(results) == 4
+
+
+@pytest.mark.parametrize("outcome_before, outcome_after", [("holds", "regressed"), ("expected", "regressed"),
+                                                           ("unknown", "regressed"), ("unexpected", "unexpected")])
+def test_a_baseline_regression_marks_the_result(outcome_before, outcome_after):
+    segs_old = {"problem": "p", "verdict": "holds", "states": ["x"],
+                "segments": [{"cell": 0, "t": [0.0, 1.0], "lo": [0.0], "hi": [1.0]}]}
+    segs_new = {**segs_old, "segments": [{"cell": 0, "t": [0.0, 1.0], "lo": [0.0], "hi": [1.5]}]}
+    comparison = compare_reports(segs_old, segs_new)
+    result = batch.ProblemResult("p.toml", "p", "holds", None, outcome_before, "proved")
+    marked = batch.with_baseline(result, comparison)
+    assert marked.outcome == outcome_after
+    assert marked.reason == "proved; against the baseline: tube of x 1.5 times as wide at t = 0 (tolerance 0.05)"
+    assert batch.with_baseline(result, compare_reports(segs_old, segs_old)) == result
+    assert batch.with_baseline(batch.failed_result("p.toml", InputError("bad")), comparison).outcome == "bad_input"
+    assert batch.EXIT_CODES["regressed"] == 6
