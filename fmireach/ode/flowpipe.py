@@ -49,17 +49,6 @@ class TMVector:
         """Return ``(lo, hi)`` such that every component's range over the box lies in ``[lo, hi]``."""
         return tm.bound(self.basis, self.coeffs, self.lo, self.hi)
 
-    def evaluate(self, points) -> tuple[np.ndarray, np.ndarray]:
-        """Return ``(lo, hi)`` of shape ``(npoints, m)`` enclosing the components at ``points`` in the box."""
-        if self.extra:
-            return self.project().evaluate(points)
-        points = np.atleast_2d(np.asarray(points, dtype=np.float64))
-        mono = np.prod(points[:, None, :] ** self.basis.exponents[None, :, :], axis=2)
-        val = mono @ self.coeffs.T
-        # |x^a| <= 1 on the box: a generous rounding bound of the monomials and of the dot product
-        err = up(up(np.abs(mono) @ np.abs(self.coeffs).T) * up(8.0 * (self.order + self.basis.ncoef + 2) * 2.0**-53))
-        return down(val - err + self.lo), up(val + err + self.hi)
-
     @classmethod
     def from_taylor_models(cls, models) -> "TMVector":
         """Return the vector of ``fmireach.arith.TaylorModel`` s (same nvars and order): exact."""

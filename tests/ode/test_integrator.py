@@ -108,7 +108,7 @@ def test_interval_parameter_covers_every_value():
 
 
 def test_finite_time_blow_up_ends_unknown_with_time_and_cause():
-    pipe = reach_ode({"x": "x**2"}, {"x": (1.0, 1.0)}, 2.0, options=dataclasses.replace(FAST, min_step=1e-6))
+    pipe = reach_ode({"x": "x**2"}, {"x": (1.0, 1.0)}, 2.0, options=dataclasses.replace(FAST, abs_tol=1e-6, min_step=1e-4))
     assert pipe.status == "unknown"
     assert "at t = 0.9" in pipe.reason and "could be validated" in pipe.reason
     t_last = pipe.segments[-1].t[1]
