@@ -151,3 +151,30 @@ def ticks(lo: float, hi: float, count: int = 5) -> list[float]:
     step = next(m * power for m in (1, 2, 5, 10) if m * power >= raw)
     first = math.ceil(lo / step) * step
     return [round(first + i * step, 12) for i in range(int((hi - first) / step) + 1)]
+
+
+def margin_bounds(spec, lo: np.ndarray, hi: np.ndarray, states: Sequence[str]) -> np.ndarray:
+    """Return (G, 2) bounds of the spec's margin (min over conjuncts of g_i) over each segment's hull.
+
+    Returns B such that {min_i g_i(x) : x in segment g} ⊆ [B_g0, B_g1] (interval
+    evaluation on the hull, ``Spec.condition_bounds``); an unbounded hull or a
+    conjunct leaving its domain gives infinite ends.
+    """
+    cols = [states.index(v) for v in spec.variables]
+    out = np.empty((lo.shape[0], 2))
+    for g in range(lo.shape[0]):
+        hull = {v: (float(lo[g, c]), float(hi[g, c])) for v, c in zip(spec.variables, cols)}
+        if all(math.isfinite(a) and math.isfinite(b) for a, b in hull.values()):
+            bounds = spec.condition_bounds(hull)
+            out[g] = (min(b[0] for b in bounds), min(b[1] for b in bounds))
+        else:
+            out[g] = (-math.inf, math.inf)
+    return out
+
+
+def margin_values(spec, values: Mapping[str, np.ndarray]) -> np.ndarray:
+    """Return the spec's margin (min over conjuncts of g_i) at sampled values (name -> array, all one shape)."""
+    g = spec.program.evaluate([np.asarray(values[v], dtype=np.float64) for v in spec.variables])
+    shape = np.shape(values[spec.variables[0]])
+    with np.errstate(invalid="ignore"):
+        return np.min(np.stack([np.broadcast_to(np.asarray(v, dtype=np.float64), shape) for v in g]), axis=0)

@@ -77,12 +77,16 @@ class _Recording:
         self.width = layout.group_width(problem)
         self.group = layout.groups(self.t, self.width)
         self.regions, self.undrawn = layout.regions(problem.specs, self.states)
+        self.margin_specs = [i for i, spec in enumerate(problem.specs)
+                             if set(spec.variables) <= set(self.states)
+                             and any(u.startswith(f"spec {i + 1}: ") for u in self.undrawn)]
         self.pairs = list(pairs) if pairs is not None else layout.phase_pairs(self.states, problem.specs)
         self.sim = _Simulations.of(trajectories, self.states, self.controls)
         self.witness = _Simulations.of_witness(report.get("witness"), self.states, self.controls, self.width)
         self.control_sets = list(report.get("control_sets") or [])
         end = max([float(problem.horizon)] + ([float(self.t[:, 1].max())] if len(self.t) else []))
         self.time_range = (-0.02 * end, 1.02 * end)
+        self._margins: dict[int, tuple[np.ndarray, np.ndarray | None]] = {}  # filled by margin_axes
 
     # -- views -------------------------------------------------------------
     def _values(self, name: str) -> list[np.ndarray]:
@@ -108,21 +112,48 @@ class _Recording:
         return _Axes(f"/control/{_part(name)}", f"control {name} over t", "t [s]", name, self.time_range,
                      layout.plot_range(values, tube), TIME_FRAME)
 
+    def margin_axes(self, i: int) -> _Axes:
+        spec = self.problem.specs[i]
+        bounds = layout.margin_bounds(spec, self.lo, self.hi, self.states)
+        values = None
+        if self.sim is not None and all(self.sim.has(v) for v in spec.variables):
+            values = layout.margin_values(spec, {v: self.sim.x[..., self.sim.names.index(v)] for v in spec.variables})
+        self._margins[i] = (bounds, values)
+        y = layout.plot_range([np.zeros(1)] + ([values] if values is not None else []), [bounds[:, 0], bounds[:, 1]])
+        return _Axes(f"/spec/{i + 1}", f"spec {i + 1}: margin over t", "t [s]", "margin", self.time_range, y,
+                     TIME_FRAME)
+
+    def log_margin(self, rec, axes: _Axes, i: int) -> None:
+        """Return nothing; log the margin's bounds per segment, its sign region over the window, the simulations' margins."""
+        spec = self.problem.specs[i]
+        bounds, values = self._margins[i]
+        region = layout.Region(i, spec.kind, spec.window, {"margin": (0.0, math.inf)})
+        _regions(rec, axes, [(region, _widen_at(spec.window, self.time_range), (0.0, math.inf))], time_axis=True)
+        self._log_tube(rec, axes, self.t[:, 0], self.t[:, 1] - self.t[:, 0], bounds[:, 0], bounds[:, 1])
+        if values is not None:
+            for k in range(self.sim.t.shape[0]):
+                strips = [np.c_[self.sim.t[k], values[m, k]] for m in range(self.sim.count)]
+                rec.set_time(TIMELINE, duration=float(self.sim.t[k, 0]))
+                rec.log(f"{axes.origin}/plot/simulations", rr.LineStrips2D(
+                    [p for p in strips if np.all(np.isfinite(p))], radii=_LINE, colors=layout.SIMULATION_COLOUR,
+                    draw_order=30))
+
     # -- writing -----------------------------------------------------------
     def save(self, target: str) -> None:
         """Return nothing; log every view and the blueprint into ``target``."""
         states = [self.state_axes(i) for i in range(len(self.states))]
         phases = [self.phase_axes(a, b) for a, b in self.pairs]
         controls = [self.control_axes(j) for j in range(len(self.controls))]
+        margins = [self.margin_axes(i) for i in self.margin_specs]
         cells = self.cells_axes()
         rec = rr.RecordingStream("fmireach", recording_id=f"fmireach-{self.problem.name}",
                                  send_properties=True)
-        rec.save(target, default_blueprint=self.blueprint(states, phases, controls, cells))
+        rec.save(target, default_blueprint=self.blueprint(states, phases + margins, controls, cells))
         rec.set_log_tick_enabled(False)
         rec.set_log_time_enabled(False)
         with rec:
             rec.send_recording_name(self.problem.name)
-            for axes in states + phases + controls + [cells]:
+            for axes in states + phases + controls + margins + [cells]:
                 _frame(rec, axes)
             rec.log("/verdict", rr.TextDocument(self.text(), media_type="text/markdown"), static=True)
             self.log_cells(rec, cells)
@@ -132,6 +163,8 @@ class _Recording:
                 self.log_phase(rec, axes, self.states.index(a), self.states.index(b))
             for j, axes in enumerate(controls):
                 self.log_control(rec, axes, j)
+            for i, axes in zip(self.margin_specs, margins):
+                self.log_margin(rec, axes, i)
 
     def log_state(self, rec, axes: _Axes, i: int) -> None:
         name = self.states[i]
@@ -256,7 +289,8 @@ class _Recording:
         lines += ["", "## Specifications", ""]
         lines += [f"{i + 1}. {s.describe()}" for i, s in enumerate(self.problem.specs)] or ["none"]
         if self.undrawn:
-            lines += ["", "Not drawable in the state views (more than one state, or not affine):", ""]
+            lines += ["", "Not drawable in the state views (more than one state, or not affine); "
+                      "see the spec's margin view (min over its conditions g >= 0):", ""]
             lines += [f"- {u}" for u in self.undrawn]
         settings = r.get("settings") or {}
         if settings:

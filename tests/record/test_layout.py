@@ -83,3 +83,23 @@ def test_ticks_are_round_and_inside(lo, span):
     assert min(abs(mantissa - m) for m in (1, 2, 5, 10)) <= tolerance
     slack = 1e-9 * (abs(lo) + abs(hi))
     assert all(lo - slack <= t <= hi + slack for t in ticks)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(st.floats(-50, 50), st.floats(0, 20)), min_size=3, max_size=3), st.randoms(use_true_random=False))
+def test_margin_bounds_contain_the_exact_margin(box, rnd):
+    """Corners and random points of a hull: the exact margin (Fractions) lies in the computed bounds."""
+    acc = spec("always", (0, 5), "x_lead - x_ego - 1.4 * v_ego - 10 >= 0 and v_ego <= 40")
+    states = ("x_lead", "x_ego", "v_ego")
+    lo = np.array([[c for c, _ in box]])
+    hi = np.array([[c + w for c, w in box]])
+    (b,) = layout.margin_bounds(acc, lo, hi, states)
+    points = [[lo[0, i] if (k >> i) & 1 else hi[0, i] for i in range(3)] for k in range(8)]
+    points += [[rnd.uniform(lo[0, i], hi[0, i]) for i in range(3)] for _ in range(20)]
+    for xl, xe, ve in points:
+        exact = min(Fraction(xl) - Fraction(xe) - Fraction(1.4) * Fraction(ve) - 10, 40 - Fraction(ve))
+        assert Fraction(b[0]) <= exact <= Fraction(b[1])
+    values = layout.margin_values(acc, {"x_lead": np.array(points)[:, 0], "x_ego": np.array(points)[:, 1],
+                                        "v_ego": np.array(points)[:, 2]})
+    assert values.shape == (len(points),) and np.all((b[0] - 1e-9 <= values) & (values <= b[1] + 1e-9))
+    assert np.all(np.isinf(layout.margin_bounds(acc, np.array([[-np.inf, 0, 0]]), np.ones((1, 3)), states)))

@@ -69,6 +69,9 @@ def test_recording_reads_back_with_every_view(acc, tmp_path):
         assert strips == trajectories.count * periods
     assert _instances(entities["/control/a_ego/plot/reach"], "Boxes2D:half_sizes") == len(report["control_sets"])
     assert _instances(entities["/control/a_ego/plot/simulations"], "LineStrips2D:strips") == trajectories.count * periods
+    assert _instances(entities["/spec/1/plot/reach"], "Boxes2D:half_sizes") == len(report["segments"])
+    assert _instances(entities["/spec/1/plot/simulations"], "LineStrips2D:strips") == trajectories.count * periods
+    assert "/spec/2/plot/reach" not in entities  # spec 2 is a band in v_ego's view
     (static, _, spec), = entities["/state/v_ego/plot/spec"]
     assert static and spec.column("Boxes2D:labels").to_pylist() == [["spec 2 (always)"]]
     (mins_y,) = [c[1] - h[1] for c, h in zip(spec.column("Boxes2D:centers").to_pylist()[0],
