@@ -89,10 +89,17 @@ class Basis:
         self._gammas: dict[int, float] = {}
 
     def conv_gamma(self, m: int) -> float:
-        """Return a bound ``2 gamma_N`` for the longest rounding chain ``N`` of a ``conv`` of ``m`` products."""
+        """Return ``2 gamma_N`` for the longest rounding chain ``N`` in a ``conv`` of ``m`` products.
+
+        A kept coefficient is a sum over at most ``m * ncoef`` products of two
+        roundings each, summed over the ``m`` terms and then the at most
+        ``ncoef`` pairs per target (any order: Higham's bound holds for every
+        summation order); the norms, degree-group sums and remainder terms are
+        shorter chains over ``ncoef``, ``(order + 1)**2`` and ``m`` terms.
+        """
         g = self._gammas.get(m)
         if g is None:
-            n = 2 * (m + 2) * (self.npairs + self.ncoef + (self.order + 1) ** 2 + 16)
+            n = m + self.ncoef + (self.order + 1) ** 2 + 32
             g = self._gammas[m] = float(up(2.0 * gamma_up(n)))
         return g
 
@@ -125,10 +132,6 @@ def isum(lo, hi, axis=0):
 
 # U with a relative margin that covers the rounding of a float sum of fewer than 2**30 terms and of the product.
 _U_SAFE = U * (1.0 + 2.0**-20)
-
-
-# relative rounding margin of the chains in ``scale`` (a few dozen operations, sums of < 2**30 terms)
-_SCALE_MARGIN = 2.0**-40
 
 
 def _err_sum(c):
@@ -206,7 +209,7 @@ def scale(c, lo, hi, sl, sh):
     """Return the Taylor models times the intervals ``[sl, sh]`` (enclosure)."""
     sl = np.asarray(sl, dtype=np.float64)
     sh = np.asarray(sh, dtype=np.float64)
-    # plain float in midpoint-radius form; _SCALE_MARGIN * mag bounds the rounding of these short chains
+    # plain float in midpoint-radius form; 2 gamma_(ncoef + 16) * mag bounds the rounding of these chains
     m, r = 0.5 * (sl + sh), 0.5 * (sh - sl)
     cn = c * m[..., None]
     norm = np.abs(c).sum(axis=-1)
@@ -214,7 +217,7 @@ def scale(c, lo, hi, sl, sh):
     centre = mid * m
     radius = np.abs(mid) * r + rad * (np.abs(m) + r) + norm * r
     mag = (norm + np.abs(lo) + np.abs(hi)) * (np.abs(sl) + np.abs(sh))
-    err = radius + _SCALE_MARGIN * mag + (c.shape[-1] + 4) * ETA
+    err = radius + float(gamma_up(c.shape[-1] + 16)) * 2.0 * mag + (c.shape[-1] + 4) * ETA
     return cn, down(centre - err), up(centre + err)
 
 
