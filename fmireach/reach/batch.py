@@ -153,13 +153,18 @@ def outcome_exit_code(results) -> int:
 
 
 def summary_table(results) -> str:
-    """Return the terminal table: one line per problem (outcome, verdict, expectation, time, file), then the totals."""
+    """Return the terminal table: a line per problem (outcome, verdict, expectation, time, file), then the totals.
+
+    Under each problem that did not pass, an indented line gives its reason.
+    """
     results = list(results)
     width = max([len(r.name) for r in results] + [7])
     lines = [f"{'problem':<{width}}  {'outcome':<10}  {'verdict':<8}  {'expect':<8}  {'time':>8}  file"]
     for r in results:
         lines.append(f"{r.name:<{width}}  {r.outcome:<10}  {r.verdict or '-':<8}  {r.expect or '-':<8}  "
                      f"{r.elapsed_s:>7.2f}s  {r.path}")
+        if r.outcome not in _PASSED:
+            lines.append(f"    {r.reason}")
     counts = {o: sum(r.outcome == o for r in results) for o in SEVERITY}
     lines.append(f"{len(results)} problems: " + ", ".join(f"{n} {o}" for o, n in counts.items() if n)
                  + f"; exit code {outcome_exit_code(results)}")

@@ -153,9 +153,11 @@ def test_unwritable_outputs_name_the_option(tmp_path, writer, option):
 def test_summary_table_lists_every_problem_and_the_exit_code():
     table = batch.summary_table(_results())
     lines = table.splitlines()
-    assert len(lines) == 1 + 6 + 1
-    for line, r in zip(lines[1:], _results()):
+    assert len(lines) == 1 + 6 + 4 + 1
+    rows = [line for line in lines[1:-1] if not line.startswith("    ")]
+    for line, r in zip(rows, _results()):
         assert r.name in line and r.outcome in line and r.path in line
+    assert [line.strip() for line in lines[1:-1] if line.startswith("    ")] == [r.reason for r in _results()[2:]]
     assert lines[-1] == ("6 problems: 1 expected, 1 holds, 1 unknown, 1 unexpected, 1 bad_input, 1 internal; "
                          "exit code 4")
 
