@@ -5,6 +5,7 @@ from __future__ import annotations
 import shutil
 import statistics
 import time
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -76,19 +77,16 @@ def test_a_re_exported_fmu_with_a_changed_parameter_misses_the_cache(tmp_path, c
     _same(new, extract(fmu))
 
 
-def test_a_single_changed_byte_misses_the_cache(tmp_path, counted):
+def test_the_same_model_in_different_bytes_misses_the_cache(tmp_path, counted):
     fmu = tmp_path / "P.fmu"
     shutil.copy(PENDULUM, fmu)
     cache.extract_cached(fmu, cache_dir=tmp_path / "c")
-    data = bytearray(fmu.read_bytes())
-    data[-1] ^= 1  # the zip archive's comment length/trailer: a different file, same model
-    fmu.write_bytes(bytes(data))
+    with zipfile.ZipFile(fmu, "a") as z:
+        z.comment = b"re-packed"  # the archive's bytes change, its members do not
     assert cache.content_hash(fmu) != cache.content_hash(PENDULUM)
-    try:
-        cache.extract_cached(fmu, cache_dir=tmp_path / "c")
-    except fmireach.FmireachError:
-        pass  # a damaged archive may be refused; either way it was not served from the cache
-    assert counted == [fmu, fmu]
+    ode, check = cache.extract_cached(fmu, cache_dir=tmp_path / "c")
+    assert counted == [fmu, fmu] and check.passed
+    _same(ode, extract(PENDULUM))
 
 
 @pytest.mark.parametrize("change", ["parameters", "region", "points", "version"])
