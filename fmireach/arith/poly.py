@@ -16,6 +16,7 @@ the precomputed index tables; ``monomial_table(n, d)`` caches one per (n, d).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property, lru_cache
 from itertools import combinations_with_replacement
@@ -24,7 +25,7 @@ from math import comb
 import numpy as np
 from scipy.sparse import csr_array
 
-from fmireach.arith.rounding import ETA, MAX, U, down, gamma_up, mul_up, sum_up, two_sum, up
+from fmireach.arith.rounding import ETA, MAX, U, down, gamma_up, mul_up, sum_up, up
 
 __all__ = [
     "MonomialTable",
@@ -33,7 +34,7 @@ __all__ = [
     "sum_bounds",
     "homogeneous_bounds",
     "range_bound",
-    "add_bounds",
+    "fsum_bounds",
     "nonneg_sum_up",
     "box_bounds",
     "point_bounds",
@@ -224,9 +225,9 @@ def sum_bounds(x, axis=None):
     ``gamma(m - 1) sum |x_i|`` with ``m`` the number of non-zero terms applies.
     """
     x = np.asarray(x, dtype=np.float64)
-    s = np.sum(x, axis=axis)
     m = np.count_nonzero(x, axis=axis)
     with np.errstate(invalid="ignore", over="ignore"):
+        s = np.sum(x, axis=axis)
         err = up(gamma_up(np.maximum(m - 1, 1)) * sum_up(np.abs(x), axis=axis))
         lo, hi = down(s - err), up(s + err)
     # an overflowed sum (inf - inf) bounds nothing: widen to the whole line
@@ -274,34 +275,65 @@ def range_bound(coeffs, table: MonomialTable):
     """
     c = np.asarray(coeffs, dtype=np.float64)
     n = table.nvars
-    if table.degree < 2 or n == 0:
-        pos, neg = _signed_parts(c[1:], table.even[1:])
-        return add_bounds(c[0], -nonneg_sum_up(neg))[0], add_bounds(c[0], nonneg_sum_up(pos))[1]
-    squares = table.squares
-    a, b = c[1:n + 1], c[squares]
-    qlo, qhi = _quadratic_range(a, b)
     rest = c.copy()
-    rest[:n + 1] = 0.0
-    rest[squares] = 0.0
+    rest[0] = 0.0
+    lows, highs = [float(c[0])], [float(c[0])]
+    if table.degree >= 2 and n:
+        squares = table.squares
+        for a, b in zip(c[1:n + 1].tolist(), c[squares].tolist()):
+            qlo, qhi = _quadratic_range(a, b)
+            lows.append(qlo)
+            highs.append(qhi)
+        rest[1:n + 1] = 0.0
+        rest[squares] = 0.0
     pos, neg = _signed_parts(rest, table.even)
-    # the constant added last and exactly when it can be: p = 0.5 + 0.5 x has range [0, 1]
-    lo = add_bounds(c[0], sum_bounds(np.concatenate([qlo, [-nonneg_sum_up(neg)]]))[0])[0]
-    hi = add_bounds(c[0], sum_bounds(np.concatenate([qhi, [nonneg_sum_up(pos)]]))[1])[1]
+    lows.append(-float(nonneg_sum_up(neg)))
+    highs.append(float(nonneg_sum_up(pos)))
+    return fsum_bounds(lows)[0], fsum_bounds(highs)[1]
+
+
+def _quadratic_range(a: float, b: float):
+    """Return ``(lo, hi)`` enclosing {a x + b x^2 : x ∈ [-1, 1]} (exact where the floats allow)."""
+    lo1, hi1 = fsum_bounds([b, a])
+    lo2, hi2 = fsum_bounds([b, -a])
+    lo, hi = min(lo1, lo2), max(hi1, hi2)
+    # the vertex -a^2 / (4b) at x = -a / (2b) lies inside when |a| <= 2|b|; 4b is exact
+    if b != 0 and abs(a) <= 2.0 * abs(b) and a != 0:
+        a2 = _next_up(a * a)
+        vertex = _next_up(a2 / (4.0 * abs(b))) if math.isfinite(a2) else math.inf
+        if b > 0:
+            lo = min(lo, -vertex)
+        else:
+            hi = max(hi, vertex)
+    elif b != 0 and a == 0:
+        lo, hi = min(lo, 0.0), max(hi, 0.0)
     return lo, hi
 
 
-def _quadratic_range(a, b):
-    """Return ``(lo, hi)`` enclosing {a x + b x^2 : x ∈ [-1, 1]} elementwise (exact where the floats allow)."""
-    e1lo, e1hi = add_bounds(b, a)
-    e2lo, e2hi = add_bounds(b, -a)
-    lo, hi = np.minimum(e1lo, e2lo), np.maximum(e1hi, e2hi)
-    # the vertex -a^2 / (4b) at x = -a / (2b) lies inside when |a| <= 2|b|; 4b is exact
-    inside = (b != 0) & (np.abs(a) <= 2.0 * np.abs(b))
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        a2 = np.where(a == 0, 0.0, up(a * a))
-        vertex = np.where(a2 == 0, 0.0, up(a2 / (4.0 * np.abs(b))))
-    lo = np.where(inside & (b > 0), np.minimum(lo, -vertex), lo)
-    hi = np.where(inside & (b < 0), np.maximum(hi, vertex), hi)
+def _next_up(x: float) -> float:
+    return math.nextafter(x, math.inf)
+
+
+def fsum_bounds(values):
+    """Return ``(lo, hi)`` enclosing the exact sum of the floats ``values``: at most one ulp apart.
+
+    ``math.fsum`` rounds the exact sum once; the fsum of the values and the
+    negated result is the rounded residual, whose sign says on which side the
+    exact sum lies (zero: exact).
+    """
+    vals = [float(v) for v in values]
+    try:
+        if not all(math.isfinite(v) for v in vals):
+            raise OverflowError
+        r = math.fsum(vals)
+        residual = math.fsum(vals + [-r])
+    except OverflowError:  # infinite terms, or an intermediate sum beyond float64: Higham's bound
+        lo, hi = sum_bounds(np.array(vals))
+        return float(lo), float(hi)
+    if math.isinf(r):
+        return (MAX, math.inf) if r > 0 else (-math.inf, -MAX)
+    lo = r if residual >= 0 else math.nextafter(r, -math.inf)
+    hi = r if residual <= 0 else math.nextafter(r, math.inf)
     return lo, hi
 
 
@@ -313,18 +345,6 @@ def nonneg_sum_up(x):
         return s
     with np.errstate(over="ignore"):
         return up(s * up(1.0 + 2.0 * gamma_up(m - 1)))
-
-
-def add_bounds(a, b):
-    """Return ``(lo, hi)`` enclosing the exact ``a + b`` elementwise; exact float sums are returned as they are."""
-    with np.errstate(invalid="ignore", over="ignore"):
-        s, e = two_sum(np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64))
-    lo = np.where(e >= 0, s, down(s))
-    hi = np.where(e <= 0, s, up(s))
-    # an overflowed sum: MAX still bounds it from the inner side
-    lo = np.where(s == np.inf, MAX, np.where(np.isnan(s), -np.inf, lo))
-    hi = np.where(s == -np.inf, -MAX, np.where(np.isnan(s), np.inf, hi))
-    return lo, hi
 
 
 def _mul_nonneg(a, b, step):
