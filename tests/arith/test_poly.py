@@ -270,3 +270,15 @@ def test_quadratic_terms_enclose_their_vertex(a, b, t):
         points.append(-Fraction(a) / (2 * Fraction(b)))
     for x in points:
         assert inside(lo, hi, Fraction(a) * x + Fraction(b) * x * x)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(coef, min_size=0, max_size=12))
+def test_fsum_bounds_enclose_within_one_ulp(xs):
+    lo, hi = poly.fsum_bounds(xs)
+    exact = sum((Fraction(v) for v in xs), Fraction(0))
+    assert inside(lo, hi, exact)
+    if np.isfinite(lo) and np.isfinite(hi):
+        assert hi == lo or hi == np.nextafter(lo, np.inf)
+        if Fraction(lo) == exact:
+            assert lo == hi
