@@ -125,16 +125,16 @@ class MonomialTable:
     def product(self) -> ProductTable:
         """Return the table of monomial pairs whose degrees sum to at most d (see ``ProductTable``)."""
         d, starts = self.degree, self.starts
-        ii, jj = [], []
+        ii, jj, kk = [], [], []
         for a in range(d + 1):
             ia = np.arange(starts[a], starts[a + 1])
             for b in range(d - a + 1):
                 jb = np.arange(starts[b], starts[b + 1])
                 ii.append(np.repeat(ia, len(jb)))
                 jj.append(np.tile(jb, len(ia)))
-        i = np.concatenate(ii)
-        j = np.concatenate(jj)
-        k = self.index(self.exponents[i] + self.exponents[j])
+                # one block pair at a time keeps the exponent sums small in memory
+                kk.append(self.index(self.exponents[ii[-1]] + self.exponents[jj[-1]]))
+        i, j, k = np.concatenate(ii), np.concatenate(jj), np.concatenate(kk)
         order = np.argsort(k, kind="stable")
         mult = np.bincount(k, minlength=self.size)
         mmax = np.array([mult[self.block(s)].max(initial=1) for s in range(d + 1)])
