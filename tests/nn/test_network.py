@@ -77,8 +77,35 @@ def _prove_inside(cz, Gz, y, e):
         open_ = np.flatnonzero(part == 0)
         if open_.size:
             part[open_] = membership(c, G, p[open_])
+        open_ = np.flatnonzero(part == 0)
+        if open_.size and fixed.any() and (~fixed).any():
+            # last resort for thin sets: the least-max-norm fit of the other columns, by a linear program
+            residual = p[open_] - c - e[np.ix_(open_, cols[fixed])] @ G[:, fixed].T
+            xi = np.empty((open_.size, cols.size))
+            xi[:, fixed] = e[np.ix_(open_, cols[fixed])]
+            xi[:, ~fixed] = [_least_max_norm(G[:, ~fixed], r) for r in residual]
+            part[open_[verify_coefficients(c, G, p[open_], xi)]] = 1
         verdict = np.minimum(verdict, part)
     return verdict
+
+
+def _least_max_norm(A, b):
+    """Return ``x`` minimising ``max |x_j|`` subject to ``A x = b``, a candidate witness.
+
+    The equations are whitened first (``S^-1 U^T`` of ``A``'s SVD) so that thin
+    directions are solved as accurately as thick ones.
+    """
+    from scipy.optimize import linprog
+
+    u, sv, _ = np.linalg.svd(A, full_matrices=False)
+    keep = sv > sv[0] * 1e-300
+    w = u[:, keep].T / sv[keep, None]
+    A, b = w @ A, w @ b
+    m = A.shape[1]
+    eye, ones = np.eye(m), np.ones((m, 1))
+    res = linprog(np.r_[np.zeros(m), 1.0], A_ub=np.block([[eye, -ones], [-eye, -ones]]), b_ub=np.zeros(2 * m),
+                  A_eq=np.hstack([A, np.zeros((A.shape[0], 1))]), b_eq=b, bounds=[(None, None)] * m + [(0, None)])
+    return res.x[:m] if res.status == 0 else np.full(m, np.inf)
 
 
 def _blocks(G):
