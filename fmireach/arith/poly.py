@@ -154,6 +154,16 @@ class MonomialTable:
         return self.index(2 * np.eye(self.nvars, dtype=np.int64))
 
     @cached_property
+    def block_heads(self) -> np.ndarray:
+        """Return the first index of each degree block (clipped into the array for empty blocks)."""
+        return np.minimum(self.starts[:-1], self.size - 1)
+
+    @cached_property
+    def empty_blocks(self) -> np.ndarray:
+        """Return, per degree, whether its block is empty (degrees >= 1 without variables)."""
+        return np.diff(self.starts) == 0
+
+    @cached_property
     def single_blocks(self) -> np.ndarray:
         """Return, per degree, whether its block holds one monomial."""
         return np.diff(self.starts) <= 1
@@ -166,6 +176,8 @@ class MonomialTable:
     @cached_property
     def chain(self):
         """Return ``(parent, var)``: monomial k >= 1 is monomial ``parent[k]`` (one degree lower) times x_var[k]."""
+        if self.nvars == 0:
+            return np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64)
         var = np.argmax(self.exponents > 0, axis=1)
         e = self.exponents.copy()
         e[np.arange(self.size), var] -= 1
@@ -237,7 +249,9 @@ def sum_bounds(x, axis=None):
 
 def _block_sums_up(x, table: MonomialTable):
     """Return upper bounds of the sums of the non-negative ``x`` over the degree blocks of ``table``."""
-    sums = np.add.reduceat(x, table.starts[:-1])
+    sums = np.add.reduceat(x, table.block_heads)
+    if table.empty_blocks.any():  # no variables: only the constant block holds a monomial
+        sums = np.where(table.empty_blocks, 0.0, sums)
     with np.errstate(over="ignore"):
         bound = up(sums * table.block_factors)
     # a zero sum or a one-term block is exact

@@ -466,7 +466,7 @@ class TaylorModel:
         """Return Z ∋ f(x) for every f in the model: point (nvars,) gives a scalar, (N, nvars) shape (N,)."""
         pts = np.asarray(point, dtype=np.float64)
         lo, hi = self._domain_box(pts, pts, "evaluate")
-        vlo, vhi = poly.point_bounds(self.coeffs, self._table, lo.reshape(-1, self.nvars))
+        vlo, vhi = poly.point_bounds(self.coeffs, self._table, lo[None, :] if pts.ndim == 1 else lo)
         out = Interval(vlo, vhi) + Interval(self._rlo, self._rhi)
         return out[0] if pts.ndim == 1 else out
 

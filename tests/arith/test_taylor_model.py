@@ -498,3 +498,15 @@ def test_integrate_closed_form():
     tm = (one + TaylorModel.variable(1, 2, 3) * 2.0).integrate(0)
     assert tm.coeffs.tolist()[:6] == [0.0, 1.0, 0.0, 0.0, 2.0, 0.0]
     assert tm.remainder == Interval(0.0)
+
+
+def test_zero_variables_and_order_zero_behave_like_intervals():
+    c = TaylorModel.constant(Interval(1.0, 2.0), 0, 3)
+    for v in (Fraction(1), Fraction(3, 2), Fraction(2)):
+        r = v - Fraction(c.constant_term)
+        assert encloses(c * c, [], (Fraction(c.constant_term) + r) ** 2)
+        assert encloses_f(c.exp(), [], mpmath.exp, v)
+    z = TaylorModel([1.25], Interval(-0.25, 0.25), 2, 0)
+    for v in (Fraction(1), Fraction(5, 4), Fraction(3, 2)):
+        assert encloses_f(z.log(), [0.5, -0.5], mpmath.log, v)
+        assert encloses(z ** -2, [0.0, 0.0], v ** -2)
