@@ -74,7 +74,7 @@ class TMVector:
 
     @classmethod
     def from_box(cls, lo, hi, order: int) -> "TMVector":
-        """Return the Taylor models of a box, one domain variable per non-degenerate side: exact enclosure."""
+        """Return Taylor models Z of a box, one domain variable per non-degenerate side, such that box ⊆ Z."""
         lo = np.asarray(lo, dtype=np.float64)
         hi = np.asarray(hi, dtype=np.float64)
         if lo.shape != hi.shape or lo.ndim != 1 or np.any(~(lo <= hi)) or not np.all(np.isfinite(lo + hi)):

@@ -214,7 +214,7 @@ class _Jet:
                        self.c[sb, k - js], self.lo[sb, k - js], self.hi[sb, k - js], w)
 
     def order(self, k: int):
-        """Fill coefficient ``k`` of every op slot (inputs' coefficients up to ``k`` must be set)."""
+        """Return nothing; fill coefficient ``k`` of every op slot (inputs' coefficients up to ``k`` set)."""
         b = self.b
         for i, (kind, args, value) in enumerate(self.ops):
             s = self.n_inputs + i

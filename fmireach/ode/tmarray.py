@@ -156,7 +156,7 @@ def _widen(lo, hi, err):
 
 
 def constant(b: Basis, lo, hi):
-    """Return Taylor models of the constants ``[lo, hi]`` (mid as coefficient, rest remainder): exact."""
+    """Return Taylor models Z of the constants, mid as coefficient, such that ``[lo, hi]`` ⊆ Z."""
     lo = np.asarray(lo, dtype=np.float64)
     hi = np.asarray(hi, dtype=np.float64)
     mid = 0.5 * lo + 0.5 * hi
@@ -168,7 +168,7 @@ def constant(b: Basis, lo, hi):
 
 
 def affine(b: Basis, lo, hi, var: int):
-    """Return the Taylor model ``mid + rad * x_var`` (plus rounding) of the interval ``[lo, hi]``: exact."""
+    """Return the Taylor model Z = ``mid + rad * x_var`` + rounding such that ``[lo, hi]`` ⊆ Z."""
     lo, hi = float(lo), float(hi)
     mid = 0.5 * lo + 0.5 * hi
     rad = 0.5 * hi - 0.5 * lo

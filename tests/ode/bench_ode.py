@@ -70,7 +70,7 @@ def table(repeats=3):
 def test_flowstar_comparison_table():
     lines = table()
     print("\n" + "\n".join(lines))
-    assert len(lines) == 2 + len(PROBLEMS)
+    assert all("| ok |" in line for line in lines[2:]), "a problem ended unknown"
 
 
 if __name__ == "__main__":

@@ -160,3 +160,15 @@ def test_benchmark_plants_with_constant_controls(folder):
     hi = [initial[s][1] for s in equations] + [params[k][1] for k in held]
     points = sample_box(lo, hi, 100)
     assert check_flowpipe(pipe, equations, points, params) > 0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["Van der Pol", "Brusselator", "Jet engine", "Lorenz", "Roessler"])
+def test_flowstar_problems_over_their_full_horizons(name):
+    from bench_ode import PROBLEMS
+
+    equations, initial, t_end, options, _, _ = PROBLEMS[name]
+    pipe = reach_ode(equations, initial, t_end, options=options)
+    assert pipe.status == "ok", pipe.reason
+    points = sample_box([v[0] for v in initial.values()], [v[1] for v in initial.values()], 100)
+    assert check_flowpipe(pipe, equations, points) > 0
