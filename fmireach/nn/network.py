@@ -13,6 +13,7 @@ from fmireach.nn import backsub, deepz
 from fmireach.nn.bounds import eval_error
 from fmireach.nn.loader import parse
 from fmireach.nn.ops import features
+from fmireach.sets import Zonotope
 
 
 @dataclass(frozen=True)
@@ -83,8 +84,6 @@ class Network:
 
         The first columns of Z's generators are the input's generators, transformed, in order.
         """
-        from fmireach.sets.zonotope import Zonotope
-
         c, G = self.propagate_arrays(zonotope.center, zonotope.generators, options)
         return Zonotope(c, G)
 
