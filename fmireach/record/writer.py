@@ -87,6 +87,7 @@ class _Recording:
         end = max([float(problem.horizon)] + ([float(self.t[:, 1].max())] if len(self.t) else []))
         self.time_range = (-0.02 * end, 1.02 * end)
         self._margins: dict[int, tuple[np.ndarray, np.ndarray | None]] = {}  # filled by margin_axes
+        self._cell_data: tuple = ()  # filled by cells_axes
 
     # -- views -------------------------------------------------------------
     def _values(self, name: str) -> list[np.ndarray]:
