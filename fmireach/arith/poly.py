@@ -80,6 +80,10 @@ class MonomialTable:
         #: Monomials whose exponents are all even: their range over [-1, 1]^n is [0, 1] (1 for degree 0).
         self.even = np.all(self.exponents % 2 == 0, axis=1)
 
+    def __reduce__(self):
+        # pickles name the table; unpickling fetches the cached one (tables are large)
+        return monomial_table, (self.nvars, self.degree)
+
     def _exponents(self) -> np.ndarray:
         # combinations with replacement of the variable indices come out in exactly the
         # descending lexicographic order of the exponent vectors they count

@@ -198,6 +198,11 @@ class TaylorModel:
         return Interval(self._rlo, self._rhi)
 
     @property
+    def exponents(self) -> np.ndarray:
+        """Return the exponent rows of the monomials, one per coefficient, shape (size, nvars) (read-only)."""
+        return self._table.exponents
+
+    @property
     def constant_term(self) -> float:
         """Return the coefficient of the monomial 1 (exact)."""
         return float(self.coeffs[0])

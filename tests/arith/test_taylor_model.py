@@ -60,7 +60,7 @@ def members(draw, tm):
 def p_exact(tm, x) -> Fraction:
     xf = [Fraction(v) for v in x]
     total = Fraction(0)
-    for c, e in zip(tm.coeffs, tm._table.exponents):
+    for c, e in zip(tm.coeffs, tm.exponents):
         if c:
             term = Fraction(float(c))
             for v, k in zip(xf, e):
@@ -429,7 +429,7 @@ def test_substitute_and_drop(data):
     xl = list(x)
     xl[i] = lo
     assert encloses(s_pt, x, f_exact(a, ra, xl))
-    e = s_iv._table.exponents
+    e = s_iv.exponents
     assert not s_iv.coeffs[e[:, i] > 0].any()
     if n > 1:
         d = s_iv.drop_variable(i)
@@ -466,7 +466,7 @@ def test_derivative_integrate_scale(data):
     ra = data.draw(members(a))
     i = data.draw(st.integers(0, n - 1))
     x = point(data, n)
-    exps = a._table.exponents
+    exps = a.exponents
     xf = [Fraction(v) for v in x]
 
     def mono(e):
@@ -510,3 +510,15 @@ def test_zero_variables_and_order_zero_behave_like_intervals():
     for v in (Fraction(1), Fraction(5, 4), Fraction(3, 2)):
         assert encloses_f(z.log(), [0.5, -0.5], mpmath.log, v)
         assert encloses(z ** -2, [0.0, 0.0], v ** -2)
+
+
+def test_pickle_round_trip_is_exact_and_small():
+    import pickle
+
+    tm = (TaylorModel.variable(0, 6, 8) * 0.3 + 1.0).sin()
+    _ = tm * tm  # builds the large product table
+    data = pickle.dumps(tm)
+    back = pickle.loads(data)
+    assert len(data) < 2 * tm.coeffs.nbytes + 1000
+    assert (back.coeffs == tm.coeffs).all() and back.remainder == tm.remainder
+    assert back.exponents is tm.exponents and (back * back).remainder == (tm * tm).remainder
