@@ -103,3 +103,25 @@ def test_shrink_wrap_refuses_a_singular_linear_part():
     c = np.zeros((2, b.ncoef))
     c[:, 1] = [1.0, 1.0]  # both rows depend on xi_0 only
     assert shrink_wrap(b, c, np.array([-1e-3, -1e-3]), np.array([1e-3, 1e-3])) is None
+
+
+def test_shrink_wrap_widens_the_rows_outside_the_square_block():
+    rng = np.random.default_rng(11)
+    b = tm.basis(2, 3)
+    c = np.zeros((3, b.ncoef))
+    c[:, 0] = [0.5, -0.2, 1.0]
+    c[:2, 1:3] = [[0.3, 0.05], [-0.02, 0.2]]
+    c[2, 1:3] = [1e-3, -2e-3]  # a held control: almost no linear dependence, so it is not in the block
+    c[:, 3:] = rng.uniform(-1e-3, 1e-3, (3, b.ncoef - 3))
+    lo, hi = np.array([-1e-3, -5e-4, -1e-2]), np.array([1e-3, 5e-4, 1e-2])
+    nc, nlo, nhi = shrink_wrap(b, c, lo, hi)
+    assert nhi[2] - nlo[2] >= hi[2] - lo[2]
+    for _ in range(10):
+        xi = rng.uniform(-1, 1, 2)
+        e = [lo[i] + (hi[i] - lo[i]) * rng.uniform() for i in range(3)]
+        y = [mpmath.mpf(float(poly_value(b, c[i], xi) + Fraction(e[i]))) for i in range(3)]
+        sol = _solve(b, nc[:2], y[:2], xi)
+        assert all(abs(v) <= 1 + 1e-12 for v in sol)
+        sol_f = [float(v) for v in sol]
+        r = y[2] - mpmath.mpf(float(poly_value(b, nc[2], sol_f)))
+        assert nlo[2] - 1e-12 <= r <= nhi[2] + 1e-12
