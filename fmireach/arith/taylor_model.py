@@ -468,7 +468,21 @@ class TaylorModel:
         return lo, hi
 
     def evaluate(self, point) -> Interval:
-        """Return Z ∋ f(x) for every f in the model: point (nvars,) gives a scalar, (N, nvars) shape (N,)."""
+        """Return Z ∋ f(x) for every f in the model: point (nvars,) gives a scalar, (N, nvars) shape (N,).
+
+        Coordinates that float64 cannot hold exactly (fractions, large integers) are
+        enclosed in their two neighbouring floats and evaluated as a box.
+        """
+        raw = np.asarray(point)
+        if raw.dtype == object:
+            ends = [Interval(v) for v in raw.ravel()]
+            lo = np.array([float(e.lo) for e in ends]).reshape(raw.shape)
+            hi = np.array([float(e.hi) for e in ends]).reshape(raw.shape)
+            lo, hi = self._domain_box(lo, hi, "evaluate")
+            rows = (lo[None, :], hi[None, :]) if raw.ndim == 1 else (lo, hi)
+            vlo, vhi = poly.box_bounds(self.coeffs, self._table, *rows)
+            out = Interval(vlo, vhi) + Interval(self._rlo, self._rhi)
+            return out[0] if raw.ndim == 1 else out
         pts = np.asarray(point, dtype=np.float64)
         lo, hi = self._domain_box(pts, pts, "evaluate")
         vlo, vhi = poly.point_bounds(self.coeffs, self._table, lo[None, :] if pts.ndim == 1 else lo)

@@ -402,6 +402,9 @@ def test_evaluate_points_and_boxes(data):
     box = a.evaluate_box(Interval([lo for lo, _ in ends], [hi for _, hi in ends]))
     fa = p_exact(a, x) + ra
     assert in_interval(box, fa)
+    # rational points that floats cannot hold are enclosed, not rounded
+    assert in_interval(a.evaluate(np.array(x, dtype=object)), fa)
+    assert in_interval(a.evaluate(np.array([x, x], dtype=object))[1], fa)
 
 
 # ---------------------------------------------------------------- substitution and calculus
