@@ -528,13 +528,14 @@ class TaylorModel:
         err = _err_sum(err, float(up(gamma_up(self.order) * poly.nonneg_sum_up(np.abs(w)))))
         return self._new(c, *_r_add(self._rlo, self._rhi, *_sym(float(err))))
 
-    def scale_variable(self, i: int, factor: float) -> TaylorModel:
-        """Return a TM of the model with x_i replaced by factor·x_i (|factor| <= 1)."""
+    def scale_variable(self, i: int, factor) -> TaylorModel:
+        """Return a TM of the model with x_i replaced by factor·x_i (|factor| <= 1; a number or an Interval)."""
         self._check_var(i, "scale_variable")
-        f = float(factor)
-        if not abs(f) <= 1.0:
-            raise DomainError(f"scale_variable: |factor| = {abs(f)} > 1 would leave the domain [-1, 1]")
-        w, err = self._weighted(i, f, f)
+        lo, hi = _scalar(factor)
+        if not -1.0 <= lo <= hi <= 1.0:
+            raise DomainError(f"scale_variable: factor [{lo}, {hi}] is not within [-1, 1]; x_i would leave "
+                              "the domain")
+        w, err = self._weighted(i, lo, hi)
         return self._new(w, *_r_add(self._rlo, self._rhi, *_sym(err)))
 
     def drop_variable(self, i: int) -> TaylorModel:
