@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import ast
 import difflib
+import re
 import warnings
 from dataclasses import dataclass
 from typing import Collection
@@ -77,6 +78,7 @@ class _Reader:
         self.names = None if names is None else set(names)
         self.what = what
         self.lead = len(text) - len(text.lstrip()) if isinstance(text, str) else 0
+        self._lines: list[bytes] | None = None
 
     def shown(self) -> str:
         text = self.text if len(self.text) <= 80 else self.text[:77] + "..."
@@ -179,9 +181,19 @@ class _Reader:
             raise self.fail(node, f"{value!r} is not a real number; expected a number such as 2 or 0.5")
         if isinstance(value, float) and value in (float("inf"), float("-inf")):
             raise self.fail(node, "number out of range (overflows to infinity); expected a finite number")
-        if value == 0 and any(c in "123456789" for c in _literal(self.text, node).split("e")[0].split("E")[0]):
+        if value == 0 and any(c in "123456789" for c in self.literal(node).split("e")[0].split("E")[0]):
             raise self.fail(node, "number underflows to 0 in float64; write it as a product, e.g. 1e-200 * 1e-200")
         return const(value)
+
+    def literal(self, node: ast.Constant) -> str:
+        """Return the source text of the one-line token ``node`` in the stripped text."""
+        # Lines are split once per text (as ast does, on \r\n, \r, \n): ast.get_source_segment
+        # splits the whole text on every call, quadratic in the number of literals.
+        if self._lines is None:
+            self._lines = [line.encode() for line in re.split(r"\r\n|\r|\n", self.text.strip())]
+        if node.lineno != node.end_lineno:
+            return ""
+        return self._lines[node.lineno - 1][node.col_offset:node.end_col_offset].decode(errors="replace")
 
     def name(self, node: ast.AST, name: str) -> Expr:
         if self.names is not None and name not in self.names:
@@ -238,11 +250,6 @@ class _Reader:
                                    if isinstance(op, (ast.Eq, ast.NotEq)) else ""))
             out.append(Inequality(g, isinstance(op, (ast.Gt, ast.Lt))))
         return out
-
-
-def _literal(text: str, node: ast.AST) -> str:
-    """Return the source text of ``node`` in the stripped ``text``."""
-    return ast.get_source_segment(text.strip(), node) or ""
 
 
 def _dotted(node: ast.AST) -> str | None:
