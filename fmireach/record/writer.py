@@ -433,7 +433,11 @@ def _regions(rec, axes: _Axes, boxes, time_axis: bool) -> None:
         labels.append(f"spec {r.spec + 1} ({r.kind}{when})")
     if mins:
         rec.log(f"{axes.origin}/plot/spec", rr.Boxes2D(mins=mins, sizes=sizes, colors=colours, labels=labels,
-                                                       show_labels=True, radii=2 * _BOX, draw_order=10), static=True)
+                                                       show_labels=False, radii=2 * _BOX, draw_order=10), static=True)
+        # the viewer places box labels before this view's flip; a point at each box's upper left carries them instead
+        corners = [(x, y + h) for (x, y), (_, h) in zip(mins, sizes)]
+        rec.log(f"{axes.origin}/plot/spec_labels", rr.Points2D(corners, radii=-1.0, colors=colours, labels=labels,
+                                                               show_labels=True, draw_order=11), static=True)
 
 
 def _frame(rec, axes: _Axes) -> None:
