@@ -177,16 +177,18 @@ class TaylorModel:
         """Return mid + rad·x_i mapping x_i ∈ [-1, 1] onto a superset of [lo, hi] (rounding in the remainder)."""
         if not lo <= hi:
             raise ValueError(f"affine: need lo <= hi, got [{lo}, {hi}]")
-        if lo == hi:
-            return cls.constant(lo, nvars, order)
+        iv = Interval(lo, hi)  # ends that float64 cannot hold are rounded outwards
+        if iv.lo == iv.hi:
+            return cls.constant(iv, nvars, order)
+        lo, hi = float(iv.lo), float(iv.hi)
         tm = cls.variable(i, nvars, order)
-        mid = float(Interval(lo, hi).mid())
+        mid = float(iv.mid())
         rad = 0.5 * float(hi) - 0.5 * float(lo)
         tm.coeffs[0] = mid
         tm.coeffs[1 + i] = rad
         # mid + rad*x covers [mid - rad, mid + rad]; widen the remainder by what that misses.
-        miss_lo = max(0.0, _upf(_upf(mid - rad) - lo)) if lo > -_INF else _INF
-        miss_hi = max(0.0, _upf(hi - _dn(mid + rad))) if hi < _INF else _INF
+        miss_lo = max(0.0, _hi_sum(_hi_sum(mid, -rad), -lo)) if lo > -_INF else _INF
+        miss_hi = max(0.0, _hi_sum(hi, -_lo_sum(mid, rad))) if hi < _INF else _INF
         tm._rlo, tm._rhi = -miss_lo, miss_hi
         return tm
 

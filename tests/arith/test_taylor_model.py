@@ -123,6 +123,12 @@ def test_constructors_and_accessors():
     q = TaylorModel.variable(0, 2, 3) * TaylorModel.variable(1, 2, 3) * 3.0 + 1.0
     nl = q.nonlinear_part()
     assert nl.constant_term == 0.0 and nl.remainder == Interval(0.0) and nl.coeffs[4] == q.coeffs[4]
+    exact = TaylorModel.affine(2.0, 3.0, 1, 2, 3)
+    assert exact.coeffs[:3].tolist() == [2.5, 0.0, 0.5] and exact.remainder == Interval(0.0)
+    third = TaylorModel.affine(Fraction(1, 3), Fraction(2, 3), 0, 2, 3)
+    m, r = Fraction(third.constant_term), Fraction(float(third.coeffs[1]))
+    assert m - r + Fraction(float(third.remainder.lo)) <= Fraction(1, 3)
+    assert Fraction(2, 3) <= m + r + Fraction(float(third.remainder.hi))
     with pytest.raises(ValueError, match="needs 10 coefficients"):
         TaylorModel(np.zeros(3), 0.0, 2, 3)
 
