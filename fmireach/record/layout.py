@@ -113,6 +113,11 @@ def groups(t: np.ndarray, width: float) -> np.ndarray:
     return np.floor(t[:, 0] / width * (1 + 1e-12) + 1e-9).astype(np.int64)
 
 
+def colour(status: str | None) -> tuple[int, int, int, int]:
+    """Return the RGBA colour of a cell status (the "none" colour for a missing or unrecognised one)."""
+    return STATUS_COLOURS.get(status or "none", STATUS_COLOURS["none"])
+
+
 def cell_statuses(report: Mapping) -> dict[int, str]:
     """Return cell -> status from the report's ``cell_boxes`` (empty when the report has none)."""
     return {int(b["cell"]): str(b.get("status", "none")) for b in report.get("cell_boxes") or []}

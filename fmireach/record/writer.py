@@ -114,6 +114,7 @@ class _Recording:
                      layout.plot_range(values, tube), TIME_FRAME)
 
     def margin_axes(self, i: int) -> _Axes:
+        """Return the margin view of spec i, computing its bounds per segment and the simulations' margins."""
         spec = self.problem.specs[i]
         bounds = layout.margin_bounds(spec, self.lo, self.hi, self.states)
         values = None
@@ -168,17 +169,19 @@ class _Recording:
                 self.log_margin(rec, axes, i)
 
     def log_state(self, rec, axes: _Axes, i: int) -> None:
+        """Return nothing; log state i over time: spec bands, segment boxes, simulations."""
         name = self.states[i]
         boxes = [(r, _widen_at(r.window, self.time_range), r.bounds[name]) for r in self.regions if name in r.bounds]
         _regions(rec, axes, boxes, time_axis=True)
         self._log_tube(rec, axes, self.t[:, 0], self.t[:, 1] - self.t[:, 0], self.lo[:, i], self.hi[:, i])
         for sims, path, colour, radius, order in self._strips():
             if sims.has(name):
-                for k, t0, strips in sims.strips_over_time(name):
+                for t0, strips in sims.strips_over_time(name):
                     rec.set_time(TIMELINE, duration=t0)
                     rec.log(f"{axes.origin}/plot/{path}", rr.LineStrips2D(strips, radii=radius, colors=colour, draw_order=order))
 
     def log_phase(self, rec, axes: _Axes, ia: int, ib: int) -> None:
+        """Return nothing; log a phase plane: spec boxes, segment boxes, simulations."""
         a, b = self.states[ia], self.states[ib]
         boxes = []
         for r in self.regions:
@@ -188,18 +191,19 @@ class _Recording:
         self._log_tube(rec, axes, self.lo[:, ia], self.hi[:, ia] - self.lo[:, ia], self.lo[:, ib], self.hi[:, ib])
         for sims, path, colour, radius, order in self._strips():
             if sims.has(a) and sims.has(b):
-                for k, t0, strips in sims.strips_phase(a, b):
+                for t0, strips in sims.strips_phase(a, b):
                     rec.set_time(TIMELINE, duration=t0)
                     rec.log(f"{axes.origin}/plot/{path}", rr.LineStrips2D(strips, radii=radius, colors=colour, draw_order=order))
 
     def log_control(self, rec, axes: _Axes, j: int) -> None:
+        """Return nothing; log control j over time: control-set boxes per period, simulated controls."""
         if self.control_sets:
             k = np.array([int(c["k"]) for c in self.control_sets])
             cells = np.array([int(c.get("cell", 0)) for c in self.control_sets])
             lo = np.array([_num(c["lo"][j], -math.inf) for c in self.control_sets])
             hi = np.array([_num(c["hi"][j], math.inf) for c in self.control_sets])
             statuses = layout.cell_statuses(self.report)
-            colours = np.array([layout.STATUS_COLOURS[statuses.get(int(c), "none")] for c in cells], dtype=np.uint8)
+            colours = np.array([layout.colour(statuses.get(int(c))) for c in cells], dtype=np.uint8)
             for step in np.unique(k):
                 sel = (k == step) & np.isfinite(lo) & np.isfinite(hi)
                 if np.any(sel):
@@ -210,7 +214,7 @@ class _Recording:
                         colors=colours[sel], radii=_BOX, draw_order=20))
         for sims, path, colour, radius, order in self._strips():
             if sims.u is not None:
-                for k, t0, strips in sims.strips_control(j):
+                for t0, strips in sims.strips_control(j):
                     rec.set_time(TIMELINE, duration=t0)
                     rec.log(f"{axes.origin}/plot/{path}", rr.LineStrips2D(strips, radii=radius, colors=colour, draw_order=order))
 
@@ -228,7 +232,7 @@ class _Recording:
         finite = np.isfinite(x) & np.isfinite(w) & np.isfinite(lo) & np.isfinite(hi)
         if np.any(~finite) and not any("unbounded" in s for s in self.warnings):
             self.warnings.append(f"{int(np.sum(~finite))} segment boxes are unbounded and not drawn")
-        colours = np.array([layout.STATUS_COLOURS[s] for s in self.status], dtype=np.uint8).reshape(-1, 4)
+        colours = np.array([layout.colour(s) for s in self.status], dtype=np.uint8).reshape(-1, 4)
         for g in np.unique(self.group):
             sel = (self.group == g) & finite
             if np.any(sel):
@@ -239,6 +243,7 @@ class _Recording:
 
     # -- cells -------------------------------------------------------------
     def cells_axes(self) -> _Axes:
+        """Return the cells view over the two states split into most pieces."""
         boxes = self.report.get("cell_boxes") or []
         lo = np.array([b["lo"] for b in boxes], dtype=float).reshape(-1, len(self.states))
         hi = np.array([b["hi"] for b in boxes], dtype=float).reshape(-1, len(self.states))
@@ -255,13 +260,14 @@ class _Recording:
                      self.states[a], self.states[b], x, y, PHASE_FRAME)
 
     def log_cells(self, rec, axes: _Axes) -> None:
+        """Return nothing; log the initial cells coloured by status and the simulations' initial points."""
         a, b, lo, hi = self._cell_data
         boxes = self.report.get("cell_boxes") or []
         statuses = [str(c.get("status", "none")) for c in boxes] or ["none"]
         labels = [f"cell {int(c['cell'])}" for c in boxes] or ["X0"]
         rec.log(f"{axes.origin}/plot/cells", rr.Boxes2D(
             mins=np.c_[lo[:, a], lo[:, b]], sizes=np.c_[hi[:, a] - lo[:, a], hi[:, b] - lo[:, b]],
-            colors=[layout.STATUS_COLOURS.get(s, layout.STATUS_COLOURS["none"]) for s in statuses],
+            colors=[layout.colour(s) for s in statuses],
             labels=labels, show_labels=len(labels) <= 32, radii=_BOX), static=True)
         if self.sim is not None and self.sim.has(self.states[a]) and self.sim.has(self.states[b]):
             p = np.c_[self.sim.values(self.states[a])[:, 0], self.sim.values(self.states[b])[:, 0]]
@@ -378,22 +384,25 @@ class _Simulations:
         return self.u[..., j]
 
     def strips_over_time(self, name: str):
+        """Yield per period its start time and the (t, name) strips of every trajectory that is finite there."""
         i = self.names.index(name)
         for k in range(self.t.shape[0]):
             strips = [np.c_[self.t[k], self.x[m, k, :, i]] for m in range(self.count)]
-            yield k, float(self.t[k, 0]), [s for s in strips if np.all(np.isfinite(s))]
+            yield float(self.t[k, 0]), [s for s in strips if np.all(np.isfinite(s))]
 
     def strips_phase(self, a: str, b: str):
+        """Yield per period its start time and the (a, b) strips of every trajectory that is finite there."""
         ia, ib = self.names.index(a), self.names.index(b)
         for k in range(self.t.shape[0]):
             strips = [np.c_[self.x[m, k, :, ia], self.x[m, k, :, ib]] for m in range(self.count)]
-            yield k, float(self.t[k, 0]), [s for s in strips if np.all(np.isfinite(s))]
+            yield float(self.t[k, 0]), [s for s in strips if np.all(np.isfinite(s))]
 
     def strips_control(self, j: int):
+        """Yield per period its start time and each trajectory's control j as a horizontal step."""
         for k in range(self.t.shape[0]):
             t0, t1 = float(self.t[k, 0]), float(self.t[k, -1])
             strips = [np.array([[t0, self.u[m, k, j]], [t1, self.u[m, k, j]]]) for m in range(self.count)]
-            yield k, t0, [s for s in strips if np.all(np.isfinite(s))]
+            yield t0, [s for s in strips if np.all(np.isfinite(s))]
 
 
 def _part(name: str) -> str:
