@@ -252,8 +252,8 @@ def sum_bounds(x, axis=None):
 
 
 def _block_sums_up(x, table: MonomialTable):
-    """Return upper bounds of the sums of the non-negative ``x`` over the degree blocks of ``table``."""
-    sums = np.add.reduceat(x, table.block_heads)
+    """Return upper bounds of the sums of the non-negative ``x`` over the degree blocks (last axis)."""
+    sums = np.add.reduceat(x, table.block_heads, axis=-1)
     if table.empty_blocks.any():  # no variables: only the constant block holds a monomial
         sums = np.where(table.empty_blocks, 0.0, sums)
     with np.errstate(over="ignore"):
@@ -496,15 +496,21 @@ def mul(a, b, table: MonomialTable):
     pt = table.product
     m = csr_array((b[pt.right], pt.left, pt.indptr), shape=(table.size, table.size))
     c = m @ a
-    sa = _block_sums_up(np.abs(a), table)
-    sb = _block_sums_up(np.abs(b), table)
+    # per degree block, in one reduction: sum |a|, the homogeneous ranges of a, the same for b
+    even = table.even
+    aa, ab = np.abs(a), np.abs(b)
+    parts = np.stack([aa, np.where(even, np.maximum(a, 0.0), aa), np.where(even, np.maximum(-a, 0.0), aa),
+                      ab, np.where(even, np.maximum(b, 0.0), ab), np.where(even, np.maximum(-b, 0.0), ab)])
+    sums = _block_sums_up(parts, table)
+    sa, sb = sums[0], sums[3]
+    alo, ahi, blo, bhi = -sums[2], sums[1], -sums[5], sums[4]
+    alo[0] = ahi[0] = a[0]
+    blo[0] = bhi[0] = b[0]
     # coefficient k of degree s is a sum of at most m_s products: Higham gives
     # |error| <= gamma_{m_s} sum |a_i b_j| + m_s ETA, and the pairs of degree blocks
     # (p, q) with p + q = s contribute exactly sa_p * sb_q to that sum.
     with np.errstate(over="ignore"):
         err = up(sum_up(mul_up(mul_up(sa[:, None], sb[None, :]), pt.gamma)) + pt.eta)
-    alo, ahi = homogeneous_bounds(a, table)
-    blo, bhi = homogeneous_bounds(b, table)
     plo, phi = imul(alo[:, None], ahi[:, None], blo[None, :], bhi[None, :])
     # one vectorised bounded sum per end: the two ranges and the dropped products
     d1, nd = table.degree + 1, int(pt.dropped.sum())
