@@ -141,7 +141,8 @@ def parse_xml(data: bytes, where: str) -> etree._Element:
     try:
         root = etree.fromstring(data, parser)
     except etree.XMLSyntaxError as exc:
-        raise FMUError(f"{where}: not well-formed XML ({exc})") from exc
+        # libxml2's messages may span lines; an error is one line
+        raise FMUError(f"{where}: not well-formed XML ({' '.join(str(exc).split())})") from exc
     docinfo = root.getroottree().docinfo
     if docinfo.doctype or docinfo.internalDTD is not None or docinfo.externalDTD is not None:
         raise FMUError(f"{where}: contains a DOCTYPE, which FMI files never need; refusing it")
