@@ -144,8 +144,10 @@ def _err_prod(c):
 
 
 def _norm_up(c):
-    """Return an upper bound of the 1-norms along the last axis (fewer than 2**30 terms)."""
-    return up(np.abs(c).sum(axis=-1) * (1.0 + 2.0**-20))
+    """Return an upper bound of the 1-norms along the last axis."""
+    # a float sum of n non-negative terms is at least exact / (1 + gamma_(n-1)); 2.1 (n + 1) U covers that
+    n = c.shape[-1]
+    return up(np.abs(c).sum(axis=-1) * (1.0 + 2.1 * (n + 1) * U))
 
 
 def _widen(lo, hi, err):

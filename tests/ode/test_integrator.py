@@ -172,3 +172,18 @@ def test_flowstar_problems_over_their_full_horizons(name):
     assert pipe.status == "ok", pipe.reason
     points = sample_box([v[0] for v in initial.values()], [v[1] for v in initial.values()], 100)
     assert check_flowpipe(pipe, equations, points) > 0
+
+
+def test_held_controls_keep_their_dependency_on_the_states():
+    from fmireach.ode import TMVector, VectorField, integrate
+
+    # u = -x over the same domain variable (as a controller's Taylor model would be), held over the period
+    field = VectorField.from_equations({"x": "u"}, constants=("u",))
+    x = TMVector.from_box([1.0], [2.0], FAST.order_q)
+    c = np.vstack([x.coeffs, -x.coeffs])
+    x0 = TMVector(c, np.array([x.lo[0], -x.hi[0]]), np.array([x.hi[0], -x.lo[0]]), 1, FAST.order_q)
+    pipe = integrate(field, x0, 0.0, 0.5, FAST, states=["x"])
+    lo, hi = pipe.final.bounds()
+    # exact: x(0.5) = x0 / 2 in [0.5, 1]; boxing u would give [1 - 1, 2 - 0.5] = [0, 1.5]
+    assert lo[0] <= 0.5 and hi[0] >= 1.0
+    assert hi[0] - lo[0] <= 0.5 + 1e-9
