@@ -179,6 +179,9 @@ def read_model_description(path: str | Path) -> ModelInfo:
         state = unknown.variable.derivative
         if state is None:
             raise FMUError(f"{path}: derivative {unknown.variable.name!r} names no state")
+        if state.name in derivatives:
+            raise FMUError(f"{path}: state {state.name!r} has two derivatives in ModelStructure/Derivatives "
+                           f"({derivatives[state.name]!r} and {unknown.variable.name!r}); expected one per state")
         states.append(state.name)
         derivatives[state.name] = unknown.variable.name
     parameters = {

@@ -244,6 +244,16 @@ def test_oversized_members_and_xml_are_bounded(tmp_path, monkeypatch):
     check_clean(info.value, FMUError, str(path), "limit 1000")
 
 
+def test_a_state_listed_twice_is_refused(tmp_path):
+    root = etree.fromstring(_md(SOURCES[0]))
+    unknown = root.find("ModelStructure/Derivatives/Unknown")
+    unknown.addnext(etree.fromstring(etree.tostring(unknown)))
+    path = _write(tmp_path / "twice.fmu", _with_md(SOURCES[0], etree.tostring(root)))
+    with pytest.raises(FMUError) as info:
+        read_model_description(path)
+    check_clean(info.value, FMUError, str(path), "has two derivatives")
+
+
 def test_syntax_errors_are_one_line(tmp_path):
     # libxml2 ends some messages with a newline before the position
     path = _write(tmp_path / "nul.fmu", _with_md(SOURCES[0], b"<?xml\x00"))
