@@ -268,12 +268,22 @@ def homogeneous_bounds(coeffs, table: MonomialTable):
     Returns R_k such that {p_k(x) : x in [-1,1]^n} ⊆ R_k; monomials with only even
     exponents range over [0, 1], the others over [-1, 1].
     """
-    c = np.asarray(coeffs, dtype=np.float64)
-    pos, neg = _signed_parts(c, table.even)
-    hi = _block_sums_up(pos, table)
-    lo = -_block_sums_up(neg, table)
-    lo[0] = hi[0] = c[0]
-    return lo, hi
+    _, lo, hi = _block_profile(np.asarray(coeffs, dtype=np.float64)[None, :], table)
+    return lo[0], hi[0]
+
+
+def _block_profile(cs, table: MonomialTable):
+    """Return ``(abs_sums, lo, hi)``, each (k, d+1), for the k coefficient rows ``cs``.
+
+    Per degree block: an upper bound of sum |c|, and the homogeneous part's range
+    as in ``homogeneous_bounds``; all in one reduction.
+    """
+    pos, neg = _signed_parts(cs, table.even)
+    k = len(cs)
+    sums = _block_sums_up(np.concatenate([np.abs(cs), pos, neg]), table)
+    lo, hi = -sums[2 * k:], sums[k:2 * k]
+    lo[:, 0] = hi[:, 0] = cs[:, 0]
+    return sums[:k], lo, hi
 
 
 def _signed_parts(c, even):
@@ -496,16 +506,7 @@ def mul(a, b, table: MonomialTable):
     pt = table.product
     m = csr_array((b[pt.right], pt.left, pt.indptr), shape=(table.size, table.size))
     c = m @ a
-    # per degree block, in one reduction: sum |a|, the homogeneous ranges of a, the same for b
-    even = table.even
-    aa, ab = np.abs(a), np.abs(b)
-    parts = np.stack([aa, np.where(even, np.maximum(a, 0.0), aa), np.where(even, np.maximum(-a, 0.0), aa),
-                      ab, np.where(even, np.maximum(b, 0.0), ab), np.where(even, np.maximum(-b, 0.0), ab)])
-    sums = _block_sums_up(parts, table)
-    sa, sb = sums[0], sums[3]
-    alo, ahi, blo, bhi = -sums[2], sums[1], -sums[5], sums[4]
-    alo[0] = ahi[0] = a[0]
-    blo[0] = bhi[0] = b[0]
+    (sa, sb), (alo, blo), (ahi, bhi) = _block_profile(np.stack([a, b]), table)
     # coefficient k of degree s is a sum of at most m_s products: Higham gives
     # |error| <= gamma_{m_s} sum |a_i b_j| + m_s ETA, and the pairs of degree blocks
     # (p, q) with p + q = s contribute exactly sa_p * sb_q to that sum.
