@@ -3,15 +3,20 @@
 For f and a Taylor model T with constant term c and h = T - c (no constant term,
 so h^k has degree >= k), Taylor's theorem with the Lagrange remainder gives
 
-    f(c + h) = sum_{j <= d} f^(j)(c)/j! h^j + f^(d+1)(ξ)/(d+1)! h^(d+1),  ξ ∈ c + range(h).
+    f(c + h) = sum_{j <= d} f^(j)(c)/j! h^j + f^(d+1)(ξ)/(d+1)! h^(d+1),
+
+with ξ between c and c + h(x), so ξ ∈ hull(c, c + range(h)). The model is first
+centred (the remainder's midpoint moved into c), so c is a value it attains.
 
 ``series_*`` functions return enclosures of the normalised derivatives
 f^(j)(X)/j!, j = 0..n, valid for every point of an interval X (interval
 recurrences of automatic differentiation, Griewank and Walther, "Evaluating
 Derivatives", 2008, §13.2, or closed forms); they serve both the coefficients at
-the thin X = [c, c] and the Lagrange factor over X = c + range(h). ``compose``
-evaluates the expansion on h in Taylor-model arithmetic (Horner), so every
-truncation and rounding error lands in the remainder.
+the thin X = [c, c] and the Lagrange factor over X = hull(c, c + range(h)).
+``compose`` evaluates the expansion on h in Taylor-model arithmetic (Paterson
+and Stockmeyer's scheme), so every truncation and rounding error lands in the
+remainder. When the expansion comes out wider than the interval image of the
+range, that constant enclosure is the result.
 """
 
 from __future__ import annotations
