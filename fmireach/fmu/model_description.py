@@ -170,7 +170,8 @@ def read_model_description(path: str | Path) -> ModelInfo:
         md = fmpy.read_model_description(str(path), validate=True)
     except Exception as exc:  # fmpy raises bare Exception as well as its ValidationError
         problems = getattr(exc, "problems", None) or [str(exc)]
-        raise FMUError(f"{path}: invalid {archive.MODEL_DESCRIPTION}: {problems[0]}") from exc
+        # schema messages quote the offending value, newlines included; an error is one line
+        raise FMUError(f"{path}: invalid {archive.MODEL_DESCRIPTION}: {' '.join(str(problems[0]).split())}") from exc
 
     variables = tuple(_variable(mv) for mv in md.modelVariables)
     states: list[str] = []

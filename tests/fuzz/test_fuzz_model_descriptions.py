@@ -262,6 +262,15 @@ def test_syntax_errors_are_one_line(tmp_path):
     check_clean(info.value, FMUError, str(path), "not well-formed XML")
 
 
+def test_schema_errors_quoting_newlines_are_one_line(tmp_path):
+    root = etree.fromstring(_md(SOURCES[0]))
+    root.find("ModelVariables/ScalarVariable").set("valueReference", "\n")
+    path = _write(tmp_path / "schema.fmu", _with_md(SOURCES[0], etree.tostring(root)))
+    with pytest.raises(FMUError) as info:
+        read_model_description(path)
+    check_clean(info.value, FMUError, str(path), "valueReference")
+
+
 def test_not_an_fmu(tmp_path):
     for name, content in (("empty.fmu", b""), ("text.fmu", b"modelDescription.xml"),
                           ("nomd.fmu", None)):
