@@ -531,3 +531,17 @@ def test_pickle_round_trip_is_exact_and_small():
     assert len(data) < 2 * tm.coeffs.nbytes + 1000
     assert (back.coeffs == tm.coeffs).all() and back.remainder == tm.remainder
     assert back.exponents is tm.exponents and (back * back).remainder == (tm * tm).remainder
+
+
+@pytest.mark.parametrize("name,shift", [("exp", 700.0), ("exp", 709.5), ("exp", -745.0), ("sin", 1e6),
+                                        ("cos", 1e15), ("atan", 1e300), ("tanh", -1e300), ("sigmoid", 800.0),
+                                        ("log", 1e300), ("sqrt", 1e-300), ("reciprocal", -1e-150)])
+def test_functions_at_adversarial_magnitudes(name, shift):
+    f = FUNCS[name][0]
+    scale = min(0.5, abs(shift) / 4)
+    a = TaylorModel.variable(0, 2, 4) * scale + TaylorModel.variable(1, 2, 4) * (scale / 8) + shift
+    with np.errstate(all="ignore"):
+        res = getattr(a, name)()
+    for x in ([1.0, -1.0], [0.0, 0.0], [-0.5, 1.0]):
+        for end in (a.remainder.lo, a.remainder.hi):
+            assert encloses_f(res, x, f, f_exact(a, Fraction(float(end)), x))
