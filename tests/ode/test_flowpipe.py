@@ -1,0 +1,36 @@
+"""Taylor-model vectors, segments and flowpipes."""
+
+import numpy as np
+import pytest
+
+from fmireach.errors import InputError
+from fmireach.ode import IntegratorOptions, TMVector, reach_ode
+
+
+def test_taylor_model_round_trip_with_the_arithmetic_layer():
+    x = TMVector.from_box([1.0, -2.0, 0.5], [1.5, -1.0, 0.5], 3)
+    models = x.to_taylor_models()
+    back = TMVector.from_taylor_models(models)
+    assert np.array_equal(back.coeffs, x.coeffs)
+    assert np.array_equal(back.lo, x.lo) and np.array_equal(back.hi, x.hi)
+    for m, l, h in zip(models, [1.0, -2.0, 0.5], [1.5, -1.0, 0.5]):
+        b = m.bound()
+        assert float(b.lo) <= l and h <= float(b.hi)
+
+
+def test_from_box_gives_one_variable_per_wide_side_and_refuses_bad_boxes():
+    x = TMVector.from_box([0.0, 1.0, 2.0], [1.0, 1.0, 3.0], 2)
+    assert x.nvars == 2 and x.coeffs.shape == (3, x.basis.ncoef)
+    lo, hi = x.bounds()
+    assert np.all(lo <= [0.0, 1.0, 2.0]) and np.all(hi >= [1.0, 1.0, 3.0])
+    with pytest.raises(InputError, match="lower <= upper"):
+        TMVector.from_box([1.0], [0.0], 2)
+
+
+def test_evaluation_outside_the_covered_time_is_refused():
+    pipe = reach_ode({"x": "-x"}, {"x": (1, 2)}, 0.5, options=IntegratorOptions(order_t=4, order_q=2))
+    with pytest.raises(InputError, match="not covered"):
+        pipe.at(0.75)
+    with pytest.raises(InputError, match="outside the segment"):
+        pipe.segments[0].at(0.5 + pipe.segments[0].t[1])
+    assert pipe.covering(0.0) == [pipe.segments[0]]
