@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import pickle
 import shutil
 import statistics
 import time
@@ -119,7 +120,9 @@ def test_a_corrupt_entry_is_ignored_and_rewritten(tmp_path, counted, damage):
     ode, check = cache.extract_cached(fmu, cache_dir=tmp_path / "c")
     assert len(counted) == 2 and check.passed
     _same(ode, extract(fmu))
-    assert entry.read_bytes() == good
+    key, stored, stored_check = pickle.loads(entry.read_bytes())  # rewritten whole (pickles need not be byte-equal)
+    assert entry.name == f"{key}.pickle" and stored_check == check
+    _same(stored, ode)
     cache.extract_cached(fmu, cache_dir=tmp_path / "c")
     assert len(counted) == 2
 
