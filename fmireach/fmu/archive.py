@@ -21,6 +21,7 @@ from __future__ import annotations
 import shutil
 import stat
 import zipfile
+import zlib
 from pathlib import Path, PurePosixPath
 
 from lxml import etree
@@ -40,6 +41,9 @@ MODEL_DESCRIPTION = "modelDescription.xml"
 BUILD_DESCRIPTION = "sources/buildDescription.xml"
 
 _COPY_CHUNK = 2**20
+# What decompressing a damaged member raises besides zipfile's own errors: zlib's (a corrupted
+# deflate stream is not a BadZipFile), NotImplementedError for a compression method flipped to an unknown one.
+_CORRUPT = (zipfile.BadZipFile, zlib.error, NotImplementedError, EOFError, ValueError)
 
 
 def _member_problem(info: zipfile.ZipInfo) -> str | None:
@@ -117,7 +121,7 @@ def _read(path: Path, archive: zipfile.ZipFile, name: str, limit: int) -> bytes 
     try:
         with archive.open(info) as stream:
             data = stream.read(limit + 1)
-    except (zipfile.BadZipFile, OSError, EOFError, ValueError) as exc:
+    except (*_CORRUPT, OSError) as exc:
         raise FMUError(f"{path}: {name} is corrupted ({exc})") from exc
     if len(data) > limit:
         raise FMUError(f"{path}: {name} is larger than {limit} bytes")
@@ -195,6 +199,6 @@ def extract(path: str | Path, dest: str | Path) -> Path:
             try:
                 with archive.open(info) as source, open(target, "wb") as sink:
                     shutil.copyfileobj(source, sink, _COPY_CHUNK)
-            except (zipfile.BadZipFile, EOFError, ValueError) as exc:
+            except _CORRUPT as exc:
                 raise FMUError(f"{path}: member {info.filename!r} is corrupted ({exc})") from exc
     return dest

@@ -254,6 +254,33 @@ def test_a_state_listed_twice_is_refused(tmp_path):
     check_clean(info.value, FMUError, str(path), "has two derivatives")
 
 
+def _damage(path: Path, name: str, compressed: bytes | None = None, method: int | None = None) -> Path:
+    """Overwrite member ``name``'s compressed bytes or its central-directory compression method."""
+    blob = bytearray(path.read_bytes())
+    with zipfile.ZipFile(path) as z:
+        info = z.getinfo(name)
+    if compressed is not None:
+        start = info.header_offset + 30 + len(info.filename.encode()) + len(info.extra)
+        blob[start:start + len(compressed)] = compressed
+    if method is not None:
+        entry = blob.index(b"PK\x01\x02")
+        while blob[entry + 46:entry + 46 + len(name)] != name.encode():
+            entry = blob.index(b"PK\x01\x02", entry + 4)
+        blob[entry + 10:entry + 12] = method.to_bytes(2, "little")
+    path.write_bytes(bytes(blob))
+    return path
+
+
+@pytest.mark.parametrize("member", [MD, "sources/model.c"])
+@pytest.mark.parametrize("damage", [{"compressed": b"\xff" * 8}, {"method": 99}])
+def test_corrupted_compressed_data_is_an_fmu_error(tmp_path, member, damage):
+    # a reserved deflate block type raises zlib.error, an unknown method NotImplementedError: neither is BadZipFile
+    path = _damage(_write(tmp_path / "corrupt.fmu", _members(SOURCES[0])), member, **damage)
+    with pytest.raises(FMUError) as info:
+        read_model_description(path) if member == MD else archive.extract(path, tmp_path / "out")
+    check_clean(info.value, FMUError, str(path), "corrupted")
+
+
 def test_syntax_errors_are_one_line(tmp_path):
     # libxml2 ends some messages with a newline before the position
     path = _write(tmp_path / "nul.fmu", _with_md(SOURCES[0], b"<?xml\x00"))
