@@ -356,6 +356,11 @@ class TaylorModel:
         return c, float(poly.rounding_bound(c))
 
     def _mul_tm(self, other: TaylorModel) -> TaylorModel:
+        # a factor without variables is a number or an interval: the cheap scalar path
+        if not other.coeffs[1:].any():
+            return self * Interval(*other._bound())
+        if not self.coeffs[1:].any():
+            return other * Interval(*self._bound())
         c, err, tlo, thi, (plo, phi), (qlo, qhi) = poly.mul(self.coeffs, other.coeffs, self._table)
         # (p + R)(q + S) = pq + p S + q R + R S
         r = _r_add(float(tlo), float(thi), *_sym(float(err)))
