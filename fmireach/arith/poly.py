@@ -75,10 +75,11 @@ class MonomialTable:
         self.starts = np.array([comb(k + nvars - 1, nvars) if k else 0 for k in range(degree + 2)])
         self.size = int(self.starts[-1])
         self.exponents = self._exponents()
-        self.exponents.setflags(write=False)
         self.degrees = self.exponents.sum(axis=1)
         #: Monomials whose exponents are all even: their range over [-1, 1]^n is [0, 1] (1 for degree 0).
         self.even = np.all(self.exponents % 2 == 0, axis=1)
+        for table in (self.starts, self.exponents, self.degrees, self.even):
+            table.setflags(write=False)  # shared by every polynomial of this shape
 
     def __reduce__(self):
         # pickles name the table; unpickling fetches the cached one (tables are large)
@@ -101,6 +102,9 @@ class MonomialTable:
         e = np.atleast_2d(np.asarray(exponents, dtype=np.int64))
         n = self.nvars
         k = e.sum(axis=1)
+        if e.shape[1] != n or (k.size and (k.max() > self.degree or e.min() < 0)):
+            raise ValueError(f"index: exponent rows must have {n} non-negative entries summing to at most "
+                             f"{self.degree}")
         binom = self._binomials
         rank = binom[k - 1 + n, n] if n else np.zeros(len(e), dtype=np.int64)
         rank = np.where(k == 0, 0, rank)
