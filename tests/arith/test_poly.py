@@ -111,6 +111,11 @@ def test_shift_tables(n, d):
 def test_bad_table_shape():
     with pytest.raises(ValueError, match="nvars >= 0"):
         poly.monomial_table(-1, 2)
+    t = poly.monomial_table(2, 2)
+    with pytest.raises(ValueError, match="summing to at most 2"):
+        t.index([[2, 1]])
+    with pytest.raises(ValueError):
+        t.exponents[0, 0] = 1  # shared tables are read-only
 
 
 # ---------------------------------------------------------------- bounds
