@@ -202,16 +202,20 @@ class MonomialTable:
 
     def without(self, var: int) -> np.ndarray:
         """Return, per monomial, the index of the monomial with the exponent of ``x_var`` set to 0."""
-        e = self.exponents.copy()
-        e[:, var] = 0
-        return self.index(e)
+        return self._shifted(var, None)
 
-    def _shifted(self, var: int, by: int) -> np.ndarray:
+    @lru_cache(maxsize=None)  # noqa: B019 - tables live as long as the module cache anyway
+    def _shifted(self, var: int, by: int | None) -> np.ndarray:
+        """Return the (cached, read-only) index map of x_var's exponent shifted by ``by`` (None: set to 0)."""
         e = self.exponents.copy()
-        e[:, var] += by
+        if by is None:
+            e[:, var] = 0
+        else:
+            e[:, var] += by
         ok = (e[:, var] >= 0) & (e.sum(axis=1) <= self.degree)
         out = np.full(self.size, -1, dtype=np.int64)
         out[ok] = self.index(e[ok])
+        out.setflags(write=False)
         return out
 
 
