@@ -205,8 +205,10 @@ def test_mixed_with_numbers_and_intervals(data):
             assert encloses(res, x, true)
         if s != 0:
             assert encloses(a / s, x, fa / Fraction(s))
-        if lo > 0:
+        if lo > 0 or (lo < 0 < hi and v != 0):  # a divisor straddling 0: still an enclosure
             assert encloses(a / iv, x, fa / v)
+    with pytest.raises(DomainError, match="divisor"):
+        a / Interval(0.0)
 
 
 def positive(tm, margin):
