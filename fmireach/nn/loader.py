@@ -105,6 +105,18 @@ def _fold(node, values, attrs, opset, path) -> np.ndarray:
     raise ONNXError(f"{path}: node '{node.name}' ({op}) on constants only is not supported; fold it before export")
 
 
+def _check_finite(node, label, inputs, path) -> None:
+    """Raise ``ONNXError`` naming the node when a constant operand holds NaN, or an infinity outside Clip's bounds."""
+    for i, value in enumerate(inputs):
+        if not isinstance(value, np.ndarray) or value.dtype.kind not in "fc":
+            continue
+        # Clip's min and max may be infinite: an absent bound; nowhere else is a non-finite weight meaningful
+        bad = np.isnan(value) if node.op_type == "Clip" else ~np.isfinite(value)
+        if bad.any():
+            raise ONNXError(f"{path}: node '{label}' ({node.op_type}): input {i} '{node.input[i]}' holds "
+                            f"{value[bad].flat[0]} at {np.argwhere(bad)[0].tolist()}; expected finite weights")
+
+
 def parse(path):
     """Return ``(ops, info)``: the chain of propagation objects and a dict describing the graph."""
     model, opset = read_model(path)
@@ -146,6 +158,7 @@ def parse(path):
         consumed.add(src)
         shape, prec = data[src]
         inputs = [None if n == src else (... if not n else constants[n]) for n in node.input]
+        _check_finite(node, label, inputs, path)
         ni = NodeInput(label, node.op_type, attrs, inputs, shape, batch, prec, opset, path,
                        {"n_outputs": sum(1 for o in node.output if o)})
         op = cls(ni)
