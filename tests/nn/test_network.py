@@ -54,7 +54,8 @@ def _prove_inside(cz, Gz, y, e):
     witness is tried first: the sample's own input coefficients ``e`` for the
     input's columns and a least-squares fit for the others, proved or not by
     ``verify_coefficients`` (this also decides sets flat up to rounding boxes);
-    the general rigorous membership test takes the points left over.
+    the general rigorous membership test takes the points left over, then a
+    linear-program witness corrected exactly in Fractions.
     """
     verdict = np.ones(y.shape[0], dtype=np.int8)
     for rows in _blocks(Gz):
@@ -85,6 +86,10 @@ def _prove_inside(cz, Gz, y, e):
             xi[:, fixed] = e[np.ix_(open_, cols[fixed])]
             xi[:, ~fixed] = [_least_max_norm(G[:, ~fixed], r) for r in residual]
             part[open_[verify_coefficients(c, G, p[open_], xi)]] = 1
+        open_ = np.flatnonzero(part == 0)
+        if open_.size:
+            xi = np.array([_least_max_norm(G, r) for r in p[open_] - c])
+            part[open_] = [1 if _exact_witness(c, G, pt, x) else 0 for pt, x in zip(p[open_], xi)]
         verdict = np.minimum(verdict, part)
     return verdict
 
@@ -106,6 +111,39 @@ def _least_max_norm(A, b):
     res = linprog(np.r_[np.zeros(m), 1.0], A_ub=np.block([[eye, -ones], [-eye, -ones]]), b_ub=np.zeros(2 * m),
                   A_eq=np.hstack([A, np.zeros((A.shape[0], 1))]), b_eq=b, bounds=[(None, None)] * m + [(0, None)])
     return res.x[:m] if res.status == 0 else np.full(m, np.inf)
+
+
+def _exact_witness(c, G, point, xi):
+    """Return whether ``point`` is proved in the zonotope in Fractions, correcting the witness ``xi`` exactly.
+
+    The exact residual ``point - c - G xi`` is absorbed by solving ``B delta = residual``
+    exactly on a basis ``B`` of columns; the point is inside if ``|xi + delta| <= 1``.
+    """
+    import scipy.linalg
+
+    if not np.all(np.isfinite(xi)):
+        return False
+    n = G.shape[0]
+    basis = scipy.linalg.qr(G, pivoting=True, mode="economic")[2][:n]
+    if basis.size < n:
+        return False
+    Fx = [Fraction(float(v)) for v in xi]
+    rows = [[Fraction(float(G[i, j])) for j in basis] for i in range(n)]
+    rhs = [Fraction(float(point[i])) - Fraction(float(c[i])) - sum(Fraction(float(G[i, j])) * Fx[j] for j in range(G.shape[1]))
+           for i in range(n)]
+    for k in range(n):  # Gaussian elimination with exact pivots
+        piv = next((r for r in range(k, n) if rows[r][k] != 0), None)
+        if piv is None:
+            return False
+        rows[k], rows[piv], rhs[k], rhs[piv] = rows[piv], rows[k], rhs[piv], rhs[k]
+        for r in range(n):
+            if r != k and rows[r][k] != 0:
+                f = rows[r][k] / rows[k][k]
+                rows[r] = [a - f * b for a, b in zip(rows[r], rows[k])]
+                rhs[r] -= f * rhs[k]
+    for k, j in enumerate(basis):
+        Fx[j] += rhs[k] / rows[k][k]
+    return all(abs(v) <= 1 for v in Fx)
 
 
 def _blocks(G):
