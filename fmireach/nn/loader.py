@@ -30,6 +30,9 @@ def read_model(path) -> tuple[onnx.ModelProto, int]:
     except onnx.checker.ValidationError as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise ONNXError(f"{path}: rejected by onnx.checker: {first}") from None
+    except UnicodeDecodeError as exc:  # the checker's message quotes a name that is not UTF-8
+        raise ONNXError(f"{path}: rejected by onnx.checker, which quotes a name that is not UTF-8 "
+                        f"({exc.reason} at byte {exc.start}); expected UTF-8 names") from None
     opsets = {o.domain: o.version for o in model.opset_import}
     opset = opsets.get("", opsets.get("ai.onnx"))
     if opset is None or opset not in OPSETS:

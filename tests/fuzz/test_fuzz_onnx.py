@@ -244,3 +244,16 @@ def test_non_finite_weights_are_refused_naming_the_node(tmp_path, op, value):
     with pytest.raises(ONNXError) as info:
         load(path)
     check_clean(info.value, ONNXError, str(path), "node 'layer_1'", "expected finite weights")
+
+
+def test_checker_messages_quoting_bytes_that_are_not_utf8_fail_cleanly(tmp_path):
+    # onnx.checker quotes the unknown operator in its message, whose decoding then fails
+    vi = helper.make_tensor_value_info
+    node = helper.make_node("Relu", ["x"], ["y"], name="relu")
+    graph = helper.make_graph([node], "g", [vi("x", TensorProto.DOUBLE, ["N", 2])], [vi("y", TensorProto.DOUBLE, ["N", 2])])
+    blob = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 13)]).SerializeToString()
+    path = tmp_path / "net.onnx"
+    path.write_bytes(blob.replace(b"Relu", b"R\xc3\x28u"))
+    with pytest.raises(ONNXError) as info:
+        load(path)
+    check_clean(info.value, ONNXError, str(path), "not UTF-8")
