@@ -128,7 +128,8 @@ def sum_up(x, axis=None):
         return s
     # exact <= s + gamma(n-1) * exact  =>  exact <= s / (1 - gamma(n-1)) <= s * (1 + 2 gamma(n-1))
     factor = up(1.0 + 2.0 * gamma_up(n - 1))
-    return up(s * factor)
+    # a sum of non-negative floats is 0 only when every term is: exact
+    return np.where(s == 0.0, 0.0, up(s * factor))
 
 
 def abs_sum_up(x, axis=None):

@@ -192,3 +192,8 @@ def test_libm_ulps_covers_numpy_power():
     for b, e, li, hi_i in zip(base, expo, lo, hi):
         exact = mpmath.power(mpmath.mpf(float(b)), mpmath.mpf(float(e)))
         assert mpmath.mpf(float(li)) <= exact <= mpmath.mpf(float(hi_i))
+
+
+def test_sum_up_of_zeros_is_exactly_zero():
+    assert r.sum_up(np.zeros(5)) == 0.0
+    assert np.array_equal(r.abs_sum_up(np.zeros((3, 4)), axis=1), np.zeros(3))
