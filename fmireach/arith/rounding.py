@@ -129,7 +129,8 @@ def sum_up(x, axis=None):
     # exact <= s + gamma(n-1) * exact  =>  exact <= s / (1 - gamma(n-1)) <= s * (1 + 2 gamma(n-1))
     factor = up(1.0 + 2.0 * gamma_up(n - 1))
     # a sum of non-negative floats is 0 only when every term is: exact
-    return np.where(s == 0.0, 0.0, up(s * factor))
+    out = np.where(s == 0.0, 0.0, up(s * factor))
+    return out[()] if out.ndim == 0 else out
 
 
 def abs_sum_up(x, axis=None):
