@@ -47,6 +47,10 @@ from fmireach.reach.spec import HOLDS, UNKNOWN, VIOLATED, SegmentCheck, Spec, Sp
 from fmireach.sets import to_taylor_model, to_zonotope
 
 
+#: Integration steps allowed per control period: a flowpipe that needs more is blowing up, so it ends unknown.
+MAX_STEPS_PER_PERIOD = 2000
+
+
 @dataclass(frozen=True)
 class CellResult:
     """What one cell produced, as plain picklable data.
@@ -108,7 +112,8 @@ class Plant:
         self.steps = problem.steps if c is not None else 1
         self.options = IntegratorOptions(order_t=a.taylor_order, order_q=a.space_order, abs_tol=a.abs_tol,
                                          max_step=a.max_step or self.period,
-                                         min_step=min(a.min_step, a.max_step or self.period))
+                                         min_step=min(a.min_step, a.max_step or self.period),
+                                         max_steps=MAX_STEPS_PER_PERIOD)
         if c is not None:
             self.network = load_network(c.onnx)
             self.network.check_inputs(len(c.inputs))
@@ -167,7 +172,7 @@ class Plant:
                 break
             f = pipe.final
             x = TMVector(f.coeffs[:n].copy(), f.lo[:n].copy(), f.hi[:n].copy(), f.nvars, f.order)
-            if _decided(self.problem.specs, t1):
+            if _decided(self.problem.specs, checks, t1):
                 break
         results = [spec.check_flowpipe(found) for spec, found in zip(self.problem.specs, checks)]
         if self.problem.specs:
@@ -293,9 +298,20 @@ def _check(spec: Spec, seg, names: Sequence[str]) -> SegmentCheck | None:
     return spec.check_segment(seg.t, hull=hull, bounds=spec.condition_bounds(tms))
 
 
-def _decided(specs: Sequence[Spec], t: float) -> bool:
-    """Return True when every spec's window is over at time ``t`` (later periods cannot change the verdict)."""
-    return bool(specs) and all(spec.window[1] <= t for spec in specs)
+def _decided(specs: Sequence[Spec], checks: list[list[SegmentCheck]], t: float) -> bool:
+    """Return True when later periods cannot make the cell hold, or change its verdict.
+
+    That is when every window is over at ``t``, or when an ``always``,
+    ``never`` or ``at`` spec already has a segment that is undecided or
+    violated: no later segment can prove it, so the cell will not hold (and
+    refinement does better with the time).
+    """
+    if not specs:
+        return False
+    if all(spec.window[1] <= t for spec in specs):
+        return True
+    return any(spec.kind != "eventually" and any(c.status in (UNKNOWN, VIOLATED) for c in found)
+               for spec, found in zip(specs, checks))
 
 
 def _combine(results: Sequence[SpecResult]) -> tuple[str, float | None, str]:
