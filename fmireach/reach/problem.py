@@ -111,7 +111,9 @@ class _Reader:
         self.path = path
 
     def error(self, key: str, message: str) -> ProblemFileError:
-        return ProblemFileError(f"{self.path}: {key}: {message}")
+        # a key is any TOML string, newlines included: quote it unless it prints as one line
+        shown = key if key.isprintable() else repr(key)
+        return ProblemFileError(f"{self.path}: {shown}: {message}")
 
     def table(self, value, key: str, allowed: tuple[str, ...] | None = None) -> dict:
         if not isinstance(value, dict):

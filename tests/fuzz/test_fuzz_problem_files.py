@@ -9,6 +9,7 @@ line on stderr, no traceback.
 
 from __future__ import annotations
 
+import copy
 import functools
 import math
 import subprocess
@@ -31,7 +32,7 @@ pytestmark = pytest.mark.skipif(not PROBLEMS, reason="no example problem files")
 
 SUITE = "problem files"
 # tmp_path is shared by the examples of one test: each writes the same file anew before reading it.
-FUZZ = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+FUZZ = settings(max_examples=600, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 SWEEP = settings(max_examples=3000, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 
 
@@ -63,7 +64,7 @@ HOSTILE = st.one_of(
                      2**63 - 1, 10**400, -(10**400), True, False, "", " ", "\u212b", "../../etc/passwd", "/", ".",
                      [], {}, [1], [1, 2, 3], [2.0, 1.0], [math.nan, 1.0], [-math.inf, math.inf], [[0, 1]],
                      "x" * 100_000, "y[0" * 300, "(" * 5000, "__import__('os')", "y[-1]", "y[99]",
-                     "always", "never", "at", "holds", "violated"]),
+                     "always", "never", "at", "holds", "violated"]).map(copy.deepcopy),  # mutations edit them
     st.integers(min_value=-(10**30), max_value=10**30),
     st.floats(allow_nan=True, allow_infinity=True),
     st.text(max_size=30),
@@ -226,6 +227,24 @@ def test_named_mutations_name_the_key(tmp_path, key, value, fragment):
     with pytest.raises(ProblemFileError) as exc:
         load_problem(path, model_info=info, network=network)
     check_clean(exc.value, ProblemFileError, str(path), fragment)
+
+
+@pytest.mark.parametrize("table, key", [(None, "\n"), ("initial", "x\ny"), ("controller", "outputs.\n")])
+def test_keys_with_control_characters_give_one_line(tmp_path, table, key):
+    source = EXAMPLES / "acc" / "problem.toml"
+    if not source.exists():
+        pytest.skip("the ACC example is absent")
+    doc = tomllib.loads(toml_document(_base(source)))
+    if table == "controller":
+        doc["controller"]["outputs"] = {key[:-2]: {key[-1]: "y[0]"}}
+    else:
+        (doc[table] if table else doc)[key] = 1.0
+    path = tmp_path / "problem.toml"
+    path.write_text(toml_document(doc), encoding="utf-8")
+    info, network = _context(source)
+    with pytest.raises(ProblemFileError) as exc:
+        load_problem(path, model_info=info, network=network)
+    check_clean(exc.value, ProblemFileError, str(path), repr(key.rsplit(".", 1)[-1])[1:-1])
 
 
 def _cli(path: Path):
