@@ -182,7 +182,12 @@ class _Reader:
 
     def file(self, value, key: str) -> Path:
         p = (self.path.parent / self.string(value, key)).resolve()
-        if not p.is_file():
+        try:
+            found = p.is_file()
+        except OSError as exc:  # e.g. a name longer than the file system allows
+            raise self.error(key, f"{value!r} cannot be looked up ({exc.strerror or exc}); "
+                             "expected a path relative to the problem file") from None
+        if not found:
             raise self.error(key, f"{value!r} does not exist (looked for {p}); "
                              "expected a path relative to the problem file")
         return p

@@ -211,6 +211,8 @@ def test_unreadable_bytes_and_oversized_files_fail_cleanly(tmp_path):
     (("initial", "x_lead"), [110.0, 90.0], "initial.x_lead"),
     (("initial", "x_lead"), [10**400, 10**401], "initial.x_lead"),
     (("plant", "fmu"), "nowhere.fmu", "plant.fmu"),
+    (("plant", "fmu"), "x" * 5000, "cannot be looked up"),
+    (("controller", "onnx"), "a/" * 3000, "controller.onnx"),
     (("initial", "x_leed"), [0.0, 1.0], "did you mean 'x_lead'?"),
 ])
 def test_named_mutations_name_the_key(tmp_path, key, value, fragment):
