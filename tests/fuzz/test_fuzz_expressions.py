@@ -18,7 +18,7 @@ from fmireach.expr import FUNCTIONS, MAX_DEPTH, MAX_LENGTH, Expr, parse, parse_c
 
 SUITE = "expressions"
 NAMES = frozenset({"x", "v_ego", "body.v", "y[0]", "y[1]", "q[2]"})
-FUZZ = settings(max_examples=2000, deadline=None)
+FUZZ = settings(max_examples=3000, deadline=None)
 SWEEP = settings(max_examples=20_000, deadline=None)
 
 TOKENS = [
@@ -51,16 +51,17 @@ def _expect(text: str, names, condition: bool) -> None:
             check_clean(exc, ExpressionError)
             return
         printed = result.to_string()
-        # the normal form may be longer than the text (x < y becomes y - x > 0): round-trip what fits
-        if condition:
-            if len(printed) <= MAX_LENGTH:
-                assert parse_condition(printed, names).inequalities == result.inequalities, (text, printed)
-            exprs = [q.expr for q in result.inequalities]
-        else:
-            assert isinstance(result, Expr)
-            if len(printed) <= MAX_LENGTH:
-                assert parse(printed, names) == result, (text, printed)
-            exprs = [result]
+        exprs = [q.expr for q in result.inequalities] if condition else [result]
+        assert all(isinstance(e, Expr) for e in exprs)
+        # the normal form may be longer (x < y becomes y - x > 0) or deeper (x ** y becomes
+        # exp(y * log(x))) than the text: it round-trips unless it passes the limits
+        if len(printed) <= MAX_LENGTH:
+            try:
+                again = reader(printed, names)
+            except ExpressionError as exc:
+                assert "nested too deeply" in str(exc), (text, printed, str(exc))
+            else:
+                assert (again.inequalities == result.inequalities) if condition else (again == result), (text, printed)
     if names is not None:
         for e in exprs:
             assert e.variables() <= names, (text, e.variables())

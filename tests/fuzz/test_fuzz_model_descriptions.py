@@ -30,7 +30,7 @@ pytestmark = pytest.mark.skipif(not SOURCES, reason="no FMUs in fmus/")
 SUITE = "model descriptions and FMUs"
 MD = "modelDescription.xml"
 # tmp_path is shared by the examples of one test: each writes the same file anew before reading it.
-FUZZ = settings(max_examples=250, deadline=None,
+FUZZ = settings(max_examples=800, deadline=None,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 SWEEP = settings(max_examples=5000, deadline=None,
                  suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])

@@ -21,7 +21,7 @@ from fmireach.nn import load
 
 SUITE = "ONNX graphs"
 # tmp_path is shared by the examples of one test: each writes the same file anew before reading it.
-FUZZ = settings(max_examples=80, deadline=None,
+FUZZ = settings(max_examples=800, deadline=None,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 SWEEP = settings(max_examples=4000, deadline=None,
                  suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
