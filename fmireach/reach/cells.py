@@ -20,7 +20,7 @@ import numpy as np
 
 from fmireach.reach.engine import CellResult
 from fmireach.reach.problem import Problem
-from fmireach.reach.spec import UNKNOWN
+from fmireach.reach.spec import HOLDS, UNKNOWN
 
 
 @dataclass(frozen=True)
@@ -78,7 +78,7 @@ def refine(problem: Problem, run: Callable[[list[Cell]], list[CellResult]], max_
     """Return the final cells with their results: the grid, unknown cells bisected while the budget allows.
 
     ``run`` analyses a batch of cells (in any executor) and returns their
-    results in order. Each round bisects every unknown cell that still fits
+    results in order; ``progress(done, queued, verified)`` hears after each batch. Each round bisects every unknown cell that still fits
     in ``max_cells`` (each bisection adds one cell); the cells' union is
     always the initial box.
     """
@@ -90,8 +90,8 @@ def refine(problem: Problem, run: Callable[[list[Cell]], list[CellResult]], max_
     while pending:
         results = run(pending)
         if progress is not None:
-            progress(len(done) + len(results), total, sum(r.status != UNKNOWN for _, r in done)
-                     + sum(r.status != UNKNOWN for r in results))
+            progress(len(done) + len(results), total, sum(r.status == HOLDS for _, r in done)
+                     + sum(r.status == HOLDS for r in results))
         nxt = []
         for cell, result in zip(pending, results):
             dim = split_dimension(cell, result, initial_width) if result.status == UNKNOWN else None

@@ -2,7 +2,7 @@
 
 Exit codes (DESIGN §4): 0 holds, 1 violated (a replayed witness), 3 unknown,
 2 bad input, 4 internal error. On a terminal a progress line shows cells done,
-queued and decided; otherwise the command prints only its result.
+queued and verified; otherwise the command prints only its result.
 """
 
 from __future__ import annotations
@@ -66,5 +66,5 @@ def _verify(args) -> int:
     return EXIT[solution.verdict]
 
 
-def _progress(done: int, queued: int, decided: int) -> None:
-    print(f"\rcells: {done} done / {queued} queued / {decided} decided", end="", file=sys.stderr, flush=True)
+def _progress(done: int, queued: int, verified: int) -> None:
+    print(f"\rcells: {done} done / {queued} queued / {verified} verified", end="", file=sys.stderr, flush=True)

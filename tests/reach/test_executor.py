@@ -71,8 +71,10 @@ def test_refinement_bisects_unknown_cells_within_the_budget(problem):
         return [dataclasses.replace(ex.run_cell((problem, c.lo, c.hi)), status="unknown") for c in cells]
 
     tight = dataclasses.replace(problem, analysis=dataclasses.replace(problem.analysis, split={}))
-    done = refine(tight, run, max_cells=3)
+    seen = []
+    done = refine(tight, run, max_cells=3, progress=lambda *a: seen.append(a))
     assert calls == [1, 2, 2] and len(done) == 3
+    assert seen == [(1, 1, 0), (2, 2, 0), (3, 3, 0)]  # done / queued / verified after each batch
     # the cells cover the initial box: halves share their cut, every side stays inside
     for s_i, s in enumerate(tight.states):
         a, b = tight.initial[s]
