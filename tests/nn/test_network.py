@@ -24,13 +24,26 @@ def _benchmark(name):
     return path
 
 
+#: Bits of the sampling grids: generators on 2**-GRID of their row's size, coefficients on 2**-GRID.
+GRID = 16
+
+
 def _random_zonotope(lo, hi, rng, extra=3):
-    """Return ``(c, G)``: a random zonotope inside the box with ``n + extra`` generators (none along fixed axes)."""
+    """Return ``(c, G)``: a random zonotope inside the box with ``n + extra`` generators (none along fixed axes).
+
+    Entries lie on binary grids so that sampled points ``c + G e`` are computed
+    exactly: a point rounded off the input set could leave the propagated set.
+    """
     lo, hi = np.asarray(lo, float), np.asarray(hi, float)
     n = lo.size
     G = rng.normal(size=(n, n + extra))
     G *= ((hi - lo) / 2 / np.abs(G).sum(axis=1))[:, None]
-    return (lo + hi) / 2, G
+    step = np.exp2(np.floor(np.log2(np.maximum(np.abs(G).max(axis=1), 1e-300))) - GRID)
+    G = np.trunc(G / step[:, None]) * step[:, None]
+    fine = step * 2.0**-GRID
+    moving = np.any(G != 0.0, axis=1)
+    c = np.where(moving, np.round((lo + hi) / 2 / np.where(moving, fine, 1.0)) * fine, (lo + hi) / 2)
+    return c, G
 
 
 def _samples(c, G, rng, count):
@@ -38,11 +51,17 @@ def _samples(c, G, rng, count):
 
     Coefficients stay within ±0.99: where the output set is flat up to rounding
     boxes, images of exact vertices lie within rounding of its boundary, where a
-    floating-point membership proof cannot decide.
+    floating-point membership proof cannot decide. Points are exact (see ``_random_zonotope``).
     """
     e = rng.uniform(-0.99, 0.99, size=(count, G.shape[1]))
     e[: count // 10] = np.sign(e[: count // 10]) * 0.99
-    return c + e @ G.T, e
+    e = np.round(e * 2.0**GRID) * 2.0**-GRID
+    x = c + e @ G.T
+    for i in range(0, count, max(1, count // 7)):
+        exact = [Fraction(float(ci)) + sum(Fraction(float(g)) * Fraction(float(v)) for g, v in zip(row, e[i]))
+                 for ci, row in zip(c, G)]
+        assert [Fraction(float(v)) for v in x[i]] == exact
+    return x, e
 
 
 def _prove_inside(cz, Gz, y, e):
@@ -55,7 +74,7 @@ def _prove_inside(cz, Gz, y, e):
     input's columns and a least-squares fit for the others, proved or not by
     ``verify_coefficients`` (this also decides sets flat up to rounding boxes);
     the general rigorous membership test takes the points left over, then a
-    linear-program witness corrected exactly in Fractions.
+    linear-program witness, corrected exactly in Fractions if need be.
     """
     verdict = np.ones(y.shape[0], dtype=np.int8)
     for rows in _blocks(Gz):
@@ -80,16 +99,15 @@ def _prove_inside(cz, Gz, y, e):
             part[open_] = membership(c, G, p[open_])
         open_ = np.flatnonzero(part == 0)
         if open_.size and fixed.any() and (~fixed).any():
-            # last resort for thin sets: the least-max-norm fit of the other columns, by a linear program
+            # last resort for thin sets: the least-max-norm fit of the other columns by a linear program,
+            # proved in floating point or else corrected exactly in Fractions
             residual = p[open_] - c - e[np.ix_(open_, cols[fixed])] @ G[:, fixed].T
             xi = np.empty((open_.size, cols.size))
             xi[:, fixed] = e[np.ix_(open_, cols[fixed])]
             xi[:, ~fixed] = [_least_max_norm(G[:, ~fixed], r) for r in residual]
-            part[open_[verify_coefficients(c, G, p[open_], xi)]] = 1
-        open_ = np.flatnonzero(part == 0)
-        if open_.size:
-            xi = np.array([_least_max_norm(G, r) for r in p[open_] - c])
-            part[open_] = [1 if _exact_witness(c, G, pt, x) else 0 for pt, x in zip(p[open_], xi)]
+            proved = verify_coefficients(c, G, p[open_], xi)
+            proved |= np.array([not ok and _exact_witness(c, G, pt, x) for ok, pt, x in zip(proved, p[open_], xi)], bool)
+            part[open_[proved]] = 1
         verdict = np.minimum(verdict, part)
     return verdict
 
