@@ -1,4 +1,4 @@
-"""examples/pipeline runs as documented: expected verdicts, JUnit and summary files, baselines that catch a wider tube."""
+"""examples/pipeline runs as documented: expected verdicts, JUnit and summary files, baselines catching wider tubes."""
 
 from __future__ import annotations
 

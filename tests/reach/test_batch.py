@@ -1,4 +1,4 @@
-"""Batch runs: problem files below directories, outcomes and their severity, JUnit XML against a schema, JSON summary."""
+"""Batch runs: problem files below directories, outcomes and severity, JUnit XML against a schema, summary."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""``fmireach compare``: tubes at every time, the worst width ratio and where, verdict changes, refusals, a re-export."""
+"""``fmireach compare``: tubes at every time, the worst width ratio and where, verdict changes, refusals."""
 
 from __future__ import annotations
 
