@@ -181,11 +181,13 @@ class _Reader:
         return value
 
     def file(self, value, key: str) -> Path:
-        p = (self.path.parent / self.string(value, key)).resolve()
+        name = self.string(value, key)
         try:
+            p = (self.path.parent / name).resolve()
             found = p.is_file()
-        except OSError as exc:  # e.g. a name longer than the file system allows
-            raise self.error(key, f"{value!r} cannot be looked up ({exc.strerror or exc}); "
+        except (OSError, ValueError) as exc:  # a name longer than the file system allows, a NUL byte
+            reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+            raise self.error(key, f"{value!r} cannot be looked up ({reason}); "
                              "expected a path relative to the problem file") from None
         if not found:
             raise self.error(key, f"{value!r} does not exist (looked for {p}); "

@@ -33,7 +33,7 @@ pytestmark = pytest.mark.skipif(not PROBLEMS, reason="no example problem files")
 SUITE = "problem files"
 # tmp_path is shared by the examples of one test: each writes the same file anew before reading it.
 FUZZ = settings(max_examples=600, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
-SWEEP = settings(max_examples=3000, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+SWEEP = settings(max_examples=10_000, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 
 
 @functools.cache
@@ -141,6 +141,7 @@ def _load(path: Path, source: Path, text: str) -> None:
             check_clean(exc, ProblemFileError, str(path))
             return
     _check_problem(problem)
+    TRIED[SUITE + " (loaded)"] += 1
 
 
 def _mutated(data, tmp_path: Path) -> tuple[Path, str]:
@@ -212,6 +213,7 @@ def test_unreadable_bytes_and_oversized_files_fail_cleanly(tmp_path):
     (("initial", "x_lead"), [10**400, 10**401], "initial.x_lead"),
     (("plant", "fmu"), "nowhere.fmu", "plant.fmu"),
     (("plant", "fmu"), "x" * 5000, "cannot be looked up"),
+    (("plant", "fmu"), "ACC\x00.fmu", "embedded null byte"),
     (("controller", "onnx"), "a/" * 3000, "controller.onnx"),
     (("initial", "x_leed"), [0.0, 1.0], "did you mean 'x_lead'?"),
 ])
