@@ -8,4 +8,5 @@ def pytest_terminal_summary(terminalreporter):
         terminalreporter.section("fuzz inputs tried")
         for suite, count in sorted(TRIED.items()):
             terminalreporter.write_line(f"{suite}: {count}")
-        terminalreporter.write_line(f"total: {sum(TRIED.values())}")
+        # "suite (outcome)" lines count a part of their suite's inputs
+        terminalreporter.write_line(f"total: {sum(n for s, n in TRIED.items() if ' (' not in s)}")

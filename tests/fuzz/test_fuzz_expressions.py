@@ -9,7 +9,7 @@ code in Python must be refused.
 from __future__ import annotations
 
 import pytest
-from fuzz_support import check_clean, guard
+from fuzz_support import TRIED, check_clean, guard
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -50,6 +50,7 @@ def _expect(text: str, names, condition: bool) -> None:
         except Exception as exc:  # the property: only a clean ExpressionError
             check_clean(exc, ExpressionError)
             return
+        TRIED[SUITE + " (parsed)"] += 1
         printed = result.to_string()
         exprs = [q.expr for q in result.inequalities] if condition else [result]
         assert all(isinstance(e, Expr) for e in exprs)

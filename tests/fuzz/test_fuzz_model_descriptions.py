@@ -16,7 +16,7 @@ import zipfile
 from pathlib import Path
 
 import pytest
-from fuzz_support import FMUS, check_clean, guard
+from fuzz_support import FMUS, TRIED, check_clean, guard
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from lxml import etree
@@ -32,7 +32,7 @@ MD = "modelDescription.xml"
 # tmp_path is shared by the examples of one test: each writes the same file anew before reading it.
 FUZZ = settings(max_examples=800, deadline=None,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
-SWEEP = settings(max_examples=5000, deadline=None,
+SWEEP = settings(max_examples=10_000, deadline=None,
                  suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 
 
@@ -81,6 +81,7 @@ def _read(path: Path) -> None:
             check_clean(exc, FMUError, str(path))
             return
     _check_info(info)
+    TRIED[SUITE + " (valid ModelInfo)"] += 1
 
 
 BAD_VALUES = st.one_of(

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import onnx
 import pytest
-from fuzz_support import check_clean, guard
+from fuzz_support import TRIED, check_clean, guard
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from onnx import TensorProto, helper, numpy_helper
@@ -23,7 +23,7 @@ SUITE = "ONNX graphs"
 # tmp_path is shared by the examples of one test: each writes the same file anew before reading it.
 FUZZ = settings(max_examples=800, deadline=None,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
-SWEEP = settings(max_examples=4000, deadline=None,
+SWEEP = settings(max_examples=10_000, deadline=None,
                  suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 #: Largest relative difference to onnxruntime accepted, per precision (that of the nn tests).
 TOLERANCE = {"float64": 1e-12, "float32": 1e-5}
@@ -171,6 +171,7 @@ def _load_and_compare(path, data, non_finite: bool = False) -> None:
     assert np.array_equal(got[~both], want[~both], equal_nan=True), (got, want)
     err = np.abs(got[both] - want[both]) / np.maximum(1.0, np.abs(want[both]))
     assert np.all(err <= TOLERANCE[net.precision]), (got, want)
+    TRIED[SUITE + " (loaded, equal to onnxruntime)"] += 1
 
 
 def _graph_test(tmp_path, data) -> None:
