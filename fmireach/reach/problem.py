@@ -190,7 +190,8 @@ class _Reader:
             raise self.error(key, f"{value!r} cannot be looked up ({reason}); "
                              "expected a path relative to the problem file") from None
         if not found:
-            raise self.error(key, f"{value!r} does not exist (looked for {p}); "
+            looked = str(p) if str(p).isprintable() else repr(str(p))
+            raise self.error(key, f"{value!r} does not exist (looked for {looked}); "
                              "expected a path relative to the problem file")
         return p
 

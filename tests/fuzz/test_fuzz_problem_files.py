@@ -111,7 +111,10 @@ def _mutate(data, doc: dict) -> None:
         target[key] = target[key][::-1] if target[key][0] != target[key][1] else [1.0, -1.0]
     elif op == "scale" and isinstance(target[key], (int, float)) and not isinstance(target[key], bool):
         factor = data.draw(st.sampled_from([-1, 0, 1e300, 1e-300, 10**30]))
-        target[key] = target[key] * factor
+        try:
+            target[key] = target[key] * factor
+        except OverflowError:  # an integer beyond float64 times a float
+            target[key] = math.inf
     else:
         target[key] = data.draw(HOSTILE)
 
@@ -214,6 +217,7 @@ def test_unreadable_bytes_and_oversized_files_fail_cleanly(tmp_path):
     (("plant", "fmu"), "nowhere.fmu", "plant.fmu"),
     (("plant", "fmu"), "x" * 5000, "cannot be looked up"),
     (("plant", "fmu"), "ACC\x00.fmu", "embedded null byte"),
+    (("plant", "fmu"), "A\nB.fmu", "A\\nB.fmu"),
     (("controller", "onnx"), "a/" * 3000, "controller.onnx"),
     (("initial", "x_leed"), [0.0, 1.0], "did you mean 'x_lead'?"),
 ])
