@@ -285,3 +285,25 @@ def test_toml_writer_round_trips():
     for source in PROBLEMS:
         assert tomllib.loads(toml_document(_base(source))) == _base(source)
     assert tomllib.loads("v = " + toml_value("a\x7f\x00\"\\\u00e9")) == {"v": "a\x7f\x00\"\\\u00e9"}
+
+
+@pytest.mark.parametrize("broken", ["truncated FMU", "not an ONNX file"])
+def test_cli_simulate_broken_plant_or_controller_exits_2(tmp_path, broken):
+    source = EXAMPLES / "acc" / "problem.toml"
+    if not source.exists():
+        pytest.skip("the ACC example is absent")
+    doc = tomllib.loads(toml_document(_base(source)))
+    if broken == "truncated FMU":
+        blob = Path(doc["plant"]["fmu"]).read_bytes()
+        (tmp_path / "plant.fmu").write_bytes(blob[: len(blob) // 2])
+        doc["plant"]["fmu"] = "plant.fmu"
+    else:
+        (tmp_path / "net.onnx").write_bytes(b"\x08\x07garbage" * 10)
+        doc["controller"]["onnx"] = "net.onnx"
+    path = tmp_path / "problem.toml"
+    path.write_text(toml_document(doc), encoding="utf-8")
+    TRIED[SUITE + " (CLI)"] += 1
+    result = _cli(path)
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("fmireach: ") and "Traceback" not in result.stderr, result.stderr
