@@ -174,7 +174,7 @@ class Plant:
             x = TMVector(f.coeffs[:n].copy(), f.lo[:n].copy(), f.hi[:n].copy(), f.nvars, f.order)
             if _decided(self.problem.specs, checks, t1):
                 break
-        results = [spec.check_flowpipe(found) for spec, found in zip(self.problem.specs, checks)]
+        results = [_result(spec, found) for spec, found in zip(self.problem.specs, checks)]
         if self.problem.specs:
             verdict, vtime, vreason = _combine(results)
             if verdict == UNKNOWN and status is not None:
@@ -312,6 +312,17 @@ def _decided(specs: Sequence[Spec], checks: list[list[SegmentCheck]], t: float) 
         return True
     return any(spec.kind != "eventually" and any(c.status in (UNKNOWN, VIOLATED) for c in found)
                for spec, found in zip(specs, checks))
+
+
+def _result(spec: Spec, found: list[SegmentCheck]) -> SpecResult:
+    """Return the spec's result on the cell; a cell stopped early names its first undecided segment, not the gap."""
+    r = spec.check_flowpipe(found)
+    if r.status == UNKNOWN and spec.kind != "eventually":
+        first = next((c for c in sorted(found, key=lambda c: c.t) if c.status == UNKNOWN), None)
+        if first is not None:
+            return SpecResult(UNKNOWN, max(first.t[0], spec.window[0]),
+                              f"undecided on [{first.t[0]:g}, {first.t[1]:g}]: the enclosure meets the boundary")
+    return r
 
 
 def _combine(results: Sequence[SpecResult]) -> tuple[str, float | None, str]:
