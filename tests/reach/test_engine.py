@@ -146,3 +146,18 @@ def test_split_dimension_prefers_sensitivity_then_relative_width():
     assert split_dimension(cell, flat, (4.0, 0.1, 0.0)) == 1  # 0.1 of 0.1 beats 1 of 4
     point = Cell((0,), (1.0, 1.0), (1.0, 1.0))
     assert split_dimension(point, flat, (0.0, 0.0)) is None
+
+
+def test_a_cell_stops_at_its_first_undecided_segment(tora):
+    import dataclasses
+
+    from fmireach.expr import parse_condition
+    from fmireach.reach.spec import Spec
+
+    problem, _ = tora
+    spec = Spec("always", (0.0, 5.0), parse_condition("x1 >= -0.76").inequalities)  # x1(0) in [-0.77, -0.75]
+    undecided = dataclasses.replace(problem, specs=(spec,))
+    r = ex.run_cell((undecided, tuple(v[0] for v in undecided.initial.values()),
+                     tuple(v[1] for v in undecided.initial.values())))
+    assert r.status == "unknown" and r.time == 0.0 and r.reason.startswith("undecided on [0, ")
+    assert r.segments[-1][1] == problem.controller.period and len(r.controls) == 1  # no later period computed
