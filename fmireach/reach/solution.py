@@ -11,6 +11,7 @@ anything else is "unknown" with the first time and reason a cell gave.
 
 from __future__ import annotations
 
+import os
 import time
 from dataclasses import dataclass, field
 from typing import Callable
@@ -109,10 +110,13 @@ def reach(problem: Problem, options: ReachOptions = ReachOptions(),
         solution.falsification_s += time.perf_counter() - t
         if solution.witness is not None:
             return _violated(solution, start)
-    runner = ex.executor(options.jobs, options.scheduler)
+    budget = max(max_cells, grid_cells)
+    jobs = options.jobs if options.jobs is not None else (os.cpu_count() or 1)
+    # no worker processes when there can only be one cell (the plant is already loaded here)
+    runner = ex.executor(min(jobs, budget) if jobs >= 1 else jobs, options.scheduler)
     try:
         solution.cells = refine(problem, lambda cells: runner.map([(problem, c.lo, c.hi) for c in cells]),
-                                max(max_cells, grid_cells), progress)
+                                budget, progress)
     finally:
         runner.close()
     results = [r for _, r in solution.cells]
