@@ -50,7 +50,8 @@ def _input_signature(graph, constants, path):
     inp = inputs[0]
     ttype = inp.type.tensor_type
     if ttype.elem_type not in _PRECISIONS:
-        kind = TensorProto.DataType.Name(ttype.elem_type)
+        known = ttype.elem_type in TensorProto.DataType.values()
+        kind = TensorProto.DataType.Name(ttype.elem_type) if known else f"{ttype.elem_type} (not an ONNX type)"
         raise ONNXError(f"{path}: input '{inp.name}' has element type {kind}; need FLOAT or DOUBLE")
     if not ttype.HasField("shape") or len(ttype.shape.dim) < 2:
         raise ONNXError(f"{path}: input '{inp.name}' must have shape (batch, features...), rank >= 2")

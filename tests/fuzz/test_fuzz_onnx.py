@@ -258,3 +258,22 @@ def test_checker_messages_quoting_bytes_that_are_not_utf8_fail_cleanly(tmp_path)
     with pytest.raises(ONNXError) as info:
         load(path)
     check_clean(info.value, ONNXError, str(path), "not UTF-8")
+
+
+def _add_model(tmp_path, damage) -> "Path":
+    vi = helper.make_tensor_value_info
+    node = helper.make_node("Add", ["x", "c"], ["y"], name="add")
+    graph = helper.make_graph([node], "g", [vi("x", TensorProto.DOUBLE, ["N", 2])], [vi("y", TensorProto.DOUBLE, ["N", 2])],
+                              [numpy_helper.from_array(np.zeros(2), "c")])
+    model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 13)])
+    damage(model.graph)
+    path = tmp_path / "net.onnx"
+    path.write_bytes(model.SerializeToString())
+    return path
+
+
+def test_an_input_of_an_unknown_element_type_fails_cleanly(tmp_path):
+    path = _add_model(tmp_path, lambda g: setattr(g.input[0].type.tensor_type, "elem_type", 43))
+    with pytest.raises(ONNXError) as info:
+        load(path)
+    check_clean(info.value, ONNXError, str(path), "'x'", "43 (not an ONNX type)")
