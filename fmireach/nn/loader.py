@@ -66,6 +66,15 @@ def _input_signature(graph, constants, path):
     return inp.name, batch, tuple(feats), _PRECISIONS[ttype.elem_type]
 
 
+def _initializer(tensor, path) -> np.ndarray:
+    """Return the value of an initializer; ``ONNXError`` naming it when its type or data cannot be read."""
+    try:
+        return numpy_helper.to_array(tensor)
+    except Exception as exc:  # onnx raises KeyError (unknown type), ValueError (data of the wrong size), ...
+        raise ONNXError(f"{path}: initializer '{tensor.name}' cannot be read "
+                        f"({type(exc).__name__}: {exc}); re-export the network") from None
+
+
 def _constant_node(node, path) -> np.ndarray:
     """Return the value of a ``Constant`` node."""
     for attr in node.attribute:
@@ -126,7 +135,7 @@ def parse(path):
     model, opset = read_model(path)
     path = str(path)
     graph = model.graph
-    constants = {t.name: numpy_helper.to_array(t) for t in graph.initializer}
+    constants = {t.name: _initializer(t, path) for t in graph.initializer}
     name, batch, in_shape, precision = _input_signature(graph, constants, path)
     data = {name: (in_shape, precision)}
     consumed, last = set(), name

@@ -277,3 +277,11 @@ def test_an_input_of_an_unknown_element_type_fails_cleanly(tmp_path):
     with pytest.raises(ONNXError) as info:
         load(path)
     check_clean(info.value, ONNXError, str(path), "'x'", "43 (not an ONNX type)")
+
+
+def test_an_initializer_of_an_unknown_type_fails_cleanly(tmp_path):
+    # onnx.checker lets it pass; numpy_helper.to_array raises KeyError
+    path = _add_model(tmp_path, lambda g: setattr(g.initializer[0], "data_type", 43))
+    with pytest.raises(ONNXError) as info:
+        load(path)
+    check_clean(info.value, ONNXError, str(path), "initializer 'c' cannot be read")
