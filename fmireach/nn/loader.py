@@ -186,6 +186,11 @@ def parse(path):
         where = "a constant" if out in constants else f"not the end of the chain ('{last}' is)"
         raise ONNXError(f"{path}: output '{out}' is {where}")
     out_shape, out_precision = data[out]
+    declared = graph.output[0].type.tensor_type.elem_type
+    if declared != TensorProto.UNDEFINED and _PRECISIONS.get(declared) != out_precision:
+        kind = TensorProto.DataType.Name(declared) if declared in TensorProto.DataType.values() else str(declared)
+        raise ONNXError(f"{path}: output '{out}' is declared {kind} but the chain computes {out_precision}; "
+                        "expected the declared type to match")
     info = {"input": name, "output": out, "batch": batch, "in_shape": in_shape, "out_shape": out_shape,
             "precision": precision, "out_precision": out_precision, "opset": opset}
     return ops, info

@@ -143,8 +143,11 @@ def _reference(path, x: np.ndarray, dtype: str) -> np.ndarray | None:
     from onnx.reference import ReferenceEvaluator
 
     feed = x.astype(dtype)
+    options = ort.SessionOptions()
+    # the plain kernels, not fused ones: onnxruntime's Relu+Clip fusion fails on float64 bounds
+    options.graph_optimization_level = ort.GraphOptimizationLevel.ORT_DISABLE_ALL
     try:
-        sess = ort.InferenceSession(str(path), providers=["CPUExecutionProvider"])
+        sess = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
         return sess.run(None, {sess.get_inputs()[0].name: feed})[0]
     except Exception as exc:  # onnxruntime lacks some float64 kernels (LeakyRelu); its error types are not exported
         if "NOT_IMPLEMENTED" not in str(exc):
@@ -285,3 +288,11 @@ def test_an_initializer_of_an_unknown_type_fails_cleanly(tmp_path):
     with pytest.raises(ONNXError) as info:
         load(path)
     check_clean(info.value, ONNXError, str(path), "initializer 'c' cannot be read")
+
+
+def test_an_output_declared_of_another_type_fails_cleanly(tmp_path):
+    # onnxruntime refuses such a model; the loader used to ignore the declaration
+    path = _add_model(tmp_path, lambda g: setattr(g.output[0].type.tensor_type, "elem_type", TensorProto.FLOAT16))
+    with pytest.raises(ONNXError) as info:
+        load(path)
+    check_clean(info.value, ONNXError, str(path), "output 'y' is declared FLOAT16", "float64")
