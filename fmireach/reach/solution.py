@@ -58,6 +58,8 @@ class Solution:
     controls: tuple[str, ...]
     cells: list[tuple[Cell, CellResult]] = field(default_factory=list)
     witness: object | None = None
+    #: The falsifier's closed-loop FMU simulations (``fmireach.fmu.simulate.Trajectories``), None without falsification.
+    simulations: object | None = None
     elapsed_s: float = 0.0
     falsification_s: float = 0.0
     settings: dict = field(default_factory=dict)
@@ -106,7 +108,7 @@ def reach(problem: Problem, options: ReachOptions = ReachOptions(),
     falsifiable = options.falsify and bool(problem.specs)
     if falsifiable and a.samples > 0:
         t = time.perf_counter()
-        solution.witness = _falsify(problem, min(a.samples, QUICK_SAMPLES), a.seed, 0)
+        _falsify(solution, min(a.samples, QUICK_SAMPLES), a.seed, 0)
         solution.falsification_s += time.perf_counter() - t
         if solution.witness is not None:
             return _violated(solution, start)
@@ -125,7 +127,7 @@ def reach(problem: Problem, options: ReachOptions = ReachOptions(),
     else:
         if falsifiable:
             t = time.perf_counter()
-            solution.witness = _falsify(problem, a.samples, a.seed, options.budget)
+            _falsify(solution, a.samples, a.seed, options.budget)
             solution.falsification_s += time.perf_counter() - t
             if solution.witness is not None:
                 return _violated(solution, start)
@@ -139,11 +141,14 @@ def reach(problem: Problem, options: ReachOptions = ReachOptions(),
     return solution
 
 
-def _falsify(problem: Problem, samples: int, seed: int, budget: int):
-    """Return a replayed witness of a violation, or None."""
+def _falsify(solution: Solution, samples: int, seed: int, budget: int) -> None:
+    """Return nothing; set the solution's witness (a replayed violation, or None) and keep the simulations."""
     from fmireach.reach.falsify import FalsificationOptions, falsify
 
-    return falsify(problem, FalsificationOptions(samples=samples, seed=seed, budget=budget)).witness
+    found = falsify(solution.problem, FalsificationOptions(samples=samples, seed=seed, budget=budget))
+    solution.witness = found.witness
+    # the later, larger run repeats the corners and the quick samples: it replaces the first
+    solution.simulations = found.trajectories
 
 
 def _violated(solution: Solution, start: float) -> Solution:

@@ -97,7 +97,7 @@ class Spec:
 
     def describe(self) -> str:
         """Return a one-line description, e.g. ``always during [0, 5]: x - 1 >= 0``."""
-        when = f"at t = {self.window[0]:g}" if self.kind == "at" else f"during [{self.window[0]:g}, {self.window[1]:g}]"
+        when = f"t = {self.window[0]:g}" if self.kind == "at" else f"during [{self.window[0]:g}, {self.window[1]:g}]"
         what = self.text or " and ".join(q.to_string() for q in self.conditions)
         return f"{self.kind} {when}: {what}"
 

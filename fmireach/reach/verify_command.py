@@ -1,7 +1,8 @@
 """``fmireach verify PROBLEM.toml``: reachability and falsification, the verdict, the JSON report.
 
 Exit codes (DESIGN §4): 0 holds, 1 violated (a replayed witness), 3 unknown,
-2 bad input, 4 internal error. On a terminal a progress line shows cells done,
+2 bad input, 4 internal error (among them the containment alarm: a falsification
+simulation outside the computed tube). On a terminal a progress line shows cells done,
 queued and verified; otherwise the command prints only its result.
 """
 
@@ -29,6 +30,9 @@ def add_parser(subparsers) -> None:
                    help="budget of cells for automatic refinement of unknown cells (default: [analysis].max_cells)")
     p.add_argument("--no-falsify", action="store_false", dest="falsify",
                    help="prove only: no simulations (the verdict is then never 'violated')")
+    from fmireach.record import add_rerun_argument
+
+    add_rerun_argument(p)
     p.set_defaults(handler=run)
 
 
@@ -59,8 +63,17 @@ def _verify(args) -> int:
     solution = reach(problem, options, progress)
     if progress is not None:
         print(file=sys.stderr)
+    if solution.simulations is not None and solution.cells:
+        # every simulation must lie in the tube: a sample outside is a soundness bug (exit 4), not a verdict
+        from fmireach.reach.containment import check_containment
+
+        check_containment(report.to_json(solution), solution.simulations, solution.states)
     if args.report is not None:
         report.write(solution, args.report)
+    if args.rerun is not None:
+        from fmireach.record import write_recording
+
+        write_recording(args.rerun, problem=problem, report=report.to_json(solution), trajectories=solution.simulations)
     print(f"{problem.name}: {solution.verdict} ({len(solution.cells)} cells, {solution.elapsed_s:.2f} s)")
     print(f"  {solution.reason}")
     return EXIT[solution.verdict]

@@ -34,3 +34,23 @@ def test_evaluation_outside_the_covered_time_is_refused():
     with pytest.raises(InputError, match="outside the segment"):
         pipe.segments[0].at(0.5 + pipe.segments[0].t[1])
     assert pipe.covering(0.0) == [pipe.segments[0]]
+
+
+def test_segment_at_encloses_the_closed_form_at_low_time_order():
+    # a low order_t leaves a large Lagrange term: s^(K+1) must multiply it, not s^(K+2)
+    from fractions import Fraction
+
+    import mpmath
+
+    from fmireach.ode import IntegratorOptions, reach_ode
+
+    pipe = reach_ode({"x": "-0.7*x"}, {"x": (1.0, 1.0)}, 1.0,
+                     options=IntegratorOptions(order_t=2, order_q=2, max_step=0.5, abs_tol=1e-2))
+    assert pipe.status == "ok"
+    mpmath.mp.dps = 50
+    for seg in pipe.segments:
+        for frac in (0.25, 0.5, 0.75, 1.0):
+            t = seg.t[0] + frac * (seg.t[1] - seg.t[0])
+            lo, hi = seg.at(t).bounds()
+            exact = mpmath.exp(-mpmath.mpf(7) / 10 * mpmath.mpf(Fraction(t)))
+            assert mpmath.mpf(float(lo[0])) <= exact <= mpmath.mpf(float(hi[0]))

@@ -125,3 +125,33 @@ def test_python_api_load_problem_and_reach():
                             "if m.split('.')[0] in ('numpy', 'onnx', 'fmpy', 'scipy')))"],
                            capture_output=True, text=True, check=True)
     assert light.stdout.strip() == "[]"
+
+
+def test_rerun_recording_of_verify_holds_the_tube_and_verifies(tmp_path):
+    import subprocess
+    import sys
+
+    rrd, out = tmp_path / "run.rrd", tmp_path / "r.json"
+    assert cli.main(["verify", str(TORA_H), "--jobs", "1", "--rerun", str(rrd), "--report", str(out)]) == 0
+    assert rrd.stat().st_size > 0
+    rerun = Path(sys.executable).with_name("rerun")
+    if rerun.exists():
+        done = subprocess.run([str(rerun), "rrd", "verify", str(rrd)], capture_output=True, text=True)
+        assert done.returncode == 0, done.stderr
+
+
+def test_a_simulation_outside_the_tube_stops_verify_with_exit_4(monkeypatch, capsys):
+    # a test double of the report that shrinks every segment to its lower end: the falsifier's
+    # FMU simulations cannot lie in it, and verify must raise the alarm rather than answer
+    real = report.to_json
+
+    def shrunk(solution):
+        data = real(solution)
+        for s in data["segments"]:
+            s["hi"] = list(s["lo"])
+        return data
+
+    monkeypatch.setattr(report, "to_json", shrunk)
+    assert cli.main(["verify", str(TORA_H), "--jobs", "1"]) == 4
+    err = capsys.readouterr().err
+    assert "outside" in err and len(err.strip().splitlines()) == 1
