@@ -28,8 +28,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import os
-import tempfile
 import time
 import tomllib
 import xml.etree.ElementTree as ET
@@ -37,6 +35,7 @@ from pathlib import Path
 
 import fmireach
 from fmireach.errors import InputError
+from fmireach.files import write_atomically
 
 #: Outcomes from least to most severe, with their exit codes.
 SEVERITY = ("expected", "holds", "unknown", "violated", "regressed", "unexpected", "bad_input", "internal")
@@ -171,23 +170,6 @@ def summary_table(results) -> str:
     return "\n".join(lines)
 
 
-def _write_atomically(path, data: bytes, option: str) -> None:
-    path = Path(path)
-    directory = path.parent if str(path.parent) else Path(".")
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
-    except OSError as exc:
-        raise InputError(f"{option} {path}: cannot be written ({exc.strerror or exc}); "
-                         "expected a path in an existing, writable directory") from None
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    except OSError as exc:
-        os.unlink(tmp)
-        raise InputError(f"{option} {path}: cannot be written ({exc.strerror or exc})") from None
-
-
 def summary(results) -> dict:
     """Return the JSON summary: version, exit code, counts per outcome and every result."""
     results = list(results)
@@ -198,7 +180,7 @@ def summary(results) -> dict:
 
 def write_summary(results, path) -> None:
     """Return nothing; write ``summary(results)`` as JSON to ``path`` atomically."""
-    _write_atomically(path, json.dumps(summary(results), indent=1, allow_nan=False).encode(), "--summary")
+    write_atomically(path, json.dumps(summary(results), indent=1, allow_nan=False).encode(), "--summary")
 
 
 def junit_xml(results) -> ET.ElementTree:
@@ -227,4 +209,4 @@ def junit_xml(results) -> ET.ElementTree:
 def write_junit(results, path) -> None:
     """Return nothing; write ``junit_xml(results)`` to ``path`` atomically (UTF-8, with an XML declaration)."""
     root = junit_xml(results).getroot()
-    _write_atomically(path, ET.tostring(root, encoding="utf-8", xml_declaration=True), "--junit")
+    write_atomically(path, ET.tostring(root, encoding="utf-8", xml_declaration=True), "--junit")

@@ -4,12 +4,9 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
-from pathlib import Path
 
 import fmireach
-from fmireach.errors import InputError
+from fmireach.files import write_atomically
 from fmireach.reach.solution import Solution
 
 
@@ -48,18 +45,4 @@ def _finite(value):
 
 def write(solution: Solution, path) -> None:
     """Return nothing; write the report to ``path`` through a temporary file and a rename (never half written)."""
-    path = Path(path)
-    text = json.dumps(_finite(to_json(solution)), allow_nan=False)
-    directory = path.parent if str(path.parent) else Path(".")
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
-    except OSError as exc:
-        raise InputError(f"--report {path}: cannot be written ({exc.strerror or exc}); "
-                         "expected a path in an existing, writable directory") from None
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except OSError as exc:
-        os.unlink(tmp)
-        raise InputError(f"--report {path}: cannot be written ({exc.strerror or exc})") from None
+    write_atomically(path, json.dumps(_finite(to_json(solution)), allow_nan=False), "--report")
