@@ -13,7 +13,8 @@ from fmireach.reach.falsify import load
 REPO = Path(__file__).parents[2]
 EXAMPLES = REPO / "examples"
 BENCHMARKS = Path(os.environ.get("FMIREACH_BENCHMARKS", REPO.parent / "shared" / "benchmarks"))
-FILES = sorted(p for p in EXAMPLES.glob("*/problem*.toml") if p.parent.name != "ode")
+# the benchmark instances; examples/ode (an ODE) and examples/pipeline (a CI how-to) are tested on their own
+FILES = sorted(p for p in EXAMPLES.glob("*/problem*.toml") if p.parent.name not in ("ode", "pipeline"))
 FOLDERS = sorted({p.parent.name for p in FILES})
 
 
