@@ -2,7 +2,11 @@
 
 Exit codes (DESIGN §4): 0 holds, 1 violated (a replayed witness), 3 unknown,
 2 bad input, 4 internal error (among them the containment alarm: a falsification
-simulation outside the computed tube). On a terminal a progress line shows cells done,
+simulation outside the computed tube); 5 when the verdict differs from the
+problem file's ``expect``, 6 when the tube is worse than ``--baseline``. Several
+problem files (or directories of them) run as a batch: one summary table, the
+exit code of the most severe outcome (``fmireach.reach.batch``), where a
+verdict equal to its ``expect`` counts as passed. On a terminal a progress line shows cells done,
 queued and verified; otherwise the command prints only its result.
 """
 
@@ -22,8 +26,14 @@ def add_parser(subparsers) -> None:
     """Return nothing; add the ``verify`` sub-parser."""
     p = subparsers.add_parser("verify", help="prove or refute the problem's specifications (reachability + falsification)",
                               description=__doc__.split("\n\n")[0])
-    p.add_argument("problem", type=Path, metavar="PROBLEM.toml")
+    p.add_argument("problems", type=Path, nargs="+", metavar="PROBLEM.toml",
+                   help="problem files, or directories: every *.toml problem file below them")
     p.add_argument("--report", type=Path, metavar="R.json", help="write the JSON report (every segment of every cell)")
+    p.add_argument("--junit", type=Path, metavar="J.xml", help="write a JUnit XML file, one test case per problem")
+    p.add_argument("--summary", type=Path, metavar="S.json", help="write the results of all problems as JSON")
+    p.add_argument("--baseline", type=Path, metavar="OLD.json",
+                   help="compare with this earlier report of the same problem (fmireach compare)")
+    p.add_argument("--tolerance", type=float, default=0.05, help="relative tube growth allowed against --baseline")
     p.add_argument("--jobs", type=int, default=None, help="local worker processes (default: the number of cores; 1: in-process)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run the cells on this Dask distributed scheduler")
     p.add_argument("--max-cells", type=int, default=None, dest="max_cells",
@@ -54,29 +64,62 @@ def run(args) -> int:
 
 
 def _verify(args) -> int:
-    from fmireach.reach import report
+    from fmireach.reach import batch
+
+    paths = batch.collect_problems(args.problems)
+    single = len(paths) == 1
+    for option in ("report", "baseline", "rerun"):
+        if not single and getattr(args, option) is not None:
+            raise InputError(f"--{option}: given with {len(paths)} problems; it belongs to a single problem file")
+    if single and args.junit is None and args.summary is None:
+        return _verify_one(args, paths[0]).exit_code
+    results = batch.run_all(paths, lambda path: _verify_one(args, path, batch_mode=True))
+    print(batch.summary_table(results))
+    if args.junit is not None:
+        batch.write_junit(results, args.junit)
+    if args.summary is not None:
+        batch.write_summary(results, args.summary)
+    return batch.outcome_exit_code(results)
+
+
+def _verify_one(args, path: Path, batch_mode: bool = False):
+    """Return the batch result of one problem after printing its verdict and writing its outputs."""
+    from fmireach.reach import batch, report
     from fmireach.reach.solution import ReachOptions, load_problem, reach
 
-    problem = load_problem(args.problem)
+    problem = load_problem(path)
     options = ReachOptions(jobs=args.jobs, scheduler=args.scheduler, max_cells=args.max_cells, falsify=args.falsify)
     progress = _progress if sys.stderr.isatty() else None
     solution = reach(problem, options, progress)
     if progress is not None:
         print(file=sys.stderr)
+    data = report.to_json(solution)
     if solution.simulations is not None and solution.cells:
         # every simulation must lie in the tube: a sample outside is a soundness bug (exit 4), not a verdict
         from fmireach.reach.containment import check_containment
 
-        check_containment(report.to_json(solution), solution.simulations, solution.states)
+        check_containment(data, solution.simulations, solution.states)
     if args.report is not None:
         report.write(solution, args.report)
     if args.rerun is not None:
         from fmireach.record import write_recording
 
-        write_recording(args.rerun, problem=problem, report=report.to_json(solution), trajectories=solution.simulations)
+        write_recording(args.rerun, problem=problem, report=data, trajectories=solution.simulations)
     print(f"{problem.name}: {solution.verdict} ({len(solution.cells)} cells, {solution.elapsed_s:.2f} s)")
     print(f"  {solution.reason}")
-    return EXIT[solution.verdict]
+    # a single problem keeps its verdict's exit code when it meets its expectation (DESIGN §4);
+    # in a batch, and whenever the verdict contradicts it, the expectation decides
+    expect = problem.expect if batch_mode or problem.expect != solution.verdict else None
+    result = batch.result_of(path, problem.name, solution.verdict, solution.reason, expect, solution.elapsed_s)
+    if result.outcome == "unexpected":
+        print(f"  expected {problem.expect}")
+    if args.baseline is not None:
+        from fmireach.reach.compare import compare_reports, load_report
+
+        comparison = compare_reports(load_report(args.baseline), data, args.tolerance)
+        print(comparison.table())
+        result = batch.with_baseline(result, comparison)
+    return result
 
 
 def _progress(done: int, queued: int, verified: int) -> None:

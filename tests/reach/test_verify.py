@@ -63,9 +63,32 @@ def test_violated_exit_1_with_a_replayed_witness(tmp_path):
 def test_unknown_exit_3_when_a_refutation_has_no_witness(tmp_path, capsys):
     # every reachable state misses the target, but without simulations there is no witness: never "violated"
     path = _variant(tmp_path, TORA_H, 'where = "-0.1 <= x1', 'where = "10 <= x1 and -0.1 <= x1')
+    path.write_text(path.read_text().replace('expect = "holds"', ""))
     assert cli.main(["verify", str(path), "--jobs", "1", "--no-falsify"]) == 3
     out = capsys.readouterr().out
     assert "unknown" in out and "no simulation replayed" in out
+
+
+def test_a_verdict_contradicting_expect_exits_5(tmp_path, capsys):
+    path = _variant(tmp_path, TORA_H, 'where = "-0.1 <= x1', 'where = "10 <= x1 and -0.1 <= x1')
+    assert 'expect = "holds"' in path.read_text()
+    assert cli.main(["verify", str(path), "--jobs", "1", "--no-falsify"]) == 5
+    assert "expected holds" in capsys.readouterr().out
+
+
+def test_batch_of_problems_writes_junit_and_summary(tmp_path, capsys):
+    import xml.etree.ElementTree as ET
+
+    junit, summary = tmp_path / "j.xml", tmp_path / "s.json"
+    code = cli.main(["verify", str(TORA_H), str(PENDULUM_VIOLATED), "--jobs", "1",
+                     "--junit", str(junit), "--summary", str(summary)])
+    assert code == 0  # both verdicts equal their expectations
+    suite = ET.parse(junit).getroot().find("testsuite")
+    assert suite.get("tests") == "2" and suite.get("failures") == "0"
+    assert [c.get("name") for c in suite.findall("testcase")] == ["TORA heterogeneous reach-tanh", "SinglePendulum 2021-2023"]
+    data = json.loads(summary.read_text())
+    assert data["exit_code"] == 0 and len(data["problems"]) == 2
+    assert "2 problems: 2 expected" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("args, message", [
