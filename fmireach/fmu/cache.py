@@ -29,6 +29,8 @@ from fmireach.fmu.extract.crosscheck import MIN_POINTS
 
 #: Environment variable naming the cache directory.
 ENV_CACHE_DIR = "FMIREACH_CACHE_DIR"
+#: Environment variable that, when set to anything but "" or "0", disables the cache.
+ENV_NO_CACHE = "FMIREACH_NO_CACHE"
 #: Bumped when the layout of an entry changes.
 _FORMAT = 1
 
@@ -89,14 +91,42 @@ def _store(entry: Path, key: str, ode: ExtractedODE, check: CrossCheckResult) ->
         os.unlink(tmp)
 
 
+def enabled_by_environment() -> bool:
+    """Return False when ``$FMIREACH_NO_CACHE`` disables the cache."""
+    return os.environ.get(ENV_NO_CACHE, "") in ("", "0")
+
+
+def add_cache_arguments(parser) -> None:
+    """Return nothing; add ``--cache-dir DIR`` and ``--no-cache`` to a command's parser."""
+    parser.add_argument("--cache-dir", metavar="DIR", default=None,
+                        help=f"cache of extracted equations (default: ${ENV_CACHE_DIR}, else the user cache directory)")
+    parser.add_argument("--no-cache", action="store_true", dest="no_cache",
+                        help="extract and cross-check again, without reading or writing the cache")
+
+
+def apply_cache_arguments(args) -> None:
+    """Return nothing; pass ``--cache-dir`` / ``--no-cache`` on through the environment.
+
+    The environment reaches the worker processes that load the plant, so every
+    process of a run uses the same cache setting.
+    """
+    if args.cache_dir is not None:
+        os.environ[ENV_CACHE_DIR] = str(Path(args.cache_dir).resolve())
+    if args.no_cache:
+        os.environ[ENV_NO_CACHE] = "1"
+
+
 def extract_cached(path, parameters: dict | None = None, region: dict | None = None, cache_dir=None,
-                   enabled: bool = True, points: int = MIN_POINTS) -> tuple[ExtractedODE, CrossCheckResult]:
+                   enabled: bool | None = None, points: int = MIN_POINTS) -> tuple[ExtractedODE, CrossCheckResult]:
     """Return ``extract(path, parameters)`` and its ``cross_check``, from the cache when the FMU is unchanged.
 
     The check is ``cross_check(path, ode, region, points=points)``; ``cache_dir``
     None means ``default_cache_dir()``; ``enabled=False`` computes without
-    reading or writing the cache. Errors (FMUError) are not cached.
+    reading or writing the cache (None: as ``$FMIREACH_NO_CACHE`` says). Errors
+    (FMUError) are not cached.
     """
+    if enabled is None:
+        enabled = enabled_by_environment()
     if not enabled:
         ode = extract(path, parameters)
         return ode, cross_check(path, ode, region, points=points)

@@ -10,15 +10,14 @@ import argparse
 import json
 
 from fmireach.fmu import read_model_description
-from fmireach.fmu.extract import cross_check, extract
+from fmireach.fmu.cache import add_cache_arguments, apply_cache_arguments, extract_cached
 from fmireach.fmu.extract.crosscheck import MIN_POINTS
 
 
 def inspect_fmu(path: str, points: int = 100) -> dict:
     """Return the inspection report of the FMU at ``path`` (the fields of ``--json``)."""
     info = read_model_description(path)
-    ode = extract(path)
-    check = cross_check(path, ode, points=points)
+    ode, check = extract_cached(path, None, points=points)
     return {
         "fmi_version": info.fmi_version,
         "generation_tool": info.generation_tool,
@@ -55,6 +54,7 @@ def _text(report: dict, path: str) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Print the inspection of ``args.fmu``; return 0 (errors propagate as FMUError, exit 2)."""
+    apply_cache_arguments(args)
     report = inspect_fmu(args.fmu, points=args.points)
     if args.json:
         print(json.dumps(report, indent=2))
@@ -73,4 +73,5 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--json", action="store_true", help="print the report as JSON")
     parser.add_argument("--points", type=int, default=MIN_POINTS,
                         help=f"random points of the cross-check (at least and by default {MIN_POINTS})")
+    add_cache_arguments(parser)
     parser.set_defaults(handler=run)

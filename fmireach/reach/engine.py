@@ -84,13 +84,13 @@ class Plant:
     """
 
     def __init__(self, problem: Problem):
-        from fmireach.fmu.extract import cross_check, extract
+        from fmireach.fmu.cache import extract_cached
         from fmireach.nn import load as load_network
 
         self.problem = problem
         self.states = problem.states
-        ode = extract(problem.fmu, parameters=problem.parameters or None)
-        cross_check(problem.fmu, ode, region=_region(problem))
+        # extraction and its cross-check, skipped when this FMU's bytes were already checked (the cache)
+        ode, _ = extract_cached(problem.fmu, problem.parameters or None, region=_region(problem))
         if any("time" in e.variables() for e in ode.derivatives.values()):
             raise FMUError(f"{problem.fmu}: the right-hand side depends on time; only autonomous plants "
                            "can be verified")

@@ -40,9 +40,11 @@ def add_parser(subparsers) -> None:
                    help="budget of cells for automatic refinement of unknown cells (default: [analysis].max_cells)")
     p.add_argument("--no-falsify", action="store_false", dest="falsify",
                    help="prove only: no simulations (the verdict is then never 'violated')")
+    from fmireach.fmu.cache import add_cache_arguments
     from fmireach.record import add_rerun_argument
 
     add_rerun_argument(p)
+    add_cache_arguments(p)
     p.set_defaults(handler=run)
 
 
@@ -64,8 +66,10 @@ def run(args) -> int:
 
 
 def _verify(args) -> int:
+    from fmireach.fmu.cache import apply_cache_arguments
     from fmireach.reach import batch
 
+    apply_cache_arguments(args)
     paths = batch.collect_problems(args.problems)
     single = len(paths) == 1
     for option in ("report", "baseline", "rerun"):

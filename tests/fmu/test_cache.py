@@ -194,3 +194,25 @@ def test_bench_cached_versus_first_extraction(tmp_path, name):
     print(f"\n{name}: first (extract + cross-check) median {uncached:.3f} s, "
           f"cached median {statistics.median(second) * 1e3:.2f} ms, "
           f"speed-up x{uncached / statistics.median(second):.0f} (one uncached run {time.perf_counter() - t:.3f} s)")
+
+
+def test_verify_and_inspect_use_the_cache_and_no_cache_skips_it(tmp_path, monkeypatch):
+    import shutil
+
+    from fmireach import cli
+    from fmireach.fmu import cache as cache_module
+
+    root = Path(__file__).parents[2]
+    monkeypatch.delenv(cache_module.ENV_NO_CACHE, raising=False)
+    monkeypatch.delenv(cache_module.ENV_CACHE_DIR, raising=False)
+    fmu = tmp_path / "SinglePendulum.fmu"
+    shutil.copy(root / "fmus" / "SinglePendulum.fmu", fmu)
+    store = tmp_path / "store"
+    assert cli.main(["inspect", str(fmu), "--cache-dir", str(store)]) == 0
+    entries = list((store / "extract").glob("*.pickle"))
+    assert len(entries) == 1
+    monkeypatch.setenv(cache_module.ENV_NO_CACHE, "1")
+    assert not cache_module.enabled_by_environment()
+    other = tmp_path / "other"
+    assert cli.main(["inspect", str(fmu), "--cache-dir", str(other)]) == 0
+    assert not (other / "extract").exists()
