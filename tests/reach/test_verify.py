@@ -178,3 +178,10 @@ def test_a_simulation_outside_the_tube_stops_verify_with_exit_4(monkeypatch, cap
     assert cli.main(["verify", str(TORA_H), "--jobs", "1"]) == 4
     err = capsys.readouterr().err
     assert "outside" in err and len(err.strip().splitlines()) == 1
+
+
+def test_baseline_of_an_identical_run_is_within_tolerance(tmp_path, capsys):
+    old = tmp_path / "old.json"
+    assert cli.main(["verify", str(TORA_H), "--jobs", "1", "--report", str(old)]) == 0
+    assert cli.main(["verify", str(TORA_H), "--jobs", "1", "--baseline", str(old), "--tolerance", "0"]) == 0
+    assert "ratio" in capsys.readouterr().out.lower()
