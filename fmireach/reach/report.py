@@ -45,4 +45,9 @@ def _finite(value):
 
 def write(solution: Solution, path) -> None:
     """Return nothing; write the report to ``path`` through a temporary file and a rename (never half written)."""
-    write_atomically(path, json.dumps(_finite(to_json(solution)), allow_nan=False), "--report")
+    write_data(to_json(solution), path)
+
+
+def write_data(data: dict, path) -> None:
+    """Return nothing; write a report object already made by ``to_json`` (atomically, non-finite numbers as null)."""
+    write_atomically(path, json.dumps(_finite(data), allow_nan=False), "--report")

@@ -104,7 +104,7 @@ def _verify_one(args, path: Path, batch_mode: bool = False):
 
         check_containment(data, solution.simulations, solution.states)
     if args.report is not None:
-        report.write(solution, args.report)
+        report.write_data(data, args.report)
     if args.rerun is not None:
         from fmireach.record import write_recording
 
