@@ -49,8 +49,8 @@ def main(argv: list[str] | None = None) -> int:
     except FmireachError as exc:
         print(f"fmireach: {exc}", file=sys.stderr)
         return exc.exit_code
-    except KeyboardInterrupt:
-        print("fmireach: interrupted", file=sys.stderr)
+    except KeyboardInterrupt as exc:  # a command that saved its partial work says so in the message
+        print(f"fmireach: {exc or 'interrupted'}", file=sys.stderr)
         return EXIT_INTERRUPTED
 
 

@@ -75,15 +75,19 @@ def _initializer(tensor, path) -> np.ndarray:
                         f"({type(exc).__name__}: {exc}); re-export the network") from None
 
 
-def _constant_node(node, path) -> np.ndarray:
-    """Return the value of a ``Constant`` node."""
+def _constant_node(node, label, path) -> np.ndarray:
+    """Return the value of a ``Constant`` node; ``ONNXError`` naming it when its value cannot be read."""
     for attr in node.attribute:
         if attr.name == "value":
-            return numpy_helper.to_array(attr.t)
+            try:
+                return numpy_helper.to_array(attr.t)
+            except Exception as exc:  # as for initializers: KeyError, ValueError, ... from onnx
+                raise ONNXError(f"{path}: node '{label}' (Constant): its value cannot be read "
+                                f"({type(exc).__name__}: {exc}); re-export the network") from None
         if attr.name in ("value_float", "value_floats", "value_int", "value_ints"):
             value = helper.get_attribute_value(attr)
             return np.asarray(value, dtype=np.float32 if "float" in attr.name else np.int64)
-    raise ONNXError(f"{path}: node '{node.name}' (Constant): only tensor and numeric values are supported")
+    raise ONNXError(f"{path}: node '{label}' (Constant): only tensor and numeric values are supported")
 
 
 def _fold(node, values, attrs, opset, path) -> np.ndarray:
@@ -147,7 +151,7 @@ def parse(path):
                             "only standard ONNX operators are supported")
         attrs = {a.name: helper.get_attribute_value(a) for a in node.attribute}
         if node.op_type == "Constant":
-            constants[node.output[0]] = _constant_node(node, path)
+            constants[node.output[0]] = _constant_node(node, label, path)
             continue
         on_data = [n for n in node.input if n in data]
         missing = [n for n in node.input if n and n not in data and n not in constants]

@@ -31,7 +31,7 @@ interval of lengths, so segment times are exact.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Mapping, Sequence
+from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -239,7 +239,7 @@ class _Stepper:
 
 def integrate(field: VectorField, x0: TMVector, t_start: float, t_end: float,
               options: IntegratorOptions | None = None, land_at: Sequence[float] = (),
-              states: Sequence[str] | None = None) -> Flowpipe:
+              states: Sequence[str] | None = None, check: Callable[[], None] | None = None) -> Flowpipe:
     """Return the flowpipe of ``field`` from the Taylor models ``x0`` at ``t_start`` to ``t_end``.
 
     The core entry point: every true solution from the set of ``x0`` lies, at
@@ -247,7 +247,9 @@ def integrate(field: VectorField, x0: TMVector, t_start: float, t_end: float,
     exactly on ``land_at`` and ``t_end``; ``Flowpipe.final`` holds the Taylor
     models at the last time reached, in ``x0``'s domain variables (rescaled by
     shrink wrapping when enabled). The hulls cover the variables listed in
-    ``states`` (default: all of the field's variables).
+    ``states`` (default: all of the field's variables). ``check``, when
+    given, is called before every step; an exception it raises (a deadline
+    passed) ends the integration and propagates.
     """
     opt = options or IntegratorOptions()
     if x0.order != opt.order_q:
@@ -262,15 +264,18 @@ def integrate(field: VectorField, x0: TMVector, t_start: float, t_end: float,
     t = float(t_start)
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         # overflow becomes inf, which check_finite turns into "unknown"
-        _run(pipe, stepper, stops, t, keep)
+        _run(pipe, stepper, stops, t, keep, check)
     return pipe
 
 
-def _run(pipe: Flowpipe, stepper: _Stepper, stops: list[float], t: float, keep) -> None:
+def _run(pipe: Flowpipe, stepper: _Stepper, stops: list[float], t: float, keep,
+         check: Callable[[], None] | None) -> None:
     """Return nothing; append the segments from ``t`` through every stop to ``pipe`` and set its outcome."""
     opt = stepper.opt
     for stop in stops:
         while t < stop:
+            if check is not None:
+                check()
             if len(pipe.segments) >= opt.max_steps:
                 _unknown(pipe, t, f"the step limit max_steps = {opt.max_steps} was reached", stepper)
                 return

@@ -74,13 +74,16 @@ def split_dimension(cell: Cell, result: CellResult, initial_width: Sequence[floa
 
 
 def refine(problem: Problem, run: Callable[[list[Cell]], list[CellResult]], max_cells: int,
-           progress: Callable[[int, int, int], None] | None = None) -> list[tuple[Cell, CellResult]]:
+           progress: Callable[[int, int, int], None] | None = None,
+           halted: Callable[[], bool] = lambda: False) -> list[tuple[Cell, CellResult]]:
     """Return the final cells with their results: the grid, unknown cells bisected while the budget allows.
 
     ``run`` analyses a batch of cells (in any executor) and returns their
     results in order; ``progress(done, queued, verified)`` hears after each batch. Each round bisects every unknown cell that still fits
     in ``max_cells`` (each bisection adds one cell); the cells' union is
-    always the initial box.
+    always the initial box. A cell the executor stopped (a timeout, a dead
+    worker) is kept as it is, and once ``halted()`` (a run timeout, Ctrl-C)
+    no cell is bisected any more.
     """
     cells = grid(problem)
     initial_width = [problem.initial[s][1] - problem.initial[s][0] for s in problem.states]
@@ -94,7 +97,8 @@ def refine(problem: Problem, run: Callable[[list[Cell]], list[CellResult]], max_
                      + sum(r.status == HOLDS for r in results))
         nxt = []
         for cell, result in zip(pending, results):
-            dim = split_dimension(cell, result, initial_width) if result.status == UNKNOWN else None
+            splittable = result.status == UNKNOWN and not result.stopped and not halted()
+            dim = split_dimension(cell, result, initial_width) if splittable else None
             if dim is None or total + 1 > max_cells:
                 done.append((cell, result))
                 continue

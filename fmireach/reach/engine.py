@@ -32,7 +32,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -61,7 +61,9 @@ class CellResult:
     ``(status, time, reason)`` per spec; ``status`` the cell's verdict, with the
     first time it failed or could not be decided and why; ``sensitivity`` the
     size of each state's influence on the last Taylor models (which side of the
-    cell to split first); ``elapsed_s`` the cell's analysis time.
+    cell to split first); ``elapsed_s`` the cell's analysis time; ``stopped``
+    True when the executor ended the cell before its analysis did (a timeout,
+    Ctrl-C, a dead worker): such a cell is never bisected.
     """
 
     lo: tuple[float, ...]
@@ -74,6 +76,7 @@ class CellResult:
     specs: list[tuple[str, float | None, str]] = field(default_factory=list)
     sensitivity: tuple[float, ...] = ()
     elapsed_s: float = 0.0
+    stopped: bool = False
 
 
 class Plant:
@@ -134,12 +137,14 @@ class Plant:
                 np.array([m.remainder.lo for m in u], dtype=np.float64),
                 np.array([m.remainder.hi for m in u], dtype=np.float64))
 
-    def reach_cell(self, lo: Sequence[float], hi: Sequence[float]) -> CellResult:
+    def reach_cell(self, lo: Sequence[float], hi: Sequence[float],
+                   check: Callable[[], None] | None = None) -> CellResult:
         """Return the flowpipe and verdict of the cell ``[lo, hi]`` (states in ``self.states`` order).
 
         Every true closed-loop trajectory from the cell lies, at each covered
         time, in a segment covering it; a step that cannot be proved ends the
-        cell as unknown with its reason.
+        cell as unknown with its reason. ``check`` is called every period and
+        every integration step; what it raises (a deadline) propagates.
         """
         start = time.perf_counter()
         lo = tuple(float(v) for v in lo)
@@ -153,10 +158,12 @@ class Plant:
         for k in range(self.steps):
             t0 = k * self.period
             t1 = (k + 1) * self.period if k + 1 < self.steps else self.problem.horizon
+            if check is not None:
+                check()
             try:
                 merged = self._merge(x, k, controls)
                 pipe = integrate(self.field, merged, t0, t1, self.options,
-                                 land_at=_landings(self.problem.specs, t0, t1), states=self.states)
+                                 land_at=_landings(self.problem.specs, t0, t1), states=self.states, check=check)
             except (DomainError, ValidationError, ZeroDivisionError) as exc:
                 status, when, reason = UNKNOWN, t0, f"period {k} at t = {t0:g}: {exc}"
                 break

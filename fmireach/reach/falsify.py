@@ -76,10 +76,19 @@ class Falsification:
 
 
 def load(path) -> tuple[Problem, object]:
-    """Return the problem at ``path`` loaded against its FMU's model description and network, and that description."""
+    """Return the problem at ``path`` loaded against its FMU's model description and network, and that description.
+
+    The network passes the checks of ``fmireach.nn.load`` (finite weights,
+    supported nodes), as for ``verify``, and loads in onnxruntime, which simulates it.
+    """
+    from fmireach.nn import load as load_network
+
     bare = load_problem(path)
     info = read_model_description(bare.fmu)
-    network = OnnxController(bare.controller.onnx) if bare.controller is not None else None
+    network = None
+    if bare.controller is not None:
+        network = load_network(bare.controller.onnx)
+        OnnxController(bare.controller.onnx)
     return load_problem(path, model_info=info, network=network), info
 
 

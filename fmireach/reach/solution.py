@@ -18,7 +18,8 @@ from typing import Callable
 
 import numpy as np
 
-from fmireach.reach.cells import Cell, refine
+from fmireach.reach import executor as ex
+from fmireach.reach.cells import Cell, grid, refine
 from fmireach.reach.engine import CellResult
 from fmireach.reach.problem import Problem
 from fmireach.reach.spec import HOLDS, UNKNOWN, VIOLATED
@@ -36,7 +37,10 @@ class ReachOptions:
     - ``scheduler`` (None): address ``tcp://HOST:PORT`` of a Dask scheduler, instead of local processes;
     - ``max_cells`` (None: the problem's ``max_cells``, at least its manual grid): refinement budget;
     - ``falsify`` (True): simulate before and after the proof; False proves only (never "violated");
-    - ``budget`` (400): simulations the falsifier's optimisation may spend when the proof fails.
+    - ``budget`` (400): simulations the falsifier's optimisation may spend when the proof fails;
+    - ``cell_timeout`` (None: no limit): seconds of wall time a cell may run before it is stopped, unknown;
+    - ``timeout`` (None: no limit): seconds of wall time for the whole run; the cells not finished
+      then are unknown, and the falsification after the proof is skipped.
     """
 
     jobs: int | None = None
@@ -44,6 +48,8 @@ class ReachOptions:
     max_cells: int | None = None
     falsify: bool = True
     budget: int = 400
+    cell_timeout: float | None = None
+    timeout: float | None = None
 
 
 @dataclass
@@ -63,6 +69,13 @@ class Solution:
     elapsed_s: float = 0.0
     falsification_s: float = 0.0
     settings: dict = field(default_factory=dict)
+    #: Why the analysis stopped before its end: "interrupted" (Ctrl-C) or the run timeout's reason; None if it did not.
+    halted: str | None = None
+
+    @property
+    def interrupted(self) -> bool:
+        """Return True when Ctrl-C stopped the analysis."""
+        return self.halted == ex.INTERRUPTED
 
     @property
     def segments(self) -> list[dict]:
@@ -91,10 +104,14 @@ def load_problem(path) -> Problem:
 
 def reach(problem: Problem, options: ReachOptions = ReachOptions(),
           progress: Callable[[int, int, int], None] | None = None) -> Solution:
-    """Return the Solution of ``problem``: three-valued verdict, every cell's flowpipe, a witness when violated."""
-    from fmireach.reach import executor as ex
+    """Return the Solution of ``problem``: three-valued verdict, every cell's flowpipe, a witness when violated.
 
+    Ctrl-C or the run timeout stops the analysis without losing what is done:
+    the solution then holds the finished cells, the others unknown with the
+    reason, and ``halted`` says why.
+    """
     start = time.perf_counter()
+    limits = ex.Limits(options.cell_timeout, options.timeout)
     plant = ex.plant(problem)  # loads and cross-checks here, so bad input fails before any work
     a = problem.analysis
     max_cells = options.max_cells if options.max_cells is not None else a.max_cells
@@ -103,63 +120,77 @@ def reach(problem: Problem, options: ReachOptions = ReachOptions(),
                 "max_step": plant.options.max_step, "min_step": plant.options.min_step,
                 "split": dict(a.split), "max_cells": max(max_cells, grid_cells), "samples": a.samples,
                 "seed": a.seed, "jobs": options.jobs, "scheduler": options.scheduler,
-                "falsify": options.falsify}
+                "falsify": options.falsify, "cell_timeout": options.cell_timeout, "timeout": options.timeout}
     solution = Solution(problem, UNKNOWN, "", None, problem.states, plant.controls, settings=settings)
-    falsifiable = options.falsify and bool(problem.specs)
-    if falsifiable and a.samples > 0:
-        t = time.perf_counter()
-        _falsify(solution, min(a.samples, QUICK_SAMPLES), a.seed, 0)
-        solution.falsification_s += time.perf_counter() - t
-        if solution.witness is not None:
-            return _violated(solution, start)
-    budget = max(max_cells, grid_cells)
-    jobs = options.jobs if options.jobs is not None else (os.cpu_count() or 1)
-    # no worker processes when there can only be one cell (the plant is already loaded here)
-    runner = ex.executor(min(jobs, budget) if jobs >= 1 else jobs, options.scheduler)
     try:
-        solution.cells = refine(problem, lambda cells: runner.map([(problem, c.lo, c.hi) for c in cells]),
-                                budget, progress)
-    finally:
-        runner.close()
-    results = [r for _, r in solution.cells]
-    if all(r.status == HOLDS for r in results):
-        solution.verdict, solution.reason = HOLDS, _holds_reason(problem, len(results))
-    else:
-        if falsifiable:
-            t = time.perf_counter()
-            _falsify(solution, a.samples, a.seed, options.budget)
-            solution.falsification_s += time.perf_counter() - t
-            if solution.witness is not None:
-                return _violated(solution, start)
-        open_ = [(i, r) for i, r in enumerate(results) if r.status != HOLDS]
-        i, first = min(open_, key=lambda ir: (np.inf if ir[1].time is None else ir[1].time, ir[0]))
-        refuted = " (its flowpipe shows a violation that no simulation replayed)" if first.status == VIOLATED else ""
-        when = "" if first.time is None else f" at t = {first.time:g}"
-        solution.verdict, solution.time = UNKNOWN, first.time
-        solution.reason = f"{len(open_)} of {len(results)} cells not proved; cell {i}{refuted}{when}: {first.reason}"
+        _analyse(solution, options, limits, max(max_cells, grid_cells), progress)
+    except KeyboardInterrupt:
+        solution.halted = ex.INTERRUPTED
+    if not solution.cells and solution.witness is None:  # stopped before any cell ran
+        solution.cells = [(c, ex.stopped((problem, c.lo, c.hi), solution.halted or ex.INTERRUPTED))
+                          for c in grid(problem)]
+    _conclude(solution)
     solution.elapsed_s = time.perf_counter() - start
     return solution
+
+
+def _analyse(solution: Solution, options: ReachOptions, limits: ex.Limits, budget: int,
+             progress: Callable[[int, int, int], None] | None) -> None:
+    """Return nothing; falsify, run the cells, falsify again when needed, filling in ``solution``."""
+    problem, a = solution.problem, solution.problem.analysis
+    falsifiable = options.falsify and bool(problem.specs)
+    if falsifiable and a.samples > 0:
+        _falsify(solution, min(a.samples, QUICK_SAMPLES), a.seed, 0)
+        if solution.witness is not None:
+            return
+    jobs = options.jobs if options.jobs is not None else (os.cpu_count() or 1)
+    # no worker processes when there can only be one cell (the plant is already loaded here)
+    runner = ex.executor(min(jobs, budget) if jobs >= 1 else jobs, options.scheduler, limits)
+    try:
+        solution.cells = refine(problem, lambda cells: runner.map([(problem, c.lo, c.hi) for c in cells]),
+                                budget, progress, halted=lambda: runner.halted is not None)
+    finally:
+        runner.close()
+    solution.halted = runner.halted
+    if solution.halted is None and falsifiable and not all(r.status == HOLDS for _, r in solution.cells):
+        _falsify(solution, a.samples, a.seed, options.budget)
+
+
+def _conclude(solution: Solution) -> None:
+    """Return nothing; set the verdict, its time and reason from the witness and the cells."""
+    w = solution.witness
+    if w is not None:
+        solution.verdict, solution.time = VIOLATED, w.time
+        solution.reason = f"a simulation replayed on the FMU violates {w.spec} at t = {w.time:g}"
+        return
+    results = [r for _, r in solution.cells]
+    if all(r.status == HOLDS for r in results):
+        solution.verdict, solution.reason = HOLDS, _holds_reason(solution.problem, len(results))
+        return
+    open_ = [(i, r) for i, r in enumerate(results) if r.status != HOLDS]
+    i, first = min(open_, key=lambda ir: (np.inf if ir[1].time is None else ir[1].time, ir[0]))
+    refuted = " (its flowpipe shows a violation that no simulation replayed)" if first.status == VIOLATED else ""
+    when = "" if first.time is None else f" at t = {first.time:g}"
+    halted = f"{solution.halted}; " if solution.halted else ""
+    solution.verdict, solution.time = UNKNOWN, first.time
+    solution.reason = (f"{halted}{len(open_)} of {len(results)} cells not proved; cell {i}{refuted}{when}: "
+                       f"{first.reason}")
 
 
 def _falsify(solution: Solution, samples: int, seed: int, budget: int) -> None:
     """Return nothing; set the solution's witness (a replayed violation, or None) and keep the simulations."""
     from fmireach.reach.falsify import FalsificationOptions, falsify
 
-    found = falsify(solution.problem, FalsificationOptions(samples=samples, seed=seed, budget=budget))
+    t = time.perf_counter()
+    try:
+        found = falsify(solution.problem, FalsificationOptions(samples=samples, seed=seed, budget=budget))
+    finally:
+        solution.falsification_s += time.perf_counter() - t
     solution.witness = found.witness
     # the later, larger run repeats the corners and the quick samples: it replaces the first
     solution.simulations = found.trajectories
 
 
-def _violated(solution: Solution, start: float) -> Solution:
-    w = solution.witness
-    solution.verdict, solution.time = VIOLATED, w.time
-    solution.reason = f"a simulation replayed on the FMU violates {w.spec} at t = {w.time:g}"
-    solution.elapsed_s = time.perf_counter() - start
-    return solution
-
-
 def _holds_reason(problem: Problem, cells: int) -> str:
     what = "; ".join(s.describe() for s in problem.specs) or "the flowpipe covers the horizon"
     return f"proved on every segment of {cells} cell{'s' if cells != 1 else ''}: {what}"
-

@@ -8,10 +8,19 @@ problem files (or directories of them) run as a batch: one summary table, the
 exit code of the most severe outcome (``fmireach.reach.batch``), where a
 verdict equal to its ``expect`` counts as passed. On a terminal a progress line shows cells done,
 queued and verified; otherwise the command prints only its result.
+
+Limits and faults: ``--cell-timeout S`` stops a cell after S seconds (unknown,
+"cell timeout: ..."); ``--timeout S`` stops the run of each problem after S
+seconds (the cells not finished unknown, "run timeout: ...", the verdict unknown,
+exit 3); a worker process that dies costs its cell a retry, and a second death
+makes it unknown. Ctrl-C stops the workers, writes the report of what is
+finished (the other cells unknown, "interrupted"), says so on one line and
+exits 130; in a batch it stops the batch. Reports are written atomically.
 """
 
 from __future__ import annotations
 
+import math
 import sys
 import traceback
 from pathlib import Path
@@ -25,7 +34,10 @@ EXIT_INTERNAL = 4
 def add_parser(subparsers) -> None:
     """Return nothing; add the ``verify`` sub-parser."""
     p = subparsers.add_parser("verify", help="prove or refute the problem's specifications (reachability + falsification)",
-                              description=__doc__.split("\n\n")[0])
+                              description=__doc__.split("\n\n")[0],
+                              epilog="exit codes: 0 holds, 1 violated, 3 unknown (also after --timeout), 2 bad input, "
+                              "4 internal error, 5 verdict differs from expect, 6 worse than --baseline, "
+                              "130 interrupted (Ctrl-C; the partial report is written)")
     p.add_argument("problems", type=Path, nargs="+", metavar="PROBLEM.toml",
                    help="problem files, or directories: every *.toml problem file below them")
     p.add_argument("--report", type=Path, metavar="R.json", help="write the JSON report (every segment of every cell)")
@@ -40,6 +52,11 @@ def add_parser(subparsers) -> None:
                    help="budget of cells for automatic refinement of unknown cells (default: [analysis].max_cells)")
     p.add_argument("--no-falsify", action="store_false", dest="falsify",
                    help="prove only: no simulations (the verdict is then never 'violated')")
+    p.add_argument("--cell-timeout", type=float, default=None, dest="cell_timeout", metavar="S",
+                   help="a cell running longer than S seconds of wall time ends unknown")
+    p.add_argument("--timeout", type=float, default=None, metavar="S",
+                   help="wall-time budget of each problem's run: cells not finished then end unknown "
+                   "(the report keeps the finished ones)")
     from fmireach.fmu.cache import add_cache_arguments
     from fmireach.record import add_rerun_argument
 
@@ -54,6 +71,9 @@ def run(args) -> int:
         raise InputError(f"--jobs {args.jobs}: expected a positive number of worker processes")
     if args.max_cells is not None and args.max_cells < 1:
         raise InputError(f"--max-cells {args.max_cells}: expected a positive number of cells")
+    for option, value in (("--cell-timeout", args.cell_timeout), ("--timeout", args.timeout)):
+        if value is not None and not (math.isfinite(value) and value > 0):
+            raise InputError(f"{option} {value}: expected a positive, finite number of seconds")
     try:
         return _verify(args)
     except (FmireachError, KeyboardInterrupt):
@@ -92,7 +112,8 @@ def _verify_one(args, path: Path, batch_mode: bool = False):
     from fmireach.reach.solution import ReachOptions, load_problem, reach
 
     problem = load_problem(path)
-    options = ReachOptions(jobs=args.jobs, scheduler=args.scheduler, max_cells=args.max_cells, falsify=args.falsify)
+    options = ReachOptions(jobs=args.jobs, scheduler=args.scheduler, max_cells=args.max_cells, falsify=args.falsify,
+                           cell_timeout=args.cell_timeout, timeout=args.timeout)
     progress = _progress if sys.stderr.isatty() else None
     solution = reach(problem, options, progress)
     if progress is not None:
@@ -111,6 +132,9 @@ def _verify_one(args, path: Path, batch_mode: bool = False):
         write_recording(args.rerun, problem=problem, report=data, trajectories=solution.simulations)
     print(f"{problem.name}: {solution.verdict} ({len(solution.cells)} cells, {solution.elapsed_s:.2f} s)")
     print(f"  {solution.reason}")
+    if solution.interrupted:
+        written = f"; partial report written to {args.report}" if args.report is not None else ""
+        raise KeyboardInterrupt(f"interrupted{written}")
     # a single problem keeps its verdict's exit code when it meets its expectation (DESIGN §4);
     # in a batch, and whenever the verdict contradicts it, the expectation decides
     expect = problem.expect if batch_mode or problem.expect != solution.verdict else None
