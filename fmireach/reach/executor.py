@@ -26,10 +26,12 @@ from __future__ import annotations
 
 import abc
 import collections
+import contextlib
 import hashlib
 import os
 import pickle
 import signal
+import threading
 import time
 import traceback
 from dataclasses import dataclass, field
@@ -215,21 +217,22 @@ class _Worker:
     def __init__(self, context):
         parent, child = context.Pipe()
         self.process = context.Process(target=_worker, args=(child,), daemon=True)
-        # blocked across the spawn, so that a Ctrl-C meant for the parent never hits the starting child
-        old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-        try:
-            self.process.start()
-        finally:
-            signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        self.process.start()
         child.close()
         self.conn = parent
         self.index: int | None = None
         self.started: float | None = None
 
     def give(self, index: int, task, budgets) -> None:
-        """Return nothing; send the worker a task with its ``(seconds, reason)`` budgets."""
+        """Return nothing; send the worker a task with its ``(seconds, reason)`` budgets.
+
+        A worker that died idle cannot take it; its death is then noticed like one while busy.
+        """
         self.index, self.started = index, None
-        self.conn.send((index, task, budgets))
+        try:
+            self.conn.send((index, task, budgets))
+        except OSError:
+            pass
 
     def kill(self) -> None:
         """Return nothing; kill the process and wait for it."""
@@ -248,6 +251,30 @@ class _Worker:
             self.process.kill()
             self.process.join()
         self.conn.close()
+
+
+@contextlib.contextmanager
+def _ctrl_c_deferred():
+    """Return a context in which Ctrl-C waits: the KeyboardInterrupt is raised on leaving it.
+
+    So a worker is never half started: SIGINT is blocked in this thread, which
+    the new worker inherits (it ignores SIGINT once running), and in the main
+    thread Python's handler is swapped for one that only takes note (other
+    threads, such as a BLAS pool's, may receive the signal).
+    """
+    caught = []
+    # a handler installed outside Python (None) could not be put back: it stays
+    swap = threading.current_thread() is threading.main_thread() and signal.getsignal(signal.SIGINT) is not None
+    handler = signal.signal(signal.SIGINT, lambda *_: caught.append(True)) if swap else None
+    mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+        if swap:
+            signal.signal(signal.SIGINT, handler)
+    if caught:
+        raise KeyboardInterrupt
 
 
 def _death(exitcode: int | None) -> str:
@@ -277,8 +304,8 @@ class LocalProcesses(Executor):
 
     @property
     def running(self) -> dict[int, int]:
-        """Return the pid of each busy worker with the index of the task it runs (in the current ``map``)."""
-        return {w.process.pid: w.index for w in self.busy}
+        """Return the pid of each worker analysing a cell with the index of its task (in the current ``map``)."""
+        return {w.process.pid: w.index for w in list(self.busy) if w.started is not None}
 
     def _map(self, tasks: list) -> list[CellResult]:
         results: list[CellResult | None] = [None] * len(tasks)
@@ -287,10 +314,7 @@ class LocalProcesses(Executor):
         try:
             while queue or self.busy:
                 while queue and len(self.busy) < self.jobs:
-                    w = self.idle.pop() if self.idle else _Worker(self.context)
-                    i = queue.popleft()
-                    w.give(i, tasks[i], self.limits.for_cell(with_run=False))
-                    self.busy.append(w)
+                    self._dispatch(queue.popleft(), tasks)
                 self._wait()
                 for w in list(self.busy):
                     self._collect(w, tasks, results, queue, deaths)
@@ -300,6 +324,13 @@ class LocalProcesses(Executor):
         except KeyboardInterrupt:
             self._halt(INTERRUPTED, tasks, results)
         return results
+
+    def _dispatch(self, i: int, tasks) -> None:
+        """Return nothing; give task ``i`` to an idle worker, or to a new one."""
+        with _ctrl_c_deferred():
+            w = self.idle.pop() if self.idle else _Worker(self.context)
+            self.busy.append(w)
+            w.give(i, tasks[i], self.limits.for_cell(with_run=False))
 
     def _wait(self) -> None:
         """Return nothing; wait until a busy worker says something or dies, or the nearest budget ends."""
