@@ -34,3 +34,7 @@ def write_atomically(path, data: bytes | str, option: str) -> None:
     except OSError as exc:
         os.unlink(tmp)
         raise InputError(f"{option} {path}: cannot be written ({exc.strerror or exc})") from None
+    except BaseException:  # Ctrl-C while writing: no temporary file left behind either
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise

@@ -26,3 +26,16 @@ def test_a_directory_in_the_way_leaves_nothing_behind(tmp_path):
     with pytest.raises(InputError, match="--summary"):
         write_atomically(tmp_path / "taken", "x", "--summary")
     assert [p.name for p in tmp_path.iterdir()] == ["taken"]
+
+
+def test_ctrl_c_while_writing_keeps_the_old_file_and_leaves_no_temporary(tmp_path, monkeypatch):
+    path = tmp_path / "r.json"
+    path.write_text("old")
+
+    def interrupted(src, dst):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr("fmireach.files.os.replace", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        write_atomically(path, "new text", "--report")
+    assert path.read_text() == "old" and [p.name for p in tmp_path.iterdir()] == ["r.json"]

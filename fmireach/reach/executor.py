@@ -208,7 +208,10 @@ def _worker(conn) -> None:
             return
         index, task, budgets = message
         result = run_cell(task, budgets, started=lambda: conn.send(("started", index)))
-        conn.send(("done", index, result))
+        try:
+            conn.send(("done", index, result))
+        except OSError:  # the parent is gone
+            return
 
 
 class _Worker:
@@ -303,9 +306,10 @@ class LocalProcesses(Executor):
         self.busy: list[_Worker] = []
 
     @property
-    def running(self) -> dict[int, int]:
-        """Return the pid of each worker analysing a cell with the index of its task (in the current ``map``)."""
-        return {w.process.pid: w.index for w in list(self.busy) if w.started is not None}
+    def running(self) -> dict[int, tuple[int, bool]]:
+        """Return, per pid of a busy worker, the index of its task (in the current ``map``) and whether
+        the cell's analysis started (False while the worker starts or loads the plant)."""
+        return {w.process.pid: (w.index, w.started is not None) for w in list(self.busy)}
 
     def _map(self, tasks: list) -> list[CellResult]:
         results: list[CellResult | None] = [None] * len(tasks)

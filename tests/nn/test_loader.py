@@ -188,6 +188,15 @@ def test_constant_subgraph_of_an_unsupported_kind(tmp_path):
     _fails(tmp_path, b, "node 'exp_const' (Exp) on constants only is not supported")
 
 
+def test_a_constant_node_whose_value_cannot_be_read_names_the_node(tmp_path):
+    b = Builder(2)
+    value = onnx.numpy_helper.from_array(np.eye(2), "w")
+    value.data_type = 99  # not an ONNX type: onnx.checker lets it pass, numpy_helper raises KeyError
+    b.nodes.append(helper.make_node("Constant", [], ["w"], name="weights", value=value))
+    b.node("MatMul", "w")
+    _fails(tmp_path, b, "node 'weights' (Constant): its value cannot be read (KeyError: 99)", "re-export")
+
+
 def test_data_dependent_parameter(tmp_path):
     b = Builder(3)
     b.nodes.append(helper.make_node("Relu", ["x"], ["r"], name="r"))

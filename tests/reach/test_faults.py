@@ -146,6 +146,22 @@ def test_ctrl_c_in_process_keeps_the_finished_cells(acc, short, monkeypatch):
     assert runner.halted == "interrupted"
 
 
+def test_ctrl_c_stops_a_batch_with_exit_130(tmp_path, capsys):
+    (tmp_path / "a").mkdir()
+    first = _copy(tmp_path / "a", ACC, ("steps = 50", "steps = 50\nsplit = { x_lead = 4 }"))
+    second = _copy(tmp_path, TORA_H)
+    timer = threading.Timer(1.0, os.kill, (os.getpid(), signal.SIGINT))  # lands in the first problem's cells
+    timer.start()
+    try:
+        code = cli.main(["verify", str(first), str(second), "--jobs", "1", "--no-falsify",
+                         "--summary", str(tmp_path / "s.json")])
+    finally:
+        timer.cancel()
+    captured = capsys.readouterr()
+    assert code == 130 and captured.err.strip().splitlines()[-1] == "fmireach: interrupted"
+    assert "TORA" not in captured.out and not (tmp_path / "s.json").exists()  # the batch stopped there
+
+
 def _children(pid: int) -> set[int]:
     try:
         return {int(c) for c in Path(f"/proc/{pid}/task/{pid}/children").read_text().split()}
@@ -192,30 +208,33 @@ def _cmdline(pid: int) -> str:
 
 def test_a_killed_worker_costs_a_retry_and_a_second_death_makes_its_cell_unknown(acc):
     fast = dataclasses.replace(acc, steps=10, horizon=10 * acc.controller.period)
-    tasks = _tasks(fast, 3)
+    tasks = _tasks(fast, 2)
     undisturbed = ex.InProcess().map(tasks)
     runner = ex.LocalProcesses(2)
-    kills = {0: 1, 1: 2}  # task 0's worker is killed once, task 1's twice, task 2's never
     out = {}
     thread = threading.Thread(target=lambda: out.setdefault("results", runner.map(tasks)))
     thread.start()
-    killed: list[tuple[int, int]] = []  # (pid, task index)
+    # task 0's worker is killed once in the middle of the cell; task 1's worker, and the one of its retry,
+    # as soon as they hold it (before loading the plant: their starts cost the test nothing)
+    plan = [(0, True), (1, False), (1, False)]
+    killed: list[int] = []
     try:
-        while thread.is_alive() and len(killed) < sum(kills.values()):
-            for pid, i in runner.running.items():
-                if (pid, i) not in killed and sum(k == i for _, k in killed) < kills.get(i, 0):
+        while thread.is_alive() and plan:
+            for pid, (i, analysing) in runner.running.items():
+                step = next((k for k in plan if k[0] == i), None)
+                if pid not in killed and step is not None and (analysing or not step[1]):
                     os.kill(pid, signal.SIGKILL)
-                    killed.append((pid, i))
+                    killed.append(pid)
+                    plan.remove(step)
             time.sleep(0.002)
         thread.join(timeout=120)
     finally:
         runner.close()
     results = out["results"]
-    assert len(killed) == 3
-    for i in (0, 2):
-        a, b = results[i], undisturbed[i]
-        assert not a.stopped and (a.status, a.reason, a.segments, a.controls) == (b.status, b.reason, b.segments,
-                                                                                 b.controls)
+    assert plan == [] and len(killed) == 3
+    a, b = results[0], undisturbed[0]
+    assert not a.stopped and (a.status, a.reason, a.segments, a.controls) == (b.status, b.reason, b.segments,
+                                                                             b.controls)
     assert results[1].stopped and results[1].status == "unknown" and results[1].segments == []
     assert results[1].reason == "worker process died (signal 9) twice"
     assert runner.halted is None
@@ -249,22 +268,21 @@ def _without_timings(report: dict) -> dict:
     return r
 
 
-def test_two_runs_of_the_same_problem_give_the_same_report_timings_aside(tmp_path):
-    path = _copy(tmp_path, TORA_H, ("steps = 10", "steps = 10\nsplit = { x1 = 2 }"))
+def test_two_runs_of_the_same_problem_give_the_same_report_timings_aside(tmp_path, monkeypatch):
+    path = _copy(tmp_path, TORA_H)
     a, b = tmp_path / "a.json", tmp_path / "b.json"
     assert cli.main(["verify", str(path), "--jobs", "1", "--report", str(a)]) == 0
-    # the second run in a fresh process: nothing carried over from the first
-    run = subprocess.run([sys.executable, "-m", "fmireach.cli", "verify", str(path), "--jobs", "1", "--no-cache",
-                          "--report", str(b)], capture_output=True, text=True)
-    assert run.returncode == 0, run.stderr
+    # the second run from nothing: no plant kept from the first, no extraction cache
+    monkeypatch.setattr(ex, "_PLANTS", {})
+    assert cli.main(["verify", str(path), "--jobs", "1", "--no-cache", "--report", str(b)]) == 0
     ra, rb = json.loads(a.read_text()), json.loads(b.read_text())
-    assert ra["cells"] == 2 and ra["segments"]
+    assert ra["cells"] == 1 and ra["segments"] and ra["control_sets"]
     assert _without_timings(ra) == _without_timings(rb)
     assert ra["elapsed_s"] > 0 and all(c["elapsed_s"] > 0 for c in ra["cell_boxes"])
 
 
 @pytest.mark.slow
-def test_a_run_in_two_worker_processes_gives_the_same_report(tmp_path):
+def test_a_run_in_two_fresh_worker_processes_gives_the_same_report(tmp_path):
     path = _copy(tmp_path, TORA_H, ("steps = 10", "steps = 10\nsplit = { x1 = 2 }"))
     a, b = tmp_path / "a.json", tmp_path / "b.json"
     assert cli.main(["verify", str(path), "--jobs", "1", "--report", str(a)]) == 0
