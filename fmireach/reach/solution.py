@@ -126,9 +126,8 @@ def reach(problem: Problem, options: ReachOptions = ReachOptions(),
         _analyse(solution, options, limits, max(max_cells, grid_cells), progress)
     except KeyboardInterrupt:
         solution.halted = ex.INTERRUPTED
-    if not solution.cells and solution.witness is None:  # stopped before any cell ran
-        solution.cells = [(c, ex.stopped((problem, c.lo, c.hi), solution.halted or ex.INTERRUPTED))
-                          for c in grid(problem)]
+    if solution.halted and not solution.cells and solution.witness is None:  # stopped before any cell ran
+        solution.cells = [(c, ex.stopped((problem, c.lo, c.hi), solution.halted)) for c in grid(problem)]
     _conclude(solution)
     solution.elapsed_s = time.perf_counter() - start
     return solution

@@ -3,7 +3,8 @@
 Exit codes (DESIGN §4): 0 holds, 1 violated (a replayed witness), 3 unknown,
 2 bad input, 4 internal error (among them the containment alarm: a falsification
 simulation outside the computed tube); 5 when the verdict differs from the
-problem file's ``expect``, 6 when the tube is worse than ``--baseline``. Several
+problem file's ``expect``, 6 when the tube is worse than ``--baseline``; 130
+when interrupted (Ctrl-C, below). Several
 problem files (or directories of them) run as a batch: one summary table, the
 exit code of the most severe outcome (``fmireach.reach.batch``), where a
 verdict equal to its ``expect`` counts as passed. On a terminal a progress line shows cells done,

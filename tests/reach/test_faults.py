@@ -316,6 +316,20 @@ def test_local_workers_stop_cells_at_both_budgets(acc):
 
 
 @pytest.mark.slow
+def test_a_worker_that_does_not_stop_its_cell_is_killed_after_the_grace_period(acc, monkeypatch):
+    # the worker gets no budget (as a cell stuck between two checks would behave): the parent must kill it
+    monkeypatch.setattr(ex.Limits, "for_cell", lambda self, with_run: ())
+    runner = ex.LocalProcesses(1, ex.Limits(cell=0.2))
+    slower = dataclasses.replace(acc, analysis=dataclasses.replace(acc.analysis, abs_tol=1e-15))  # cells of 2 s
+    try:
+        results = runner.map(_tasks(slower, 2))
+        assert [r.reason for r in results] == ["cell timeout: not finished within 0.2 s"] * 2
+        assert runner.idle == [] and runner.busy == []  # both workers were killed
+    finally:
+        runner.close()
+
+
+@pytest.mark.slow
 def test_dask_stops_cells_at_both_budgets(acc):
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
