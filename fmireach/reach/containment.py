@@ -95,12 +95,14 @@ def _promised(report: Mapping, cells: np.ndarray, t0: np.ndarray, t1: np.ndarray
     end = np.full(m, min(last.values()))
     boxes = report.get("cell_boxes") or []
     for j in range(m):
-        mine = [int(b["cell"]) for b in boxes if int(b["cell"]) in last
-                and np.all(np.array(b["lo"], dtype=np.float64) <= x0[j])
-                and np.all(x0[j] <= np.array(b["hi"], dtype=np.float64))]
+        inside = [int(b["cell"]) for b in boxes if np.all(np.array(b["lo"], dtype=np.float64) <= x0[j])
+                  and np.all(x0[j] <= np.array(b["hi"], dtype=np.float64))]
+        mine = [c for c in inside if c in last]
         if mine:
             start[j] = min(first[c] for c in mine)
             end[j] = max(last[c] for c in mine)
+        elif inside:  # only cells stopped before their first segment (a timeout, Ctrl-C): nothing promised
+            start[j], end[j] = np.inf, -np.inf
     return start, end
 
 

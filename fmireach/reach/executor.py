@@ -79,9 +79,14 @@ class Limits:
         """Return the reason of a cell stopped by the run limit."""
         return f"run timeout: not finished within {self.run:g} s"
 
+    @property
+    def deadline(self) -> float | None:
+        """Return the ``time.monotonic()`` at which the run's budget ends, None without a run limit."""
+        return None if self.run is None else self.start + self.run
+
     def remaining(self) -> float | None:
         """Return the seconds left of the run's budget (negative when spent), None without a run limit."""
-        return None if self.run is None else self.start + self.run - time.monotonic()
+        return None if self.run is None else self.deadline - time.monotonic()
 
     def expired(self) -> bool:
         """Return True when the run's budget is spent."""
@@ -341,7 +346,7 @@ class LocalProcesses(Executor):
         from multiprocessing.connection import wait
 
         now = time.monotonic()
-        ends = [self.limits.start + self.limits.run] if self.limits.run is not None else []
+        ends = [self.limits.deadline] if self.limits.run is not None else []
         if self.limits.cell is not None:
             ends += [w.started + self.limits.cell + GRACE for w in self.busy if w.started is not None]
         timeout = max(0.0, min(ends) - now) if ends else None

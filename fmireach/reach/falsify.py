@@ -15,6 +15,7 @@ trajectory is the witness.
 from __future__ import annotations
 
 import itertools
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,7 +36,8 @@ class FalsificationOptions:
     - ``seed`` (0): seed of every random choice;
     - ``budget`` (400): simulations the optimisation may spend after sampling (0: none);
     - ``points_per_period`` (20): sample times per control period (period ends included);
-    - ``max_corners`` (256): above this many corners a seeded random subset of them is used.
+    - ``max_corners`` (256): above this many corners a seeded random subset of them is used;
+    - ``deadline`` (None): a ``time.monotonic()`` at which the optimisation stops (a run's ``--timeout``).
     """
 
     samples: int = 100
@@ -43,6 +45,7 @@ class FalsificationOptions:
     budget: int = 400
     points_per_period: int = 20
     max_corners: int = 256
+    deadline: float | None = None
 
 
 @dataclass(frozen=True)
@@ -230,7 +233,7 @@ def _optimise(problem: Problem, simulator: Simulator, x0: np.ndarray, inputs: di
         return np.nan_to_num(r, nan=_PENALTY, posinf=_PENALTY, neginf=-_PENALTY)
 
     def stop(intermediate_result) -> bool:
-        return state["found"] is not None
+        return state["found"] is not None or (options.deadline is not None and time.monotonic() >= options.deadline)
 
     differential_evolution(objective, list(zip(lo[free], hi[free])), init=init, maxiter=generations,
                            popsize=population, vectorized=True, updating="deferred", polish=False,

@@ -40,7 +40,8 @@ class ReachOptions:
     - ``budget`` (400): simulations the falsifier's optimisation may spend when the proof fails;
     - ``cell_timeout`` (None: no limit): seconds of wall time a cell may run before it is stopped, unknown;
     - ``timeout`` (None: no limit): seconds of wall time for the whole run; the cells not finished
-      then are unknown, and the falsification after the proof is skipped.
+      then are unknown, and the falsification after the proof is skipped (its optimisation stops
+      at the limit when it started before).
     """
 
     jobs: int | None = None
@@ -152,7 +153,7 @@ def _analyse(solution: Solution, options: ReachOptions, limits: ex.Limits, budge
         runner.close()
     solution.halted = runner.halted
     if solution.halted is None and falsifiable and not all(r.status == HOLDS for _, r in solution.cells):
-        _falsify(solution, a.samples, a.seed, options.budget)
+        _falsify(solution, a.samples, a.seed, options.budget, limits.deadline)
 
 
 def _conclude(solution: Solution) -> None:
@@ -176,13 +177,14 @@ def _conclude(solution: Solution) -> None:
                        f"{first.reason}")
 
 
-def _falsify(solution: Solution, samples: int, seed: int, budget: int) -> None:
+def _falsify(solution: Solution, samples: int, seed: int, budget: int, deadline: float | None = None) -> None:
     """Return nothing; set the solution's witness (a replayed violation, or None) and keep the simulations."""
     from fmireach.reach.falsify import FalsificationOptions, falsify
 
     t = time.perf_counter()
     try:
-        found = falsify(solution.problem, FalsificationOptions(samples=samples, seed=seed, budget=budget))
+        found = falsify(solution.problem, FalsificationOptions(samples=samples, seed=seed, budget=budget,
+                                                               deadline=deadline))
     finally:
         solution.falsification_s += time.perf_counter() - t
     solution.witness = found.witness

@@ -110,6 +110,18 @@ def test_truncated_cell_promises_nothing_after_its_end():
     assert without < with_boxes < both.count * samples.size
 
 
+def test_a_cell_without_segments_promises_nothing():
+    """A cell stopped before its first segment (a timeout, Ctrl-C): its trajectories are held to no other cell."""
+    lo, hi = [BOX[s][0] for s in STATES], [BOX[s][1] for s in STATES]
+    mid = 0.5 * (lo[0] + hi[0])
+    a = _segments(lo, [mid, hi[1]], cell=0)
+    ta, tb = _simulate(lo, [mid, hi[1]], random=4), _simulate([mid, lo[1]], hi, random=4, seed=2)
+    boxes = [{"cell": 0, "lo": lo, "hi": [mid, hi[1]]}, {"cell": 1, "lo": [mid, lo[1]], "hi": hi}]
+    checked = check_containment({"segments": a, "cell_boxes": boxes}, ta.join(tb), STATES)
+    # cell 1's trajectories are checked only from its two corners on the cut, which lie in cell 0 too
+    assert checked == (ta.count + 2) * ta.times().size
+
+
 @pytest.mark.slow
 def test_engine_report_contains_fmu_simulations():
     """The engine's ACC report (one cell) against 200 closed-loop simulations of the FMU binary."""

@@ -100,16 +100,17 @@ def test_verify_timeout_writes_a_partial_report_and_exits_3(tmp_path, capsys):
     path = _copy(tmp_path, ACC, ("steps = 50", "steps = 50\nsplit = { x_lead = 4 }"))
     out = tmp_path / "r.json"
     start = time.monotonic()
-    code = cli.main(["verify", str(path), "--jobs", "1", "--no-falsify", "--timeout", "1.5", "--report", str(out)])
-    assert code == 3 and time.monotonic() - start < 1.5 + 5  # the run stops at its budget, not after 4 cells
+    # with falsification: its simulations from the stopped cells must not be held to the finished ones
+    code = cli.main(["verify", str(path), "--jobs", "1", "--timeout", "2", "--report", str(out)])
+    assert code == 3 and time.monotonic() - start < 2 + 5  # the run stops at its budget, not after 4 cells
     r = json.loads(out.read_text())
     assert set(r) == KEYS and r["verdict"] == "unknown" and r["cells"] == 4 == len(r["cell_boxes"])
-    assert r["reason"].startswith("run timeout: not finished within 1.5 s;")
+    assert r["reason"].startswith("run timeout: not finished within 2 s;")
     reasons = [c["reason"] for c in r["cell_boxes"]]
-    assert "run timeout: not finished within 1.5 s" in reasons
+    assert "run timeout: not finished within 2 s" in reasons
     finished = {c["cell"] for c in r["cell_boxes"] if not c["reason"].startswith("run timeout")}
     assert {s["cell"] for s in r["segments"]} == finished  # segments of the finished cells only
-    assert r["settings"]["timeout"] == 1.5
+    assert r["settings"]["timeout"] == 2
     assert "run timeout" in capsys.readouterr().out
 
 
