@@ -105,10 +105,10 @@ class Stopped(Exception):
     """Raised inside a cell whose budget ran out; its message is the cell's reason."""
 
 
-def stopped(task, reason: str) -> CellResult:
-    """Return the unknown, stopped result of a task that did not finish, with ``reason``."""
+def stopped(task, reason: str, elapsed_s: float = 0.0) -> CellResult:
+    """Return the unknown, stopped result of a task that did not finish, with ``reason`` and the time it ran."""
     _, lo, hi = task
-    return CellResult(tuple(lo), tuple(hi), UNKNOWN, None, reason, stopped=True)
+    return CellResult(tuple(lo), tuple(hi), UNKNOWN, None, reason, elapsed_s=elapsed_s, stopped=True)
 
 
 def _deadline_check(budgets: Sequence[tuple[float, str]]) -> Callable[[], None] | None:
@@ -140,9 +140,10 @@ def run_cell(task: tuple[Problem, tuple[float, ...], tuple[float, ...]],
         p = plant(problem)
         if started is not None:
             started()
+        start = time.perf_counter()
         return p.reach_cell(lo, hi, _deadline_check(budgets))
     except Stopped as exc:
-        return stopped(task, str(exc))
+        return stopped(task, str(exc), time.perf_counter() - start)
     except FmireachError as exc:
         return CellResult(tuple(lo), tuple(hi), UNKNOWN, None, f"{type(exc).__name__}: {exc}")
     except Exception as exc:  # a cell must not take the run down; its error is its reason
@@ -380,7 +381,7 @@ class LocalProcesses(Executor):
                 and time.monotonic() - w.started >= self.limits.cell + GRACE:
             self.busy.remove(w)
             w.kill()
-            results[i] = stopped(tasks[i], self.limits.cell_reason)
+            results[i] = stopped(tasks[i], self.limits.cell_reason, time.monotonic() - w.started)
 
     def _halt(self, reason: str, tasks, results) -> None:
         """Return nothing; kill the busy workers and stop every unfinished task with ``reason``."""

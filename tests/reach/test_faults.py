@@ -78,7 +78,7 @@ def test_a_cell_over_its_budget_is_unknown_and_never_bisected(acc):
     assert s.verdict == "unknown" and "cell timeout: not finished within 0.05 s" in s.reason
     for _, r in s.cells:
         assert r.stopped and r.status == "unknown" and r.segments == [] and r.controls == []
-        assert r.reason == "cell timeout: not finished within 0.05 s"
+        assert r.reason == "cell timeout: not finished within 0.05 s" and r.elapsed_s >= 0.05
 
 
 def test_the_run_timeout_keeps_the_finished_cells_and_stops_the_rest(acc, short):
