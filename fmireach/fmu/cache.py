@@ -5,12 +5,10 @@ cross-check region and number of points, and the fmireach version (a new
 version may extract differently). It is computed from the bytes on every call,
 so a changed FMU never matches an old entry; the bytes are hashed again after
 a computation and the result is stored only if they did not change meanwhile.
-Entries are pickles written through a temporary file and a rename (never half
-written); an entry that cannot be read back as the expected pair is ignored and
-rewritten. The cache directory is the user's own (``$FMIREACH_CACHE_DIR``, else
-``$XDG_CACHE_HOME/fmireach``, else ``~/.cache/fmireach``): entries are trusted as
-much as the user's own files. A cache that cannot be written never fails an
-analysis; the result is then simply not stored.
+Entries live in the ``extract`` folder of the store :mod:`fmireach.cache`
+(atomic writes, the user's own directory, an unwritable directory never fails
+an analysis); an entry that cannot be read back as the expected pair is ignored
+and rewritten.
 """
 
 from __future__ import annotations
@@ -18,42 +16,28 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import os
-import pickle
-import tempfile
 from pathlib import Path
 
 import fmireach
+from fmireach.cache import (ENV_CACHE_DIR, ENV_NO_CACHE, default_cache_dir, enabled_by_environment, entry_path,
+                            file_digest, read_entry, write_entry)
 from fmireach.errors import FMUError
 from fmireach.fmu.extract import CrossCheckResult, ExtractedODE, cross_check, extract
 from fmireach.fmu.extract.crosscheck import MIN_POINTS
 
-#: Environment variable naming the cache directory.
-ENV_CACHE_DIR = "FMIREACH_CACHE_DIR"
-#: Environment variable that, when set to anything but "" or "0", disables the cache.
-ENV_NO_CACHE = "FMIREACH_NO_CACHE"
+__all__ = ["ENV_CACHE_DIR", "ENV_NO_CACHE", "add_cache_arguments", "apply_cache_arguments", "cache_key",
+           "content_hash", "default_cache_dir", "enabled_by_environment", "extract_cached"]
+
 #: Bumped when the layout of an entry changes.
 _FORMAT = 1
 
 
-def default_cache_dir() -> Path:
-    """Return the user cache directory: $FMIREACH_CACHE_DIR, else $XDG_CACHE_HOME/fmireach, else ~/.cache/fmireach."""
-    if os.environ.get(ENV_CACHE_DIR):
-        return Path(os.environ[ENV_CACHE_DIR])
-    if os.environ.get("XDG_CACHE_HOME"):
-        return Path(os.environ["XDG_CACHE_HOME"]) / "fmireach"
-    return Path.home() / ".cache" / "fmireach"
-
-
 def content_hash(path) -> str:
     """Return the SHA-256 hex digest of the file's bytes; FMUError naming the file when it cannot be read."""
-    digest = hashlib.sha256()
     try:
-        with open(path, "rb") as fh:
-            for block in iter(lambda: fh.read(1 << 20), b""):
-                digest.update(block)
+        return file_digest(path)
     except OSError as exc:
         raise FMUError(f"{path}: cannot be read ({exc.strerror or exc}); expected an FMU file") from None
-    return digest.hexdigest()
 
 
 def cache_key(fmu_hash: str, parameters: dict | None, region: dict | None, points: int) -> str:
@@ -65,35 +49,11 @@ def cache_key(fmu_hash: str, parameters: dict | None, region: dict | None, point
 
 
 def _load(entry: Path, key: str):
-    """Return the cached (ode, check) pair of ``entry``, or None when absent or unreadable."""
-    try:
-        with open(entry, "rb") as fh:
-            stored_key, ode, check = pickle.load(fh)
-    except Exception:  # any damage (truncation, garbage, an old layout) means: recompute
+    """Return the cached (ode, check) pair of ``entry``, or None when absent, unreadable or not such a pair."""
+    parts = read_entry(entry, key, 2)
+    if parts is None or not isinstance(parts[0], ExtractedODE) or not isinstance(parts[1], CrossCheckResult):
         return None
-    if stored_key != key or not isinstance(ode, ExtractedODE) or not isinstance(check, CrossCheckResult):
-        return None
-    return ode, check
-
-
-def _store(entry: Path, key: str, ode: ExtractedODE, check: CrossCheckResult) -> None:
-    """Return nothing; write the entry atomically, or nothing at all when the directory is not writable."""
-    try:
-        entry.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{entry.name}.", suffix=".tmp", dir=entry.parent)
-    except OSError:
-        return
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            pickle.dump((key, ode, check), fh, protocol=pickle.HIGHEST_PROTOCOL)
-        os.replace(tmp, entry)
-    except OSError:
-        os.unlink(tmp)
-
-
-def enabled_by_environment() -> bool:
-    """Return False when ``$FMIREACH_NO_CACHE`` disables the cache."""
-    return os.environ.get(ENV_NO_CACHE, "") in ("", "0")
+    return parts
 
 
 def add_cache_arguments(parser) -> None:
@@ -132,7 +92,7 @@ def extract_cached(path, parameters: dict | None = None, region: dict | None = N
         return ode, cross_check(path, ode, region, points=points)
     fmu_hash = content_hash(path)
     key = cache_key(fmu_hash, parameters, region, points)
-    entry = Path(cache_dir if cache_dir is not None else default_cache_dir()) / "extract" / f"{key}.pickle"
+    entry = entry_path(cache_dir, "extract", key)
     cached = _load(entry, key)
     if cached is not None:
         ode, check = cached
@@ -140,5 +100,5 @@ def extract_cached(path, parameters: dict | None = None, region: dict | None = N
     ode = extract(path, parameters)
     check = cross_check(path, ode, region, points=points)
     if content_hash(path) == fmu_hash:
-        _store(entry, key, ode, check)
+        write_entry(entry, key, ode, check)
     return ode, check

@@ -2,16 +2,19 @@
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 
+import fmireach
+from fmireach import cache
 from fmireach.arith.rounding import up
 from fmireach.errors import DomainError, ONNXError
 from fmireach.nn import backsub, deepz
 from fmireach.nn.bounds import eval_error
-from fmireach.nn.loader import parse
 from fmireach.nn.ops import features
 from fmireach.sets import Zonotope
 
@@ -31,9 +34,62 @@ class PropagationOptions:
     max_generators: int | None = None
 
 
-def load(path) -> "Network":
-    """Return the network stored in the ONNX file ``path``; raise ``ONNXError`` naming what is unsupported."""
-    return Network(path)
+#: Bumped when the layout of a cache entry changes.
+_FORMAT = 1
+
+
+def load(path, cached: bool = False, cache_dir=None) -> "Network":
+    """Return the network stored in the ONNX file ``path``; raise ``ONNXError`` naming what is unsupported.
+
+    ``cached``: read it through :func:`parse_cached` (in ``cache_dir``, as
+    ``$FMIREACH_NO_CACHE`` says), as an analysis does.
+    """
+    return Network(path, cached, cache_dir)
+
+
+@lru_cache(maxsize=1)
+def _loader_digest() -> str:
+    """Return the SHA-256 of this package's sources: the code that turned an ONNX file into a cached entry."""
+    digest = hashlib.sha256()
+    for source in sorted(Path(__file__).parent.rglob("*.py")):
+        digest.update(source.relative_to(Path(__file__).parent).as_posix().encode() + b"\0")
+        digest.update(source.read_bytes())
+    return digest.hexdigest()
+
+
+def _entry_key(path) -> str | None:
+    """Return the cache key of the ONNX file ``path``, None when it cannot be read (the loader then names it)."""
+    try:
+        onnx_hash = cache.file_digest(path)
+    except OSError:
+        return None
+    text = repr((_FORMAT, fmireach.__version__, _loader_digest(), onnx_hash))
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def parse_cached(path: Path, cache_dir=None, enabled: bool | None = None):
+    """Return ``loader.parse(path)``, from the cache when these ONNX bytes were read before by this same loader.
+
+    The key covers the file's bytes, the fmireach version and the sources of
+    ``fmireach.nn`` (a changed loader or operator never reads an old entry); a hit
+    neither imports ``onnx`` nor runs its checker again. Errors are not cached.
+    ``cache_dir`` None means the default directory; ``enabled`` None: as
+    ``$FMIREACH_NO_CACHE`` says.
+    """
+    if enabled is None:
+        enabled = cache.enabled_by_environment()
+    key = _entry_key(path) if enabled else None
+    if key is not None:
+        entry = cache.entry_path(cache_dir, "onnx", key)
+        parts = cache.read_entry(entry, key, 2)
+        if parts is not None and isinstance(parts[0], list) and isinstance(parts[1], dict):
+            return parts
+    from fmireach.nn.loader import parse  # imports onnx, slower than all else a short run imports
+
+    ops, info = parse(path)
+    if key is not None and _entry_key(path) == key:
+        cache.write_entry(entry, key, ops, info)
+    return ops, info
 
 
 class Network:
@@ -44,9 +100,9 @@ class Network:
     stored weights converted exactly to float64, widened by the evaluator's rounding.
     """
 
-    def __init__(self, path):
+    def __init__(self, path, cached: bool = False, cache_dir=None):
         self.path = Path(path)
-        ops, info = parse(self.path)
+        ops, info = parse_cached(self.path, cache_dir, enabled=None if cached else False)
         self.layers = tuple(ops)
         self.input_name, self.output_name = info["input"], info["output"]
         self.batch = info["batch"]

@@ -118,7 +118,7 @@ class Plant:
                                          min_step=min(a.min_step, a.max_step or self.period),
                                          max_steps=MAX_STEPS_PER_PERIOD)
         if c is not None:
-            self.network = load_network(c.onnx)
+            self.network = load_network(c.onnx, cached=True)
             self.network.check_inputs(len(c.inputs))
             self.pre = compile(list(c.inputs), self.states)
             self.post = compile(list(c.outputs.values()), [f"y[{j}]" for j in range(self.network.n_outputs)])

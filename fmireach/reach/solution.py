@@ -99,7 +99,7 @@ def load_problem(path) -> Problem:
 
     bare = load_file(path)
     info = read_model_description(bare.fmu)
-    network = load_network(bare.controller.onnx) if bare.controller is not None else None
+    network = load_network(bare.controller.onnx, cached=True) if bare.controller is not None else None
     return load_file(path, model_info=info, network=network)
 
 

@@ -43,7 +43,6 @@ from fractions import Fraction
 
 import numpy as np
 import scipy.linalg
-import scipy.optimize
 
 from fmireach.arith.rounding import ETA, U, add_up, div_up, gamma_up, mul_up, sub_down, two_sum
 from fmireach.sets._error_bounds import (
@@ -345,6 +344,8 @@ def _by_linear_program(gens, basis: _Basis, y, y_err) -> int:
     a_ub = np.block([[eye, -np.ones((p, 1))], [-eye, -np.ones((p, 1))]])
     a_eq = np.hstack([gens, np.zeros((n, 1))])
     bounds = [(None, None)] * p + [(0.0, None)]
+    import scipy.optimize  # only points the cheaper tests leave undecided get here; the import is slow
+
     res = scipy.optimize.linprog(
         cost, A_ub=a_ub, b_ub=np.zeros(2 * p), A_eq=a_eq, b_eq=y[0], bounds=bounds, method="highs"
     )

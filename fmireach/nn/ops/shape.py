@@ -7,7 +7,6 @@ features they are the identity; Cast to float32 adds the evaluator's rounding.
 from __future__ import annotations
 
 import numpy as np
-from onnx import TensorProto
 
 from fmireach.nn.bounds import eval_error
 from fmireach.nn.ops import NodeInput, features, register
@@ -152,11 +151,14 @@ class Cast(_Pass):
 
     op_type = "Cast"
 
-    _TARGETS = {TensorProto.FLOAT: "float32", TensorProto.DOUBLE: "float64"}
+    #: ONNX ``TensorProto.DataType`` codes of FLOAT and DOUBLE (fixed by the standard).
+    _TARGETS = {1: "float32", 11: "float64"}
 
     def __init__(self, node: NodeInput):
         to = node.attrs.get("to")
         if to not in self._TARGETS:
+            from onnx import TensorProto  # only to name the type in the message
+
             name = TensorProto.DataType.Name(to) if isinstance(to, int) and to in TensorProto.DataType.values() else to
             raise node.error(f"cast of the network input to {name}; only FLOAT and DOUBLE are supported")
         self._setup(node, node.in_shape)
