@@ -23,7 +23,6 @@ from itertools import combinations_with_replacement
 from math import comb
 
 import numpy as np
-from scipy.sparse import csr_array
 
 from fmireach.arith.rounding import ETA, MAX, U, down, gamma_up, mul_up, sum_up, up
 
@@ -48,14 +47,14 @@ __all__ = [
 class ProductTable:
     """Pairs (i, j) of monomials with deg i + deg j <= d, grouped by the monomial k of their product.
 
-    As a CSR matrix: row k holds the pairs ``left[p], right[p]`` for ``p`` in
-    ``indptr[k]:indptr[k+1]``. ``gamma[a, b]`` bounds Higham's gamma_m for the
+    Pair ``p`` is ``left[p], right[p]``, its product monomial ``row[p]``, the
+    pairs sorted by it (stably). ``gamma[a, b]`` bounds Higham's gamma_m for the
     largest number m of pairs landing on one monomial of degree a + b (0 where
     a + b > d, the ``dropped`` degree pairs); ``eta`` bounds the underflow floor
     of all products together.
     """
 
-    indptr: np.ndarray
+    row: np.ndarray
     left: np.ndarray
     right: np.ndarray
     gamma: np.ndarray
@@ -149,11 +148,8 @@ class MonomialTable:
         deg_sum = np.add.outer(np.arange(d + 1), np.arange(d + 1))
         kept = deg_sum <= d
         gamma = np.where(kept, gamma_up(mmax)[np.minimum(deg_sum, d)], 0.0)
-        # 32-bit CSR indices spare scipy a conversion per product
-        index_type = np.int32 if len(k) < 2**31 else np.int64
         return ProductTable(
-            indptr=np.concatenate([[0], np.cumsum(mult)]).astype(index_type),
-            left=i[order].astype(index_type), right=j[order], gamma=gamma, dropped=~kept,
+            row=k[order], left=i[order], right=j[order], gamma=gamma, dropped=~kept,
             eta=float(up(len(k) * ETA)))
 
     @cached_property
@@ -512,8 +508,8 @@ def mul(a, b, table: MonomialTable):
     homogeneous parts' ranges; [alo, ahi] ⊇ a([-1, 1]^n) and [blo, bhi] ⊇ b([-1, 1]^n).
     """
     pt = table.product
-    m = csr_array((b[pt.right], pt.left, pt.indptr), shape=(table.size, table.size))
-    c = m @ a
+    # bincount adds each coefficient's products one after the other, in table order, from +0
+    c = np.bincount(pt.row, weights=b[pt.right] * a[pt.left], minlength=table.size)
     (sa, sb), (alo, blo), (ahi, bhi) = _block_profile(np.stack([a, b]), table)
     # coefficient k of degree s is a sum of at most m_s products: Higham gives
     # |error| <= gamma_{m_s} sum |a_i b_j| + m_s ETA, and the pairs of degree blocks

@@ -24,7 +24,6 @@ by ``|Dp_i| d`` for the moved point.
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg
 
 from fmireach.arith.rounding import ETA, add_up, down, gamma_up, mul_down, mul_up, sub_down, sub_up, sum_up, up
 from fmireach.ode import tmarray as tm
@@ -62,8 +61,13 @@ def shrink_wrap(b: tm.Basis, c, lo, hi):
     r = np.maximum(add_up(sub_up(hi, mid), shift_err), add_up(sub_up(mid, lo), shift_err))
     c[:, 0] = c0
     lin = c[:, 1:1 + n]
-    _, _, perm = scipy.linalg.qr(lin.T, pivoting=True, mode="economic")
-    rows, others = np.sort(perm[:n]), np.sort(perm[n:])
+    if m == n:
+        rows, others = np.arange(n), np.arange(0)  # every row is in the block: nothing to choose
+    else:
+        import scipy.linalg  # only a choice of n among more rows needs the pivoted QR (a slow import)
+
+        _, _, perm = scipy.linalg.qr(lin.T, pivoting=True, mode="economic")
+        rows, others = np.sort(perm[:n]), np.sort(perm[n:])
     L = lin[rows]
     try:
         A = np.linalg.inv(L)

@@ -42,7 +42,6 @@ import math
 from fractions import Fraction
 
 import numpy as np
-import scipy.linalg
 
 from fmireach.arith.rounding import ETA, U, add_up, div_up, gamma_up, mul_up, sub_down, two_sum
 from fmireach.sets._error_bounds import (
@@ -267,6 +266,8 @@ class _Basis:
         self.inverse = None
         if p < n:
             return
+        import scipy.linalg  # imported on first use: a short run may never need it
+
         _, _, perm = scipy.linalg.qr(gens, pivoting=True, mode="economic")
         basis = gens[:, perm[:n]]
         try:

@@ -78,11 +78,10 @@ def test_product_table_lists_every_pair_once(n, d):
     pt = t.product
     expected = {(i, j) for i, j in product(range(t.size), repeat=2) if t.degrees[i] + t.degrees[j] <= d}
     seen = set()
-    for k in range(t.size):
-        for p in range(pt.indptr[k], pt.indptr[k + 1]):
-            i, j = int(pt.left[p]), int(pt.right[p])
-            assert (t.exponents[i] + t.exponents[j] == t.exponents[k]).all()
-            seen.add((i, j))
+    assert (np.diff(pt.row) >= 0).all()
+    for i, j, k in zip(pt.left.tolist(), pt.right.tolist(), pt.row.tolist()):
+        assert (t.exponents[i] + t.exponents[j] == t.exponents[k]).all()
+        seen.add((i, j))
     assert seen == expected and len(pt.left) == len(expected)
     deg = np.add.outer(np.arange(d + 1), np.arange(d + 1))
     assert (pt.dropped == (deg > d)).all()
@@ -242,6 +241,23 @@ def test_mul_encloses_the_exact_product(data):
     e = Fraction(float(err))
     assert float(tlo) == -np.inf or Fraction(float(tlo)) - e <= gap
     assert float(thi) == np.inf or gap <= Fraction(float(thi)) + e
+
+
+@pytest.mark.parametrize("n,d", [(2, 3), (4, 2), (5, 3)])
+def test_mul_coefficients_are_the_recursive_sums_in_table_order(n, d):
+    # the error bound assumes recursive summation from +0; the coefficients must be exactly those sums
+    table = poly.monomial_table(n, d)
+    pt = table.product
+    rng = np.random.default_rng(n * 10 + d)
+    for _ in range(20):
+        a = rng.standard_normal(table.size) * 10.0 ** rng.integers(-20, 20, table.size)
+        b = rng.standard_normal(table.size) * 10.0 ** rng.integers(-20, 20, table.size)
+        a[rng.random(table.size) < 0.2] = -0.0
+        expected = [0.0] * table.size
+        for i, j, k in zip(pt.left.tolist(), pt.right.tolist(), pt.row.tolist()):
+            expected[k] = expected[k] + float(a[i]) * float(b[j])
+        c = poly.mul(a, b, table)[0]
+        assert np.array_equal(c.view(np.int64), np.array(expected).view(np.int64))
 
 
 def test_mul_error_is_tiny_for_ordinary_coefficients():
