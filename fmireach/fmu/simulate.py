@@ -31,7 +31,7 @@ import math
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Mapping, Sequence
+from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -103,6 +103,11 @@ class Trajectories:
         """Return name -> samples of shape (K P + 1, m), the layout ``Spec.check_trajectory`` reads."""
         s = self.samples()
         return {name: s[:, :, i].T for i, name in enumerate(self.states)}
+
+    def first(self, periods: int) -> "Trajectories":
+        """Return the first ``periods`` periods of these trajectories, exact."""
+        return Trajectories(self.states, self.inputs, self.t[:periods], self.x[:, :periods], self.u[:, :periods],
+                            self.errors)
 
     def join(self, other: "Trajectories") -> "Trajectories":
         """Return these trajectories followed by ``other`` (same loop and grid), exact."""
@@ -229,11 +234,15 @@ class Simulator:
         k = np.arange(self.loop.steps)[:, None] * self.points + np.arange(self.points + 1)[None, :]
         return self.loop.period * k / self.points
 
-    def run(self, x0: np.ndarray, inputs: Mapping[str, np.ndarray] | None = None) -> Trajectories:
+    def run(self, x0: np.ndarray, inputs: Mapping[str, np.ndarray] | None = None,
+            stop: Callable[[Trajectories], bool] | None = None) -> Trajectories:
         """Return the closed-loop trajectories from the rows of ``x0`` (m, n states).
 
         ``inputs`` maps each free FMU input to its values, a number, an array
-        (m,) held for the whole run, or (m, K) per period.
+        (m,) held for the whole run, or (m, K) per period. ``stop``, when all
+        trajectories advance together (model exchange), sees the trajectories
+        of the periods done after each period but the last; when it returns
+        True the run ends there and the result covers those periods only.
         """
         x0 = np.atleast_2d(np.asarray(x0, dtype=np.float64))
         m, n = x0.shape
@@ -258,6 +267,7 @@ class Simulator:
         errors: list[str | None] = [None] * m
         vrs = [self.info.variable(name).value_reference for name in names]
         batch = max(m, 1) if self._plant.shared else 1
+        done = K
         for first in range(0, m, batch):
             rows = list(range(first, min(m, first + batch)))
             for j in rows:
@@ -276,7 +286,11 @@ class Simulator:
                         errors[j] = f"input {names[int(np.argmax(bad))]} = {u[j, k][bad][0]} at t = {t[k, 0]:g}"
                         continue
                     errors[j] = self._plant.advance(x[j, k], t[k], vrs, u[j, k])
-        return Trajectories(self.states, names, t, x, u, tuple(errors))
+                if stop is not None and batch == m and k + 1 < K and \
+                        stop(Trajectories(self.states, names, t[:k + 1], x[:, :k + 1], u[:, :k + 1], tuple(errors))):
+                    done = k + 1
+                    break
+        return Trajectories(self.states, names, t[:done], x[:, :done], u[:, :done], tuple(errors))
 
     def _control(self, x: np.ndarray) -> np.ndarray:
         net_in = np.stack(self._pre.evaluate([x[:, i] for i in range(x.shape[1])]), axis=1)
@@ -297,15 +311,16 @@ class _ModelExchange:
         self.fmi3 = info.fmi_version.startswith("3")
         self.model = _instantiate(root, info, parameters, "ModelExchange")
         dll, self.component = self.model.dll, self.model.component
-        if self.fmi3:
-            self._set_time, self._set_x = dll.fmi3SetTime, dll.fmi3SetContinuousStates
-            self._get_dx, self._set_real = dll.fmi3GetContinuousStateDerivatives, dll.fmi3SetFloat64
-        else:
-            self._set_time, self._set_x = dll.fmi2SetTime, dll.fmi2SetContinuousStates
-            self._get_dx, self._set_real = dll.fmi2GetDerivatives, dll.fmi2SetReal
+        prefix, get_dx = ("fmi3", "GetContinuousStateDerivatives") if self.fmi3 else ("fmi2", "GetDerivatives")
+        self._set_real = dll.fmi3SetFloat64 if self.fmi3 else dll.fmi2SetReal
+        # the right-hand side's three calls take raw addresses: no ctypes objects built per evaluation
+        address, size = ctypes.c_void_p, ctypes.c_size_t
+        self._set_time = _c_function(dll, f"{prefix}SetTime", address, ctypes.c_double)
+        self._set_x = _c_function(dll, f"{prefix}SetContinuousStates", address, address, size)
+        self._get_dx = _c_function(dll, prefix + get_dx, address, address, size)
         self.cvode = _CVode(cv, self.n, self._rhs)
 
-    def _rhs(self, t: float, y, ydot) -> int:
+    def _rhs(self, t: float, y: int, ydot: int) -> int:
         # CVode retries a smaller step after a positive (recoverable) return
         if self._set_time(self.component, t) > 1 or self._set_x(self.component, y, self.n) > 1:
             return -1
@@ -432,6 +447,13 @@ def _initialise(model, info, values: dict[str, float], model_exchange: bool) -> 
                 pass
 
 
+def _c_function(library, name: str, *argtypes):
+    """Return a handle of its own on ``library``'s C function ``name`` returning int (fmpy's handle keeps its types)."""
+    function = library._FuncPtr((name, library))
+    function.argtypes, function.restype = list(argtypes), ctypes.c_int
+    return function
+
+
 def _free(model) -> None:
     from fmpy.fmi1 import FMICallException
 
@@ -441,6 +463,10 @@ def _free(model) -> None:
         pass  # an instance in error state cannot terminate; it is freed all the same
     model.freeInstance()
     model.freeLibrary()
+
+
+#: CVode's right-hand side ``int f(double t, N_Vector y, N_Vector ydot, void *user_data)``, vectors as addresses.
+_RHS = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_double, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p)
 
 
 class _CVode:
@@ -477,7 +503,11 @@ class _CVode:
         data = sundials_nvecserial.N_VGetArrayPointer_Serial
         data.argtypes, data.restype = [N_Vector], ctypes.POINTER(ctypes.c_double)
         self.data = np.ctypeslib.as_array(data(self.vector), (n,))
-        self._rhs = cv.CVRhsFn(lambda t, y, ydot, _: rhs(t, data(y), data(ydot)))
+        # the callback sees the vectors as addresses and passes their data on as addresses
+        address = _c_function(sundials_nvecserial, "N_VGetArrayPointer_Serial", ctypes.c_void_p)
+        address.restype = ctypes.c_void_p
+        self._callback = _RHS(lambda t, y, ydot, _: rhs(t, address(y), address(ydot)))
+        self._rhs = ctypes.cast(self._callback, cv.CVRhsFn)
         self.mem = cv.CVodeCreate(cv.CV_ADAMS, self.context)
         cv.CVodeInit(self.mem, self._rhs, 0.0, self.vector)
         lib.CVodeSStolerances(self.mem, RTOL, RTOL)

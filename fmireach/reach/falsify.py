@@ -6,7 +6,10 @@ points (free inputs drawn per period) are simulated; every trajectory gets
 the robustness of the specs (``Spec.check_trajectory``, minimum over specs). If none violates, scipy's
 differential evolution minimises that robustness over the initial box (free
 inputs as constants of the run), seeded with the best samples, within an
-evaluation budget; the search stops at the first violation. A violation counts
+evaluation budget; the search stops at the first violation. Corners and
+random points stop as soon as a sample violates an "always" or "never" spec
+inside its window (no later period can undo that), so a run that finds a
+violation covers only the periods up to it. A violation counts
 only once it has been replayed from scratch, a fresh FMU instance and a fresh
 onnxruntime session, with the same initial state and inputs: the replayed
 trajectory is the witness.
@@ -14,6 +17,8 @@ trajectory is the witness.
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import itertools
 import time
 from dataclasses import dataclass
@@ -138,6 +143,9 @@ def check(problem: Problem, trajectories: Trajectories) -> tuple[np.ndarray, np.
 
     A trajectory that stopped early (integration failed) is neither satisfied
     nor violated: satisfied True, robustness NaN, and it never becomes a witness.
+    Trajectories that end before the horizon (a run stopped at a violation) are
+    checked on what they cover: "always" and "never" windows up to their end,
+    windows they do not reach and uncovered "eventually"/"at" windows not at all.
     """
     m = trajectories.count
     ok = np.ones(m, dtype=bool)
@@ -147,7 +155,12 @@ def check(problem: Problem, trajectories: Trajectories) -> tuple[np.ndarray, np.
     if not problem.specs or m == 0:
         return ok, rho, when, which
     times, values = trajectories.times(), trajectories.values()
+    end = times[-1]
     for spec in problem.specs:
+        if spec.window[1] > end:
+            if spec.kind not in ("always", "never") or spec.window[0] > end:
+                continue
+            spec = dataclasses.replace(spec, window=(spec.window[0], end))
         r = spec.check_trajectory(times, values)
         for j in np.flatnonzero(~r.satisfied & ok):
             # an 'eventually' never met is refuted at the window's end
@@ -160,6 +173,24 @@ def check(problem: Problem, trajectories: Trajectories) -> tuple[np.ndarray, np.
     return ok, rho, when, which
 
 
+def _violated_in_last_period(problem: Problem, trajectories: Trajectories) -> bool:
+    """Return whether a sample of the last period, inside an "always" or "never" spec's window, violates it.
+
+    ``check`` sees that sample too, so the violation stands whatever later periods do.
+    """
+    t, x = trajectories.t[-1], trajectories.x[:, -1]
+    live = np.array([e is None for e in trajectories.errors], dtype=bool)
+    for spec in problem.specs:
+        inside = (t >= spec.window[0]) & (t <= spec.window[1])
+        if spec.kind not in ("always", "never") or not inside.any():
+            continue
+        ok, _ = spec.evaluate_samples([x[live][:, inside, trajectories.states.index(v)] for v in spec.variables],
+                                      (int(live.sum()), int(inside.sum())))
+        if np.any(~ok if spec.kind == "always" else ok):
+            return True
+    return False
+
+
 def falsify(problem: Problem, options: FalsificationOptions = FalsificationOptions()) -> Falsification:
     """Return the trajectories simulated and, if a violation was found and replayed, its witness.
 
@@ -170,10 +201,12 @@ def falsify(problem: Problem, options: FalsificationOptions = FalsificationOptio
     with Simulator(loop, options.points_per_period) as simulator:
         x0, inputs = initial_points(problem, options.samples, options.seed, loop.steps, options.max_corners)
         corners = len(x0) - options.samples
-        trajectories = simulator.run(x0[:corners], {u: v[:corners] for u, v in inputs.items()})
+        stop = functools.partial(_violated_in_last_period, problem)
+        trajectories = simulator.run(x0[:corners], {u: v[:corners] for u, v in inputs.items()}, stop)
         ok, rho, _, _ = check(problem, trajectories)
         if ok.all() and options.samples:
-            trajectories = trajectories.join(simulator.run(x0[corners:], {u: v[corners:] for u, v in inputs.items()}))
+            samples = simulator.run(x0[corners:], {u: v[corners:] for u, v in inputs.items()}, stop)
+            trajectories = trajectories.first(samples.t.shape[0]).join(samples)
             ok, rho, _, _ = check(problem, trajectories)
         evaluations = trajectories.count
         x0, inputs = x0[:evaluations], {u: v[:evaluations] for u, v in inputs.items()}

@@ -118,17 +118,24 @@ class Spec:
             raise ValueError(f"trajectory covers [{times[0]:g}, {times[-1]:g}]; the spec window is [{t0:g}, {t1:g}]")
         keep = np.concatenate(([t0], times[(times > t0) & (times < t1)], [t1] if t1 > t0 else []))
         samples = [_interpolate(times, np.asarray(values[n], dtype=np.float64), keep) for n in self.variables]
-        shape = np.broadcast_shapes(*(v.shape for v in samples)) if samples else keep.shape
-        g = np.stack([np.broadcast_to(v, shape) for v in self._program.evaluate(samples)])
-        strict = np.array([q.strict for q in self.conditions]).reshape((-1,) + (1,) * (g.ndim - 1))
-        with np.errstate(invalid="ignore"):
-            ok = np.all(np.where(strict, g > 0, g >= 0), axis=0)  # per time (and trajectory); NaN fails
-            rho = np.min(g, axis=0)
+        ok, rho = self.evaluate_samples(samples, keep.shape)
         if self.kind in ("always", "at"):
             return TrajectoryCheck(np.all(ok, axis=0), np.min(rho, axis=0), _first(keep, ~ok))
         if self.kind == "never":
             return TrajectoryCheck(~np.any(ok, axis=0), -np.max(rho, axis=0), _first(keep, ok))
         return TrajectoryCheck(np.any(ok, axis=0), np.max(rho, axis=0), _first(keep, ok))
+
+    def evaluate_samples(self, samples: Sequence[np.ndarray], shape: tuple[int, ...] = ()) -> tuple[np.ndarray, np.ndarray]:
+        """Return ``(ok, rho)`` per sample: whether the conjunction holds (NaN fails) and its least conjunct.
+
+        ``samples`` are arrays of one shape, one per name of ``variables``, in
+        that order; ``shape`` is the result's shape when there are none.
+        """
+        shape = np.broadcast_shapes(*(v.shape for v in samples)) if samples else shape
+        g = np.stack([np.broadcast_to(v, shape) for v in self._program.evaluate(samples)])
+        strict = np.array([q.strict for q in self.conditions]).reshape((-1,) + (1,) * (g.ndim - 1))
+        with np.errstate(invalid="ignore"):
+            return np.all(np.where(strict, g > 0, g >= 0), axis=0), np.min(g, axis=0)
 
     # -- reach segments ------------------------------------------------------
     def condition_bounds(self, hull: Mapping[str, object]) -> tuple[tuple[float, float], ...]:

@@ -136,6 +136,25 @@ def test_layout_period_ends_coincide_and_flatten_once():
     np.testing.assert_array_equal(both.values()["x_ego"][:, 1], tr.values()["x_ego"][:, 0])
 
 
+def test_a_stopped_run_equals_the_first_periods_of_the_full_run():
+    x0 = np.array([[100.0, 32.0, 0.0, 10.0, 30.0, 0.0], [90.0, 32.2, 0.0, 11.0, 30.2, 0.0]])
+    seen = []
+
+    def stop(so_far):
+        seen.append(so_far.t.shape[0])
+        return so_far.t.shape[0] == 3
+
+    with Simulator(acc_loop(steps=6), points_per_period=4) as sim:
+        full = sim.run(x0)
+        part = sim.run(x0, stop=stop)
+        never = sim.run(x0, stop=lambda so_far: False)
+    assert seen == [1, 2, 3] and part.t.shape == (3, 5) and part.x.shape == (2, 3, 5, 6)
+    for a, b in ((part, full.first(3)), (never, full)):
+        np.testing.assert_array_equal(a.t, b.t)
+        np.testing.assert_array_equal(a.x, b.x)
+        np.testing.assert_array_equal(a.u, b.u)
+
+
 def test_co_simulation_only_fmu_agrees_with_model_exchange(tmp_path):
     cs = rewrite_fmu(FMUS / "ACC.fmu", tmp_path / "ACC.fmu", edit=lambda xml: _drop(xml, "ModelExchange"))
     x0 = np.array([[100.0, 32.0, 0.0, 10.0, 30.0, 0.0], [92.0, 32.1, 0.0, 10.2, 30.1, 0.0]])

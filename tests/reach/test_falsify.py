@@ -45,6 +45,22 @@ def test_known_violations_are_found_and_replay(name):
     assert_replays(problem, result.witness)
 
 
+@pytest.mark.parametrize("name", ["airplane/problem.toml", "double_pendulum/problem_more-robust-2020-2023.toml"])
+def test_runs_stop_at_a_violation_that_the_full_run_shows_too(name):
+    problem, _ = load(EXAMPLES / name)
+    result = falsify(problem, FalsificationOptions(samples=5, budget=0))
+    periods = result.trajectories.t.shape[0]
+    assert periods < problem.steps and result.witness is not None and result.witness.time <= result.trajectories.t[-1, -1]
+    x0, inputs = initial_points(problem, 5, 0, problem.steps)
+    with Simulator(closed_loop(problem)) as sim:
+        full = sim.run(x0[:result.trajectories.count], {u: v[:result.trajectories.count] for u, v in inputs.items()})
+    np.testing.assert_array_equal(result.trajectories.x, full.x[:, :periods])
+    ok, _, _, _ = check(problem, full)
+    early = ~result.satisfied
+    assert early.any() and not ok[early].any()  # every violation seen early is one of the full run
+    assert_replays(problem, result.witness)
+
+
 def test_optimisation_finds_what_sampling_missed():
     problem, _ = load(EXAMPLES / "single_pendulum/problem_2021-2023.toml")
     sampled = falsify(problem, FalsificationOptions(samples=4, max_corners=0, budget=0, seed=1))
