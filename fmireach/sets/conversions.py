@@ -35,24 +35,22 @@ def to_zonotope(tms: TaylorModel | Iterable[TaylorModel]) -> StructuredZonotope:
     for j, tm in enumerate(models):
         if tm.nvars != q:
             raise ValueError(f"to_zonotope: model {j} has {tm.nvars} domain variables, model 0 has {q}")
-    center = np.empty(len(models))
-    tracked = np.empty((len(models), q))
-    radius = np.empty(len(models))
-    for j, tm in enumerate(models):
-        nonlinear = tm.nonlinear_part().bound()
-        remainder = tm.remainder
-        lo = add_tight_down(float(nonlinear.lo), float(remainder.lo))
-        hi = add_tight_up(float(nonlinear.hi), float(remainder.hi))
-        if not (np.isfinite(lo) and np.isfinite(hi)):
-            raise DomainError(
-                f"to_zonotope: Taylor model {j} has an unbounded non-linear part or remainder "
-                f"[{float(lo)}, {float(hi)}]; no zonotope encloses it"
-            )
-        mid = 0.5 * lo + 0.5 * hi
-        rad = np.maximum(sub_tight_up(hi, mid), sub_tight_up(mid, lo))
-        center[j], shift_err = two_sum(tm.constant_term, mid)
-        tracked[j] = tm.linear_coefficients()
-        radius[j] = add_tight_up(rad, abs(shift_err))
+    # one pass of elementwise float operations over all rows (the same operations, row by row, as a loop)
+    nonlinear = [tm.nonlinear_part().bound() for tm in models]
+    lo = add_tight_down(np.array([float(b.lo) for b in nonlinear]), np.array([float(tm.remainder.lo) for tm in models]))
+    hi = add_tight_up(np.array([float(b.hi) for b in nonlinear]), np.array([float(tm.remainder.hi) for tm in models]))
+    unbounded = ~(np.isfinite(lo) & np.isfinite(hi))
+    if unbounded.any():
+        j = int(np.argmax(unbounded))
+        raise DomainError(
+            f"to_zonotope: Taylor model {j} has an unbounded non-linear part or remainder "
+            f"[{float(lo[j])}, {float(hi[j])}]; no zonotope encloses it"
+        )
+    mid = 0.5 * lo + 0.5 * hi
+    rad = np.maximum(sub_tight_up(hi, mid), sub_tight_up(mid, lo))
+    center, shift_err = two_sum(np.array([tm.constant_term for tm in models]), mid)
+    tracked = np.array([tm.linear_coefficients() for tm in models]).reshape(len(models), q)
+    radius = add_tight_up(rad, np.abs(shift_err))
     return StructuredZonotope(center, tracked, radius)
 
 

@@ -153,3 +153,22 @@ def test_conversion_errors_say_what_to_fix():
     with pytest.raises(DomainError, match="unbounded"):
         to_zonotope([TaylorModel([0.0, 1.0], (-np.inf, 0.0), 1, 1)])
     assert to_zonotope(TaylorModel.variable(1, 2, 3)).q == 2
+
+
+def test_rows_converted_together_equal_rows_converted_alone():
+    rng = np.random.default_rng(5)
+    q, order = 3, 3
+    size = poly.monomial_table(q, order).size
+    models = []
+    for scale in (1.0, 1e-300, 1e300, 0.0):
+        coeffs = rng.standard_normal(size) * scale
+        coeffs[rng.random(size) < 0.3] = -0.0
+        models.append(TaylorModel(coeffs, (-abs(scale) * 1e-3, abs(scale) * 2e-3), q, order))
+    together = to_zonotope(models)
+    for j, m in enumerate(models):
+        alone = to_zonotope(m)
+        for a, b in ((together.center[j], alone.center[0]), (together.box_radius[j], alone.box_radius[0])):
+            assert np.float64(a).tobytes() == np.float64(b).tobytes()
+        assert together.tracked[j].tobytes() == alone.tracked[0].tobytes()
+    with pytest.raises(DomainError, match="Taylor model 1 has an unbounded"):
+        to_zonotope([models[0], TaylorModel([0.0, 1.0, 0.0, 0.0], (0.0, np.inf), q, 1).with_order(order)])
