@@ -216,3 +216,17 @@ def test_verify_and_inspect_use_the_cache_and_no_cache_skips_it(tmp_path, monkey
     other = tmp_path / "other"
     assert cli.main(["inspect", str(fmu), "--cache-dir", str(other)]) == 0
     assert not (other / "extract").exists()
+
+
+def test_a_hit_does_not_import_the_c_front_end(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    script = ("import sys; from fmireach.fmu.cache import extract_cached; ode, _ = extract_cached(sys.argv[1]); "
+              "print('pycparser' in sys.modules, sorted(ode.derivatives))")
+    env = {**os.environ, "FMIREACH_CACHE_DIR": str(tmp_path / "c"), "PYTHONPATH": str(Path(__file__).parents[2])}
+    env.pop("FMIREACH_NO_CACHE", None)
+    runs = [subprocess.run([sys.executable, "-c", script, str(PENDULUM)], env=env, capture_output=True, text=True,
+                           check=True).stdout.split(" ", 1) for _ in range(2)]
+    assert [r[0] for r in runs] == ["True", "False"] and runs[0][1] == runs[1][1]

@@ -32,7 +32,6 @@ from fmireach.expr import compile as compile_program
 from fmireach.expr import derivative
 from fmireach.fmu import archive, read_model_description
 from fmireach.fmu.extract.ode import ExtractedODE
-from fmireach.fmu.extract.preprocess import FMI_HEADERS, include_dirs
 
 #: Largest accepted error (see the module docstring).
 TOLERANCE = 1e-9
@@ -100,6 +99,8 @@ def platform(info) -> str:
 
 def _compile(root: Path, info) -> None:
     """Compile the FMU's sources into ``binaries/<platform>/<model_identifier>``."""
+    from fmireach.fmu.extract.preprocess import FMI_HEADERS, include_dirs  # pycparser: imported when needed
+
     sources = root / "sources"
     files = [sources / f for f in info.source_files if f.endswith(".c")] or sorted(sources.glob("*.c"))
     target = root / "binaries" / platform(info) / (info.model_identifiers["ModelExchange"] + _SUFFIX)

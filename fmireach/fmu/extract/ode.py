@@ -10,6 +10,7 @@ expression over state, input and parameter names.
 
 from __future__ import annotations
 
+import importlib
 import tempfile
 from dataclasses import dataclass
 from fractions import Fraction
@@ -18,13 +19,10 @@ from pathlib import Path
 from fmireach.errors import FMUError
 from fmireach.expr import Expr, const
 from fmireach.fmu import archive, read_model_description
-from fmireach.fmu.extract import builtins, dymola, openmodelica, reference
-from fmireach.fmu.extract.interpreter import Interpreter, Program
-from fmireach.fmu.extract.preprocess import parse_file, where
 from fmireach.fmu.extract.values import Opaque
 
-#: Layout adapters, tried in this order on the sources' text.
-LAYOUTS = (openmodelica, dymola, reference)
+#: Names of the layout adapters (modules of this package), tried in this order on the sources' text.
+LAYOUTS = ("openmodelica", "dymola", "reference")
 #: Resource files that mean the model lives outside the C sources.
 _WRAPPED_MODELS = (".py", ".jar", ".m", ".dll", ".so", ".fmu")
 #: Text in the sources of wrappers around another runtime.
@@ -108,11 +106,17 @@ def extract(path: str | Path, parameters: dict[str, float] | None = None) -> Ext
     if not info.states:
         raise FMUError(f"{path}: the model has no continuous states")
     values = _parameter_values(path, info, parameters)
+    # the C front end (pycparser, the interpreter) is imported here: a run served from the cache never needs it
+    from fmireach.fmu.extract import builtins
+    from fmireach.fmu.extract.interpreter import Interpreter, Program
+    from fmireach.fmu.extract.preprocess import parse_file, where
+
+    layouts = [importlib.import_module(f"fmireach.fmu.extract.{name}") for name in LAYOUTS]
     with tempfile.TemporaryDirectory(prefix="fmireach-") as tmp:
         root = archive.extract(path, Path(tmp) / "fmu")
         sources, files = _sources(path, info, root)
         texts = {f.name: f.read_text(errors="replace") for f in files}
-        layout = next((m for m in LAYOUTS if m.detect(texts)), None)
+        layout = next((m for m in layouts if m.detect(texts)), None)
         if layout is None:
             _refuse_wrapper(path, root, texts)
         selected = layout.translation_units(files, info) if hasattr(layout, "translation_units") else files
