@@ -20,6 +20,8 @@ All functions work elementwise on numpy arrays and on Python floats.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 #: Unit roundoff of float64 in round-to-nearest.
@@ -38,11 +40,15 @@ _BELOW_MAX = float(np.nextafter(MAX, 0.0))
 
 def down(x):
     """Return the next float64 below ``x``: a lower bound of anything that rounded to ``x``."""
+    if type(x) is np.float64 or type(x) is float:  # a scalar: math.nextafter is the same step, 3x cheaper
+        return np.float64(math.nextafter(x, _NEG_INF))
     return np.nextafter(x, _NEG_INF)
 
 
 def up(x):
     """Return the next float64 above ``x``: an upper bound of anything that rounded to ``x``."""
+    if type(x) is np.float64 or type(x) is float:
+        return np.float64(math.nextafter(x, _POS_INF))
     return np.nextafter(x, _POS_INF)
 
 

@@ -68,6 +68,19 @@ def test_down_up_at_the_ends_of_the_range():
     assert r.up(0.0) == r.ETA and r.down(0.0) == -r.ETA
 
 
+def test_down_up_give_the_same_bits_on_scalars_as_on_arrays():
+    special = [0.0, -0.0, r.ETA, -r.ETA, 2.0**-1022, r.MAX, -r.MAX, np.inf, -np.inf, np.nan, 1.0, -3.5, 1e-310]
+    values = np.array(special + list(np.random.default_rng(0).standard_normal(50) * 10.0 ** np.arange(-25, 25)))
+    with np.errstate(over="ignore"):
+        for f in (r.down, r.up):
+            on_array = f(values)
+            for x, expected in zip(values, on_array):
+                for scalar in (x, float(x)):
+                    got = f(scalar)
+                    assert type(got) is np.float64 and got.tobytes() == expected.tobytes()
+            assert f(np.float32(1.0)).dtype == np.float32  # other precisions keep their own step
+
+
 @settings(max_examples=300, deadline=None)
 @given(ADVERSARIAL, st.integers(1, 8))
 def test_widen_ulps_covers_the_stated_margin(x, ulps):
