@@ -219,8 +219,14 @@ def scale(c, lo, hi, sl, sh):
     centre = mid * m
     radius = np.abs(mid) * r + rad * (np.abs(m) + r) + norm * r
     mag = (norm + np.abs(lo) + np.abs(hi)) * (np.abs(sl) + np.abs(sh))
-    err = radius + float(gamma_up(c.shape[-1] + 16)) * 2.0 * mag + (c.shape[-1] + 4) * ETA
+    err = radius + _scale_gamma(c.shape[-1]) * 2.0 * mag + (c.shape[-1] + 4) * ETA
     return cn, down(centre - err), up(centre + err)
+
+
+@lru_cache(maxsize=64)
+def _scale_gamma(ncoef: int) -> float:
+    """Return ``gamma_(ncoef + 16)`` rounded up, the relative margin of ``scale``."""
+    return float(gamma_up(ncoef + 16))
 
 
 def div_int(c, lo, hi, k):
