@@ -59,9 +59,11 @@ def _load(entry: Path, key: str):
 def add_cache_arguments(parser) -> None:
     """Return nothing; add ``--cache-dir DIR`` and ``--no-cache`` to a command's parser."""
     parser.add_argument("--cache-dir", metavar="DIR", default=None,
-                        help=f"cache of extracted equations (default: ${ENV_CACHE_DIR}, else the user cache directory)")
+                        help=f"cache of extracted equations and read networks (default: ${ENV_CACHE_DIR}, "
+                             "else the user cache directory)")
     parser.add_argument("--no-cache", action="store_true", dest="no_cache",
-                        help="extract and cross-check again, without reading or writing the cache")
+                        help="recompute what the cache would serve (extraction and cross-check, the read network) "
+                             "without reading or writing it")
 
 
 def apply_cache_arguments(args) -> None:
