@@ -15,6 +15,12 @@ def test_version_matches_package(capsys):
     assert capsys.readouterr().out.strip() == f"fmireach {fmireach.__version__}"
 
 
+def test_version_is_the_installed_distributions():
+    from importlib.metadata import version
+
+    assert fmireach.__version__ == version("fmireach")
+
+
 def test_no_command_is_a_usage_error():
     assert main([]) == 2
 
