@@ -45,6 +45,46 @@ def _derivative_bounds(b: tm.Basis, c, grow: float, linear: bool):
     return up(up(w.sum(axis=2)) * up(1.0 + 2.0 * gamma_up(b.ncoef + 1)))
 
 
+#: A pivot must beat the runner-up by this fraction of the largest row norm to be taken without LAPACK.
+_CLEAR_PIVOT = 1e-6
+
+
+def block_rows(lin: np.ndarray) -> np.ndarray:
+    """Return the sorted rows ``S``: the first ``n`` pivots of a column-pivoted QR of ``lin.T`` (LAPACK's dgeqp3).
+
+    ``lin`` is ``(m, n)`` with ``m >= n``. Each pivot is the row of largest norm
+    orthogonal to those chosen (Businger and Golub, 1965). They are found here by
+    Householder steps in numpy when every pivot beats the runner-up by
+    ``_CLEAR_PIVOT`` of the largest norm: LAPACK's own norm updates err by about
+    ``sqrt(eps)`` of a norm, so it picks the same rows. Otherwise (ties, near
+    ties) LAPACK decides, through scipy.
+    """
+    m, n = lin.shape
+    if m == n:
+        return np.arange(n)
+    r = np.array(lin.T, dtype=np.float64)  # columns are the candidates
+    margin = _CLEAR_PIVOT * float(np.max(np.sqrt((r * r).sum(axis=0))))
+    free = np.ones(m, dtype=bool)
+    chosen = []
+    for i in range(n):
+        norms = np.where(free, np.sqrt((r[i:] * r[i:]).sum(axis=0)), -np.inf)
+        best, second = np.argsort(-norms, kind="stable")[:2]
+        if not norms[best] - norms[second] > margin:
+            chosen = None
+            break
+        chosen.append(int(best))
+        free[best] = False
+        x = r[i:, best]
+        v = x.copy()
+        v[0] += np.copysign(np.sqrt(x @ x), x[0])
+        r[i:] -= np.outer(v, (2.0 / (v @ v)) * (v @ r[i:]))
+    if chosen is None:
+        import scipy.linalg  # near ties only: LAPACK's choice (scipy.linalg is a slow import)
+
+        chosen = scipy.linalg.qr(lin.T, pivoting=True, mode="economic")[2][:n]
+    return np.sort(np.asarray(chosen, dtype=np.int64))
+
+
 def shrink_wrap(b: tm.Basis, c, lo, hi):
     """Return ``(c, lo, hi)`` with the remainder absorbed, or None when it cannot be proved.
 
@@ -61,13 +101,8 @@ def shrink_wrap(b: tm.Basis, c, lo, hi):
     r = np.maximum(add_up(sub_up(hi, mid), shift_err), add_up(sub_up(mid, lo), shift_err))
     c[:, 0] = c0
     lin = c[:, 1:1 + n]
-    if m == n:
-        rows, others = np.arange(n), np.arange(0)  # every row is in the block: nothing to choose
-    else:
-        import scipy.linalg  # only a choice of n among more rows needs the pivoted QR (a slow import)
-
-        _, _, perm = scipy.linalg.qr(lin.T, pivoting=True, mode="economic")
-        rows, others = np.sort(perm[:n]), np.sort(perm[n:])
+    rows = block_rows(lin)
+    others = np.setdiff1d(np.arange(m), rows)
     L = lin[rows]
     try:
         A = np.linalg.inv(L)

@@ -8,7 +8,7 @@ import pytest
 
 from fmireach.ode import tmarray as tm
 from fmireach.ode.integrator import _frame
-from fmireach.ode.shrink_wrap import shrink_wrap
+from fmireach.ode.shrink_wrap import block_rows, shrink_wrap
 
 mpmath.mp.dps = 50
 
@@ -125,3 +125,21 @@ def test_shrink_wrap_widens_the_rows_outside_the_square_block():
         sol_f = [float(v) for v in sol]
         r = y[2] - mpmath.mpf(float(poly_value(b, nc[2], sol_f)))
         assert nlo[2] - 1e-12 <= r <= nhi[2] + 1e-12
+
+
+def test_block_rows_are_the_rows_lapack_pivots_to():
+    import scipy.linalg
+
+    rng = np.random.default_rng(0)
+    for trial in range(600):
+        n = int(rng.integers(1, 7))
+        m = int(rng.integers(n, n + 5))
+        lin = rng.standard_normal((m, n)) * 10.0 ** rng.integers(-5, 5, (m, 1))
+        if trial % 5 == 0:
+            lin[rng.integers(0, m)] = 0.0  # a row without linear part
+        if trial % 7 == 0:
+            lin[rng.integers(0, m)] = lin[0]  # a tie: LAPACK decides
+        if trial % 11 == 0:
+            lin[:, 0] *= 1e-12  # nearly dependent rows
+        lapack = np.sort(scipy.linalg.qr(lin.T, pivoting=True, mode="economic")[2][:n])
+        assert np.array_equal(block_rows(lin), lapack)
