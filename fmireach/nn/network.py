@@ -49,10 +49,11 @@ def load(path, cached: bool = False, cache_dir=None) -> "Network":
 
 @lru_cache(maxsize=1)
 def _loader_digest() -> str:
-    """Return the SHA-256 of this package's sources: the code that turned an ONNX file into a cached entry."""
+    """Return the SHA-256 of fmireach's sources, among them all code that turned an ONNX file into a cached entry."""
+    root = Path(fmireach.__file__).parent
     digest = hashlib.sha256()
-    for source in sorted(Path(__file__).parent.rglob("*.py")):
-        digest.update(source.relative_to(Path(__file__).parent).as_posix().encode() + b"\0")
+    for source in sorted(root.rglob("*.py")):
+        digest.update(source.relative_to(root).as_posix().encode() + b"\0")
         digest.update(source.read_bytes())
     return digest.hexdigest()
 
@@ -70,8 +71,8 @@ def _entry_key(path) -> str | None:
 def parse_cached(path: Path, cache_dir=None, enabled: bool | None = None):
     """Return ``loader.parse(path)``, from the cache when these ONNX bytes were read before by this same loader.
 
-    The key covers the file's bytes, the fmireach version and the sources of
-    ``fmireach.nn`` (a changed loader or operator never reads an old entry); a hit
+    The key covers the file's bytes, the fmireach version and fmireach's
+    sources (a changed loader or operator never reads an old entry); a hit
     neither imports ``onnx`` nor runs its checker again. Errors are not cached.
     ``cache_dir`` None means the default directory; ``enabled`` None: as
     ``$FMIREACH_NO_CACHE`` says.
