@@ -7,8 +7,8 @@ the robustness of the specs (``Spec.check_trajectory``, minimum over specs). If 
 differential evolution minimises that robustness over the initial box (free
 inputs as constants of the run), seeded with the best samples, within an
 evaluation budget; the search stops at the first violation. Corners and
-random points stop as soon as a sample violates an "always" or "never" spec
-inside its window (no later period can undo that), so a run that finds a
+random points stop as soon as a sample violates an "always", "never" or "at"
+spec inside its window (no later period can undo that), so a run that finds a
 violation covers only the periods up to it. A violation counts
 only once it has been replayed from scratch, a fresh FMU instance and a fresh
 onnxruntime session, with the same initial state and inputs: the replayed
@@ -174,19 +174,20 @@ def check(problem: Problem, trajectories: Trajectories) -> tuple[np.ndarray, np.
 
 
 def _violated_in_last_period(problem: Problem, trajectories: Trajectories) -> bool:
-    """Return whether a sample of the last period, inside an "always" or "never" spec's window, violates it.
+    """Return whether a sample of the last period inside an "always", "never" or "at" spec's window violates it.
 
-    ``check`` sees that sample too, so the violation stands whatever later periods do.
+    ``check`` sees that sample too (an "at" time only if a sample falls on it
+    exactly), so the violation stands whatever later periods do.
     """
     t, x = trajectories.t[-1], trajectories.x[:, -1]
     live = np.array([e is None for e in trajectories.errors], dtype=bool)
     for spec in problem.specs:
         inside = (t >= spec.window[0]) & (t <= spec.window[1])
-        if spec.kind not in ("always", "never") or not inside.any():
+        if spec.kind == "eventually" or not inside.any():
             continue
         ok, _ = spec.evaluate_samples([x[live][:, inside, trajectories.states.index(v)] for v in spec.variables],
                                       (int(live.sum()), int(inside.sum())))
-        if np.any(~ok if spec.kind == "always" else ok):
+        if np.any(ok if spec.kind == "never" else ~ok):
             return True
     return False
 

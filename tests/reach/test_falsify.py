@@ -45,7 +45,8 @@ def test_known_violations_are_found_and_replay(name):
     assert_replays(problem, result.witness)
 
 
-@pytest.mark.parametrize("name", ["airplane/problem.toml", "double_pendulum/problem_more-robust-2020-2023.toml"])
+@pytest.mark.parametrize("name", ["airplane/problem.toml", "airplane/problem_discrete.toml",
+                                  "double_pendulum/problem_more-robust-2020-2023.toml"])
 def test_runs_stop_at_a_violation_that_the_full_run_shows_too(name):
     problem, _ = load(EXAMPLES / name)
     result = falsify(problem, FalsificationOptions(samples=5, budget=0))
