@@ -508,6 +508,9 @@ class _CVode:
         address.restype = ctypes.c_void_p
         self._callback = _RHS(lambda t, y, ydot, _: rhs(t, address(y), address(ydot)))
         self._rhs = ctypes.cast(self._callback, cv.CVRhsFn)
+        # the output loop calls CVode on raw addresses too (fmpy's handle converts its typed arguments per call)
+        self._step = _c_function(lib, "CVode", ctypes.c_void_p, ctypes.c_double, ctypes.c_void_p, ctypes.c_void_p,
+                                 ctypes.c_int)
         self.mem = cv.CVodeCreate(cv.CV_ADAMS, self.context)
         cv.CVodeInit(self.mem, self._rhs, 0.0, self.vector)
         lib.CVodeSStolerances(self.mem, RTOL, RTOL)
@@ -527,8 +530,10 @@ class _CVode:
         self.cv.CVodeReInit(self.mem, float(times[0]), self.vector)
         self.lib.CVodeSetStopTime(self.mem, float(times[-1]))
         reached = ctypes.c_double(0.0)
-        for i in range(1, len(times)):
-            flag = self.cv.CVode(self.mem, float(times[i]), self.vector, ctypes.byref(reached), self.cv.CV_NORMAL)
+        step, mem, normal = self._step, self.mem, self.cv.CV_NORMAL
+        vector, where = ctypes.cast(self.vector, ctypes.c_void_p).value, ctypes.addressof(reached)
+        for i, t in enumerate(times[1:].tolist(), start=1):
+            flag = step(mem, t, vector, where, normal)
             if flag < 0:
                 return f"CVode failed at t = {reached.value:g} (flag {flag}): {self.message}"
             out[i] = self.data
