@@ -95,7 +95,7 @@ def load(path) -> tuple[Problem, object]:
     info = read_model_description(bare.fmu)
     network = None
     if bare.controller is not None:
-        network = load_network(bare.controller.onnx)
+        network = load_network(bare.controller.onnx, cached=True)
         OnnxController(bare.controller.onnx)
     return load_problem(path, model_info=info, network=network), info
 
