@@ -275,6 +275,7 @@ def test_two_runs_of_the_same_problem_give_the_same_report_timings_aside(tmp_pat
     assert cli.main(["verify", str(path), "--jobs", "1", "--report", str(a)]) == 0
     # the second run from nothing: no plant kept from the first, no extraction cache
     monkeypatch.setattr(ex, "_PLANTS", {})
+    monkeypatch.delenv("FMIREACH_NO_CACHE", raising=False)  # --no-cache sets it for the workers: undone after the test
     assert cli.main(["verify", str(path), "--jobs", "1", "--no-cache", "--report", str(b)]) == 0
     ra, rb = json.loads(a.read_text()), json.loads(b.read_text())
     assert ra["cells"] == 1 and ra["segments"] and ra["control_sets"]
