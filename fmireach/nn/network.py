@@ -111,6 +111,10 @@ class Network:
         self.precision, self.out_precision = info["precision"], info["out_precision"]
         self.opset = info["opset"]
         self.n_inputs, self.n_outputs = features(self.in_shape), features(self.out_shape)
+        acts = [op for op in self.layers if op.kind not in ("affine", "pass")]
+        #: index among the activations of one that produces the output (only passes after it), else None
+        self._last_activation = len(acts) - 1 if acts and all(
+            op.kind == "pass" for op in self.layers[self.layers.index(acts[-1]) + 1:]) else None
 
     def __repr__(self):
         sizes = f"{self.n_inputs} -> {self.n_outputs}, {len(self.layers)} nodes"
@@ -216,7 +220,9 @@ class Network:
                     lo, hi = _tighten(op, lo, hi, records, x0)
                 if collect is not None:
                     collect.append((lo, hi))
-                relaxation = op.relaxation(lo, hi)
+                # the last activation keeps the exact hull of its image: the output is compared with interval
+                # propagation (``_finish``), and nothing after it gains from a narrower band
+                relaxation = op.hull_relaxation(lo, hi) if k == self._last_activation else op.relaxation(lo, hi)
                 if options.tighten:
                     magnitude = np.maximum(np.abs(lo), np.abs(hi))
                     records.append(backsub.ActivationRecord(*op.lines(lo, hi, relaxation), magnitude))

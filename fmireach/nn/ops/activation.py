@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from fmireach.arith.rounding import LIBM_ULPS, mul_down, mul_up, sub_down, sub_up, up, widen_ulps
+from fmireach.arith.rounding import LIBM_ULPS, down, mul_down, mul_up, sub_down, sub_up, up, widen_ulps
 from fmireach.nn.bounds import eval_error, func_eval_error
 from fmireach.nn.ops import NodeInput, register
 
@@ -40,6 +40,14 @@ class _Activation:
         """
         lam, g_lo, g_hi, _, _ = relaxation or self.relaxation(lo, hi)
         return lam, g_lo, lam, g_hi
+
+    def hull_relaxation(self, lo, hi):
+        """Return a relaxation like ``relaxation`` whose image of ``[lo, hi]`` has the narrowest interval hull.
+
+        For the last activation of a network, whose output is compared with
+        interval propagation; the same as ``relaxation`` unless overridden.
+        """
+        return self.relaxation(lo, hi)
 
 
 def _offsets(f_lo, f_hi, lam, x):
@@ -211,16 +219,110 @@ class _Smooth(_Activation):
 
 
 class _SShaped(_Smooth):
-    """Monotone activations whose derivative decreases in ``|x|``: DeepZ's S-shaped transformer."""
+    """Monotone activations convex below 0 and concave above, with an even derivative: tanh and sigmoid."""
 
     def relaxation(self, lo, hi):
-        """Return slope ``min(f'(lo), f'(hi))`` (a lower bound of it); then ``f(x) - lam x`` is nondecreasing."""
+        """Return the slope of the narrowest band ``f(x) - lam x`` over ``[lo, hi]`` and that band's bounds.
+
+        DeepZ's slope ``min(f'(lo), f'(hi))`` tends to 0 when the interval
+        reaches into the saturated tails, and the neuron's dependency on its
+        inputs is lost with it. The band width is convex in ``lam``, so a
+        golden-section search in floats finds the narrowest one (the chord
+        slope when the interval lies on one side of 0); the bounds for the
+        chosen slope are rigorous whatever it is (``_offset_bounds``).
+        """
+        finite = np.isfinite(lo) & np.isfinite(hi) & (hi > lo)
+        lam = np.where(finite, self._narrowest_slope(np.where(finite, lo, 0.0), np.where(finite, hi, 0.0)), 0.0)
+        fl_lo, fl_hi = self._bounds(lo)
+        fu_lo, fu_hi = self._bounds(hi)
+        g_lo, g_hi = self._offset_bounds(lam, np.where(finite, lo, 0.0), np.where(finite, hi, 0.0))
+        g_lo = np.where(finite, g_lo, sub_down(fl_lo, mul_up(lam, lo)))
+        g_hi = np.where(finite, g_hi, sub_up(fu_hi, mul_down(lam, hi)))
+        return self._finish(lam, g_lo, g_hi, fl_lo, fu_hi)
+
+    def hull_relaxation(self, lo, hi):
+        """Return DeepZ's relaxation: slope ``min(f'(lo), f'(hi))`` (a lower bound of it).
+
+        Then ``f(x) - lam x`` is nondecreasing, so ``lam [lo, hi] + [g_lo, g_hi]``
+        spans exactly ``[f(lo), f(hi)]``: the hull of the image, no wider.
+        """
         fl_lo, fl_hi = self._bounds(lo)
         fu_lo, fu_hi = self._bounds(hi)
         lam = np.where(hi > lo, np.minimum(self._slope_down(fl_lo, fl_hi), self._slope_down(fu_lo, fu_hi)), 0.0)
         g_lo = sub_down(fl_lo, mul_up(lam, lo))
         g_hi = sub_up(fu_hi, mul_down(lam, hi))
         return self._finish(lam, g_lo, g_hi, fl_lo, fu_hi)
+
+    def _narrowest_slope(self, lo, hi):
+        """Return (approximately, in floats) the slope in ``[0, max f']`` minimising the band width."""
+        top = self._f64_slope(np.where((lo < 0.0) & (hi > 0.0), 0.0, np.minimum(np.abs(lo), np.abs(hi))))
+        a, b = np.zeros_like(lo), top
+        ratio = 0.5 * (np.sqrt(5.0) - 1.0)
+        c, d = b - ratio * (b - a), a + ratio * (b - a)
+        wc, wd = self._band_width(c, lo, hi), self._band_width(d, lo, hi)
+        for _ in range(_GOLDEN_STEPS):
+            left = wc <= wd
+            a, b = np.where(left, a, c), np.where(left, d, b)
+            c, d = b - ratio * (b - a), a + ratio * (b - a)
+            wc, wd = self._band_width(c, lo, hi), self._band_width(d, lo, hi)
+        return 0.5 * (a + b)
+
+    def _band_width(self, lam, lo, hi):
+        """Return the width of ``f(x) - lam x`` over ``[lo, hi]``, in floats (for choosing ``lam`` only)."""
+        g = lambda x: self._f64(x) - lam * x  # noqa: E731
+        crit = self._critical(lam)
+        g_lo, g_hi = np.minimum(g(lo), g(hi)), np.maximum(g(lo), g(hi))
+        zero = (lo < 0.0) & (hi > 0.0)
+        g0 = self._f64(np.zeros_like(lo))
+        g_lo, g_hi = np.where(zero, np.minimum(g_lo, g0), g_lo), np.where(zero, np.maximum(g_hi, g0), g_hi)
+        top = g(np.clip(crit, np.maximum(lo, 0.0), np.maximum(hi, 0.0)))
+        bottom = g(np.clip(-crit, np.minimum(lo, 0.0), np.minimum(hi, 0.0)))
+        return np.where(hi > 0.0, np.maximum(g_hi, top), g_hi) - np.where(lo < 0.0, np.minimum(g_lo, bottom), g_lo)
+
+    def _offset_bounds(self, lam, lo, hi):
+        """Return ``(g_lo, g_hi)`` with ``f(x) - lam x`` in ``[g_lo, g_hi]`` for every real x in ``[lo, hi]``.
+
+        ``g = f - lam x`` is convex on ``x <= 0`` and concave on ``x >= 0``. On
+        the concave part ``[a, b]`` every tangent lies above ``g``:
+        ``g(x) <= g(x0) + g'(x0) (x - x0)`` for any ``x0`` in it, taken near
+        the critical point ``f'(x0) = lam`` so that the slope term is tiny; its
+        minimum is at an end. The convex part mirrors that; 0 is an end of both.
+        """
+        gl = _offsets(*self._bounds(lo), lam, lo)
+        gu = _offsets(*self._bounds(hi), lam, hi)
+        g_lo, g_hi = np.minimum(gl[0], gu[0]), np.maximum(gl[1], gu[1])
+        zero = (lo < 0.0) & (hi > 0.0)
+        f0_lo, f0_hi = self._bounds(np.zeros_like(lo))
+        g_lo, g_hi = np.where(zero, np.minimum(g_lo, f0_lo), g_lo), np.where(zero, np.maximum(g_hi, f0_hi), g_hi)
+        crit = self._critical(lam)
+        concave = hi > 0.0
+        a, b = np.maximum(lo, 0.0), np.maximum(hi, 0.0)
+        top = self._tangent(lam, np.clip(crit, a, b), a, b, upper=True)
+        g_hi = np.where(concave, np.maximum(g_hi, top), g_hi)
+        convex = lo < 0.0
+        a, b = np.minimum(lo, 0.0), np.minimum(hi, 0.0)
+        bottom = self._tangent(lam, np.clip(-crit, a, b), a, b, upper=False)
+        g_lo = np.where(convex, np.minimum(g_lo, bottom), g_lo)
+        return g_lo, g_hi
+
+    def _tangent(self, lam, x0, a, b, upper: bool):
+        """Return the tangent bound at ``x0`` of ``g = f - lam x`` over ``[a, b]``: above on a concave part, below
+        on a convex one (outward rounded)."""
+        f_lo, f_hi = self._bounds(x0)
+        d_lo = sub_down(self._slope_down(f_lo, f_hi), lam)
+        d_hi = sub_up(self._slope_up(f_lo, f_hi), lam)
+        t_lo, t_hi = sub_down(a, x0), sub_up(b, x0)
+        if upper:
+            step = np.maximum(np.maximum(mul_up(d_lo, t_lo), mul_up(d_lo, t_hi)),
+                              np.maximum(mul_up(d_hi, t_lo), mul_up(d_hi, t_hi)))
+            return up(sub_up(f_hi, mul_down(lam, x0)) + step)
+        step = np.minimum(np.minimum(mul_down(d_lo, t_lo), mul_down(d_lo, t_hi)),
+                          np.minimum(mul_down(d_hi, t_lo), mul_down(d_hi, t_hi)))
+        return down(sub_down(f_lo, mul_up(lam, x0)) + step)
+
+
+#: Golden-section steps of the slope search: the bracket shrinks to 0.618^40 ~ 5e-9 of its width.
+_GOLDEN_STEPS = 40
 
 
 @register
@@ -246,6 +348,21 @@ class Tanh(_SShaped):
         t = np.minimum(np.maximum(np.abs(f_lo), np.abs(f_hi)), 1.0)
         return np.maximum(sub_down(1.0, mul_up(t, t)), 0.0)
 
+    @staticmethod
+    def _slope_up(f_lo, f_hi):
+        t = np.where((f_lo <= 0.0) & (f_hi >= 0.0), 0.0, np.minimum(np.abs(f_lo), np.abs(f_hi)))
+        return np.minimum(sub_up(1.0, mul_down(t, t)), 1.0)
+
+    @staticmethod
+    def _f64_slope(x):
+        return 1.0 - np.tanh(x) ** 2
+
+    @staticmethod
+    def _critical(lam):
+        """Return (in floats) the ``x >= 0`` with ``tanh'(x) = lam``: inf for 0, 0 from the maximum slope 1 on."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.nan_to_num(np.arctanh(np.sqrt(np.clip(1.0 - lam, 0.0, 1.0))), posinf=np.inf)
+
 
 @register
 class Sigmoid(_SShaped):
@@ -269,6 +386,25 @@ class Sigmoid(_SShaped):
     def _slope_down(f_lo, f_hi):
         s_lo, s_hi = np.clip(f_lo, 0.0, 1.0), np.clip(f_hi, 0.0, 1.0)
         return np.maximum(mul_down(s_lo, sub_down(1.0, s_hi)), 0.0)
+
+    @staticmethod
+    def _slope_up(f_lo, f_hi):
+        # s (1 - s) grows up to s = 1/2 and falls after it
+        s_lo, s_hi = np.clip(f_lo, 0.0, 1.0), np.clip(f_hi, 0.0, 1.0)
+        near = np.where(s_hi < 0.5, s_hi, s_lo)
+        return np.where((s_lo <= 0.5) & (s_hi >= 0.5), 0.25, mul_up(near, sub_up(1.0, near)))
+
+    @staticmethod
+    def _f64_slope(x):
+        s = _logistic(x)
+        return s * (1.0 - s)
+
+    @staticmethod
+    def _critical(lam):
+        """Return (in floats) the ``x >= 0`` with ``sigmoid'(x) = lam``: inf for 0, 0 from the maximum 1/4 on."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s = 0.5 + 0.5 * np.sqrt(np.clip(1.0 - 4.0 * lam, 0.0, 1.0))
+            return np.nan_to_num(np.log(s) - np.log1p(-s), posinf=np.inf)
 
 
 def _logistic(x):
