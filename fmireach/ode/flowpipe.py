@@ -41,6 +41,40 @@ class TMVector:
         s = abs_sum_up(self.coeffs[:, plain:], axis=1)
         return TMVector(self.coeffs[:, :plain].copy(), sub_down(self.lo, s), add_up(self.hi, s), self.nvars, self.order)
 
+    def unfold(self) -> "TMVector":
+        """Return the same Taylor models with the extra variables as plain ones (``nvars + extra`` of them): exact.
+
+        Every monomial of ``basis(nvars, order, extra)`` is a monomial of total
+        degree at most ``order`` in the ``nvars + extra`` variables, so the
+        coefficients only move.
+        """
+        if self.extra == 0:
+            return self
+        wide = tm.basis(self.nvars + self.extra, self.order)
+        c = np.zeros((self.coeffs.shape[0], wide.ncoef))
+        c[:, _fold_index(self.nvars, self.order, self.extra)] = self.coeffs
+        return TMVector(c, self.lo.copy(), self.hi.copy(), self.nvars + self.extra, self.order)
+
+    def fold(self, extra: int) -> "TMVector":
+        """Return Z over ``nvars - extra`` plain and ``extra`` linear-only variables such that X ⊆ Z.
+
+        The converse of :meth:`unfold`: the last ``extra`` plain variables
+        become extra ones; monomials that ``basis(nvars - extra, order, extra)``
+        lacks (products of two extra variables, and of an extra one with a plain
+        one below order 3) are bounded into the remainder.
+        """
+        if extra == 0:
+            return self
+        if self.extra or not 0 < extra <= self.nvars:
+            raise InputError(f"fold: cannot make {extra} of {self.nvars} plain variables extra "
+                             f"(the vector already has {self.extra} extra ones)")
+        q = self.nvars - extra
+        index = _fold_index(q, self.order, extra)
+        rest = self.coeffs.copy()
+        rest[:, index] = 0.0
+        s = abs_sum_up(rest, axis=1)
+        return TMVector(self.coeffs[:, index].copy(), sub_down(self.lo, s), add_up(self.hi, s), q, self.order, extra)
+
     def lohi(self) -> tuple[np.ndarray, np.ndarray]:
         """Return the remainder ends ``(lo, hi)``: exact."""
         return self.lo, self.hi
@@ -85,6 +119,14 @@ class TMVector:
         for v, i in enumerate(wide):
             c[i], rl[i], rh[i] = tm.affine(b, lo[i], hi[i], v)
         return cls(c, np.asarray(rl, dtype=np.float64), np.asarray(rh, dtype=np.float64), len(wide), order)
+
+
+def _fold_index(nvars: int, order: int, extra: int) -> np.ndarray:
+    """Return the position of each monomial of ``basis(nvars, order, extra)`` in ``basis(nvars + extra, order)``."""
+    from fmireach.arith import poly
+
+    _check_layout(nvars + extra, order)
+    return poly.monomial_table(nvars + extra, order).index(tm.basis(nvars, order, extra).exponents)
 
 
 def _check_layout(nvars: int, order: int) -> None:

@@ -34,8 +34,10 @@ from dataclasses import dataclass
 from typing import Callable, Mapping, Sequence
 
 import numpy as np
+import scipy.linalg
 
-from fmireach.arith.rounding import add_down, add_up, down, gamma_up, mul_down, mul_up, sub_down, two_sum, up
+from fmireach.arith.rounding import (abs_sum_up, add_down, add_up, down, gamma_up, mul_down, mul_up, sub_down, sub_up,
+                                     two_sum, up)
 from fmireach.errors import DomainError, ExpressionError, InputError, ValidationError
 from fmireach.expr import Expr, compile, parse
 from fmireach.ode import tmarray as tm
@@ -104,44 +106,95 @@ def _powers_up(h: float, n: int) -> np.ndarray:
 def _frame(b: tm.Basis, c, lo, hi):
     """Return ``(c, lo, hi)``: the remainder re-expressed in new remainder coordinates (enclosure).
 
-    Lohner's QR method ("Einschliessung der Lösung gewöhnlicher Anfangs- und
-    Randwertaufgaben", 1988) applied to the remainder coordinates ``rho`` of a
-    Taylor model ``p(xi) + C rho + D (rho x xi) + [w]`` (the cross terms ``D``
-    kept during the step are boxed into ``w`` here): with ``Q`` orthonormal from the QR
-    decomposition of ``C`` (columns sorted by norm), ``C rho + w = Q diag(s) rho'``
-    for some ``rho'`` in ``[-1, 1]^m`` when ``s >= |Q^-1 C| 1 + |Q^-1| |w|``. The
+    Lohner's method ("Einschliessung der Lösung gewöhnlicher Anfangs- und
+    Randwertaufgaben", 1988) applied to the ``k = b.extra`` remainder
+    coordinates ``rho`` of ``m`` Taylor models ``p(xi) + C rho + D (rho x xi) + [w]``
+    (the cross terms ``D`` kept during the step are boxed into ``w`` here).
+    The ``k - m`` largest columns of ``C`` are kept as they are (exact: they
+    never wrap); the other ``m`` and ``w`` are re-expressed in ``m`` new
+    coordinates: for a regular frame ``B``, ``C' rho + w = B diag(s) rho'`` for
+    some ``rho'`` in ``[-1, 1]^m`` when ``s >= |B^-1 C'| 1 + |B^-1| |w|``. The
     remainder's shape is thus carried through the flow by the polynomial
     instead of being boxed at every step (the wrapping effect).
+
+    The frames tried come from the column-pivoted QR decomposition of
+    ``[C', diag(|w|)]`` (largest columns first; where ``C'`` is rank deficient,
+    as with a closed loop's new control and disturbance rows, the axes of the
+    largest new remainders, so that a new interval gets a coordinate of its
+    own): the orthonormal ``Q`` (the QR method) and the pivot columns
+    themselves (the parallelepiped method, exact for the columns it keeps),
+    completed by ``Q``'s columns where a pivot is negligible. The one with the narrower coordinates relative to the input
+    is kept; any regular frame is sound.
     """
-    m = c.shape[0]
+    m, k = c.shape[0], b.extra
     plain = b.plain
     mid = 0.5 * lo + 0.5 * hi
     c = c.copy()
     c0 = c[:, 0] + mid
     shift_err = np.abs(c0) * 2.0**-53
-    cross = np.abs(c[:, plain + m:]).sum(axis=1)  # rho_j x_i terms, |x_i| <= 1: boxed into the remainder
-    r = up((np.maximum(hi - mid, mid - lo) + shift_err + cross) * (1.0 + 2.0**-50))
+    cross = abs_sum_up(c[:, plain + k:], axis=1)  # rho_j x_i terms, |x_i| <= 1: boxed into the remainder
+    r = add_up(add_up(np.maximum(sub_up(hi, mid), sub_up(mid, lo)), up(shift_err)), cross)
     c[:, 0] = c0
-    c[:, plain + m:] = 0.0
-    C = c[:, plain:plain + m]
-    order = np.argsort(-np.sum(C * C, axis=0), kind="stable")
-    Q, _ = np.linalg.qr(C[:, order])
-    Qt = Q.T
+    c[:, plain + k:] = 0.0
+    coords = c[:, plain:plain + k]
+    order = np.argsort(-np.abs(coords).sum(axis=0), kind="stable")
+    slots = np.sort(order[k - m:])  # the m smallest columns: re-framed together with w
+    C = coords[:, slots]
+    G = np.hstack([C, np.diag(r)])
+    Q, R, perm = scipy.linalg.qr(G, pivoting=True, mode="economic")
+    pivots = np.abs(np.diag(R))
+    kept = pivots > 2.0**-40 * max(float(pivots[0]), 2.0**-1022)
+    P = np.where(kept[None, :], G[:, perm[:m]], Q)
+    frames = ((Q, Q.T), (P, _inverse(P)))
+    width = np.maximum(np.abs(C).sum(axis=1) + r, 2.0**-1022)
+    best = None
+    for B, X in frames:
+        s = None if X is None else _frame_scales(B, X, C, r)
+        if s is None:
+            continue
+        newC = B * s[None, :]
+        cost = float(np.sum(np.abs(newC).sum(axis=1) / width))
+        if best is None or cost < best[0]:
+            best = (cost, newC)
+    if best is None:
+        coords[:, slots] = 0.0
+        r = add_up(r, abs_sum_up(C, axis=1))
+        return c, -r, r
+    newC = best[1]
+    err = up(np.sum(np.abs(newC), axis=1) * (2.0**-52) + m * 2.0**-1074)
+    coords[:, slots] = newC
+    return c, -err, err
+
+
+def _inverse(B):
+    """Return a float approximation of ``B^-1``, or None when ``B`` is numerically singular."""
+    try:
+        X = np.linalg.inv(B)
+    except np.linalg.LinAlgError:
+        return None
+    return X if np.all(np.isfinite(X)) else None
+
+
+def _frame_scales(B, X, C, r):
+    """Return ``s >= |B^-1 C| 1 + |B^-1| r`` (rigorous, with ``X ~ B^-1``), or None when that cannot be proved.
+
+    ``B^-1 = (X B)^-1 X`` and ``|X B - I| <= E`` entrywise with ``e = ||E||_inf < 1/2``
+    give ``B^-1 = X + F X`` with ``||F||_inf <= e / (1 - e)``, so every entry of
+    ``|B^-1 - X|`` is at most ``delta``.
+    """
+    m = B.shape[0]
     g = float(gamma_up(m + 2))
-    # Q^-1 = (Qt Q)^-1 Qt and |Qt Q - I| <= e entrywise, so |Q^-1 - Qt| <= delta with delta from the inf-norm.
-    E = np.abs(Qt @ Q - np.eye(m)) + g * (np.abs(Qt) @ np.abs(Q))
+    E = np.abs(X @ B - np.eye(m)) + g * (np.abs(X) @ np.abs(B))
     e = float(up(np.max(np.sum(E, axis=1)) * (1.0 + 4 * g)))
     if not e < 0.5:
-        return c, lo, hi
-    delta = float(up(e / (1.0 - e) * (1.0 + 4 * g)) * max(1.0, float(np.max(np.sum(np.abs(Qt), axis=1)))))
+        return None
+    absX = np.abs(X)
+    delta = float(up(e / (1.0 - e) * (1.0 + 4 * g)) * max(1.0, float(np.max(np.sum(absX, axis=1)))))
     absC = np.abs(C)
-    T = np.abs(Qt @ C) + g * (np.abs(Qt) @ absC) + delta * np.sum(absC, axis=0)[None, :]
-    s = T.sum(axis=1) + (np.abs(Qt) + delta) @ r
+    T = np.abs(X @ C) + g * (absX @ absC) + delta * np.sum(absC, axis=0)[None, :]
+    s = T.sum(axis=1) + (absX + delta) @ r
     s = up(s * (1.0 + 4 * g * (m + 2)))
-    newC = Q * s[None, :]
-    err = up(np.sum(np.abs(newC), axis=1) * (2.0**-52) + m * 2.0**-1074)
-    c[:, plain:plain + m] = newC
-    return c, -err, err
+    return s if np.all(np.isfinite(s)) else None
 
 
 class _Stepper:
@@ -154,13 +207,24 @@ class _Stepper:
                              f"variables {list(field.names)}")
         self.field, self.opt = field, options
         self.nvars, self.order = x.nvars, x.order
-        self.b = tm.basis(x.nvars, x.order, m)
+        # one coordinate per variable; twice that when they persist across integrations (closed loops), so
+        # that the m largest columns are kept exactly while the others absorb each period's new intervals
+        k = 2 * m if options.keep_coordinates else m
+        self.b = tm.basis(x.nvars, x.order, k)
         self.b0 = tm.basis(0, 0)
         self.dyn = np.array(field.dynamic)
         self.last_lagrange = np.zeros(m)
-        c = np.zeros((m, self.b.ncoef))
-        c[:, : self.b.plain] = x.project().coeffs
-        self.c, self.lo, self.hi = _frame(self.b, c, *x.project().lohi())
+        if x.extra not in (0, k):
+            raise InputError(f"initial Taylor models with {x.extra} remainder coordinates; expected 0 or {k}")
+        if x.extra == k:
+            # remainder coordinates handed on by an earlier integration (``keep_coordinates``): continued
+            c, lo, hi = x.coeffs.copy(), x.lo, x.hi
+        else:
+            p = x.project()
+            c = np.zeros((m, self.b.ncoef))
+            c[:, : self.b.plain] = p.coeffs
+            lo, hi = p.lo, p.hi
+        self.c, self.lo, self.hi = _frame(self.b, c, lo, hi)
 
     def state(self) -> TMVector:
         return TMVector(self.c, self.lo, self.hi, self.nvars, self.order, self.b.extra)
@@ -228,7 +292,10 @@ class _Stepper:
         self.c, self.lo, self.hi = _frame(self.b, c, lo, hi)
 
     def final(self) -> TMVector:
-        """Return the current Taylor models in the domain variables only (remainder coordinates bounded)."""
+        """Return the current Taylor models: with their remainder coordinates under ``keep_coordinates``,
+        else in the domain variables only (coordinates bounded, then shrink wrapped when enabled)."""
+        if self.opt.keep_coordinates:
+            return self.state()
         x = self.state().project()
         if self.opt.shrink_wrap:
             wrapped = shrink_wrap(x.basis, x.coeffs, x.lo, x.hi)

@@ -39,6 +39,11 @@ class IntegratorOptions:
     - ``shrink_wrap = True``: absorb the remainder of the returned Taylor
       models (``Flowpipe.final``) into their polynomial when that is proved
       possible; this reparametrises the domain variables.
+    - ``keep_coordinates = False``: return ``Flowpipe.final`` with its
+      remainder coordinates (``extra`` linear variables, one per variable of the
+      field) instead of bounding them and shrink wrapping; a closed loop hands
+      them to the next period's integration, which continues them, so the
+      remainder keeps its dependencies across periods instead of being boxed.
     - ``max_steps = 1_000_000``: a guard against runaway step counts.
     """
 
@@ -51,6 +56,7 @@ class IntegratorOptions:
     picard_tries: int = 8
     inflation: float = 0.05
     shrink_wrap: bool = True
+    keep_coordinates: bool = False
     max_steps: int = 1_000_000
 
     def __post_init__(self):

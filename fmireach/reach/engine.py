@@ -116,7 +116,7 @@ class Plant:
         self.options = IntegratorOptions(order_t=a.taylor_order, order_q=a.space_order, abs_tol=a.abs_tol,
                                          max_step=a.max_step or self.period,
                                          min_step=min(a.min_step, a.max_step or self.period),
-                                         max_steps=MAX_STEPS_PER_PERIOD)
+                                         max_steps=MAX_STEPS_PER_PERIOD, keep_coordinates=True)
         if c is not None:
             self.network = load_network(c.onnx, cached=True)
             self.network.check_inputs(len(c.inputs))
@@ -124,18 +124,24 @@ class Plant:
             self.post = compile(list(c.outputs.values()), [f"y[{j}]" for j in range(self.network.n_outputs)])
 
     # -- one period of the controller ------------------------------------
-    def control(self, x: TMVector) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Return ``(coeffs, lo, hi)`` of the controls' Taylor models over ``x``'s domain variables (enclosure)."""
-        q, order = x.nvars, x.order
-        tms = [TaylorModel(x.coeffs[i], (float(x.lo[i]), float(x.hi[i])), q, order) for i in range(len(self.states))]
+    def control(self, x: TMVector) -> TMVector:
+        """Return the controls' Taylor models over ``x``'s variables, remainder coordinates included (enclosure).
+
+        The remainder coordinates are domain variables like the others here:
+        the network sees them as exact generators and the controls keep their
+        columns, so the part of the states' uncertainty they carry (earlier
+        periods' remainders, disturbances) feeds back with its sign instead of
+        being boxed.
+        """
+        w = x.unfold()
+        q, order = w.nvars, w.order
+        tms = [TaylorModel(w.coeffs[i], (float(w.lo[i]), float(w.hi[i])), q, order) for i in range(len(self.states))]
         net_in = [_as_tm(v, q, order) for v in self.pre.evaluate(tms, RIGOROUS)]
         z = to_zonotope(net_in)
         out = self.network.propagate(z)
         y = to_taylor_model(out.structured(q), order)
         u = [_as_tm(v, q, order) for v in self.post.evaluate(y, RIGOROUS)]
-        return (np.array([m.coeffs for m in u]).reshape(len(u), -1),
-                np.array([m.remainder.lo for m in u], dtype=np.float64),
-                np.array([m.remainder.hi for m in u], dtype=np.float64))
+        return TMVector.from_taylor_models(u).fold(x.extra)
 
     def reach_cell(self, lo: Sequence[float], hi: Sequence[float],
                    check: Callable[[], None] | None = None) -> CellResult:
@@ -178,7 +184,7 @@ class Plant:
                     f"period {k}: {pipe.reason}"
                 break
             f = pipe.final
-            x = TMVector(f.coeffs[:n].copy(), f.lo[:n].copy(), f.hi[:n].copy(), f.nvars, f.order)
+            x = TMVector(f.coeffs[:n].copy(), f.lo[:n].copy(), f.hi[:n].copy(), f.nvars, f.order, f.extra)
             if _decided(self.problem.specs, checks, t1):
                 break
         results = [_result(spec, found) for spec, found in zip(self.problem.specs, checks)]
@@ -198,19 +204,19 @@ class Plant:
         """Return the Taylor models of states, controls and free inputs for period ``k`` (enclosure)."""
         rows_c, rows_lo, rows_hi = [x.coeffs], [x.lo], [x.hi]
         if self.controls:
-            uc, ul, uh = self.control(x)
-            tm.check_finite(uc, ul, uh, "controls")
-            rows_c.append(uc)
-            rows_lo.append(ul)
-            rows_hi.append(uh)
-            b = tm.basis(x.nvars, x.order)
-            clo, chi = tm.bound(b, uc, ul, uh)
+            u = self.control(x)
+            tm.check_finite(u.coeffs, u.lo, u.hi, "controls")
+            rows_c.append(u.coeffs)
+            rows_lo.append(u.lo)
+            rows_hi.append(u.hi)
+            clo, chi = u.bounds()
             controls.append((k, clo.tolist(), chi.tolist()))
         if self.free:
             rows_c.append(np.zeros((len(self.free), x.coeffs.shape[1])))
             rows_lo.append(self.free_lo)
             rows_hi.append(self.free_hi)
-        return TMVector(np.vstack(rows_c), np.concatenate(rows_lo), np.concatenate(rows_hi), x.nvars, x.order)
+        return TMVector(np.vstack(rows_c), np.concatenate(rows_lo), np.concatenate(rows_hi), x.nvars, x.order,
+                        x.extra)
 
 
 def _as_tm(v, q: int, order: int) -> TaylorModel:

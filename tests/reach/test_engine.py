@@ -42,8 +42,7 @@ def test_controls_enclose_the_network_at_the_same_domain_point(tora):
     lo = [problem.initial[s][0] for s in problem.states]
     hi = [problem.initial[s][1] for s in problem.states]
     x = TMVector.from_box(lo, hi, plant.options.order_q)
-    uc, ul, uh = plant.control(x)
-    u = TMVector(uc, ul, uh, x.nvars, x.order)
+    u = plant.control(x)
     onnx = OnnxController(problem.controller.onnx)
     # float states of the cell (corners, then random), each with its exact domain point xi = 2 (s - lo) / (hi - lo) - 1
     rng = np.random.default_rng(5)
@@ -63,7 +62,7 @@ def test_controls_enclose_the_network_at_the_same_domain_point(tora):
         assert a <= true_u <= b
     # the control is not boxed: its remainder is a fraction of its range over the cell
     blo, bhi = u.bounds()
-    assert (uh[0] - ul[0]) < 0.5 * (bhi[0] - blo[0])
+    assert (u.hi[0] - u.lo[0]) < 0.5 * (bhi[0] - blo[0])
 
 
 def test_segment_models_enclose_the_jet_over_the_segment(tora):
