@@ -61,7 +61,7 @@ class TMVector:
         The converse of :meth:`unfold`: the last ``extra`` plain variables
         become extra ones; monomials that ``basis(nvars - extra, order, extra)``
         lacks (products of two extra variables, and of an extra one with a plain
-        one below order 3) are bounded into the remainder.
+        one below order 3) are bounded into the remainder; exact when there are none.
         """
         if extra == 0:
             return self
@@ -73,7 +73,9 @@ class TMVector:
         rest = self.coeffs.copy()
         rest[:, index] = 0.0
         s = abs_sum_up(rest, axis=1)
-        return TMVector(self.coeffs[:, index].copy(), sub_down(self.lo, s), add_up(self.hi, s), q, self.order, extra)
+        lo = np.where(s > 0, sub_down(self.lo, s), self.lo)
+        hi = np.where(s > 0, add_up(self.hi, s), self.hi)
+        return TMVector(self.coeffs[:, index].copy(), lo, hi, q, self.order, extra)
 
     def lohi(self) -> tuple[np.ndarray, np.ndarray]:
         """Return the remainder ends ``(lo, hi)``: exact."""

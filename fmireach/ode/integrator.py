@@ -123,8 +123,9 @@ def _frame(b: tm.Basis, c, lo, hi):
     largest new remainders, so that a new interval gets a coordinate of its
     own): the orthonormal ``Q`` (the QR method) and the pivot columns
     themselves (the parallelepiped method, exact for the columns it keeps),
-    completed by ``Q``'s columns where a pivot is negligible. The one with the narrower coordinates relative to the input
-    is kept; any regular frame is sound.
+    completed by ``Q``'s columns where a pivot is negligible. The one whose
+    parallelotope ``B diag(s)`` has the smaller volume is kept; any regular
+    frame is sound.
     """
     m, k = c.shape[0], b.extra
     plain = b.plain
@@ -145,17 +146,16 @@ def _frame(b: tm.Basis, c, lo, hi):
     pivots = np.abs(np.diag(R))
     kept = pivots > 2.0**-40 * max(float(pivots[0]), 2.0**-1022)
     P = np.where(kept[None, :], G[:, perm[:m]], Q)
-    frames = ((Q, Q.T), (P, _inverse(P)))
-    width = np.maximum(np.abs(C).sum(axis=1) + r, 2.0**-1022)
+    frames = ((P, _inverse(P)), (Q, Q.T))
     best = None
     for B, X in frames:
         s = None if X is None else _frame_scales(B, X, C, r)
         if s is None:
             continue
-        newC = B * s[None, :]
-        cost = float(np.sum(np.abs(newC).sum(axis=1) / width))
+        # the smaller parallelotope B diag(s) wins: its volume, in logarithms (degenerate sides floored)
+        cost = float(np.linalg.slogdet(B)[1] + np.sum(np.log(np.maximum(s, 2.0**-1074))))
         if best is None or cost < best[0]:
-            best = (cost, newC)
+            best = (cost, B * s[None, :])
     if best is None:
         coords[:, slots] = 0.0
         r = add_up(r, abs_sum_up(C, axis=1))

@@ -104,3 +104,39 @@ def test_evaluator_margin_covers_onnxruntime(precision):
         _, _, _, img_lo, img_hi = op.relaxation(x.astype(np.float64), x.astype(np.float64))
         assert np.all((img_lo <= y) & (y <= img_hi)), cls.op_type
         np.testing.assert_allclose(op.evaluate(x), y, rtol=1e-5 if precision == "float32" else 1e-12, atol=1e-6 if precision == "float32" else 1e-15)
+
+
+CRITICAL = {
+    "Tanh": lambda lam: mpmath.atanh(mpmath.sqrt(1 - lam)),
+    "Sigmoid": lambda lam: mpmath.log((1 + mpmath.sqrt(1 - 4 * lam)) / (1 - mpmath.sqrt(1 - 4 * lam))),
+}
+
+
+@pytest.mark.parametrize("cls", [Tanh, Sigmoid])
+@settings(max_examples=80, deadline=None)
+@given(b=bounds)
+def test_s_shaped_band_holds_at_the_exact_critical_points(cls, b):
+    """The band's extremes inside the interval are where f' = lam; the tangent bounds must cover them exactly."""
+    lo, hi = b
+    op = _make(cls)
+    lam, g_lo, g_hi, _, _ = op.relaxation(np.array([lo]), np.array([hi]))
+    m = lambda v: mpmath.mpf(float(v))  # noqa: E731
+    top = {"Tanh": 1, "Sigmoid": mpmath.mpf(1) / 4}[cls.op_type]
+    if not 0 < m(lam[0]) < top:
+        return
+    x_star = CRITICAL[cls.op_type](m(lam[0]))
+    for x in (x_star, -x_star):
+        if m(lo) <= x <= m(hi):
+            g = EXACT[cls.op_type](x) - m(lam[0]) * x
+            assert m(g_lo[0]) <= g <= m(g_hi[0]), (lo, hi, float(x))
+
+
+@pytest.mark.parametrize("cls", [Tanh, Sigmoid])
+def test_s_shaped_band_is_narrower_than_deepz_where_the_slope_matters(cls):
+    """Across 0 and in the tails DeepZ's min slope leaves a band close to the image; the narrowest band is far below."""
+    op = _make(cls)
+    lo, hi = np.array([-3.0, -1.0, 0.5, 1.0]), np.array([2.0, 1.0, 3.0, 1.5])
+    lam, g_lo, g_hi, _, _ = op.relaxation(lo, hi)
+    dz, d_lo, d_hi, _, _ = op.hull_relaxation(lo, hi)
+    assert np.all(g_hi - g_lo <= d_hi - d_lo)
+    assert np.all((g_hi - g_lo)[:2] < 0.5 * (d_hi - d_lo)[:2])

@@ -54,3 +54,45 @@ def test_segment_at_encloses_the_closed_form_at_low_time_order():
             lo, hi = seg.at(t).bounds()
             exact = mpmath.exp(-mpmath.mpf(7) / 10 * mpmath.mpf(Fraction(t)))
             assert mpmath.mpf(float(lo[0])) <= exact <= mpmath.mpf(float(hi[0]))
+
+
+def _exact_value(coeffs, exponents, point):
+    """Return the exact value of the polynomial at a point of Fractions."""
+    from fractions import Fraction
+
+    total = Fraction(0)
+    for c, row in zip(coeffs, exponents):
+        term = Fraction(float(c))
+        for v, k in zip(point, row):
+            term *= v ** int(k)
+        total += term
+    return total
+
+
+@pytest.mark.parametrize("order", [2, 3, 4])
+def test_unfold_is_exact_and_fold_encloses_every_point(order):
+    from fractions import Fraction
+
+    from fmireach.ode import tmarray as tm
+
+    rng = np.random.default_rng(order)
+    q, e, rows = 2, 3, 4
+    narrow = tm.basis(q, order, e)
+    x = TMVector(rng.normal(size=(rows, narrow.ncoef)), -rng.random(rows), rng.random(rows), q, order, e)
+    wide = x.unfold()
+    assert (wide.nvars, wide.extra) == (q + e, 0)
+    back = wide.fold(e)
+    assert np.array_equal(back.coeffs, x.coeffs) and np.array_equal(back.lo, x.lo) and np.array_equal(back.hi, x.hi)
+    # any polynomial over q + e variables: what fold drops (rho_j rho_k, rho_j x_i below order 3) is bounded
+    full = TMVector(rng.normal(size=(rows, wide.coeffs.shape[1])), -rng.random(rows), rng.random(rows), q + e, order)
+    folded = full.fold(e)
+    for _ in range(30):
+        point = [Fraction(int(v), 8) for v in rng.integers(-8, 9, size=q + e)]
+        for i in range(rows):
+            exact = _exact_value(full.coeffs[i], full.basis.exponents, point)
+            inner = _exact_value(folded.coeffs[i], folded.basis.exponents, point)
+            # the folded model at the same point (its extra variables are the last e plain ones)
+            assert inner + Fraction(float(folded.lo[i])) <= exact + Fraction(float(full.lo[i]))
+            assert exact + Fraction(float(full.hi[i])) <= inner + Fraction(float(folded.hi[i]))
+    with pytest.raises(InputError, match="cannot make"):
+        x.fold(1)

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from ode_reference import benchmarks_dir, check_flowpipe, sample_box
 
+from fmireach.arith.rounding import add_up, sub_down
 from fmireach.ode import IntegratorOptions, reach_ode
 
 mpmath.mp.dps = 50
@@ -187,3 +188,40 @@ def test_held_controls_keep_their_dependency_on_the_states():
     # exact: x(0.5) = x0 / 2 in [0.5, 1]; boxing u would give [1 - 1, 2 - 0.5] = [0, 1.5]
     assert lo[0] <= 0.5 and hi[0] >= 1.0
     assert hi[0] - lo[0] <= 0.5 + 1e-9
+
+
+def test_kept_coordinates_carry_a_closed_loop_exactly_enough():
+    """A sampled loop x' = u, u = -x/2 + e_k held per period (e_k fresh in [-0.01, 0.01]) through kept coordinates.
+
+    Every exact trajectory (Fractions) lies in the final models' hull after each period, and the hull's width is
+    the exact one up to rounding: all columns lie in two directions, which the parallelepiped frame keeps exactly
+    (an orthonormal frame would box them and lose the correlation of x and u: width 0.122 instead of 0.0704).
+    """
+    from fractions import Fraction
+
+    from fmireach.ode import TMVector, VectorField, integrate
+
+    opts = dataclasses.replace(FAST, keep_coordinates=True)
+    field = VectorField.from_equations({"x": "u"}, constants=("u",))
+    x = TMVector.from_box([1.0], [2.0], opts.order_q)
+    rng = np.random.default_rng(2)
+    starts = [Fraction(1), Fraction(2)] + [Fraction(int(v), 64) for v in rng.integers(64, 129, size=8)]
+    runs = [(x0, [Fraction(int(v), 100 * 64) for v in rng.integers(-64, 65, size=12)]) for x0 in starts]
+    values = [x0 for x0, _ in runs]
+    tau = Fraction(1, 2)
+    for k in range(12):
+        u = (-0.5 * x.coeffs, sub_down(-0.5 * x.hi, 0.01), add_up(-0.5 * x.lo, 0.01))
+        merged = TMVector(np.vstack([x.coeffs, u[0]]), np.concatenate([x.lo, u[1]]), np.concatenate([x.hi, u[2]]),
+                          x.nvars, x.order, x.extra)
+        pipe = integrate(field, merged, float(k * tau), float((k + 1) * tau), opts, states=["x"])
+        assert pipe.status == "ok", pipe.reason
+        f = pipe.final
+        assert f.extra == 4  # two coordinates per variable persist
+        x = TMVector(f.coeffs[:1], f.lo[:1], f.hi[:1], f.nvars, f.order, f.extra)
+        values = [v + tau * (-v / 2 + e[k]) for v, (_, e) in zip(values, runs)]
+        lo, hi = x.bounds()
+        assert all(Fraction(float(lo[0])) <= v <= Fraction(float(hi[0])) for v in values)
+    width = Fraction(1)
+    for _ in range(12):  # x_{k+1} = 3/4 x_k + e_k / 2 with e_k in [-0.01, 0.01]
+        width = 3 * width / 4 + Fraction(1, 100)
+    assert Fraction(float(hi[0] - lo[0])) <= width * (1 + Fraction(1, 10**10))

@@ -65,6 +65,49 @@ def test_controls_enclose_the_network_at_the_same_domain_point(tora):
     assert (u.hi[0] - u.lo[0]) < 0.5 * (bhi[0] - blo[0])
 
 
+def test_controls_over_remainder_coordinates_enclose_the_network_at_the_same_point(tora):
+    """States p(xi) + C rho as a later period hands them on: the controls enclose the network at each (xi, rho)."""
+    from fmireach.fmu.simulate import OnnxController
+
+    problem, plant = tora
+    lo = [problem.initial[s][0] for s in problem.states]
+    hi = [problem.initial[s][1] for s in problem.states]
+    order = plant.options.order_q
+    box = TMVector.from_box(lo, hi, order)
+    n, q, e = len(lo), box.nvars, 2 * len(plant.field.names)
+    b = tm.basis(q, order, e)
+    c = np.zeros((n, b.ncoef))
+    c[:, :b.plain] = box.coeffs
+    rad = [Fraction(float(box.coeffs[i, 1 + i])) for i in range(n)]
+    own = [float(r / 4) for r in rad]  # rho_i: each state's own coordinate, rho_{e-1} shared by all
+    for i in range(n):
+        c[i, b.plain + i] = own[i]
+        c[i, b.plain + e - 1] = 0.5 * own[i]
+    x = TMVector(c, np.zeros(n), np.zeros(n), q, order, e)
+    u = plant.control(x)
+    assert u.extra == e and np.any(u.coeffs[0, b.plain:b.plain + n] != 0.0)  # the controls depend on the rho_i
+    rng = np.random.default_rng(7)
+    onnx = OnnxController(problem.controller.onnx)
+    points = []
+    for _ in range(60):
+        xi = [Fraction(int(v), 32) for v in rng.integers(-32, 33, size=q)]
+        shared = Fraction(int(rng.integers(-32, 33)), 32)
+        state, rho = [], [Fraction(0)] * e
+        for i in range(n):
+            base = Fraction(float(c[i, 0])) + rad[i] * xi[i] + Fraction(own[i]) * shared / 2
+            v = float(base + Fraction(own[i]) * Fraction(float(rng.uniform(-0.9, 0.9))))
+            rho[i] = (Fraction(v) - base) / Fraction(own[i])  # exact: the float state is this point's value
+            assert abs(rho[i]) <= 1
+            state.append(v)
+        rho[e - 1] = shared
+        points.append((xi + rho, state))
+    y = onnx.evaluate(np.array([st for _, st in points]))
+    for (point, _), yj in zip(points, y):
+        value = sum((Fraction(float(cf)) * np.prod([v ** int(k) for v, k in zip(point, row)], dtype=object)
+                     for cf, row in zip(u.coeffs[0], b.exponents)), Fraction(0))
+        assert value + Fraction(float(u.lo[0])) <= 11 * Fraction(float(yj[0])) <= value + Fraction(float(u.hi[0]))
+
+
 def test_segment_models_enclose_the_jet_over_the_segment(tora):
     problem, plant = tora
     lo = [problem.initial[s][0] for s in problem.states]
@@ -126,7 +169,10 @@ def test_cell_result_and_verdict(tora):
 
 
 def test_grid_and_bisection_cover_the_box_exactly():
+    import dataclasses
+
     problem = load_problem(UNICYCLE)
+    problem = dataclasses.replace(problem, analysis=dataclasses.replace(problem.analysis, split={"x": 3, "psi": 7}))
     cells = grid(problem)
     assert len(cells) == 21 and [c.id for c in cells] == [(i,) for i in range(21)]
     i = problem.states.index("x")
@@ -162,3 +208,14 @@ def test_a_cell_stops_at_its_first_undecided_segment(tora):
     assert (r.status, r.time) in (("unknown", 0.0), ("violated", r.time)) and r.time < problem.controller.period
     assert r.reason.startswith(("undecided on [0, ", "every reachable state violates it on ["))
     assert r.segments[-1][1] == problem.controller.period and len(r.controls) == 1  # no later period computed
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("example", ["acc/problem_tanh.toml", "unicycle/problem.toml"])
+def test_closed_loops_that_needed_the_kept_coordinates_hold(example):
+    """ACC tanh (the control set widened to the network's range by t = 3) and the unicycle (remainders grew 2.3x per
+    period) hold once the remainder coordinates persist and tanh relaxes with its narrowest band."""
+    import fmireach
+
+    solution = fmireach.reach(load_problem(ROOT / "examples" / example))
+    assert solution.verdict == "holds", solution.reason

@@ -1,4 +1,4 @@
-"""Benchmark of recording size and writing time: the unicycle with its 21 cells (split x = 3, psi = 7).
+"""Benchmark of recording size and writing time: the unicycle split into 21 cells (x = 3, psi = 7, as JuliaReach).
 
 Run ``pytest -m bench -s tests/record/bench_record.py`` or ``python tests/record/bench_record.py [REPORT.json]``.
 The report is the one given (e.g. ``fmireach verify --report``) or, without
@@ -8,6 +8,7 @@ control period). Times are medians of three writes.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import statistics
 import sys
@@ -27,6 +28,7 @@ UNICYCLE = Path(__file__).parents[2] / "examples" / "unicycle" / "problem.toml"
 def measure(report_path: Path | None = None, samples: int = 200) -> dict:
     """Return the recording's size and median write time for the unicycle, with ``samples`` simulations."""
     problem, _ = load(UNICYCLE)
+    problem = dataclasses.replace(problem, analysis=dataclasses.replace(problem.analysis, split={"x": 3, "psi": 7}))
     trajectories = falsify(problem, FalsificationOptions(samples=samples, seed=0, budget=0)).trajectories
     if report_path is not None:
         report = json.loads(Path(report_path).read_text())
