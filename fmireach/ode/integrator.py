@@ -16,12 +16,14 @@ One step from Taylor models ``X0`` (domain variables ``xi``), of length ``h``:
    ``picard_tries`` times; then the step is halved; below ``min_step`` the
    flowpipe ends with status "unknown" and the reason.
 3. The Taylor models at ``s = h`` start the next step. Their remainder is
-   not boxed: it lives in ``m`` extra, linear-only domain variables
-   ("remainder coordinates", one per component) whose coefficient matrix is
-   re-orthogonalised every step (``_frame``, Lohner's QR method), so the
-   wrapping effect does not compound over long horizons. The Taylor models
-   returned at the end bound those coordinates into the remainder and are
-   then shrink wrapped (``fmireach.ode.shrink_wrap``) when that is proved.
+   not boxed: it lives in extra, linear-only domain variables ("remainder
+   coordinates", one per component) whose coefficient matrix is re-framed
+   every step (``_frame``, Lohner's method), so the wrapping effect does not
+   compound over long horizons. The Taylor models returned at the end bound
+   those coordinates into the remainder and are then shrink wrapped
+   (``fmireach.ode.shrink_wrap``) when that is proved; with
+   ``keep_coordinates`` they keep them instead (two per component), for a
+   closed loop's next period to continue.
 
 Times are float64; a step ends exactly on the next requested time point. A
 step whose length ``t1 - t0`` is not a float is handled as the enclosing
@@ -313,7 +315,8 @@ def integrate(field: VectorField, x0: TMVector, t_start: float, t_end: float,
     each covered time, in the segment whose interval holds it; steps end
     exactly on ``land_at`` and ``t_end``; ``Flowpipe.final`` holds the Taylor
     models at the last time reached, in ``x0``'s domain variables (rescaled by
-    shrink wrapping when enabled). The hulls cover the variables listed in
+    shrink wrapping when enabled; with their remainder coordinates under
+    ``keep_coordinates``). The hulls cover the variables listed in
     ``states`` (default: all of the field's variables). ``check``, when
     given, is called before every step; an exception it raises (a deadline
     passed) ends the integration and propagates.

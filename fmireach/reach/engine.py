@@ -15,6 +15,16 @@ Per control period k, from the Taylor models ``TM_x`` of the states at
 4. merge states, controls (held: zero dynamics) and free inputs, integrate one
    period with the validated integrator, and take the Taylor models at its end.
 
+The Taylor models handed from one period to the next keep the integrator's
+remainder coordinates (``IntegratorOptions.keep_coordinates``): linear extra
+variables carrying the remainders of earlier periods (the network's relaxation
+errors, disturbances, truncation) with their signs. Steps 1-3 treat them as
+domain variables, so the network sees them as exact generators and the controls
+keep their columns; the integrator re-frames them with each period's new
+intervals. Boxing them instead (or absorbing them by shrink wrapping) loses the
+feedback the controller exerts on its own past errors, and the control sets
+widen period after period.
+
 Free inputs with an interval (disturbances) are held within a period but free
 between periods: each period enters them as a Taylor model with a zero
 polynomial and the interval as remainder, so no period claims the value of
