@@ -36,7 +36,6 @@ from dataclasses import dataclass
 from typing import Callable, Mapping, Sequence
 
 import numpy as np
-import scipy.linalg
 
 from fmireach.arith.rounding import (abs_sum_up, add_down, add_up, down, gamma_up, mul_down, mul_up, sub_down, sub_up,
                                      two_sum, up)
@@ -125,9 +124,14 @@ def _frame(b: tm.Basis, c, lo, hi):
     largest new remainders, so that a new interval gets a coordinate of its
     own): the orthonormal ``Q`` (the QR method) and the pivot columns
     themselves (the parallelepiped method, exact for the columns it keeps),
-    completed by ``Q``'s columns where a pivot is negligible. The one whose
-    parallelotope ``B diag(s)`` has the smaller volume is kept; any regular
-    frame is sound.
+    completed by ``Q``'s columns where a pivot is negligible. Of the frames
+    whose coordinates are at most ``_WIDTH_SLACK`` wider in total than the
+    narrowest, the one whose parallelotope ``B diag(s)`` has the smaller volume
+    is kept: the volume keeps the columns' correlations (parallel columns stay
+    exact; an orthonormal frame would box them), the width bound stops the
+    parallelepiped from drifting into long thin frames over long horizons
+    (Lohner's instability: Van der Pol blows up by t = 9.5 without it). Any
+    regular frame is sound.
     """
     m, k = c.shape[0], b.extra
     plain = b.plain
@@ -144,28 +148,60 @@ def _frame(b: tm.Basis, c, lo, hi):
     slots = np.sort(order[k - m:])  # the m smallest columns: re-framed together with w
     C = coords[:, slots]
     G = np.hstack([C, np.diag(r)])
-    Q, R, perm = scipy.linalg.qr(G, pivoting=True, mode="economic")
-    pivots = np.abs(np.diag(R))
+    Q, pivots, perm = _pivoted_qr(G)
     kept = pivots > 2.0**-40 * max(float(pivots[0]), 2.0**-1022)
-    P = np.where(kept[None, :], G[:, perm[:m]], Q)
-    frames = ((P, _inverse(P)), (Q, Q.T))
-    best = None
-    for B, X in frames:
+    P = np.where(kept[None, :], G[:, perm], Q)
+    found = []
+    for B, X in ((P, _inverse(P)), (Q, Q.T)):
         s = None if X is None else _frame_scales(B, X, C, r)
-        if s is None:
-            continue
-        # the smaller parallelotope B diag(s) wins: its volume, in logarithms (degenerate sides floored)
-        cost = float(np.linalg.slogdet(B)[1] + np.sum(np.log(np.maximum(s, 2.0**-1074))))
-        if best is None or cost < best[0]:
-            best = (cost, B * s[None, :])
-    if best is None:
+        if s is not None:
+            # (log volume of the parallelotope B diag(s), degenerate sides floored; its total width; its columns)
+            newC = B * s[None, :]
+            found.append((float(np.linalg.slogdet(B)[1] + np.sum(np.log(np.maximum(s, 2.0**-1074)))),
+                          float(np.abs(newC).sum()), newC))
+    if not found:
         coords[:, slots] = 0.0
         r = add_up(r, abs_sum_up(C, axis=1))
         return c, -r, r
-    newC = best[1]
+    narrowest = min(width for _, width, _ in found)
+    newC = min((f for f in found if f[1] <= narrowest * (1.0 + _WIDTH_SLACK)), key=lambda f: f[0])[2]
     err = up(np.sum(np.abs(newC), axis=1) * (2.0**-52) + m * 2.0**-1074)
     coords[:, slots] = newC
     return c, -err, err
+
+
+#: A frame may be this much wider (total width of its coordinates) than the narrowest and still win by its volume.
+_WIDTH_SLACK = 0.1
+
+
+def _pivoted_qr(G):
+    """Return ``(Q, pivots, perm)``: Householder QR of ``G`` (m x p, p >= m) with column pivoting (Businger-Golub).
+
+    ``Q`` is orthonormal (up to rounding), ``perm`` the first ``m`` pivot
+    columns in order and ``pivots`` the magnitudes of R's diagonal; a pivot of 0
+    (nothing left) keeps the corresponding column of ``Q`` from the identity.
+    """
+    m, p = G.shape
+    R = np.array(G, dtype=np.float64)
+    Q = np.eye(m)
+    perm = np.arange(p)
+    pivots = np.zeros(m)
+    for i in range(m):
+        norms = (R[i:, i:] * R[i:, i:]).sum(axis=0)
+        j = i + int(np.argmax(norms))
+        R[:, [i, j]] = R[:, [j, i]]
+        perm[[i, j]] = perm[[j, i]]
+        x = R[i:, i]
+        alpha = float(np.sqrt(x @ x))
+        pivots[i] = alpha
+        if alpha == 0.0:
+            break
+        v = x.copy()
+        v[0] += np.copysign(alpha, x[0])
+        beta = 2.0 / float(v @ v)
+        R[i:, i:] -= np.outer(v, beta * (v @ R[i:, i:]))
+        Q[:, i:] -= np.outer(Q[:, i:] @ v, beta * v)
+    return Q, pivots, perm[:m]
 
 
 def _inverse(B):

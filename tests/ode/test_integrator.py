@@ -2,6 +2,7 @@
 
 import dataclasses
 import tomllib
+from pathlib import Path
 
 import mpmath
 import numpy as np
@@ -225,3 +226,16 @@ def test_kept_coordinates_carry_a_closed_loop_exactly_enough():
     for _ in range(12):  # x_{k+1} = 3/4 x_k + e_k / 2 with e_k in [-0.01, 0.01]
         width = 3 * width / 4 + Fraction(1, 100)
     assert Fraction(float(hi[0] - lo[0])) <= width * (1 + Fraction(1, 10**10))
+
+
+def test_van_der_pol_over_its_full_horizon_is_tighter_than_flowstar():
+    """Flow*'s own setting ends at widths x 0.294, y 0.411 (shared/ANCHORS.md); a frame choice drifting into long
+    thin parallelepipeds over the 10 s (Lohner's instability) blows up by t = 9.5 instead."""
+    problem = tomllib.loads((Path(__file__).parents[2] / "examples" / "ode" / "van_der_pol.toml").read_text())
+    a = problem["analysis"]
+    opts = IntegratorOptions(order_t=a["order_t"], order_q=a["order_q"], abs_tol=a["abs_tol"], max_step=a["max_step"])
+    pipe = reach_ode(problem["equations"], problem["initial"], a["t_end"], parameters=problem["parameters"],
+                     options=opts)
+    assert pipe.status == "ok", pipe.reason
+    last = pipe.segments[-1]
+    assert last.t[1] == a["t_end"] and np.all(last.hi - last.lo < [0.294, 0.411])
