@@ -104,7 +104,7 @@ def _powers_up(h: float, n: int) -> np.ndarray:
     return p
 
 
-def _frame(b: tm.Basis, c, lo, hi):
+def _frame(b: tm.Basis, c, lo, hi, parallelepiped: bool = False):
     """Return ``(c, lo, hi)``: the remainder re-expressed in new remainder coordinates (enclosure).
 
     Lohner's method ("Einschliessung der Lösung gewöhnlicher Anfangs- und
@@ -122,16 +122,19 @@ def _frame(b: tm.Basis, c, lo, hi):
     ``[C', diag(|w|)]`` (largest columns first; where ``C'`` is rank deficient,
     as with a closed loop's new control and disturbance rows, the axes of the
     largest new remainders, so that a new interval gets a coordinate of its
-    own): the orthonormal ``Q`` (the QR method) and the pivot columns
-    themselves (the parallelepiped method, exact for the columns it keeps),
+    own): the orthonormal ``Q`` (the QR method) and, with ``parallelepiped``
+    (closed loops), the pivot columns themselves (the parallelepiped method,
+    exact for the columns it keeps),
     completed by ``Q``'s columns where a pivot is negligible. Of the frames
     whose coordinates are at most ``_WIDTH_SLACK`` wider in total than the
     narrowest, the one whose parallelotope ``B diag(s)`` has the smaller volume
     is kept: the volume keeps the columns' correlations (parallel columns stay
-    exact; an orthonormal frame would box them), the width bound stops the
-    parallelepiped from drifting into long thin frames over long horizons
-    (Lohner's instability: Van der Pol blows up by t = 9.5 without it). Any
-    regular frame is sound.
+    exact; an orthonormal frame would box them), the width bound guards
+    against the parallelepiped's drift into long thin frames over long
+    horizons (Lohner's instability). Plain ODEs keep the QR method alone: with
+    one coordinate per variable and every column re-framed, the
+    parallelepiped drifts (Van der Pol, Lorenz and Roessler over Flow*'s
+    horizons blow up). Any regular frame is sound.
     """
     m, k = c.shape[0], b.extra
     plain = b.plain
@@ -152,7 +155,7 @@ def _frame(b: tm.Basis, c, lo, hi):
     kept = pivots > 2.0**-40 * max(float(pivots[0]), 2.0**-1022)
     P = np.where(kept[None, :], G[:, perm], Q)
     found = []
-    for B, X in ((P, _inverse(P)), (Q, Q.T)):
+    for B, X in ((P, _inverse(P)), (Q, Q.T)) if parallelepiped else ((Q, Q.T),):
         s = None if X is None else _frame_scales(B, X, C, r)
         if s is not None:
             # (log volume of the parallelotope B diag(s), degenerate sides floored; its total width; its columns)
@@ -262,7 +265,7 @@ class _Stepper:
             c = np.zeros((m, self.b.ncoef))
             c[:, : self.b.plain] = p.coeffs
             lo, hi = p.lo, p.hi
-        self.c, self.lo, self.hi = _frame(self.b, c, lo, hi)
+        self.c, self.lo, self.hi = _frame(self.b, c, lo, hi, self.opt.keep_coordinates)
 
     def state(self) -> TMVector:
         return TMVector(self.c, self.lo, self.hi, self.nvars, self.order, self.b.extra)
@@ -327,7 +330,7 @@ class _Stepper:
         rl, rh = tm.imul(el, eh, pl, ph)
         lo, hi = add_down(lo, rl), add_up(hi, rh)
         tm.check_finite(c, lo, hi, "state at the end of a step")
-        self.c, self.lo, self.hi = _frame(self.b, c, lo, hi)
+        self.c, self.lo, self.hi = _frame(self.b, c, lo, hi, self.opt.keep_coordinates)
 
     def final(self) -> TMVector:
         """Return the current Taylor models: with their remainder coordinates under ``keep_coordinates``,

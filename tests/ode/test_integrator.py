@@ -228,12 +228,15 @@ def test_kept_coordinates_carry_a_closed_loop_exactly_enough():
     assert Fraction(float(hi[0] - lo[0])) <= width * (1 + Fraction(1, 10**10))
 
 
-def test_van_der_pol_over_its_full_horizon_is_tighter_than_flowstar():
-    """Flow*'s own setting ends at widths x 0.294, y 0.411 (shared/ANCHORS.md); a frame choice drifting into long
-    thin parallelepipeds over the 10 s (Lohner's instability) blows up by t = 9.5 instead."""
+@pytest.mark.parametrize("keep", [False, True])
+def test_van_der_pol_over_its_full_horizon_is_tighter_than_flowstar(keep):
+    """Flow*'s own setting ends at widths x 0.294, y 0.411 (shared/ANCHORS.md): so do the QR frames of a plain
+    ODE and the closed loop's kept coordinates with their parallelepiped frames (which, chosen by volume for every
+    column, drifted into long thin frames and blew up by t = 9.5)."""
     problem = tomllib.loads((Path(__file__).parents[2] / "examples" / "ode" / "van_der_pol.toml").read_text())
     a = problem["analysis"]
-    opts = IntegratorOptions(order_t=a["order_t"], order_q=a["order_q"], abs_tol=a["abs_tol"], max_step=a["max_step"])
+    opts = IntegratorOptions(order_t=a["order_t"], order_q=a["order_q"], abs_tol=a["abs_tol"], max_step=a["max_step"],
+                             keep_coordinates=keep)
     pipe = reach_ode(problem["equations"], problem["initial"], a["t_end"], parameters=problem["parameters"],
                      options=opts)
     assert pipe.status == "ok", pipe.reason
