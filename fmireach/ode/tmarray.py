@@ -25,11 +25,13 @@ then degree 2 in lexicographic order of the variable multiset, and so on
 from __future__ import annotations
 
 import itertools
+import math
 from functools import lru_cache
 
 import numpy as np
 
-from fmireach.arith.rounding import ETA, U, abs_sum_up, add_down, add_up, down, gamma_up, mul_up, sub_down, sub_up, up
+from fmireach.arith.rounding import (ETA, U, abs_sum_up, add_down, add_up, down, gamma_up, mul_up, sub_down, sub_up,
+                                     two_sum, up)
 from fmireach.errors import ValidationError
 
 
@@ -275,6 +277,74 @@ def mul(b: Basis, c1, l1, h1, c2, l2, h2):
     """Return the product of two Taylor models of shape ``(ncoef,)`` (enclosure)."""
     one = np.ones(1)
     return conv(b, c1[None], np.atleast_1d(l1), np.atleast_1d(h1), c2[None], np.atleast_1d(l2), np.atleast_1d(h2), one)
+
+
+@lru_cache(maxsize=16)
+def _restriction_table(nvars: int, order: int):
+    """Return ``(pairs, binomial, down, kept)`` for ``restrict``: every (new l, old k) with exponents f_l <= e_k.
+
+    ``binomial`` holds prod_j C(e_kj, f_lj) (exact small integers); ``down``
+    the exponents e_k - f_l that go to the centre, ``kept`` the f_l that go
+    to the radius.
+    """
+    e = basis(nvars, order).exponents
+    ok = np.all(e[:, None, :] <= e[None, :, :], axis=2)  # [l, k]: f_l <= e_k
+    l, k = np.nonzero(ok)
+    f, ek = e[l], e[k]
+    binomial = np.ones(len(l))
+    for j in range(nvars):
+        binomial *= np.array([math.comb(int(a), int(b)) for a, b in zip(ek[:, j], f[:, j])], dtype=np.float64)
+    return (l, k), binomial, ek - f, f
+
+
+def restrict(b: Basis, c, lo, hi, box_lo, box_hi):
+    """Return Taylor models over ``[-1, 1]^n`` of the models on the sub-box ``[box_lo, box_hi]`` of their domain.
+
+    Returns Z with Z(y) ⊇ {g(m + r y)} for every g of the models, m and r the
+    sub-box's centre and radius (``box_lo``, ``box_hi`` shape ``(n,)``, inside
+    ``[-1, 1]``, with ``m ± r`` exactly the ends: dyadic ends, as bisection
+    makes them). Each monomial is expanded by the binomial theorem; the
+    remainder is the models' own (it holds on the whole domain) plus the
+    rounding of the new coefficients, bounded by ``gamma`` of the longest
+    product and sum chain times the magnitudes, and an underflow floor.
+    """
+    if b.extra:
+        raise ValueError("restrict: project the remainder coordinates first")
+    box_lo = np.asarray(box_lo, dtype=np.float64)
+    box_hi = np.asarray(box_hi, dtype=np.float64)
+    m, r = 0.5 * box_lo + 0.5 * box_hi, 0.5 * box_hi - 0.5 * box_lo
+    if box_lo.shape != (b.nvars,) or not (np.all(-1.0 <= box_lo) and np.all(box_lo <= box_hi)
+                                          and np.all(box_hi <= 1.0)):
+        raise ValueError(f"restrict: sub-box [{box_lo.tolist()}, {box_hi.tolist()}] is not inside [-1, 1]^{b.nvars}")
+    (dl, el), (dh, eh) = two_sum(m, -r), two_sum(m, r)
+    if np.any(dl != box_lo) or np.any(el != 0) or np.any(dh != box_hi) or np.any(eh != 0):
+        raise ValueError("restrict: the sub-box is not exactly centre -+ radius in float64; use dyadic ends")
+    (l, k), binomial, to_centre, to_radius = _restriction_table(b.nvars, b.order)
+    # powers by repeated multiplication: each entry of T is a product of at most 2 order + n + 1 roundings
+    mp = np.ones((b.nvars, b.order + 1))
+    rp = np.ones((b.nvars, b.order + 1))
+    for p in range(1, b.order + 1):
+        mp[:, p] = mp[:, p - 1] * m
+        rp[:, p] = rp[:, p - 1] * r
+    cols = np.arange(b.nvars)
+    t = binomial * np.prod(mp[cols, to_centre] * rp[cols, to_radius], axis=1)
+    T = np.zeros((b.ncoef, b.ncoef))
+    T[l, k] = t
+    B = np.zeros((b.ncoef, b.ncoef))
+    B[l, k] = binomial
+    c = np.asarray(c, dtype=np.float64)
+    new = c @ T.T
+    chain = b.ncoef + 2 * b.order + b.nvars + 8
+    g = up(4.0 * gamma_up(chain))
+    # |fl(T) - T| <= gamma |T| + chain ETA B per entry (a rounding in the subnormal range errs by ETA at most,
+    # and the later factors are at most 1 before the binomial), |fl(c T) - c fl(T)| <= gamma |c| |fl(T)| plus
+    # an ETA per product; g covers both gammas and the rounding of the magnitudes computed here
+    absc = np.abs(c)
+    err = up(g * (absc @ np.abs(T).T)) + up((chain * ETA) * up(absc @ B.T)) + (b.ncoef + 4) * ETA
+    total = up(np.sum(err, axis=-1) * up(1.0 + 2.0 * gamma_up(b.ncoef)))  # |y^f| <= 1 on the new domain
+    lo = np.asarray(lo, dtype=np.float64)
+    hi = np.asarray(hi, dtype=np.float64)
+    return new, sub_down(lo, total), add_up(hi, total)
 
 
 def check_finite(c, lo, hi, what: str):

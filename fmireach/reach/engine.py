@@ -37,12 +37,12 @@ from typing import Callable, Sequence
 import numpy as np
 
 from fmireach.arith import Interval, TaylorModel
-from fmireach.arith.rounding import add_down, add_up, down, mul_down, mul_up, up
 from fmireach.errors import DomainError, FMUError, ValidationError
 from fmireach.expr import RIGOROUS, compile, parse
 from fmireach.ode import IntegratorOptions, TMVector, VectorField, integrate
 from fmireach.ode import tmarray as tm
 from fmireach.reach.problem import Problem
+from fmireach.reach.segments import check as check_segment
 from fmireach.reach.spec import HOLDS, UNKNOWN, VIOLATED, SegmentCheck, Spec, SpecResult
 from fmireach.sets import to_taylor_model, to_zonotope
 
@@ -170,7 +170,7 @@ class Plant:
             for s in pipe.segments:
                 segments.append((s.t[0], s.t[1], s.lo.tolist(), s.hi.tolist()))
                 for spec, found in zip(self.problem.specs, checks):
-                    c = _check(spec, s, self.states)
+                    c = check_segment(spec, s, self.states)
                     if c is not None:
                         found.append(c)
             if pipe.status != "ok":
@@ -255,54 +255,6 @@ def _check_parameter_conditions(problem: Problem, ode) -> None:
 def _landings(specs: Sequence[Spec], t0: float, t1: float) -> list[float]:
     """Return the spec window ends inside the period, so that segments start and stop on them."""
     return sorted({t for s in specs for t in s.window if t0 < t < t1})
-
-
-def _segment_models(seg, n: int, sl: float, sh: float) -> TMVector:
-    """Return Taylor models over the domain variables enclosing the first ``n`` variables at every local time
-    ``s`` in ``[sl, sh]`` of the segment (``s = t - t0``): returns T such that {x(t0 + s)} ⊆ T.
-
-    Horner's scheme in the interval ``[sl, sh]`` on the jet, plus ``[sl, sh]^(K+1)`` times the Lagrange factor.
-    """
-    j = [v.project() for v in seg.jet]
-    c, lo, hi = j[-1].coeffs[:n], j[-1].lo[:n], j[-1].hi[:n]
-    for x in reversed(j[:-1]):
-        c, lo, hi = tm.add(*tm.scale(c, lo, hi, sl, sh), x.coeffs[:n], x.lo[:n], x.hi[:n])
-    pl, ph = 1.0, 1.0
-    for _ in range(len(j)):
-        pl, ph = float(mul_down(pl, sl)), float(mul_up(ph, sh))
-    el, eh = tm.imul(seg.lagrange_lo[:n], seg.lagrange_hi[:n], pl, ph)
-    return TMVector(c, add_down(lo, el), add_up(hi, eh), j[0].nvars, j[0].order)
-
-
-def _local(seg, t0: float, t1: float) -> tuple[float, float]:
-    """Return ``[sl, sh]`` enclosing the local times ``t - seg.t[0]`` for t in ``[t0, t1]``."""
-    a = float(t0) - seg.t[0]
-    b = float(t1) - seg.t[0]
-    return max(float(down(a)), 0.0), float(up(b))
-
-
-def _models(x: TMVector, names: Sequence[str], wanted: Sequence[str]) -> dict[str, TaylorModel]:
-    idx = {s: i for i, s in enumerate(names)}
-    return {v: TaylorModel(x.coeffs[idx[v]], (float(x.lo[idx[v]]), float(x.hi[idx[v]])), x.nvars, x.order)
-            for v in wanted}
-
-
-def _check(spec: Spec, seg, names: Sequence[str]) -> SegmentCheck | None:
-    """Return the spec's check on the segment (Taylor-model bounds where the hull leaves it undecided)."""
-    t0, t1 = spec.window
-    s0, s1 = seg.t
-    n = len(names)
-    if s1 < t0 or s0 > t1:
-        return None
-    if spec.kind == "at":
-        tms = _models(_segment_models(seg, n, *_local(seg, t0, t0)), names, spec.variables)
-        return spec.check_segment((t0, t0), bounds=spec.condition_bounds(tms))
-    hull = {v: (float(seg.lo[i]), float(seg.hi[i])) for i, v in enumerate(names) if v in spec.variables}
-    c = spec.check_segment(seg.t, hull=hull)
-    if c.status != UNKNOWN:
-        return c
-    tms = _models(_segment_models(seg, n, *_local(seg, s0, s1)), names, spec.variables)
-    return spec.check_segment(seg.t, hull=hull, bounds=spec.condition_bounds(tms))
 
 
 def _decided(specs: Sequence[Spec], checks: list[list[SegmentCheck]], t: float) -> bool:

@@ -139,12 +139,17 @@ class Spec:
         bounded by their ``bound()``; a conjunct leaving its domain on the set
         (log of a range reaching 0, ...) gets (-inf, inf).
         """
+        return tuple(value_bounds(r) for r in self.condition_values(hull))
+
+    def condition_values(self, hull: Mapping[str, object]) -> list:
+        """Return each conjunct evaluated rigorously over ``hull`` (as ``condition_bounds``), None where it
+        leaves its domain: an Interval, a TaylorModel (when ``hull`` holds them) or a float enclosing g_i."""
         from fmireach.arith import Interval
 
         values = [h if isinstance(h, Interval) or hasattr(h, "bound") else Interval(*h)
                   for h in (hull[n] for n in self.variables)]
         try:
-            results = self._program.evaluate(values, RIGOROUS)
+            return list(self._program.evaluate(values, RIGOROUS))
         except (DomainError, ZeroDivisionError):
             results = []
             for i in range(len(self.conditions)):
@@ -153,7 +158,7 @@ class Spec:
                     results.append(single.evaluate(values, RIGOROUS)[0])
                 except (DomainError, ZeroDivisionError):
                     results.append(None)
-        return tuple(_ends(r) for r in results)
+            return results
 
     def truth(self, bounds: Sequence[tuple[float, float]]) -> str:
         """Return HOLDS if the conjunction is true everywhere on the set, VIOLATED if false everywhere, else UNKNOWN."""
@@ -210,8 +215,8 @@ class Spec:
         return SpecResult(HOLDS, None, "proved on every segment of the window")
 
 
-def _ends(r) -> tuple[float, float]:
-    """Return float bounds of an evaluation result (None: nothing known)."""
+def value_bounds(r) -> tuple[float, float]:
+    """Return float bounds ``(lo, hi)`` enclosing an evaluation result (None: nothing known, (-inf, inf))."""
     if r is None:
         return (-math.inf, math.inf)
     if hasattr(r, "bound"):

@@ -144,3 +144,48 @@ def test_function_outside_its_domain_raises():
         tm_function(B, "log", c, 0.0, 0.0)
     with pytest.raises(DomainError):
         tm_function(B, "recip", c, 0.0, 0.0)
+
+
+@st.composite
+def sub_boxes(draw, n):
+    """Return dyadic sub-boxes of [-1, 1]^n, as bisection makes them (depth 0..12 per side)."""
+    lo, hi = [], []
+    for _ in range(n):
+        depth = draw(st.integers(0, 12))
+        k = draw(st.integers(0, 2**depth - 1))
+        lo.append(-1.0 + 2.0 * k / 2**depth)
+        hi.append(-1.0 + 2.0 * (k + 1) / 2**depth)
+    return np.array(lo), np.array(hi)
+
+
+@pytest.mark.parametrize("nvars, order", [(2, 3), (4, 2), (2, 6)])
+def test_restriction_to_a_sub_box_encloses(nvars, order):
+    b = tm.basis(nvars, order)
+
+    @settings(max_examples=40, deadline=None)
+    @given(taylor_models(b, scale=8.0), sub_boxes(nvars), st.lists(st.fractions(-1, 1), min_size=nvars,
+                                                                    max_size=nvars), fractions01)
+    def run(a, box, y, u):
+        lo, hi = box
+        r = tm.restrict(b, a[0][None], np.array([a[1]]), np.array([a[2]]), lo, hi)
+        xi = [(Fraction(l) + Fraction(h)) / 2 + (Fraction(h) - Fraction(l)) / 2 * v for l, h, v in zip(lo, hi, y)]
+        exact = poly_value(b, a[0], xi) + pick(a[1], a[2], u)  # a member of the model at the point xi
+        assert contains(b, (r[0][0], r[1][0], r[2][0]), y, exact)
+
+    run()
+
+
+def test_restriction_is_exact_on_the_whole_domain_up_to_rounding_and_refuses_bad_boxes():
+    b = tm.basis(2, 2)
+    c = np.array([[1.0, 0.5, -0.25, 0.125, 0.0, 2.0]])
+    r = tm.restrict(b, c, np.array([-1e-3]), np.array([1e-3]), np.array([-1.0, -1.0]), np.array([1.0, 1.0]))
+    assert np.array_equal(r[0], c) and r[1][0] <= -1e-3 and r[2][0] >= 1e-3 and r[2][0] - 1e-3 < 1e-12
+    # x0 on [0, 1]: x0 = 0.5 + 0.5 y0, so x0^2 = 0.25 + 0.5 y0 + 0.25 y0^2 (exact binomial expansion)
+    sq = np.zeros((1, b.ncoef))
+    sq[0, 3] = 1.0
+    r = tm.restrict(b, sq, np.zeros(1), np.zeros(1), np.array([0.0, -1.0]), np.array([1.0, 1.0]))
+    assert r[0][0].tolist() == [0.25, 0.5, 0.0, 0.25, 0.0, 0.0]
+    with pytest.raises(ValueError, match="not inside"):
+        tm.restrict(b, sq, np.zeros(1), np.zeros(1), np.array([0.0, -1.0]), np.array([1.5, 1.0]))
+    with pytest.raises(ValueError, match="dyadic"):
+        tm.restrict(b, sq, np.zeros(1), np.zeros(1), np.array([0.1, -1.0]), np.array([0.7, 1.0]))

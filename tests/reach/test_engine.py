@@ -13,7 +13,8 @@ from fmireach.ode import TMVector
 from fmireach.ode import tmarray as tm
 from fmireach.reach import executor as ex
 from fmireach.reach.cells import Cell, bisect, grid, split_dimension
-from fmireach.reach.engine import CellResult, _local, _segment_models
+from fmireach.reach.engine import CellResult
+from fmireach.reach.segments import local_times as _local, segment_models as _segment_models
 from fmireach.reach.solution import load_problem
 
 ROOT = Path(__file__).parents[2]
