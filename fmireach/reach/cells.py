@@ -4,9 +4,10 @@ A cell is a box over the problem's states (``lo``, ``hi`` in ``Problem.states``
 order) with an id: the path of choices that made it (grid index, then one bit
 per bisection), so cells sort the same way whichever executor ran them.
 Refinement follows the paper's practice of splitting the initial set (the
-unicycle's X0 into 24 boxes): an unknown cell is bisected along the state whose
-domain variable weighs most in the cell's last Taylor models times the cell's
-width in it (the sensitivity of the flowpipe to that side), falling back to the
+unicycle's X0 into 24 boxes): an unknown cell is bisected along the state with
+the best score the cell's analysis gave (``CellResult.sensitivity``: how much
+halving that side narrows the controls of the cell's last period, else the
+weight of its domain variable in the last Taylor models), falling back to the
 widest side relative to the initial box.
 """
 

@@ -42,7 +42,7 @@ from fmireach.expr import RIGOROUS, compile, parse
 from fmireach.ode import IntegratorOptions, TMVector, VectorField, integrate
 from fmireach.ode import tmarray as tm
 from fmireach.reach.problem import Problem
-from fmireach.reach.segments import check as check_segment
+from fmireach.reach.segments import REFINE_BUDGET, check as check_segment
 from fmireach.reach.spec import HOLDS, UNKNOWN, VIOLATED, SegmentCheck, Spec, SpecResult
 from fmireach.sets import to_taylor_model, to_zonotope
 
@@ -59,11 +59,12 @@ class CellResult:
     ``[t0, t1]``, order ``states``); ``controls`` are ``(k, lo, hi)`` (interval
     hulls of the controls held over period k); ``specs`` one
     ``(status, time, reason)`` per spec; ``status`` the cell's verdict, with the
-    first time it failed or could not be decided and why; ``sensitivity`` the
-    size of each state's influence on the last Taylor models (which side of the
-    cell to split first); ``elapsed_s`` the cell's analysis time; ``stopped``
-    True when the executor ended the cell before its analysis did (a timeout,
-    Ctrl-C, a dead worker): such a cell is never bisected.
+    first time it failed or could not be decided and why; ``sensitivity`` a
+    score per state of the gain from splitting the cell along it (which side
+    to split first; for a cell that holds only the Taylor models' weights);
+    ``elapsed_s`` the cell's analysis time; ``stopped`` True when the executor
+    ended the cell before its analysis did (a timeout, Ctrl-C, a dead worker):
+    such a cell is never bisected.
     """
 
     lo: tuple[float, ...]
@@ -156,6 +157,7 @@ class Plant:
         status, when, reason = None, None, ""
         width = np.array(hi) - np.array(lo)
         for k in range(self.steps):
+            last = x  # the states that started the last period run, for the choice of a split
             t0 = k * self.period
             t1 = (k + 1) * self.period if k + 1 < self.steps else self.problem.horizon
             if check is not None:
@@ -170,7 +172,9 @@ class Plant:
             for s in pipe.segments:
                 segments.append((s.t[0], s.t[1], s.lo.tolist(), s.hi.tolist()))
                 for spec, found in zip(self.problem.specs, checks):
-                    c = check_segment(spec, s, self.states)
+                    # once a spec cannot hold on the cell, its later segments are recorded without bisection
+                    lost = spec.kind != "eventually" and any(c.status in (UNKNOWN, VIOLATED) for c in found)
+                    c = check_segment(spec, s, self.states, budget=0 if lost else REFINE_BUDGET)
                     if c is not None:
                         found.append(c)
             if pipe.status != "ok":
@@ -190,9 +194,44 @@ class Plant:
             verdict, vtime, vreason = HOLDS, None, "no specification: the flowpipe covers the horizon"
         else:
             verdict, vtime, vreason = status, when, reason
-        sens = _sensitivity(x, width)
+        sens = self._split_scores(last, width) if verdict != HOLDS else _sensitivity(x, width)
         return CellResult(lo, hi, verdict, vtime, vreason, segments, controls,
                           [(r.status, r.time, r.reason) for r in results], sens, time.perf_counter() - start)
+
+    def _split_scores(self, x: TMVector, width: np.ndarray) -> tuple[float, ...]:
+        """Return, per state of the cell, how much bisecting the cell along it would narrow the controls.
+
+        The score of a side is the mean relative narrowing of the control
+        hulls computed from ``x`` (the states that started the cell's last
+        period) restricted to the two halves of its domain variable: a
+        look-ahead at the network, whose input scaling the states' own Taylor
+        models do not show (a position in metres outweighs a speed in m/s
+        there). Without a controller, or when no half narrows the controls,
+        the Taylor models' sensitivity (``_sensitivity``).
+        """
+        fallback = _sensitivity(x, width)
+        wide = np.flatnonzero(width > 0)
+        if not self.controls or x.nvars != len(wide) or x.order < 1:
+            return fallback
+        b = x.basis
+        try:
+            full = np.subtract(*reversed(tm.bound(b, *self.control(x))))
+            out = np.zeros(width.size)
+            for v, i in enumerate(wide):
+                narrowed = []
+                for half in ((-1.0, 0.0), (0.0, 1.0)):
+                    lo, hi = -np.ones(x.nvars), np.ones(x.nvars)
+                    lo[v], hi[v] = half
+                    part = TMVector(*tm.restrict(b, x.coeffs, x.lo, x.hi, lo, hi), x.nvars, x.order)
+                    narrowed.append(np.subtract(*reversed(tm.bound(b, *self.control(part)))))
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    gain = np.where(full > 0, 1.0 - 0.5 * (narrowed[0] + narrowed[1]) / full, 0.0)
+                out[i] = float(np.mean(gain))
+        except (DomainError, ValidationError, ZeroDivisionError, FloatingPointError):
+            return fallback
+        if not (np.all(np.isfinite(out)) and np.max(out) > 0):
+            return fallback
+        return tuple(float(v) for v in out)
 
     def _merge(self, x: TMVector, k: int, controls: list) -> TMVector:
         """Return the Taylor models of states, controls and free inputs for period ``k`` (enclosure)."""

@@ -44,6 +44,9 @@ from fmireach.reach.spec import HOLDS, UNKNOWN, VIOLATED, SegmentCheck, Spec, va
 #: Piece evaluations the bisection may spend on one undecided segment (each costs one Taylor-model
 #: evaluation of the condition; about 5 ms for a 4-variable order-2 square-root condition).
 REFINE_BUDGET = 96
+#: The bisection stops early when ``ROUND`` evaluations shorten the worst piece's distance from a decision by
+#: less than the fraction ``PROGRESS`` (measured: hopeless segments gain about 1 % a round, decidable ones 20-80 %).
+ROUND, PROGRESS = 8, 0.1
 
 
 def segment_models(seg, n: int, sl: float, sh: float) -> TMVector:
@@ -109,6 +112,8 @@ class _Pieces:
         self.q = seg.jet[0].nvars
         self.whole_lo, self.whole_hi = (-1.0,) * self.q, (1.0,) * self.q
         self._times: dict[tuple[float, float], TMVector] = {}
+        #: pieces evaluated so far
+        self.count = 0
 
     def models(self, sl: float, sh: float) -> TMVector:
         """Return the spec variables' models over local times ``[sl, sh]`` (memoised per time interval)."""
@@ -120,6 +125,7 @@ class _Pieces:
 
     def evaluate(self, p: _Piece) -> tuple[list[tuple[float, float]], list]:
         """Return each conjunct's bounds on the piece and its Taylor model there (None where it left its domain)."""
+        self.count += 1
         x = self.models(p.sl, p.sh)
         b = x.basis
         if p.lo == self.whole_lo and p.hi == self.whole_hi:
@@ -158,11 +164,18 @@ def _refine(spec: Spec, t: tuple[float, float], pieces: _Pieces, whole: _Piece, 
             done.append(b)
 
     file(whole, bounds, values)
-    spent = 0
-    if todo and _hopeless(spec, pieces, whole, values, bounds, split_time):
+    if todo and (budget <= 0 or _hopeless(spec, pieces, whole, values, bounds, split_time)):
         todo.clear()
         done.append(bounds)
-    while todo and spent + 2 <= budget and not (seen[HOLDS] and seen[VIOLATED]):
+    start = pieces.count
+    gap, mark = (-todo[0][0] if todo else 0.0), start
+    while todo and pieces.count - start + 3 <= budget and not (seen[HOLDS] and seen[VIOLATED]):
+        if pieces.count - mark >= ROUND:
+            # the distance of the worst piece from a decision: stop when a round barely shortens it
+            now = -todo[0][0]
+            if now > (1.0 - PROGRESS) * gap:
+                break
+            gap, mark = now, pieces.count
         _, _, piece, b, v = heapq.heappop(todo)
         dim = _split_dimension(piece, v, b, split_time, pieces)
         if dim is None:
@@ -171,7 +184,6 @@ def _refine(spec: Spec, t: tuple[float, float], pieces: _Pieces, whole: _Piece, 
         for child in _bisect(piece, dim):
             cb, cv = pieces.evaluate(child)
             file(child, [_meet(x, y) for x, y in zip(cb, b)], cv)
-        spent += 2
     everything = done + [entry[3] for entry in todo]
     total = [(min(b[i][0] for b in everything), max(b[i][1] for b in everything))
              for i in range(len(spec.conditions))]

@@ -164,3 +164,27 @@ def test_a_cell_stops_at_its_first_undecided_segment(tora):
     assert (r.status, r.time) in (("unknown", 0.0), ("violated", r.time)) and r.time < problem.controller.period
     assert r.reason.startswith(("undecided on [0, ", "every reachable state violates it on ["))
     assert r.segments[-1][1] == problem.controller.period and len(r.controls) == 1  # no later period computed
+
+
+def test_an_unknown_cell_is_split_where_the_network_is_most_sensitive():
+    # spacecraft docking: the network scales speeds by 2 and positions by 0.01, so halving the speed side
+    # narrows the controls more than halving the 36 m of position, although positions weigh most in the states
+    problem = load_problem(ROOT / "examples" / "spacecraft_docking" / "problem_reduced-velocity.toml")
+    plant = ex.plant(problem)
+    lo = [problem.initial[s][0] for s in problem.states]
+    hi = [problem.initial[s][1] for s in problem.states]
+    r = plant.reach_cell(lo, hi)
+    assert r.status == "unknown"
+    widths = [b - a for a, b in zip(lo, hi)]
+    dim = split_dimension(Cell((0,), tuple(lo), tuple(hi)), r, widths)
+    assert problem.states[dim] in ("vx", "vy")
+
+    def control_width(i):
+        total = 0.0
+        for half in bisect(Cell((0,), tuple(lo), tuple(hi)), i):
+            x = TMVector.from_box(half.lo, half.hi, plant.options.order_q)
+            clo, chi = tm.bound(x.basis, *plant.control(x))
+            total += float(np.sum(chi - clo))
+        return total
+
+    assert control_width(dim) < control_width(problem.states.index("x"))

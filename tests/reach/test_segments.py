@@ -180,8 +180,8 @@ def test_segments_of_a_closed_loop_enclose_their_members():
     found = []
     original = engine.check_segment
 
-    def keep(spec_, seg, names):
-        c = original(spec_, seg, names)
+    def keep(spec_, seg, names, budget):
+        c = original(spec_, seg, names, budget)
         found.append((seg, segments.check(spec_, seg, names, budget=0), c))
         return c
 
