@@ -211,27 +211,34 @@ class Plant:
         """
         fallback = _sensitivity(x, width)
         wide = np.flatnonzero(width > 0)
+        x = x.project()
         if not self.controls or x.nvars != len(wide) or x.order < 1:
             return fallback
-        b = x.basis
         try:
-            full = np.subtract(*reversed(tm.bound(b, *self.control(x))))
+            full = self._control_widths(x)
             out = np.zeros(width.size)
             for v, i in enumerate(wide):
                 narrowed = []
                 for half in ((-1.0, 0.0), (0.0, 1.0)):
                     lo, hi = -np.ones(x.nvars), np.ones(x.nvars)
                     lo[v], hi[v] = half
-                    part = TMVector(*tm.restrict(b, x.coeffs, x.lo, x.hi, lo, hi), x.nvars, x.order)
-                    narrowed.append(np.subtract(*reversed(tm.bound(b, *self.control(part)))))
+                    c, rl, rh = tm.restrict(x.basis, x.coeffs, x.lo, x.hi, lo, hi)
+                    narrowed.append(self._control_widths(TMVector(c, rl, rh, x.nvars, x.order)))
                 with np.errstate(divide="ignore", invalid="ignore"):
                     gain = np.where(full > 0, 1.0 - 0.5 * (narrowed[0] + narrowed[1]) / full, 0.0)
                 out[i] = float(np.mean(gain))
-        except (DomainError, ValidationError, ZeroDivisionError, FloatingPointError):
+        except (DomainError, ValidationError, ZeroDivisionError):
             return fallback
         if not (np.all(np.isfinite(out)) and np.max(out) > 0):
             return fallback
         return tuple(float(v) for v in out)
+
+    def _control_widths(self, x: TMVector) -> np.ndarray:
+        """Return the widths of the controls' hulls over the states ``x`` (as ``_merge`` records them)."""
+        hulls: list = []
+        self._merge(x, 0, hulls)
+        _, lo, hi = hulls[-1]
+        return np.subtract(hi, lo)
 
     def _merge(self, x: TMVector, k: int, controls: list) -> TMVector:
         """Return the Taylor models of states, controls and free inputs for period ``k`` (enclosure)."""
