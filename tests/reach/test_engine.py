@@ -180,11 +180,8 @@ def test_an_unknown_cell_is_split_where_the_network_is_most_sensitive():
     assert problem.states[dim] in ("vx", "vy")
 
     def control_width(i):
-        total = 0.0
-        for half in bisect(Cell((0,), tuple(lo), tuple(hi)), i):
-            x = TMVector.from_box(half.lo, half.hi, plant.options.order_q)
-            clo, chi = tm.bound(x.basis, *plant.control(x))
-            total += float(np.sum(chi - clo))
-        return total
+        halves = bisect(Cell((0,), tuple(lo), tuple(hi)), i)
+        return sum(float(np.sum(plant._control_widths(TMVector.from_box(h.lo, h.hi, plant.options.order_q))))
+                   for h in halves)
 
     assert control_width(dim) < control_width(problem.states.index("x"))
