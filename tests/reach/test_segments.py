@@ -14,7 +14,6 @@ from pathlib import Path
 
 import mpmath
 import numpy as np
-import pytest
 
 from fmireach.expr import parse_condition
 from fmireach.ode import TMVector
