@@ -47,12 +47,12 @@ from typing import Callable, Sequence
 import numpy as np
 
 from fmireach.arith import Interval, TaylorModel
-from fmireach.arith.rounding import add_down, add_up, down, mul_down, mul_up, up
 from fmireach.errors import DomainError, FMUError, ValidationError
 from fmireach.expr import RIGOROUS, compile, parse
 from fmireach.ode import IntegratorOptions, TMVector, VectorField, integrate
 from fmireach.ode import tmarray as tm
 from fmireach.reach.problem import Problem
+from fmireach.reach.segments import REFINE_BUDGET, check as check_segment
 from fmireach.reach.spec import HOLDS, UNKNOWN, VIOLATED, SegmentCheck, Spec, SpecResult
 from fmireach.sets import to_taylor_model, to_zonotope
 
@@ -69,11 +69,12 @@ class CellResult:
     ``[t0, t1]``, order ``states``); ``controls`` are ``(k, lo, hi)`` (interval
     hulls of the controls held over period k); ``specs`` one
     ``(status, time, reason)`` per spec; ``status`` the cell's verdict, with the
-    first time it failed or could not be decided and why; ``sensitivity`` the
-    size of each state's influence on the last Taylor models (which side of the
-    cell to split first); ``elapsed_s`` the cell's analysis time; ``stopped``
-    True when the executor ended the cell before its analysis did (a timeout,
-    Ctrl-C, a dead worker): such a cell is never bisected.
+    first time it failed or could not be decided and why; ``sensitivity`` a
+    score per state of the gain from splitting the cell along it (which side
+    to split first; for a cell that holds only the Taylor models' weights);
+    ``elapsed_s`` the cell's analysis time; ``stopped`` True when the executor
+    ended the cell before its analysis did (a timeout, Ctrl-C, a dead worker):
+    such a cell is never bisected.
     """
 
     lo: tuple[float, ...]
@@ -172,6 +173,7 @@ class Plant:
         status, when, reason = None, None, ""
         width = np.array(hi) - np.array(lo)
         for k in range(self.steps):
+            last = x  # the states that started the last period run, for the choice of a split
             t0 = k * self.period
             t1 = (k + 1) * self.period if k + 1 < self.steps else self.problem.horizon
             if check is not None:
@@ -186,7 +188,9 @@ class Plant:
             for s in pipe.segments:
                 segments.append((s.t[0], s.t[1], s.lo.tolist(), s.hi.tolist()))
                 for spec, found in zip(self.problem.specs, checks):
-                    c = _check(spec, s, self.states)
+                    # once a spec cannot hold on the cell, its later segments are recorded without bisection
+                    lost = spec.kind != "eventually" and any(c.status in (UNKNOWN, VIOLATED) for c in found)
+                    c = check_segment(spec, s, self.states, budget=0 if lost else REFINE_BUDGET)
                     if c is not None:
                         found.append(c)
             if pipe.status != "ok":
@@ -206,9 +210,51 @@ class Plant:
             verdict, vtime, vreason = HOLDS, None, "no specification: the flowpipe covers the horizon"
         else:
             verdict, vtime, vreason = status, when, reason
-        sens = _sensitivity(x, width)
+        sens = self._split_scores(last, width) if verdict != HOLDS else _sensitivity(x, width)
         return CellResult(lo, hi, verdict, vtime, vreason, segments, controls,
                           [(r.status, r.time, r.reason) for r in results], sens, time.perf_counter() - start)
+
+    def _split_scores(self, x: TMVector, width: np.ndarray) -> tuple[float, ...]:
+        """Return, per state of the cell, how much bisecting the cell along it would narrow the controls.
+
+        The score of a side is the mean relative narrowing of the control
+        hulls computed from ``x`` (the states that started the cell's last
+        period) restricted to the two halves of its domain variable: a
+        look-ahead at the network, whose input scaling the states' own Taylor
+        models do not show (a position in metres outweighs a speed in m/s
+        there). Without a controller, or when no half narrows the controls,
+        the Taylor models' sensitivity (``_sensitivity``).
+        """
+        fallback = _sensitivity(x, width)
+        wide = np.flatnonzero(width > 0)
+        x = x.project()
+        if not self.controls or x.nvars != len(wide) or x.order < 1:
+            return fallback
+        try:
+            full = self._control_widths(x)
+            out = np.zeros(width.size)
+            for v, i in enumerate(wide):
+                narrowed = []
+                for half in ((-1.0, 0.0), (0.0, 1.0)):
+                    lo, hi = -np.ones(x.nvars), np.ones(x.nvars)
+                    lo[v], hi[v] = half
+                    c, rl, rh = tm.restrict(x.basis, x.coeffs, x.lo, x.hi, lo, hi)
+                    narrowed.append(self._control_widths(TMVector(c, rl, rh, x.nvars, x.order)))
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    gain = np.where(full > 0, 1.0 - 0.5 * (narrowed[0] + narrowed[1]) / full, 0.0)
+                out[i] = float(np.mean(gain))
+        except (DomainError, ValidationError, ZeroDivisionError):
+            return fallback
+        if not (np.all(np.isfinite(out)) and np.max(out) > 0):
+            return fallback
+        return tuple(float(v) for v in out)
+
+    def _control_widths(self, x: TMVector) -> np.ndarray:
+        """Return the widths of the controls' hulls over the states ``x`` (as ``_merge`` records them)."""
+        hulls: list = []
+        self._merge(x, 0, hulls)
+        _, lo, hi = hulls[-1]
+        return np.subtract(hi, lo)
 
     def _merge(self, x: TMVector, k: int, controls: list) -> TMVector:
         """Return the Taylor models of states, controls and free inputs for period ``k`` (enclosure)."""
@@ -271,54 +317,6 @@ def _check_parameter_conditions(problem: Problem, ode) -> None:
 def _landings(specs: Sequence[Spec], t0: float, t1: float) -> list[float]:
     """Return the spec window ends inside the period, so that segments start and stop on them."""
     return sorted({t for s in specs for t in s.window if t0 < t < t1})
-
-
-def _segment_models(seg, n: int, sl: float, sh: float) -> TMVector:
-    """Return Taylor models over the domain variables enclosing the first ``n`` variables at every local time
-    ``s`` in ``[sl, sh]`` of the segment (``s = t - t0``): returns T such that {x(t0 + s)} ⊆ T.
-
-    Horner's scheme in the interval ``[sl, sh]`` on the jet, plus ``[sl, sh]^(K+1)`` times the Lagrange factor.
-    """
-    j = [v.project() for v in seg.jet]
-    c, lo, hi = j[-1].coeffs[:n], j[-1].lo[:n], j[-1].hi[:n]
-    for x in reversed(j[:-1]):
-        c, lo, hi = tm.add(*tm.scale(c, lo, hi, sl, sh), x.coeffs[:n], x.lo[:n], x.hi[:n])
-    pl, ph = 1.0, 1.0
-    for _ in range(len(j)):
-        pl, ph = float(mul_down(pl, sl)), float(mul_up(ph, sh))
-    el, eh = tm.imul(seg.lagrange_lo[:n], seg.lagrange_hi[:n], pl, ph)
-    return TMVector(c, add_down(lo, el), add_up(hi, eh), j[0].nvars, j[0].order)
-
-
-def _local(seg, t0: float, t1: float) -> tuple[float, float]:
-    """Return ``[sl, sh]`` enclosing the local times ``t - seg.t[0]`` for t in ``[t0, t1]``."""
-    a = float(t0) - seg.t[0]
-    b = float(t1) - seg.t[0]
-    return max(float(down(a)), 0.0), float(up(b))
-
-
-def _models(x: TMVector, names: Sequence[str], wanted: Sequence[str]) -> dict[str, TaylorModel]:
-    idx = {s: i for i, s in enumerate(names)}
-    return {v: TaylorModel(x.coeffs[idx[v]], (float(x.lo[idx[v]]), float(x.hi[idx[v]])), x.nvars, x.order)
-            for v in wanted}
-
-
-def _check(spec: Spec, seg, names: Sequence[str]) -> SegmentCheck | None:
-    """Return the spec's check on the segment (Taylor-model bounds where the hull leaves it undecided)."""
-    t0, t1 = spec.window
-    s0, s1 = seg.t
-    n = len(names)
-    if s1 < t0 or s0 > t1:
-        return None
-    if spec.kind == "at":
-        tms = _models(_segment_models(seg, n, *_local(seg, t0, t0)), names, spec.variables)
-        return spec.check_segment((t0, t0), bounds=spec.condition_bounds(tms))
-    hull = {v: (float(seg.lo[i]), float(seg.hi[i])) for i, v in enumerate(names) if v in spec.variables}
-    c = spec.check_segment(seg.t, hull=hull)
-    if c.status != UNKNOWN:
-        return c
-    tms = _models(_segment_models(seg, n, *_local(seg, s0, s1)), names, spec.variables)
-    return spec.check_segment(seg.t, hull=hull, bounds=spec.condition_bounds(tms))
 
 
 def _decided(specs: Sequence[Spec], checks: list[list[SegmentCheck]], t: float) -> bool:

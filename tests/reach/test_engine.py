@@ -13,7 +13,8 @@ from fmireach.ode import TMVector
 from fmireach.ode import tmarray as tm
 from fmireach.reach import executor as ex
 from fmireach.reach.cells import Cell, bisect, grid, split_dimension
-from fmireach.reach.engine import CellResult, _local, _segment_models
+from fmireach.reach.engine import CellResult
+from fmireach.reach.segments import local_times as _local, segment_models as _segment_models
 from fmireach.reach.solution import load_problem
 
 ROOT = Path(__file__).parents[2]
@@ -219,3 +220,24 @@ def test_closed_loops_that_needed_the_kept_coordinates_hold(example):
 
     solution = fmireach.reach(load_problem(ROOT / "examples" / example))
     assert solution.verdict == "holds", solution.reason
+
+
+def test_an_unknown_cell_is_split_where_the_network_is_most_sensitive():
+    # spacecraft docking: the network scales speeds by 2 and positions by 0.01, so halving the speed side
+    # narrows the controls more than halving the 36 m of position, although positions weigh most in the states
+    problem = load_problem(ROOT / "examples" / "spacecraft_docking" / "problem_reduced-velocity.toml")
+    plant = ex.plant(problem)
+    lo = [problem.initial[s][0] for s in problem.states]
+    hi = [problem.initial[s][1] for s in problem.states]
+    r = plant.reach_cell(lo, hi)
+    assert r.status == "unknown"
+    widths = [b - a for a, b in zip(lo, hi)]
+    dim = split_dimension(Cell((0,), tuple(lo), tuple(hi)), r, widths)
+    assert problem.states[dim] in ("vx", "vy")
+
+    def control_width(i):
+        halves = bisect(Cell((0,), tuple(lo), tuple(hi)), i)
+        return sum(float(np.sum(plant._control_widths(TMVector.from_box(h.lo, h.hi, plant.options.order_q))))
+                   for h in halves)
+
+    assert control_width(dim) < control_width(problem.states.index("x"))
