@@ -126,12 +126,15 @@ class Plant:
     # -- one period of the controller ------------------------------------
     def control(self, x: TMVector) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Return ``(coeffs, lo, hi)`` of the controls' Taylor models over ``x``'s domain variables (enclosure)."""
+        from fmireach.nn import PropagationOptions, propagate_pieces
+
         q, order = x.nvars, x.order
         tms = [TaylorModel(x.coeffs[i], (float(x.lo[i]), float(x.hi[i])), q, order) for i in range(len(self.states))]
         net_in = [_as_tm(v, q, order) for v in self.pre.evaluate(tms, RIGOROUS)]
         z = to_zonotope(net_in)
-        out = self.network.propagate(z)
-        y = to_taylor_model(out.structured(q), order)
+        # bounded piecewise over the cell (analysis.network_pieces), joined into one enclosure over all q columns
+        out = propagate_pieces(self.network, z, q, self.problem.analysis.network_pieces, PropagationOptions())
+        y = to_taylor_model(out, order)
         u = [_as_tm(v, q, order) for v in self.post.evaluate(y, RIGOROUS)]
         return (np.array([m.coeffs for m in u]).reshape(len(u), -1),
                 np.array([m.remainder.lo for m in u], dtype=np.float64),

@@ -52,6 +52,8 @@ class AnalysisOptions:
     - ``min_step`` (1e-9): below it a step that cannot be validated ends as unknown;
     - ``split`` ({}): initial-set cells per state, e.g. ``{x1 = 4}``;
     - ``max_cells`` (1): budget of cells for automatic refinement of unknown cells;
+    - ``network_pieces`` (1): pieces of a cell over which the controller network is bounded in each
+      period, joined into one enclosure (``fmireach.nn.pieces``; 1: the whole cell at once);
     - ``samples`` (100): falsification simulations (corners first, then random points);
     - ``seed`` (0): seed of the random points.
     """
@@ -63,6 +65,7 @@ class AnalysisOptions:
     min_step: float = 1e-9
     split: dict[str, int] = field(default_factory=dict)
     max_cells: int = 1
+    network_pieces: int = 1
     samples: int = 100
     seed: int = 0
 
@@ -101,7 +104,7 @@ _PLANT = ("fmu", "parameters")
 _CONTROLLER = ("onnx", "period", "inputs", "outputs")
 _SPEC = ("kind", "during", "time", "where", "name")
 _ANALYSIS = ("steps", "horizon", "taylor_order", "space_order", "abs_tol", "max_step", "min_step",
-             "split", "max_cells", "samples", "seed")
+             "split", "max_cells", "network_pieces", "samples", "seed")
 
 
 class _Reader:
@@ -402,6 +405,8 @@ def _analysis(r: _Reader, a: dict, states, initial: dict) -> AnalysisOptions:
             kw[k] = r.number(a[k], f"analysis.{k}", positive=True)
     if "max_cells" in a:
         kw["max_cells"] = r.integer(a["max_cells"], "analysis.max_cells", 1, 10**6)
+    if "network_pieces" in a:
+        kw["network_pieces"] = r.integer(a["network_pieces"], "analysis.network_pieces", 1, 4096)
     if "samples" in a:
         kw["samples"] = r.integer(a["samples"], "analysis.samples", 0, 10**7)
     if "seed" in a:

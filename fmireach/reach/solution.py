@@ -119,7 +119,8 @@ def reach(problem: Problem, options: ReachOptions = ReachOptions(),
     grid_cells = int(np.prod([a.split.get(s, 1) for s in problem.states]))
     settings = {"taylor_order": a.taylor_order, "space_order": a.space_order, "abs_tol": a.abs_tol,
                 "max_step": plant.options.max_step, "min_step": plant.options.min_step,
-                "split": dict(a.split), "max_cells": max(max_cells, grid_cells), "samples": a.samples,
+                "split": dict(a.split), "max_cells": max(max_cells, grid_cells),
+                "network_pieces": a.network_pieces, "samples": a.samples,
                 "seed": a.seed, "jobs": options.jobs, "scheduler": options.scheduler,
                 "falsify": options.falsify, "cell_timeout": options.cell_timeout, "timeout": options.timeout}
     solution = Solution(problem, UNKNOWN, "", None, problem.states, plant.controls, settings=settings)

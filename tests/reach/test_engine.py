@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+from dataclasses import replace
 from fractions import Fraction
 from pathlib import Path
 
@@ -35,10 +36,15 @@ def _exact(x: TMVector, i: int, xi) -> tuple[Fraction, Fraction]:
     return p + Fraction(float(x.lo[i])), p + Fraction(float(x.hi[i]))
 
 
-def test_controls_enclose_the_network_at_the_same_domain_point(tora):
+@pytest.mark.parametrize("pieces", [1, 16])
+def test_controls_enclose_the_network_at_the_same_domain_point(tora, pieces):
     from fmireach.fmu.simulate import OnnxController
+    from fmireach.reach.engine import Plant
 
     problem, plant = tora
+    if pieces > 1:  # the network bounded on pieces of the cell, joined into one enclosure
+        problem = replace(problem, analysis=replace(problem.analysis, network_pieces=pieces))
+        plant = Plant(problem)
     lo = [problem.initial[s][0] for s in problem.states]
     hi = [problem.initial[s][1] for s in problem.states]
     x = TMVector.from_box(lo, hi, plant.options.order_q)

@@ -266,6 +266,7 @@ CASES = [
     (_put(0, "analysis", "steps"), "analysis.steps", "0 is out of range; expected an integer >= 1", False),
     (_put(2.0, "analysis", "steps"), "analysis.steps", "expected an integer, got a float", False),
     (_put(0, "analysis", "taylor_order"), "analysis.taylor_order", "expected an integer in [1, 30]", False),
+    (_put(0, "analysis", "network_pieces"), "analysis.network_pieces", "expected an integer in [1, 4096]", False),
     (_put(-1e-9, "analysis", "abs_tol"), "analysis.abs_tol", "not positive", False),
     (_put({"x_leed": 2}, "analysis", "split"), "analysis.split.x_leed", "did you mean 'x_lead'", False),
     (_put({"x_lead": 0}, "analysis", "split"), "analysis.split.x_lead", "expected an integer in [1, 10000]",
