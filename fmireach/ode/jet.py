@@ -151,15 +151,26 @@ def _series(kind: str, lo: float, hi: float, n: int):
     return tm.bound(b0, jet.c[out], jet.lo[out], jet.hi[out])
 
 
-def tm_function(b: tm.Basis, kind: str, c, lo, hi):
-    """Return the Taylor model of ``kind`` ("recip", "exp", ...) applied to one Taylor model (enclosure)."""
+def tm_function(b: tm.Basis, kind: str, c, lo, hi, within=None):
+    """Return the Taylor model of ``kind`` ("recip", "exp", ...) applied to one Taylor model (enclosure).
+
+    ``within`` (``(lo, hi)``), when given, is another enclosure of the argument's
+    values (an interval evaluation, say): the domain check and the Lagrange term
+    use the model's range intersected with it (the result stays a model of the
+    argument's polynomial: a constant model of the interval image would be
+    narrower at times, but loses the dependencies that later cancellations
+    need). The Lagrange term's point lies between the expansion point ``c[0]``
+    and the argument's value, so its range always includes ``c[0]``.
+    """
     xl, xh = tm.bound(b, c, lo, hi)
+    if within is not None:
+        xl, xh = max(float(xl), within[0]), min(float(xh), within[1])
     if b.nvars == 0:
         return tm.constant(b, *_interval_function(kind, xl, xh))
     q = b.order
     c0 = float(c[0])
     at_c = _series(kind, c0, c0, q)
-    over_x = _series(kind, float(xl), float(xh), q + 1)
+    over_x = _series(kind, min(float(xl), c0), max(float(xh), c0), q + 1)
     dc = c.copy()
     dc[0] = 0.0
     r = tm.constant(b, over_x[0][q + 1], over_x[1][q + 1])
@@ -177,7 +188,16 @@ _ONES = np.ones(64)
 
 
 class _Jet:
-    """Coefficient arrays of every slot up to ``n`` orders, filled order by order."""
+    """Coefficient arrays of every slot up to ``n`` orders, filled order by order.
+
+    With domain variables, order 0 also carries an interval enclosure of every
+    slot's values (``ranges``): the interval evaluation of the op on its
+    arguments' enclosures, intersected with the Taylor model's own range. The
+    functions with a restricted domain or a growing Lagrange term (``div``,
+    ``log``, ``atan``, ``sqrt``, and the others through their argument) take
+    it as ``within``: a model of ``cos(a)**2 / 2 - 1`` whose polynomial range
+    reaches 0 on a wide set is a divisor in ``[-1, -0.5]`` all the same.
+    """
 
     def __init__(self, ops, n_inputs: int, b: tm.Basis, n: int):
         self.ops, self.n_inputs, self.b = ops, n_inputs, b
@@ -190,6 +210,7 @@ class _Jet:
         self.n = n
         self.companion = {}
         self.inv = {}
+        self.ranges: dict[int, Interval] = {}
         nxt = n_slots
         for i, (kind, _, _) in enumerate(ops):
             if kind in _COMPANION:
@@ -216,13 +237,28 @@ class _Jet:
     def order(self, k: int):
         """Return nothing; fill coefficient ``k`` of every op slot (inputs' coefficients up to ``k`` set)."""
         b = self.b
+        track = k == 0 and b.nvars > 0
+        if track:
+            for s in range(self.n_inputs):
+                self.ranges[s] = Interval(*(float(v) for v in tm.bound(b, *self.get(s, 0))))
         for i, (kind, args, value) in enumerate(self.ops):
             s = self.n_inputs + i
             if k == 0:
                 self.deg[s] = self._degree(kind, args)
             elif k > self.deg[s]:
                 continue
+            if track:
+                self.ranges[s] = _op_range(kind, [self.ranges[a] for a in args], value, args)
             self.put(s, k, self._coefficient(b, kind, args, value, s, k))
+            if track:
+                own = tm.bound(b, *self.get(s, 0))
+                r = self.ranges[s]
+                self.ranges[s] = Interval(float(np.fmax(r.lo, own[0])), float(np.fmin(r.hi, own[1])))
+
+    def within(self, s):
+        """Return the ``(lo, hi)`` enclosure of slot ``s``'s order-0 values, or None without domain variables."""
+        r = self.ranges.get(s)
+        return None if r is None else (float(r.lo), float(r.hi))
 
     def _degree(self, kind, args) -> int:
         d = [int(self.deg[a]) for a in args]
@@ -253,20 +289,20 @@ class _Jet:
         if kind == "div":
             d = args[1]
             if k == 0:
-                self.inv[s] = tm_function(b, "recip", *self.get(d, 0))
+                self.inv[s] = tm_function(b, "recip", *self.get(d, 0), within=self.within(d))
                 return tm.mul(b, *self.get(a, 0), *self.inv[s])
             num = tm.sub(*self.get(a, k), *self.cv(d, s, k, 1, k, False))
             return tm.mul(b, *num, *self.inv[s])
         if kind == "exp":
             if k == 0:
-                return tm_function(b, "exp", *self.get(a, 0))
+                return tm_function(b, "exp", *self.get(a, 0), within=self.within(a))
             return tm.div_int(*self.cv(a, s, k, 1, k, True), k)
         if kind in ("sin", "cos"):
             other = self.companion[s]
             if k == 0:
-                self.put(other, 0, tm_function(b, _COMPANION[kind], *self.get(a, 0)))
+                self.put(other, 0, tm_function(b, _COMPANION[kind], *self.get(a, 0), within=self.within(a)))
                 self.deg[other] = self.deg[s]
-                return tm_function(b, kind, *self.get(a, 0))
+                return tm_function(b, kind, *self.get(a, 0), within=self.within(a))
             sign = 1.0 if kind == "sin" else -1.0
             r = tm.div_int(*self.cv(a, other, k, 1, k, True, sign), k)
             self.put(s, k, r)
@@ -275,7 +311,7 @@ class _Jet:
         if kind in ("tan", "tanh", "sigmoid"):
             w = self.companion[s]
             if k == 0:
-                r = tm_function(b, kind, *self.get(a, 0))
+                r = tm_function(b, kind, *self.get(a, 0), within=self.within(a))
                 self.deg[w] = self.deg[s]
             else:
                 r = tm.div_int(*self.cv(a, w, k, 1, k, True), k)
@@ -299,19 +335,59 @@ class _Jet:
             else:
                 w = a
             if k == 0:
-                self.inv[s] = tm_function(b, "recip", *self.get(w, 0))
-                return tm_function(b, kind, *self.get(a, 0))
+                recip_within = self.within(a) if kind == "log" else _atan_weight(self.within(a))
+                self.inv[s] = tm_function(b, "recip", *self.get(w, 0), within=recip_within)
+                return tm_function(b, kind, *self.get(a, 0), within=self.within(a))
             ak = tm.scale(*self.get(a, k), float(k), float(k))
             num = tm.sub(*ak, *self.cv(s, w, k, 1, k - 1, True))
             return tm.div_int(*tm.mul(b, *num, *self.inv[s]), k)
         if kind == "sqrt":
             if k == 0:
-                r = tm_function(b, "sqrt", *self.get(a, 0))
-                self.inv[s] = tm.div_int(*tm_function(b, "recip", *r), 2)
+                r = tm_function(b, "sqrt", *self.get(a, 0), within=self.within(a))
+                self.inv[s] = tm.div_int(*tm_function(b, "recip", *r, within=self.within(s)), 2)
                 return r
             num = tm.sub(*self.get(a, k), *self.cv(s, s, k, 1, k - 1, False))
             return tm.mul(b, *num, *self.inv[s])
         raise ExpressionError(f"operation {kind!r} has no Taylor-series rule")
+
+
+def _op_range(kind: str, ranges: list, value, args) -> Interval:
+    """Return the interval evaluation of one op on its arguments' enclosures (unbounded where it is undefined)."""
+    r = _interval_op(kind, ranges, value, args)
+    return r if float(r.lo) <= float(r.hi) else _UNBOUNDED  # NaN ends (inf * 0): no information
+
+
+def _interval_op(kind: str, ranges: list, value, args) -> Interval:
+    try:
+        if kind == "const":
+            return Interval(*value)
+        if kind in ("scale", "shift"):
+            v = Interval(*value)
+            return ranges[0] * v if kind == "scale" else ranges[0] + v
+        if kind == "mul":
+            # a square (x**2 is lowered to x * x) is never negative
+            return ranges[0].square() if args[0] == args[1] else ranges[0] * ranges[1]
+        if kind in ("add", "sub", "div"):
+            a, b = ranges
+            if kind == "div" and b.contains(0.0):
+                return _UNBOUNDED
+            return a + b if kind == "add" else a - b if kind == "sub" else a / b
+        if kind == "neg":
+            return -ranges[0]
+        return getattr(ranges[0], kind)()
+    except DomainError:
+        return _UNBOUNDED
+
+
+def _atan_weight(within):
+    """Return the enclosure of ``1 + a**2`` from the enclosure of ``a`` (None stays None)."""
+    if within is None:
+        return None
+    r = Interval(1.0) + Interval(*within).square()
+    return float(r.lo), float(r.hi)
+
+
+_UNBOUNDED = Interval(-np.inf, np.inf)
 
 
 def run_jet(plan: Plan, b: tm.Basis, c0, lo0, hi0, dynamic, outputs, n: int):

@@ -187,3 +187,16 @@ def test_held_controls_keep_their_dependency_on_the_states():
     # exact: x(0.5) = x0 / 2 in [0.5, 1]; boxing u would give [1 - 1, 2 - 0.5] = [0, 1.5]
     assert lo[0] <= 0.5 and hi[0] >= 1.0
     assert hi[0] - lo[0] <= 0.5 + 1e-9
+
+
+def test_divisor_bounded_by_its_interval_image_where_the_taylor_model_reaches_zero():
+    # cos(y)**2 / 2 - 1 lies in [-1, -0.5], but over y in [-2, 2] its order-2 model's range reaches far beyond 0:
+    # the divisor's interval evaluation keeps the step provable; x(t) = t / (cos(y)**2 / 2 - 1)
+    options = IntegratorOptions(order_t=6, order_q=2, abs_tol=1e-10, max_step=0.25)
+    pipe = reach_ode({"x": "1/(cos(y)**2/2 - 1)", "y": "0"}, {"x": (0.0, 0.0), "y": (-2.0, 2.0)}, 1.0, options=options)
+    assert pipe.status == "ok", pipe.reason
+    for seg in pipe.segments:
+        for t in np.linspace(seg.t[0], seg.t[1], 9):
+            for y0 in np.linspace(-2.0, 2.0, 41):
+                exact = mpmath.mpf(t) / (mpmath.cos(mpmath.mpf(y0)) ** 2 / 2 - 1)
+                assert _mp_contains(seg.lo[0], seg.hi[0], exact)
