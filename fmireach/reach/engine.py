@@ -50,6 +50,7 @@ from fmireach.arith import Interval, TaylorModel
 from fmireach.errors import DomainError, FMUError, ValidationError
 from fmireach.expr import RIGOROUS, compile, parse
 from fmireach.ode import IntegratorOptions, TMVector, VectorField, integrate
+from fmireach.nn import PropagationOptions, propagate_pieces
 from fmireach.ode import tmarray as tm
 from fmireach.reach.problem import Problem
 from fmireach.reach.segments import REFINE_BUDGET, check as check_segment
@@ -149,8 +150,9 @@ class Plant:
         tms = [TaylorModel(w.coeffs[i], (float(w.lo[i]), float(w.hi[i])), q, order) for i in range(len(self.states))]
         net_in = [_as_tm(v, q, order) for v in self.pre.evaluate(tms, RIGOROUS)]
         z = to_zonotope(net_in)
-        out = self.network.propagate(z)
-        y = to_taylor_model(out.structured(q), order)
+        # bounded piecewise over the cell (analysis.network_pieces), joined into one enclosure over all q columns
+        out = propagate_pieces(self.network, z, q, self.problem.analysis.network_pieces, PropagationOptions())
+        y = to_taylor_model(out, order)
         u = [_as_tm(v, q, order) for v in self.post.evaluate(y, RIGOROUS)]
         return TMVector.from_taylor_models(u).fold(x.extra)
 

@@ -242,3 +242,16 @@ def test_van_der_pol_over_its_full_horizon_is_tighter_than_flowstar(keep):
     assert pipe.status == "ok", pipe.reason
     last = pipe.segments[-1]
     assert last.t[1] == a["t_end"] and np.all(last.hi - last.lo < [0.294, 0.411])
+
+
+def test_divisor_bounded_by_its_interval_image_where_the_taylor_model_reaches_zero():
+    # cos(y)**2 / 2 - 1 lies in [-1, -0.5], but over y in [-2, 2] its order-2 model's range reaches far beyond 0:
+    # the divisor's interval evaluation keeps the step provable; x(t) = t / (cos(y)**2 / 2 - 1)
+    options = IntegratorOptions(order_t=6, order_q=2, abs_tol=1e-10, max_step=0.25)
+    pipe = reach_ode({"x": "1/(cos(y)**2/2 - 1)", "y": "0"}, {"x": (0.0, 0.0), "y": (-2.0, 2.0)}, 1.0, options=options)
+    assert pipe.status == "ok", pipe.reason
+    for seg in pipe.segments:
+        for t in np.linspace(seg.t[0], seg.t[1], 9):
+            for y0 in np.linspace(-2.0, 2.0, 41):
+                exact = mpmath.mpf(t) / (mpmath.cos(mpmath.mpf(y0)) ** 2 / 2 - 1)
+                assert _mp_contains(seg.lo[0], seg.hi[0], exact)
