@@ -1,19 +1,24 @@
 """The ``fmireach`` command: argument parsing and exit codes, nothing else.
 
-Exit codes (../DESIGN §4): 0 holds / success, 1 violated, 2 bad input,
-3 unknown, 4 internal error, 130 interrupted (Ctrl-C).
+Exit codes (DESIGN §4): 0 holds / success, 1 violated, 2 bad input,
+3 unknown, 4 internal error, 130 interrupted (Ctrl-C), 141 the reader of
+standard output went away (``fmireach verify ... | head``: the files asked for
+are written before anything is printed, the rest of the output is dropped).
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 import fmireach
 from fmireach.errors import FmireachError
 
 EXIT_INTERRUPTED = 130
+#: 128 + SIGPIPE, as a shell reports a process that a closed pipe stopped.
+EXIT_BROKEN_PIPE = 141
 
 #: Modules that each define ``add_parser(subparsers)``: the parser it adds sets
 #: ``handler``, a function of the parsed arguments returning the exit code.
@@ -52,6 +57,10 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt as exc:  # a command that saved its partial work says so in the message
         print(f"fmireach: {exc or 'interrupted'}", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except BrokenPipeError:
+        # nothing more can reach the reader; point stdout at /dev/null so the interpreter's final flush is quiet
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
 
 
 if __name__ == "__main__":

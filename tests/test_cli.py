@@ -28,3 +28,18 @@ def test_no_command_is_a_usage_error():
 def test_console_entry_point_runs():
     out = subprocess.run([sys.executable, "-m", "fmireach.cli", "--version"], capture_output=True, text=True)
     assert out.returncode == 0 and out.stdout.startswith("fmireach ")
+
+
+def test_a_reader_that_goes_away_stops_verify_quietly_after_its_report(tmp_path):
+    # `fmireach verify ... | head -c 0`: the pipe is closed before the verdict is printed
+    import json
+    from pathlib import Path
+
+    problem = Path(__file__).parents[1] / "examples" / "single_pendulum" / "problem_2021-2023.toml"
+    report = tmp_path / "r.json"
+    p = subprocess.Popen([sys.executable, "-m", "fmireach.cli", "verify", str(problem), "--jobs", "1",
+                          "--report", str(report)], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    p.stdout.close()
+    err = p.stderr.read().decode()
+    assert p.wait(timeout=120) == 141 and err == ""
+    assert json.loads(report.read_text())["verdict"] == "violated"

@@ -77,7 +77,7 @@ def run(args) -> int:
             raise InputError(f"{option} {value}: expected a positive, finite number of seconds")
     try:
         return _verify(args)
-    except (FmireachError, KeyboardInterrupt):
+    except (FmireachError, KeyboardInterrupt, BrokenPipeError):
         raise
     except Exception as exc:  # exit code 4 with one line, not a traceback
         where = traceback.extract_tb(exc.__traceback__)[-1]
