@@ -222,7 +222,9 @@ class Network:
                     collect.append((lo, hi))
                 # the last activation keeps the exact hull of its image: the output is compared with interval
                 # propagation (``_finish``), and nothing after it gains from a narrower band
-                relaxation = op.hull_relaxation(lo, hi) if k == self._last_activation else op.relaxation(lo, hi)
+                # rows without generators take the interval image (``deepz.relax``): no slope to choose for them
+                hull = k == self._last_activation or not state.G.any()
+                relaxation = op.hull_relaxation(lo, hi) if hull else op.relaxation(lo, hi)
                 if options.tighten:
                     magnitude = np.maximum(np.abs(lo), np.abs(hi))
                     records.append(backsub.ActivationRecord(*op.lines(lo, hi, relaxation), magnitude))

@@ -254,30 +254,60 @@ class _SShaped(_Smooth):
         return self._finish(lam, g_lo, g_hi, fl_lo, fu_hi)
 
     def _narrowest_slope(self, lo, hi):
-        """Return (approximately, in floats) the slope in ``[0, max f']`` minimising the band width."""
+        """Return (approximately, in floats) the slope in ``[0, max f']`` minimising the band width.
+
+        Golden-section search, one new band width per step (``_band_width``).
+        """
         top = self._f64_slope(np.where((lo < 0.0) & (hi > 0.0), 0.0, np.minimum(np.abs(lo), np.abs(hi))))
+        width = self._band_width(lo, hi)
         a, b = np.zeros_like(lo), top
         ratio = 0.5 * (np.sqrt(5.0) - 1.0)
-        c, d = b - ratio * (b - a), a + ratio * (b - a)
-        wc, wd = self._band_width(c, lo, hi), self._band_width(d, lo, hi)
-        for _ in range(_GOLDEN_STEPS):
-            left = wc <= wd
-            a, b = np.where(left, a, c), np.where(left, d, b)
+        with np.errstate(divide="ignore", invalid="ignore"):
             c, d = b - ratio * (b - a), a + ratio * (b - a)
-            wc, wd = self._band_width(c, lo, hi), self._band_width(d, lo, hi)
+            wc, wd = width(c), width(d)
+            for _ in range(_GOLDEN_STEPS):
+                left = wc <= wd
+                a, b = np.where(left, a, c), np.where(left, d, b)
+                new = np.where(left, b - ratio * (b - a), a + ratio * (b - a))
+                w = width(new)
+                c, d, wc, wd = (np.where(left, new, d), np.where(left, c, new),
+                                np.where(left, w, wd), np.where(left, wc, w))
         return 0.5 * (a + b)
 
-    def _band_width(self, lam, lo, hi):
-        """Return the width of ``f(x) - lam x`` over ``[lo, hi]``, in floats (for choosing ``lam`` only)."""
-        g = lambda x: self._f64(x) - lam * x  # noqa: E731
-        crit = self._critical(lam)
-        g_lo, g_hi = np.minimum(g(lo), g(hi)), np.maximum(g(lo), g(hi))
+    def _band_width(self, lo, hi):
+        """Return ``width(lam)``: the width of ``f(x) - lam x`` over ``[lo, hi]`` in floats (for choosing ``lam``).
+
+        What does not depend on ``lam`` (f at the ends and at 0, the concave
+        and convex parts' ranges) is computed here, once per search.
+        """
+        f_lo, f_hi = self._f64(lo), self._f64(hi)
         zero = (lo < 0.0) & (hi > 0.0)
-        g0 = self._f64(np.zeros_like(lo))
-        g_lo, g_hi = np.where(zero, np.minimum(g_lo, g0), g_lo), np.where(zero, np.maximum(g_hi, g0), g_hi)
-        top = g(np.clip(crit, np.maximum(lo, 0.0), np.maximum(hi, 0.0)))
-        bottom = g(np.clip(-crit, np.minimum(lo, 0.0), np.minimum(hi, 0.0)))
-        return np.where(hi > 0.0, np.maximum(g_hi, top), g_hi) - np.where(lo < 0.0, np.minimum(g_lo, bottom), g_lo)
+        f_0 = self._f64(np.zeros_like(lo))
+        cave_a, cave_b = np.maximum(lo, 0.0), np.maximum(hi, 0.0)  # the concave part (x >= 0)
+        vex_a, vex_b = np.minimum(lo, 0.0), np.minimum(hi, 0.0)  # the convex part (x <= 0)
+        inner = np.concatenate([cave_a, -vex_b])  # the critical points' distance from 0, clipped to each part
+        outer = np.concatenate([cave_b, -vex_a])
+        sign = np.concatenate([np.ones_like(lo), -np.ones_like(lo)])
+        no_top, no_bottom = hi <= 0.0, lo >= 0.0
+        n = lo.shape[0]
+
+        def width(lam):
+            e_lo, e_hi = f_lo - lam * lo, f_hi - lam * hi
+            g_lo, g_hi = np.minimum(e_lo, e_hi), np.maximum(e_lo, e_hi)
+            g_lo, g_hi = np.where(zero, np.minimum(g_lo, f_0), g_lo), np.where(zero, np.maximum(g_hi, f_0), g_hi)
+            crit = self._critical_raw(lam)
+            x = sign * np.minimum(np.maximum(np.concatenate([crit, crit]), inner), outer)
+            g = self._f64(x) - np.concatenate([lam, lam]) * x
+            top, bottom = np.where(no_top, g_hi, g[:n]), np.where(no_bottom, g_lo, g[n:])
+            return np.maximum(g_hi, top) - np.minimum(g_lo, bottom)
+
+        return width
+
+    def _critical(self, lam):
+        """Return (in floats) the ``x >= 0`` with ``f'(x) = lam``: inf for 0, 0 from the maximum slope on."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x = self._critical_raw(lam)
+        return np.where(np.isnan(x), 0.0, x)
 
     def _offset_bounds(self, lam, lo, hi):
         """Return ``(g_lo, g_hi)`` with ``f(x) - lam x`` in ``[g_lo, g_hi]`` for every real x in ``[lo, hi]``.
@@ -321,8 +351,8 @@ class _SShaped(_Smooth):
         return down(sub_down(f_lo, mul_up(lam, x0)) + step)
 
 
-#: Golden-section steps of the slope search: the bracket shrinks to 0.618^40 ~ 5e-9 of its width.
-_GOLDEN_STEPS = 40
+#: Golden-section steps of the slope search: the bracket shrinks to 0.618^32 ~ 2e-7 of its width.
+_GOLDEN_STEPS = 32
 
 
 @register
@@ -358,10 +388,9 @@ class Tanh(_SShaped):
         return 1.0 - np.tanh(x) ** 2
 
     @staticmethod
-    def _critical(lam):
-        """Return (in floats) the ``x >= 0`` with ``tanh'(x) = lam``: inf for 0, 0 from the maximum slope 1 on."""
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return np.nan_to_num(np.arctanh(np.sqrt(np.clip(1.0 - lam, 0.0, 1.0))), posinf=np.inf)
+    def _critical_raw(lam):
+        """Return (in floats) the ``x >= 0`` with ``tanh'(x) = lam`` (inf for 0); the caller sets the error state."""
+        return np.arctanh(np.sqrt(np.minimum(np.maximum(1.0 - lam, 0.0), 1.0)))
 
 
 @register
@@ -400,11 +429,10 @@ class Sigmoid(_SShaped):
         return s * (1.0 - s)
 
     @staticmethod
-    def _critical(lam):
-        """Return (in floats) the ``x >= 0`` with ``sigmoid'(x) = lam``: inf for 0, 0 from the maximum 1/4 on."""
-        with np.errstate(divide="ignore", invalid="ignore"):
-            s = 0.5 + 0.5 * np.sqrt(np.clip(1.0 - 4.0 * lam, 0.0, 1.0))
-            return np.nan_to_num(np.log(s) - np.log1p(-s), posinf=np.inf)
+    def _critical_raw(lam):
+        """Return (in floats) the ``x >= 0`` with ``sigmoid'(x) = lam`` (inf for 0); the caller sets the error state."""
+        s = 0.5 + 0.5 * np.sqrt(np.minimum(np.maximum(1.0 - 4.0 * lam, 0.0), 1.0))
+        return np.log(s) - np.log1p(-s)
 
 
 def _logistic(x):
