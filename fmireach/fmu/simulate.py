@@ -164,6 +164,31 @@ def _features(path: Path, arg) -> int:
     return math.prod(shape[1:])
 
 
+def sample_times(loop: ClosedLoop, points_per_period: int) -> np.ndarray:
+    """Return the sample times (K, P + 1) of ``loop``: t[k, i] = tau (k P + i) / P, so period ends coincide exactly."""
+    k = np.arange(loop.steps)[:, None] * points_per_period + np.arange(points_per_period + 1)[None, :]
+    return loop.period * k / points_per_period
+
+
+class LoopController:
+    """The controller of a ``ClosedLoop`` over ``states``: pre-processing, the network in onnxruntime, post-processing."""
+
+    def __init__(self, loop: ClosedLoop, states: Sequence[str]):
+        self.network = OnnxController(loop.onnx)
+        if len(loop.controller_inputs) != self.network.n_inputs:
+            raise ONNXError(f"{loop.onnx}: the network takes {self.network.n_inputs} inputs, "
+                            f"the loop gives {len(loop.controller_inputs)}")
+        self._pre = compile_program(list(loop.controller_inputs), list(states))
+        y_names = [f"y[{j}]" for j in range(self.network.n_outputs)]
+        self._post = compile_program(list(loop.controller_outputs.values()), y_names)
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        """Return the driven inputs (m, outputs of the loop) at the sampled states ``x`` (m, states), in floats."""
+        net_in = np.stack(self._pre.evaluate([x[:, i] for i in range(x.shape[1])]), axis=1)
+        y = self.network.evaluate(net_in)
+        return np.stack(self._post.evaluate([y[:, j] for j in range(y.shape[1])]), axis=1)
+
+
 class Simulator:
     """Runs a ``ClosedLoop`` many times; the FMU is loaded and instantiated once (use as a context manager)."""
 
@@ -178,15 +203,7 @@ class Simulator:
             if name not in self.info.parameters:
                 raise FMUError(f"{loop.fmu}: {name!r} is not a real parameter of the FMU")
         self.driven = tuple(loop.controller_outputs)
-        self.controller = None
-        if loop.onnx is not None:
-            self.controller = OnnxController(loop.onnx)
-            if len(loop.controller_inputs) != self.controller.n_inputs:
-                raise ONNXError(f"{loop.onnx}: the network takes {self.controller.n_inputs} inputs, "
-                                f"the loop gives {len(loop.controller_inputs)}")
-            self._pre = compile_program(list(loop.controller_inputs), self.states)
-            y_names = [f"y[{j}]" for j in range(self.controller.n_outputs)]
-            self._post = compile_program(list(loop.controller_outputs.values()), y_names)
+        self.controller = LoopController(loop, self.states) if loop.onnx is not None else None
         for name in self.driven:
             if name not in self.info.inputs:
                 raise FMUError(f"{loop.fmu}: the controller drives {name!r}, which is not an input of the FMU; "
@@ -229,11 +246,6 @@ class Simulator:
             self._plant = None
         self._dir.cleanup()
 
-    def grid(self) -> np.ndarray:
-        """Return the sample times (K, P + 1): t[k, i] = tau (k P + i) / P, so period ends coincide exactly."""
-        k = np.arange(self.loop.steps)[:, None] * self.points + np.arange(self.points + 1)[None, :]
-        return self.loop.period * k / self.points
-
     def run(self, x0: np.ndarray, inputs: Mapping[str, np.ndarray] | None = None,
             stop: Callable[[Trajectories], bool] | None = None) -> Trajectories:
         """Return the closed-loop trajectories from the rows of ``x0`` (m, n states).
@@ -262,7 +274,7 @@ class Simulator:
                                f"its inputs are {list(self.info.inputs)}")
             v = np.asarray(inputs[name], dtype=np.float64)
             u[:, :, len(self.driven) + i] = np.broadcast_to(v[:, None] if v.ndim == 1 else v, (m, K))
-        t = self.grid()
+        t = sample_times(self.loop, self.points)
         x = np.full((m, K, P + 1, n), np.nan)
         errors: list[str | None] = [None] * m
         vrs = [self.info.variable(name).value_reference for name in names]
@@ -279,7 +291,7 @@ class Simulator:
                 if k > 0:
                     x[live, k, 0] = x[live, k - 1, P]
                 if self.controller is not None:
-                    u[live, k, :len(self.driven)] = self._control(x[live, k, 0])
+                    u[live, k, :len(self.driven)] = self.controller(x[live, k, 0])
                 for j in live:
                     bad = ~np.isfinite(u[j, k])
                     if bad.any():
@@ -291,11 +303,6 @@ class Simulator:
                     done = k + 1
                     break
         return Trajectories(self.states, names, t[:done], x[:, :done], u[:, :done], tuple(errors))
-
-    def _control(self, x: np.ndarray) -> np.ndarray:
-        net_in = np.stack(self._pre.evaluate([x[:, i] for i in range(x.shape[1])]), axis=1)
-        y = self.controller.evaluate(net_in)
-        return np.stack(self._post.evaluate([y[:, j] for j in range(y.shape[1])]), axis=1)
 
 
 class _ModelExchange:

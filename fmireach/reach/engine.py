@@ -96,6 +96,9 @@ class Plant:
 
     Built once per process and problem (it extracts and cross-checks the FMU's
     equations and loads the network); ``reach_cell`` then runs any cell.
+    ``equations`` is the right-hand side the engine encloses: state -> expression
+    over the states, the controls and the free inputs (``self.free``), the
+    parameters and fixed inputs substituted.
     """
 
     def __init__(self, problem: Problem):
@@ -120,8 +123,9 @@ class Plant:
         unused = [u for u in ode.inputs if u not in held and u not in fixed]
         if unused:
             raise FMUError(f"{problem.fmu}: input(s) {unused} neither driven by the controller nor given in [inputs]")
-        equations = {s: ode.derivatives[s] for s in self.states}
-        self.field = VectorField.from_equations(equations, constants=held, parameters={**ode.parameters, **fixed})
+        constants = {**ode.parameters, **fixed}
+        self.equations = {s: ode.derivatives[s].substitute(constants) for s in self.states}
+        self.field = VectorField.from_equations(self.equations, constants=held)
         a = problem.analysis
         self.period = c.period if c is not None else problem.horizon
         self.steps = problem.steps if c is not None else 1
