@@ -16,9 +16,10 @@ of a cell whose box holds the trajectory's initial state. The only slack is
 the simulations' own error: 1e-7 relative to the state's size plus 1e-9
 absolute, far below any segment's width. The two sets must also agree at
 every sample within 1e-6 of the state's scale (its largest magnitude over the
-runs) plus 1e-9: both integrators are at 1e-10 and their runs differ by at most
-3e-8 of the scale on every example, so more is an extraction that is not
-faithful; ACC with one right-hand side off by 1e-5 of itself fails the bound.
+runs) plus 1e-9: both integrators are at 1e-10, and on the examples measured
+the runs differ by at most 3e-8 of the scale (or 1e-11 absolute, a quadrotor
+angle of scale 2e-6), so more is an extraction that is not faithful; ACC with
+one right-hand side off by 1e-5 of itself fails the bound.
 
 ACC runs in the default suite; every other example is marked slow.
 """
