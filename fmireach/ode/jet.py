@@ -134,8 +134,8 @@ def _interval_function(kind: str, lo, hi):
     return y.lo, y.hi
 
 
-def _series(kind: str, lo: float, hi: float, n: int):
-    """Return interval Taylor coefficients (lo, hi arrays of length n + 1) of ``f(u + s)`` in ``s``, u in [lo, hi]."""
+def _series_jet(kind: str, lo: float, hi: float, n: int):
+    """Return the jet of ``f(u + s)`` in ``s`` to order ``n``, u in [lo, hi], with the slot of ``f``."""
     b0 = tm.basis(0, 0)
     if kind == "recip":
         plan_ops = [("const", (), (1.0, 1.0)), ("div", (1, 0), None)]
@@ -147,8 +147,45 @@ def _series(kind: str, lo: float, hi: float, n: int):
     jet.deg[0] = 1
     for k in range(n + 1):
         jet.order(k)
-    out = jet.n_inputs + len(plan_ops) - 1
-    return tm.bound(b0, jet.c[out], jet.lo[out], jet.hi[out])
+    return jet, jet.n_inputs + len(plan_ops) - 1
+
+
+def _series(kind: str, lo: float, hi: float, n: int):
+    """Return interval Taylor coefficients (lo, hi arrays of length n + 1) of ``f(u + s)`` in ``s``, u in [lo, hi]."""
+    jet, out = _series_jet(kind, lo, hi, n)
+    return tm.bound(jet.b, jet.c[out], jet.lo[out], jet.hi[out])
+
+
+def _sin_cos_series(lo: float, hi: float, n: int):
+    """Return ``_series`` of sin and of cos, from one jet (cos is sin's companion: the same recurrences)."""
+    jet, out = _series_jet("sin", lo, hi, n)
+    other = jet.companion[out]
+    return (tm.bound(jet.b, jet.c[out], jet.lo[out], jet.hi[out]),
+            tm.bound(jet.b, jet.c[other], jet.lo[other], jet.hi[other]))
+
+
+def _argument_range(b: tm.Basis, c, lo, hi, within):
+    """Return ``(lo, hi)``: the model's range, intersected with ``within`` when given."""
+    xl, xh = tm.bound(b, c, lo, hi)
+    if within is not None:
+        xl, xh = max(float(xl), within[0]), min(float(xh), within[1])
+    return xl, xh
+
+
+def _expand(b: tm.Basis, c, lo, hi, at_c, over_x):
+    """Return the Taylor model of ``f`` at the model ``(c, lo, hi)`` from ``f``'s series at ``c[0]`` and over the range.
+
+    ``at_c`` holds the coefficients of degree ``<= q`` at the expansion point,
+    ``over_x`` the one of degree ``q + 1`` over the range (the Lagrange term).
+    """
+    q = b.order
+    dc = c.copy()
+    dc[0] = 0.0
+    r = tm.constant(b, over_x[0][q + 1], over_x[1][q + 1])
+    for i in range(q, -1, -1):
+        r = tm.mul(b, *r, dc, lo, hi)
+        r = tm.add(*r, *tm.constant(b, at_c[0][i], at_c[1][i]))
+    return r[0], float(r[1]), float(r[2])
 
 
 def tm_function(b: tm.Basis, kind: str, c, lo, hi, within=None):
@@ -162,22 +199,24 @@ def tm_function(b: tm.Basis, kind: str, c, lo, hi, within=None):
     need). The Lagrange term's point lies between the expansion point ``c[0]``
     and the argument's value, so its range always includes ``c[0]``.
     """
-    xl, xh = tm.bound(b, c, lo, hi)
-    if within is not None:
-        xl, xh = max(float(xl), within[0]), min(float(xh), within[1])
+    xl, xh = _argument_range(b, c, lo, hi, within)
     if b.nvars == 0:
         return tm.constant(b, *_interval_function(kind, xl, xh))
     q = b.order
     c0 = float(c[0])
-    at_c = _series(kind, c0, c0, q)
-    over_x = _series(kind, min(float(xl), c0), max(float(xh), c0), q + 1)
-    dc = c.copy()
-    dc[0] = 0.0
-    r = tm.constant(b, over_x[0][q + 1], over_x[1][q + 1])
-    for i in range(q, -1, -1):
-        r = tm.mul(b, *r, dc, lo, hi)
-        r = tm.add(*r, *tm.constant(b, at_c[0][i], at_c[1][i]))
-    return r[0], float(r[1]), float(r[2])
+    return _expand(b, c, lo, hi, _series(kind, c0, c0, q), _series(kind, min(float(xl), c0), max(float(xh), c0), q + 1))
+
+
+def tm_sin_cos(b: tm.Basis, c, lo, hi, within=None):
+    """Return ``(tm_function(b, "sin", ...), tm_function(b, "cos", ...))`` (enclosures), their series computed once."""
+    if b.nvars == 0:
+        return tm_function(b, "sin", c, lo, hi, within), tm_function(b, "cos", c, lo, hi, within)
+    xl, xh = _argument_range(b, c, lo, hi, within)
+    q = b.order
+    c0 = float(c[0])
+    at_c = _sin_cos_series(c0, c0, q)
+    over_x = _sin_cos_series(min(float(xl), c0), max(float(xh), c0), q + 1)
+    return tuple(_expand(b, c, lo, hi, at_c[i], over_x[i]) for i in (0, 1))
 
 
 # ------------------------------------------------------------ the jet
@@ -300,9 +339,10 @@ class _Jet:
         if kind in ("sin", "cos"):
             other = self.companion[s]
             if k == 0:
-                self.put(other, 0, tm_function(b, _COMPANION[kind], *self.get(a, 0), within=self.within(a)))
+                sin, cos = tm_sin_cos(b, *self.get(a, 0), within=self.within(a))
+                self.put(other, 0, cos if kind == "sin" else sin)
                 self.deg[other] = self.deg[s]
-                return tm_function(b, kind, *self.get(a, 0), within=self.within(a))
+                return sin if kind == "sin" else cos
             sign = 1.0 if kind == "sin" else -1.0
             r = tm.div_int(*self.cv(a, other, k, 1, k, True, sign), k)
             self.put(s, k, r)
@@ -400,11 +440,12 @@ def run_jet(plan: Plan, b: tm.Basis, c0, lo0, hi0, dynamic, outputs, n: int):
     jet.c[: plan.n_inputs, 0] = c0
     jet.lo[: plan.n_inputs, 0] = lo0
     jet.hi[: plan.n_inputs, 0] = hi0
-    dyn = [i for i in range(plan.n_inputs) if dynamic[i]]
+    dyn = np.array([i for i in range(plan.n_inputs) if dynamic[i]], dtype=np.int64)
+    derivative = np.array([outputs[i] for i in dyn], dtype=np.int64)
     jet.deg[dyn] = n
     for k in range(n):
         jet.order(k)
-        for i in dyn:
-            jet.put(i, k + 1, tm.div_int(*jet.get(outputs[i], k), k + 1))
+        if dyn.size:  # all inputs at once: the kernels work row by row
+            jet.put(dyn, k + 1, tm.div_int(*jet.get(derivative, k), k + 1))
     ni = plan.n_inputs
     return jet.c[:ni], jet.lo[:ni], jet.hi[:ni]
