@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 
@@ -123,12 +124,15 @@ class TMVector:
         return cls(c, np.asarray(rl, dtype=np.float64), np.asarray(rh, dtype=np.float64), len(wide), order)
 
 
+@lru_cache(maxsize=64)
 def _fold_index(nvars: int, order: int, extra: int) -> np.ndarray:
-    """Return the position of each monomial of ``basis(nvars, order, extra)`` in ``basis(nvars + extra, order)``."""
+    """Return the (cached, read-only) position of each monomial of ``basis(nvars, order, extra)`` in ``basis(nvars + extra, order)``."""
     from fmireach.arith import poly
 
     _check_layout(nvars + extra, order)
-    return poly.monomial_table(nvars + extra, order).index(tm.basis(nvars, order, extra).exponents)
+    index = poly.monomial_table(nvars + extra, order).index(tm.basis(nvars, order, extra).exponents)
+    index.flags.writeable = False
+    return index
 
 
 def _check_layout(nvars: int, order: int) -> None:

@@ -54,31 +54,49 @@ def enclose(value) -> tuple[float, float]:
 
 
 class Plan:
-    """A program rewritten for jet transport: ``ops`` over slots, inputs first, then one slot per op."""
+    """A program rewritten for jet transport: ``ops`` over slots, inputs first, then one slot per op.
+
+    A constant gets a slot (a ``const`` op) only where it is an operand that
+    no scaling or shift absorbs, or an output.
+    """
 
     def __init__(self, program, where: str = "right-hand side"):
         self.n_inputs = len(program.inputs)
         self.inputs = tuple(program.inputs)
         self.ops: list[tuple[str, tuple[int, ...], object]] = []
+        # constants by placeholder (negative) ids, and the slots of those that became operands
         self._consts: dict[int, tuple[float, float]] = {}
+        self._const_slots: dict[int, int] = {}
         slot_of = list(range(self.n_inputs))
         for op in program.ops:
             args = tuple(slot_of[a] for a in op.args)
             slot_of.append(self._lower(op.kind, args, op.value, where))
-        self.outputs = tuple(slot_of[o] for o in program.outputs)
+        self.outputs = tuple(self._slot(slot_of[o]) for o in program.outputs)
         self.n_slots = self.n_inputs + len(self.ops)
 
+    def _const(self, value) -> int:
+        key = -1 - len(self._consts)
+        self._consts[key] = value
+        return key
+
+    def _slot(self, a: int) -> int:
+        """Return the slot of operand ``a``, emitting the ``const`` op of a placeholder at its first use."""
+        if a >= 0:
+            return a
+        if a not in self._const_slots:
+            self.ops.append(("const", (), self._consts[a]))
+            self._const_slots[a] = self.n_inputs + len(self.ops) - 1
+        return self._const_slots[a]
+
     def _emit(self, kind, args, value=None) -> int:
+        args = tuple(self._slot(a) for a in args)
         self.ops.append((kind, args, value))
-        slot = self.n_inputs + len(self.ops) - 1
-        if kind == "const":
-            self._consts[slot] = value
-        return slot
+        return self.n_inputs + len(self.ops) - 1
 
     def _lower(self, kind, args, value, where) -> int:
         c = [self._consts.get(a) for a in args]
         if kind == "const":
-            return self._emit("const", (), enclose(value))
+            return self._const(enclose(value))
         if kind == "powi":
             return self._power(args[0], int(value))
         if kind == "powr":
@@ -104,7 +122,7 @@ class Plan:
 
     def _power(self, a: int, n: int) -> int:
         if n == 0:
-            return self._emit("const", (), (1.0, 1.0))
+            return self._const((1.0, 1.0))
         result, base, m = None, a, abs(n)
         while m:
             if m & 1:
@@ -113,7 +131,7 @@ class Plan:
             if m:
                 base = self._emit("mul", (base, base))
         if n < 0:
-            return self._emit("div", (self._emit("const", (), (1.0, 1.0)), result))
+            return self._emit("div", (self._const((1.0, 1.0)), result))
         return result
 
 
