@@ -205,6 +205,13 @@ class Flowpipe:
                          f"[{self.segments[0].t[0] if self.segments else None}, "
                          f"{self.segments[-1].t[1] if self.segments else None}]")
 
+    def lagrange(self) -> np.ndarray | None:
+        """Return the magnitudes of the last segment's Lagrange factors (one per variable), None without segments."""
+        if not self.segments:
+            return None
+        s = self.segments[-1]
+        return np.maximum(np.abs(s.lagrange_lo), np.abs(s.lagrange_hi))
+
     def covering(self, t: float) -> list[Segment]:
         """Return the segments whose time interval contains ``t``."""
         return [s for s in self.segments if s.t[0] <= t <= s.t[1]]

@@ -241,11 +241,13 @@ def _frame_scales(B, X, C, r):
 class _Stepper:
     """Integration state: the current Taylor models (with remainder coordinates), the field and the options."""
 
-    def __init__(self, field: VectorField, x: TMVector, options: IntegratorOptions):
+    def __init__(self, field: VectorField, x: TMVector, options: IntegratorOptions, lagrange=None):
         m = x.coeffs.shape[0]
         if m != len(field.names):
             raise InputError(f"{m} initial Taylor models for the {len(field.names)} "
                              f"variables {list(field.names)}")
+        if lagrange is not None and np.shape(lagrange) != (m,):
+            raise InputError(f"lagrange: {np.shape(lagrange)} values for the {m} variables {list(field.names)}")
         self.field, self.opt = field, options
         self.nvars, self.order = x.nvars, x.order
         # one coordinate per variable; twice that when they persist across integrations (closed loops), so
@@ -254,7 +256,7 @@ class _Stepper:
         self.b = tm.basis(x.nvars, x.order, k)
         self.b0 = tm.basis(0, 0)
         self.dyn = np.array(field.dynamic)
-        self.last_lagrange = np.zeros(m)
+        self.last_lagrange = np.zeros(m) if lagrange is None else np.abs(np.asarray(lagrange, dtype=np.float64))
         if x.extra not in (0, k):
             raise InputError(f"initial Taylor models with {x.extra} remainder coordinates; expected 0 or {k}")
         if x.extra == k:
@@ -347,7 +349,8 @@ class _Stepper:
 
 def integrate(field: VectorField, x0: TMVector, t_start: float, t_end: float,
               options: IntegratorOptions | None = None, land_at: Sequence[float] = (),
-              states: Sequence[str] | None = None, check: Callable[[], None] | None = None) -> Flowpipe:
+              states: Sequence[str] | None = None, check: Callable[[], None] | None = None,
+              lagrange=None) -> Flowpipe:
     """Return the flowpipe of ``field`` from the Taylor models ``x0`` at ``t_start`` to ``t_end``.
 
     The core entry point: every true solution from the set of ``x0`` lies, at
@@ -358,7 +361,12 @@ def integrate(field: VectorField, x0: TMVector, t_start: float, t_end: float,
     ``keep_coordinates``). The hulls cover the variables listed in
     ``states`` (default: all of the field's variables). ``check``, when
     given, is called before every step; an exception it raises (a deadline
-    passed) ends the integration and propagates.
+    passed) ends the integration and propagates. ``lagrange``, when given
+    (one magnitude per variable of the field, as ``Flowpipe.lagrange()`` of
+    an earlier integration returns), seeds the first step's a-priori
+    enclosure as each later step is seeded by its predecessor's: a guess,
+    which changes the box the Picard test is run on but not what a passed
+    test proves.
     """
     opt = options or IntegratorOptions()
     if x0.order != opt.order_q:
@@ -367,7 +375,7 @@ def integrate(field: VectorField, x0: TMVector, t_start: float, t_end: float,
         raise InputError(f"time span [{t_start}, {t_end}]: expected finite t_start <= t_end")
     names = tuple(states) if states is not None else field.names
     keep = np.array([field.names.index(n) for n in names], dtype=np.int64)
-    stepper = _Stepper(field, x0, opt)
+    stepper = _Stepper(field, x0, opt, lagrange)
     stops = sorted({float(t) for t in land_at if t_start < t < t_end} | {float(t_end)})
     pipe = Flowpipe(names, [], final=x0)
     t = float(t_start)

@@ -178,6 +178,7 @@ class Plant:
         segments, controls = [], []
         status, when, reason = None, None, ""
         width = np.array(hi) - np.array(lo)
+        lagrange = None  # the last period's Lagrange factors: the next period's first a-priori guess
         for k in range(self.steps):
             last = x  # the states that started the last period run, for the choice of a split
             t0 = k * self.period
@@ -187,7 +188,8 @@ class Plant:
             try:
                 merged = self._merge(x, k, controls)
                 pipe = integrate(self.field, merged, t0, t1, self.options,
-                                 land_at=_landings(self.problem.specs, t0, t1), states=self.states, check=check)
+                                 land_at=_landings(self.problem.specs, t0, t1), states=self.states, check=check,
+                                 lagrange=lagrange)
             except (DomainError, ValidationError, ZeroDivisionError) as exc:
                 status, when, reason = UNKNOWN, t0, f"period {k} at t = {t0:g}: {exc}"
                 break
@@ -203,6 +205,7 @@ class Plant:
                 status, when, reason = UNKNOWN, pipe.segments[-1].t[1] if pipe.segments else t0, \
                     f"period {k}: {pipe.reason}"
                 break
+            lagrange = pipe.lagrange()
             f = pipe.final
             x = TMVector(f.coeffs[:n].copy(), f.lo[:n].copy(), f.hi[:n].copy(), f.nvars, f.order, f.extra)
             if _decided(self.problem.specs, checks, t1):
