@@ -52,34 +52,38 @@ def up(x):
     return np.nextafter(x, _POS_INF)
 
 
+# + - * as operators, not ufuncs: the same IEEE operation on arrays, and on scalars (np.float64, float)
+# without a ufunc call's overhead; division stays a ufunc, for which a zero divisor of floats is no exception.
+
+
 def add_down(a, b):
     """Return a lower bound of the exact ``a + b``."""
-    return down(np.add(a, b))
+    return down(a + b)
 
 
 def add_up(a, b):
     """Return an upper bound of the exact ``a + b``."""
-    return up(np.add(a, b))
+    return up(a + b)
 
 
 def sub_down(a, b):
     """Return a lower bound of the exact ``a - b``."""
-    return down(np.subtract(a, b))
+    return down(a - b)
 
 
 def sub_up(a, b):
     """Return an upper bound of the exact ``a - b``."""
-    return up(np.subtract(a, b))
+    return up(a - b)
 
 
 def mul_down(a, b):
     """Return a lower bound of the exact ``a * b``."""
-    return down(np.multiply(a, b))
+    return down(a * b)
 
 
 def mul_up(a, b):
     """Return an upper bound of the exact ``a * b``."""
-    return up(np.multiply(a, b))
+    return up(a * b)
 
 
 def div_down(a, b):

@@ -240,7 +240,7 @@ def tm_sin_cos(b: tm.Basis, c, lo, hi, within=None):
 # ------------------------------------------------------------ the jet
 
 
-_RANGES = [np.arange(j, 64) for j in range(64)]
+_WEIGHTS = [np.arange(j, 64, dtype=np.float64) for j in range(64)]
 _ONES = np.ones(64)
 
 
@@ -286,10 +286,12 @@ class _Jet:
         j1 = min(j1, int(self.deg[sa]))
         if j1 < j0:
             return np.zeros(self.b.ncoef), 0.0, 0.0
-        js = _RANGES[j0][: j1 + 1 - j0]
-        w = (js.astype(np.float64) if weighted else _ONES[: len(js)]) * sign
-        return tm.conv(self.b, self.c[sa, js], self.lo[sa, js], self.hi[sa, js],
-                       self.c[sb, k - js], self.lo[sb, k - js], self.hi[sb, k - js], w)
+        w = (_WEIGHTS[j0] if weighted else _ONES)[: j1 + 1 - j0]
+        if sign != 1.0:
+            w = w * sign
+        ja, jb = slice(j0, j1 + 1), slice(k - j0, k - j1 - 1 if k > j1 else None, -1)  # a_j0..a_j1, b_k-j0..b_k-j1
+        return tm.conv(self.b, self.c[sa, ja], self.lo[sa, ja], self.hi[sa, ja], self.c[sb, jb], self.lo[sb, jb],
+                       self.hi[sb, jb], w)
 
     def order(self, k: int):
         """Return nothing; fill coefficient ``k`` of every op slot (inputs' coefficients up to ``k`` set)."""

@@ -138,18 +138,18 @@ _U_SAFE = U * (1.0 + 2.0**-20)
 
 def _err_sum(c):
     # |fl(a + b) - (a + b)| <= U |fl(a + b)| in round to nearest, and additions never underflow.
-    return np.abs(c).sum(axis=-1) * _U_SAFE
+    return np.add.reduce(abs(c), axis=-1) * _U_SAFE
 
 
 def _err_prod(c):
-    return np.abs(c).sum(axis=-1) * _U_SAFE + c.shape[-1] * ETA
+    return np.add.reduce(abs(c), axis=-1) * _U_SAFE + c.shape[-1] * ETA
 
 
 def _norm_up(c):
     """Return an upper bound of the 1-norms along the last axis."""
     # a float sum of n non-negative terms is at least exact / (1 + gamma_(n-1)); 2.1 (n + 1) U covers that
     n = c.shape[-1]
-    return up(np.abs(c).sum(axis=-1) * (1.0 + 2.1 * (n + 1) * U))
+    return up(np.add.reduce(abs(c), axis=-1) * (1.0 + 2.1 * (n + 1) * U))
 
 
 def _widen(lo, hi, err):
@@ -161,6 +161,13 @@ def _widen(lo, hi, err):
 
 def constant(b: Basis, lo, hi):
     """Return Taylor models Z of the constants, mid as coefficient, such that ``[lo, hi]`` ⊆ Z."""
+    if isinstance(lo, float) and isinstance(hi, float):  # one constant: the same operations on scalars
+        mid = 0.5 * lo + 0.5 * hi
+        c = np.zeros(b.ncoef)
+        c[0] = mid
+        rlo = 0.0 if lo == mid else sub_down(lo, mid)
+        rhi = 0.0 if hi == mid else sub_up(hi, mid)
+        return c, np.float64(min(rlo, 0.0)), np.float64(max(rhi, 0.0))
     lo = np.asarray(lo, dtype=np.float64)
     hi = np.asarray(hi, dtype=np.float64)
     mid = 0.5 * lo + 0.5 * hi
@@ -211,16 +218,22 @@ def neg(c, lo, hi):
 
 def scale(c, lo, hi, sl, sh):
     """Return the Taylor models times the intervals ``[sl, sh]`` (enclosure)."""
-    sl = np.asarray(sl, dtype=np.float64)
-    sh = np.asarray(sh, dtype=np.float64)
     # plain float in midpoint-radius form; 2 gamma_(ncoef + 16) * mag bounds the rounding of these chains
-    m, r = 0.5 * (sl + sh), 0.5 * (sh - sl)
-    cn = c * m[..., None]
-    norm = np.abs(c).sum(axis=-1)
+    if isinstance(sl, float) and isinstance(sh, float):  # one factor: the same operations on Python floats
+        m, r = 0.5 * (sl + sh), 0.5 * (sh - sl)
+        cn = c * m
+        abs_m, abs_s = abs(m), abs(sl) + abs(sh)
+    else:
+        sl = np.asarray(sl, dtype=np.float64)
+        sh = np.asarray(sh, dtype=np.float64)
+        m, r = 0.5 * (sl + sh), 0.5 * (sh - sl)
+        cn = c * m[..., None]
+        abs_m, abs_s = np.abs(m), np.abs(sl) + np.abs(sh)
+    norm = np.add.reduce(abs(c), axis=-1)
     mid, rad = 0.5 * (lo + hi), 0.5 * (hi - lo)
     centre = mid * m
-    radius = np.abs(mid) * r + rad * (np.abs(m) + r) + norm * r
-    mag = (norm + np.abs(lo) + np.abs(hi)) * (np.abs(sl) + np.abs(sh))
+    radius = abs(mid) * r + rad * (abs_m + r) + norm * r
+    mag = (norm + abs(lo) + abs(hi)) * abs_s
     err = radius + _scale_gamma(c.shape[-1]) * 2.0 * mag + (c.shape[-1] + 4) * ETA
     return cn, down(centre - err), up(centre + err)
 
@@ -245,22 +258,23 @@ def conv(b: Basis, a, al, ah, bb, bl, bh, w):
     """
     m = a.shape[0]
     wa = a * w[:, None]
-    s = (wa[:, b.pair_i] * bb[:, b.pair_j]).sum(axis=0)
+    s = np.add.reduce(wa.take(b.pair_i, axis=1) * bb.take(b.pair_j, axis=1), axis=0)
     c = np.bincount(b.pair_k, weights=s, minlength=b.ncoef)
     # Everything below is plain float arithmetic on short chains of non-negative
     # terms or on signed sums whose magnitude is bounded by ``mag``; one relative
     # margin gamma_N (N = the longest chain) covers all of its rounding at once.
     aw = np.abs(w)
     abs_a, abs_b = np.abs(a), np.abs(bb)
-    sa = abs_a[:, 1:].sum(axis=1)
-    sb = abs_b[:, 1:].sum(axis=1)
-    na = sa + abs_a[:, 0]
+    sa = np.add.reduce(abs_a[:, 1:], axis=1)
+    sb = np.add.reduce(abs_b[:, 1:], axis=1)
+    abs_a0 = abs_a[:, 0]
+    na = sa + abs_a0
     nb = sb + abs_b[:, 0]
     total = float(np.dot(aw, na * nb))
     if b.ncoef > 1:
         ga = abs_a @ b.groups
         gb = abs_b @ b.groups
-        dropped = float(np.dot(aw, ((ga @ b.dropped) * gb).sum(axis=1)))
+        dropped = float(np.dot(aw, np.add.reduce((ga @ b.dropped) * gb, axis=1)))
     else:
         dropped = 0.0
     # (pA + RA)(pB + RB) - pA pB = pA RB + RA (pB + RB), in midpoint-radius form:
@@ -270,7 +284,7 @@ def conv(b: Basis, a, al, ah, bb, bl, bh, w):
     mb, rb = 0.5 * (bl + bh), 0.5 * (bh - bl)
     cb = b0 + mb
     centre = np.dot(w, a0 * mb + ma * cb)
-    radius = np.dot(aw, np.abs(a0) * rb + sa * (np.abs(mb) + rb) + np.abs(ma) * (sb + rb) + ra * (np.abs(cb) + sb + rb))
+    radius = np.dot(aw, abs_a0 * rb + sa * (np.abs(mb) + rb) + np.abs(ma) * (sb + rb) + ra * (np.abs(cb) + sb + rb))
     rem_b = np.abs(bl) + np.abs(bh)
     mag = float(np.dot(aw, (na + np.abs(al) + np.abs(ah)) * (nb + 2.0 * rem_b) + na * rem_b))
     g = b.conv_gamma(m)
