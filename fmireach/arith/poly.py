@@ -24,7 +24,7 @@ from math import comb
 
 import numpy as np
 
-from fmireach.arith.rounding import ETA, MAX, U, down, gamma_up, mul_up, sum_up, up
+from fmireach.arith.rounding import ETA, MAX, U, down, gamma_up, mul_up, sum_up, two_sum, up
 
 __all__ = [
     "MonomialTable",
@@ -312,10 +312,9 @@ def range_bound(coeffs, table: MonomialTable):
     lows, highs = [float(c[0])], [float(c[0])]
     if table.degree >= 2 and n:
         squares = table.squares
-        for a, b in zip(c[1:n + 1].tolist(), c[squares].tolist()):
-            qlo, qhi = _quadratic_range(a, b)
-            lows.append(qlo)
-            highs.append(qhi)
+        qlo, qhi = _quadratic_ranges(c[1:n + 1], c[squares])
+        lows.extend(qlo)
+        highs.extend(qhi)
         rest[1:n + 1] = 0.0
         rest[squares] = 0.0
     pos, neg = _signed_parts(rest, table.even)
@@ -340,6 +339,38 @@ def _quadratic_range(a: float, b: float):
     elif b != 0 and a == 0:
         lo, hi = min(lo, 0.0), max(hi, 0.0)
     return lo, hi
+
+
+def _quadratic_ranges(a, b):
+    """Return lists ``(lo, hi)``: ``_quadratic_range`` of every pair ``(a[i], b[i])``, the same floats.
+
+    Vectorised when every term and pairwise sum is finite: then the sum of two
+    floats rounded by ``fsum`` is ``fl(a + b)`` (a zero as +0.0, as fsum gives
+    it) and TwoSum's exact error has the sign of fsum's residual.
+    """
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        ends = [_pair_sum_bounds(b, a), _pair_sum_bounds(b, -a)]
+        if not all(np.all(np.isfinite(e)) for pair in ends for e in pair):
+            pairs = [_quadratic_range(x, y) for x, y in zip(a.tolist(), b.tolist())]
+            return [p[0] for p in pairs], [p[1] for p in pairs]
+        lo, hi = np.minimum(ends[0][0], ends[1][0]), np.maximum(ends[0][1], ends[1][1])
+        abs_b = np.abs(b)
+        inside = (b != 0) & (np.abs(a) <= 2.0 * abs_b) & (a != 0)
+        a2 = up(a * a)
+        vertex = np.where(np.isfinite(a2), up(a2 / (4.0 * abs_b)), math.inf)
+        lo = np.where(inside & (b > 0), np.minimum(lo, -vertex), lo)
+        hi = np.where(inside & (b < 0), np.maximum(hi, vertex), hi)
+        flat = (b != 0) & (a == 0)
+        lo = np.where(flat, np.minimum(lo, 0.0), lo)
+        hi = np.where(flat, np.maximum(hi, 0.0), hi)
+    return lo.tolist(), hi.tolist()
+
+
+def _pair_sum_bounds(x, y):
+    """Return arrays ``(lo, hi)``: ``fsum_bounds([x[i], y[i]])`` for every i where ``fl(x + y)`` is finite."""
+    s, e = two_sum(x, y)
+    s = s + 0.0
+    return np.where(e < 0, down(s), s), np.where(e > 0, up(s), s)
 
 
 def _next_up(x: float) -> float:

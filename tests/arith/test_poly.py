@@ -294,6 +294,17 @@ def test_quadratic_terms_enclose_their_vertex(a, b, t):
 
 
 @settings(max_examples=200, deadline=None)
+@given(st.lists(st.tuples(coef, coef), min_size=1, max_size=8))
+def test_quadratic_ranges_are_the_scalar_ranges_bit_for_bit(pairs):
+    a = [p[0] for p in pairs] + [0.0, -0.0, 1.0, 2.0, 1e300]
+    b = [p[1] for p in pairs] + [1.0, -1.0, -0.5, 1.0, 1e300]
+    for x, y in ((a, b), (a + [1.7e308], b + [1.7e308])):  # the second overflows a sum: the scalar path
+        lo, hi = poly._quadratic_ranges(np.array(x), np.array(y))
+        expected = [poly._quadratic_range(u, v) for u, v in zip(x, y)]
+        assert [(repr(u), repr(v)) for u, v in zip(lo, hi)] == [(repr(u), repr(v)) for u, v in expected]
+
+
+@settings(max_examples=200, deadline=None)
 @given(st.lists(coef, min_size=0, max_size=12))
 def test_fsum_bounds_enclose_within_one_ulp(xs):
     lo, hi = poly.fsum_bounds(xs)
