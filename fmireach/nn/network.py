@@ -236,7 +236,7 @@ class Network:
 
     def _check_finite(self, state, op):
         """Raise ``DomainError`` when the set reaching ``op`` (None: the output) overflowed float64."""
-        if np.all(np.isfinite(state.c)) and np.all(np.isfinite(state.radius())):
+        if np.isfinite(state.c).all() and np.isfinite(state.radius()).all():
             return
         where = f"node '{op.name}' ({op.op_type})" if op is not None else "the output"
         raise DomainError(f"{self.path}: the propagated set overflows float64 before {where}; "

@@ -310,7 +310,7 @@ class _Stepper:
             el, eh = tm.bound(self.b0, jc[:, K + 1], jl[:, K + 1], jh[:, K + 1])
             rem_l, rem_h = tm.imul(el, eh, 0.0, p[K + 1])
             nl, nh = add_down(pl, rem_l), add_up(ph, rem_h)
-            if np.all((bl <= nl) & (nh <= bh)):
+            if ((bl <= nl) & (nh <= bh)).all():
                 self.last_lagrange = np.maximum(np.abs(el), np.abs(eh))
                 return (nl, nh), (el, eh)
             w = np.maximum(sub_down(nh, nl), 0.0)

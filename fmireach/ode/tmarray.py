@@ -369,5 +369,5 @@ def restrict(b: Basis, c, lo, hi, box_lo, box_hi):
 
 def check_finite(c, lo, hi, what: str):
     """Return nothing; raise ValidationError if a Taylor model lost finiteness (overflow)."""
-    if not (np.all(np.isfinite(c)) and np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+    if not (np.isfinite(c).all() and np.isfinite(lo).all() and np.isfinite(hi).all()):
         raise ValidationError(f"{what}: a Taylor model overflowed (coefficients or remainder not finite)")
