@@ -32,6 +32,7 @@ interval of lengths, so segment times are exact.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Callable, Mapping, Sequence
 
@@ -190,20 +191,21 @@ def _pivoted_qr(G):
     perm = np.arange(p)
     pivots = np.zeros(m)
     for i in range(m):
-        norms = (R[i:, i:] * R[i:, i:]).sum(axis=0)
-        j = i + int(np.argmax(norms))
-        R[:, [i, j]] = R[:, [j, i]]
-        perm[[i, j]] = perm[[j, i]]
+        rest = R[i:, i:]
+        j = i + int(np.argmax(np.add.reduce(rest * rest, axis=0)))
+        if j != i:
+            R[:, [i, j]] = R[:, [j, i]]
+            perm[i], perm[j] = perm[j], perm[i]
         x = R[i:, i]
-        alpha = float(np.sqrt(x @ x))
+        alpha = math.sqrt(float(x @ x))
         pivots[i] = alpha
         if alpha == 0.0:
             break
         v = x.copy()
-        v[0] += np.copysign(alpha, x[0])
+        v[0] += math.copysign(alpha, float(x[0]))
         beta = 2.0 / float(v @ v)
-        R[i:, i:] -= np.outer(v, beta * (v @ R[i:, i:]))
-        Q[:, i:] -= np.outer(Q[:, i:] @ v, beta * v)
+        rest -= v[:, None] * (beta * (v @ rest))[None, :]  # rank-one updates, as np.outer forms them
+        Q[:, i:] -= (Q[:, i:] @ v)[:, None] * (beta * v)[None, :]
     return Q, pivots, perm[:m]
 
 
