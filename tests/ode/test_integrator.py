@@ -10,7 +10,8 @@ import pytest
 from ode_reference import benchmarks_dir, check_flowpipe, sample_box
 
 from fmireach.arith.rounding import add_up, sub_down
-from fmireach.ode import IntegratorOptions, reach_ode
+from fmireach.errors import InputError
+from fmireach.ode import IntegratorOptions, TMVector, VectorField, integrate, reach_ode
 
 mpmath.mp.dps = 50
 
@@ -79,6 +80,22 @@ def test_linear_decay_closed_form_zero_slack():
         for t in np.linspace(seg.t[0], seg.t[1], 20):
             for x0 in (1.0, 1.5, 2.0, 1.2345):
                 assert _mp_contains(seg.lo[0], seg.hi[0], mpmath.mpf(x0) * mpmath.exp(-k * mpmath.mpf(t)))
+
+
+def test_lagrange_seeded_integration_keeps_the_closed_form_zero_slack():
+    # a second integration started from the first's end, its first a-priori enclosure seeded by the first's
+    # last Lagrange factors, as the closed loop seeds each period
+    k = mpmath.mpf(7) / 10
+    field = VectorField.from_equations({"x": "-0.7*x"})
+    first = integrate(field, TMVector.from_box([1.0], [2.0], FAST.order_q), 0.0, 1.5, FAST)
+    second = integrate(field, first.final, 1.5, 3.0, FAST, lagrange=first.lagrange())
+    assert first.status == second.status == "ok" and first.lagrange().shape == (1,)
+    for seg in second.segments:
+        for t in np.linspace(seg.t[0], seg.t[1], 20):
+            for x0 in (1.0, 1.5, 2.0, 1.2345):
+                assert _mp_contains(seg.lo[0], seg.hi[0], mpmath.mpf(x0) * mpmath.exp(-k * mpmath.mpf(t)))
+    with pytest.raises(InputError, match="lagrange: "):
+        integrate(field, first.final, 1.5, 3.0, FAST, lagrange=np.ones(2))
 
 
 def test_rotation_closed_form_zero_slack():
