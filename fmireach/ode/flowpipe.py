@@ -126,7 +126,10 @@ class TMVector:
 
 @lru_cache(maxsize=64)
 def _fold_index(nvars: int, order: int, extra: int) -> np.ndarray:
-    """Return the (cached, read-only) position of each monomial of ``basis(nvars, order, extra)`` in ``basis(nvars + extra, order)``."""
+    """Return the position of each monomial of ``basis(nvars, order, extra)`` in ``basis(nvars + extra, order)``.
+
+    Cached, so the array is read-only.
+    """
     from fmireach.arith import poly
 
     _check_layout(nvars + extra, order)

@@ -258,7 +258,9 @@ class _Stepper:
         self.b = tm.basis(x.nvars, x.order, k)
         self.b0 = tm.basis(0, 0)
         self.dyn = np.array(field.dynamic)
-        self.last_lagrange = np.zeros(m) if lagrange is None else np.abs(np.asarray(lagrange, dtype=np.float64))
+        # a seed that is not finite would keep every a-priori box from passing: no seed there
+        seed = np.zeros(m) if lagrange is None else np.abs(np.asarray(lagrange, dtype=np.float64))
+        self.last_lagrange = np.where(np.isfinite(seed), seed, 0.0)
         if x.extra not in (0, k):
             raise InputError(f"initial Taylor models with {x.extra} remainder coordinates; expected 0 or {k}")
         if x.extra == k:
