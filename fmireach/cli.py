@@ -1,6 +1,6 @@
 """The ``fmireach`` command: argument parsing and exit codes, nothing else.
 
-Exit codes (DESIGN §4): 0 holds / success, 1 violated, 2 bad input,
+Exit codes (docs/reference.md#outcomes-and-exit-codes): 0 holds / success, 1 violated, 2 bad input,
 3 unknown, 4 internal error, 130 interrupted (Ctrl-C), 141 the reader of
 standard output went away (``fmireach verify ... | head``: the files asked for
 are written before anything is printed, the rest of the output is dropped).

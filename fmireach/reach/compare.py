@@ -3,8 +3,8 @@
 Two things are compared: the verdict (holds < unknown < violated, a move to
 the right is a regression) and the width of the reach tube over time, state
 by state. The tube of a report at time t is the interval hull of every segment
-(of every cell) whose time interval contains t, as DESIGN §4 defines the
-segments. Both tubes are piecewise constant in t between the segment end
+(of every cell) whose time interval contains t, as docs/reference.md#json-report
+defines the segments. Both tubes are piecewise constant in t between the segment end
 points of the two reports together, so evaluating them at every end point and
 at the midpoint between consecutive end points visits every value the width
 ratio takes: the maximum found is the maximum over all times both tubes cover.

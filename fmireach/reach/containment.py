@@ -1,6 +1,6 @@
 """The containment alarm: every simulated state must lie in the reach tube at its sample time.
 
-The report promises (DESIGN §4) that any true closed-loop trajectory from X0
+The report promises (docs/reference.md#json-report) that any true closed-loop trajectory from X0
 lies, at each time t, in some segment whose time interval contains t. A
 simulation of the FMU binary is such a trajectory up to its integration error,
 so a sample outside every segment covering its time is a soundness bug of the

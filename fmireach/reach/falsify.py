@@ -67,7 +67,7 @@ class Witness:
     spec: str
 
     def to_json(self) -> dict:
-        """Return the witness as the report's ``witness`` object (DESIGN §4)."""
+        """Return the witness as the report's ``witness`` object (docs/reference.md#json-report)."""
         return {"initial": self.initial, "times": self.times, "states": self.states,
                 "controls": self.controls, "inputs": self.inputs, "robustness": self.robustness, "time": self.time, "spec": self.spec}
 

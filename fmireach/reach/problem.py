@@ -1,6 +1,6 @@
 """Problem files (TOML): read, validate every key, return a frozen ``Problem``.
 
-The format is the one of DESIGN §4. Every error is one ``ProblemFileError``
+The format is documented in docs/reference.md#problem-file. Every error is one ``ProblemFileError``
 reading ``FILE: key: what is wrong; what is expected``. Names are checked
 against the FMU's model description and the network when they are given
 (``model_info`` with ``states``, ``inputs``, ``parameters``; ``network`` with

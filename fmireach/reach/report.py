@@ -1,4 +1,4 @@
-"""The JSON report of a verification (DESIGN §4), written atomically."""
+"""The JSON report of a verification (docs/reference.md#json-report), written atomically."""
 
 from __future__ import annotations
 

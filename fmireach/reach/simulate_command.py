@@ -1,6 +1,6 @@
 """``fmireach simulate PROBLEM.toml``: closed-loop FMU simulations from corners and random points of X0.
 
-Exit codes (DESIGN §4): 0 no simulation violates a spec, 1 one does (its
+Exit codes (README.md, Usage): 0 no simulation violates a spec, 1 one does (its
 violation replayed from scratch on the FMU binary), 2 bad input.
 """
 

@@ -1,6 +1,6 @@
 """``fmireach verify PROBLEM.toml``: reachability and falsification, the verdict, the JSON report.
 
-Exit codes (DESIGN §4): 0 holds, 1 violated (a replayed witness), 3 unknown,
+Exit codes (docs/reference.md#outcomes-and-exit-codes): 0 holds, 1 violated (a replayed witness), 3 unknown,
 2 bad input, 4 internal error (among them the containment alarm: a falsification
 simulation outside the computed tube); 5 when the verdict differs from the
 problem file's ``expect``, 6 when the tube is worse than ``--baseline``; 130
@@ -136,8 +136,8 @@ def _verify_one(args, path: Path, batch_mode: bool = False):
     if solution.interrupted:
         written = f"; partial report written to {args.report}" if args.report is not None else ""
         raise KeyboardInterrupt(f"interrupted{written}")
-    # a single problem keeps its verdict's exit code when it meets its expectation (DESIGN §4);
-    # in a batch, and whenever the verdict contradicts it, the expectation decides
+    # a single problem keeps its verdict's exit code when it meets its expectation
+    # (docs/reference.md#outcomes-and-exit-codes); in a batch, and whenever the verdict contradicts it, the expectation decides
     expect = problem.expect if batch_mode or problem.expect != solution.verdict else None
     result = batch.result_of(path, problem.name, solution.verdict, solution.reason, expect, solution.elapsed_s)
     if result.outcome == "unexpected":

@@ -1,4 +1,4 @@
-"""Rerun recordings (DESIGN §4): reach tubes, control sets, simulations, spec regions, cells and the verdict.
+"""Rerun recordings (docs/reference.md#recording): reach tubes, control sets, simulations, spec regions, cells and the verdict.
 
 ``add_rerun_argument`` adds ``--rerun R.rrd`` to a command; ``write_recording``
 writes the file. Rerun itself is imported only when a recording is written.
@@ -22,7 +22,7 @@ def write_recording(path, *, problem, report: Mapping, trajectories=None,
     """Return the size in bytes of the recording of ``report`` (and ``trajectories``) written to ``path``.
 
     ``problem`` is the ``fmireach.reach.Problem``; ``report`` the report dict of
-    DESIGN §4 (``segments``, ``control_sets``, ``verdict``, ``reason``,
+    docs/reference.md#json-report (``segments``, ``control_sets``, ``verdict``, ``reason``,
     ``settings``; ``cell_boxes`` with a status per cell and ``witness`` when
     present; empty segments for simulations alone); ``trajectories`` a
     ``fmireach.fmu.simulate.Trajectories``; ``pairs`` the phase planes

@@ -30,7 +30,7 @@ ROOT = Path(__file__).parents[2]
 ACC = ROOT / "examples" / "acc" / "problem_tanh.toml"
 TORA_H = ROOT / "examples" / "tora_heterogeneous" / "problem.toml"
 PENDULUM = ROOT / "examples" / "single_pendulum" / "problem_2021-2023.toml"
-#: The keys of every report (DESIGN §4), partial or not.
+#: The keys of every report (docs/reference.md#json-report), partial or not.
 KEYS = {"fmireach_version", "problem", "verdict", "reason", "time", "elapsed_s", "states", "controls", "cells",
         "cell_boxes", "segments", "control_sets", "witness", "settings"}
 

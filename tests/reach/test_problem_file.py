@@ -1,4 +1,4 @@
-"""Problem files: the DESIGN example loads as plain data; every invalid key gets its own message."""
+"""Problem files: the example of docs/reference.md loads as plain data; every invalid key gets its own message."""
 
 import copy
 import dataclasses
@@ -87,7 +87,7 @@ def write(folder, doc, name="problem.toml"):
     return p
 
 
-def test_design_example_loads_as_plain_data(folder):
+def test_reference_example_loads_as_plain_data(folder):
     p = load_problem(write(folder, base()))
     assert p.name == "ACC" and p.path == (folder / "problem.toml").resolve()
     assert p.fmu == (folder / "ACC.fmu").resolve()

@@ -1,4 +1,4 @@
-"""``fmireach verify``: verdicts and exit codes (0 / 1 / 3 / 2 / 4), the JSON report of DESIGN §4, atomic writes."""
+"""``fmireach verify``: verdicts and exit codes (0 / 1 / 3 / 2 / 4), the JSON report of docs/reference.md, atomic writes."""
 
 from __future__ import annotations
 

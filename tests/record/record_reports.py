@@ -1,4 +1,4 @@
-"""Reports built by hand from closed-loop simulations, in the shape of DESIGN §4, for recording tests.
+"""Reports built by hand from closed-loop simulations, in the shape of docs/reference.md#json-report, for recording tests.
 
 A recording only draws what a report holds, so its tests need not wait for
 the engine: each cell of the problem's split grid gets, per group of
