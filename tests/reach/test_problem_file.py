@@ -6,6 +6,7 @@ import json
 import os
 import math
 import pickle
+import tomllib
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -87,8 +88,17 @@ def write(folder, doc, name="problem.toml"):
     return p
 
 
+def reference_example() -> str:
+    """Return the example problem file of docs/reference.md, its FMU beside it."""
+    text = (Path(__file__).parents[2] / "docs" / "reference.md").read_text(encoding="utf-8")
+    example = text.split("```toml\n", 1)[1].split("```", 1)[0]
+    assert 'fmu = "../../fmus/ACC.fmu"' in example
+    return example.replace('fmu = "../../fmus/ACC.fmu"', 'fmu = "ACC.fmu"')
+
+
 def test_reference_example_loads_as_plain_data(folder):
-    p = load_problem(write(folder, base()))
+    assert tomllib.loads(reference_example()) == base()  # the other tests vary this same example
+    p = load_problem(write(folder, reference_example()))
     assert p.name == "ACC" and p.path == (folder / "problem.toml").resolve()
     assert p.fmu == (folder / "ACC.fmu").resolve()
     assert p.parameters == {"mu": 0.0002}

@@ -5,6 +5,7 @@ cells along ``x_lead`` (``record_reports``).
 """
 
 import dataclasses
+import re
 import shutil
 import subprocess
 import sys
@@ -89,21 +90,27 @@ def test_recording_reads_back_with_every_view(acc, tmp_path):
     assert RrdReader(path).blueprints()
 
 
-def test_witness_and_rerun_verify(acc, tmp_path):
-    problem, trajectories = acc
+def _witness(problem, trajectories):
+    """Return the first simulation as a report's witness, and its number of periods."""
     one = dataclasses.replace(trajectories, x=trajectories.x[:1], u=trajectories.u[:1], errors=trajectories.errors[:1])
-    times = one.times().tolist()
     samples = one.samples()[0]
-    witness = {"initial": {}, "times": times, "states": {s: samples[:, i].tolist() for i, s in enumerate(one.states)},
+    witness = {"initial": {}, "times": one.times().tolist(),
+               "states": {s: samples[:, i].tolist() for i, s in enumerate(one.states)},
                "controls": {"a_ego": one.u[0, :, 0].tolist()}, "inputs": {}, "robustness": -1.0, "time": 1.0,
                "spec": problem.specs[0].describe()}
+    return witness, one.t.shape[0]
+
+
+def test_witness_and_rerun_verify(acc, tmp_path):
+    problem, trajectories = acc
+    witness, periods = _witness(problem, trajectories)
     path = tmp_path / "witness.rrd"
     report = report_from_simulations(problem, trajectories, witness=witness)
     write_recording(path, problem=problem, report=report, trajectories=None)
     entities = _entities(path)
     assert "/state/x_lead/plot/simulations" not in entities
-    assert _instances(entities["/state/x_lead/plot/witness"], "LineStrips2D:strips") == one.t.shape[0]
-    assert _instances(entities["/control/a_ego/plot/witness"], "LineStrips2D:strips") == one.t.shape[0]
+    assert _instances(entities["/state/x_lead/plot/witness"], "LineStrips2D:strips") == periods
+    assert _instances(entities["/control/a_ego/plot/witness"], "LineStrips2D:strips") == periods
     rerun = shutil.which("rerun", path=str(Path(sys.executable).parent)) or shutil.which("rerun")
     if rerun is None:
         pytest.skip("the rerun command (shipped with rerun-sdk) is not installed")
@@ -140,3 +147,25 @@ def test_simulate_command_writes_a_recording(tmp_path):
     assert doc.startswith("# ACC relu: no violation found") and "18 simulations" in doc
     assert _instances(entities["/state/v_ego/plot/simulations"], "LineStrips2D:strips") == 18 * 50
     assert "/state/v_ego/plot/reach" not in entities
+
+
+def test_the_entities_are_those_of_the_reference(acc, tmp_path):
+    # docs/reference.md lists the entity paths: X, A__B, U, I stand for names, VIEW for the views it names
+    problem, trajectories = acc
+    path = tmp_path / "all.rrd"
+    report = report_from_simulations(problem, trajectories, witness=_witness(problem, trajectories)[0])
+    write_recording(path, problem=problem, report=report, trajectories=trajectories)
+    recorded = {e for e in _entities(path) if not e.startswith("/__")}  # rerun's own properties
+    text = (REPO / "docs" / "reference.md").read_text(encoding="utf-8").split("\n## Recording\n", 1)[1]
+    rows = [line.split(" | ")[0] for line in text.splitlines() if line.startswith("| `")]
+    views = re.findall(r"`([^`]+)`", text.split("`VIEW` is any of", 1)[1].split(".", 1)[0])
+
+    def pattern(documented: str) -> re.Pattern:
+        view = "(" + "|".join(re.sub(r"[A-Z]+(__[A-Z]+)?", "[^/]+", v) for v in views) + ")"
+        return re.compile(re.sub(r"/[A-Z]+(__[A-Z]+)?(?=/|$)", "/[^/]+", documented).replace("VIEW", view))
+
+    documented = [pattern(p) for row in rows for p in re.findall(r"`([^`]+)`", row)]
+    assert all(any(p.fullmatch(e) for p in documented) for e in recorded), \
+        sorted(e for e in recorded if not any(p.fullmatch(e) for p in documented))
+    assert all(any(p.fullmatch(e) for e in recorded) for p in documented), \
+        [p.pattern for p in documented if not any(p.fullmatch(e) for e in recorded)]
