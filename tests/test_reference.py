@@ -147,3 +147,11 @@ def test_the_example_errors_are_what_verify_prints(tmp_path, monkeypatch, capsys
         Path("q.toml").write_text(source.replace(old, new))
         assert cli.main(["verify", "q.toml", "--jobs", "1"]) == 2
         assert capsys.readouterr().err == line + "\n"
+
+
+def test_every_citation_of_the_reference_names_one_of_its_sections():
+    anchors = {re.sub(r"[^\w\- ]", "", h.lower()).replace(" ", "-") for h in re.findall(r"^#+ (.+)$", DOC, re.M)}
+    cited = {m for folder in ("fmireach", "tests") for f in (ROOT / folder).rglob("*.py")
+             for m in re.findall(r"docs/reference\.md#([\w-]+)", f.read_text(encoding="utf-8"))}
+    cited |= set(re.findall(r"\]\(#([\w-]+)\)", DOC))  # the reference's own links
+    assert cited and cited <= anchors, cited - anchors
