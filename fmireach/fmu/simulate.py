@@ -9,13 +9,20 @@ The plant is the FMU binary itself. With model exchange (preferred) the
 derivatives come from ``fmi2GetDerivatives`` / ``fmi3GetContinuousStateDerivatives``
 and CVode (SUNDIALS, as shipped with fmpy) integrates them at relative and
 absolute tolerance ``RTOL``, restarting at every period because the inputs jump
-there. CVode runs its Adams-Moulton method (orders up to 12) with a dense
-Newton solver: on these non-stiff plants at tight tolerance it needs a third of
-the steps of BDF (``fmpy simulate``'s choice) and ends closer to closed forms.
-A model-exchange FMU without event indicators is a pure ODE, its instance holding nothing but time, states, inputs and parameters, all
-of which are set before each use: so one instance serves every trajectory and
-all trajectories advance period by period together, one batched network call
-per period. FMUs with event indicators, or without model exchange, run in
+there. CVode runs its Adams-Moulton method (orders up to 12): on these
+non-stiff plants at tight tolerance it needs a third of the steps of BDF
+(``fmpy simulate``'s choice) and ends closer to closed forms. A model-exchange
+FMU without event indicators is a pure ODE, its instance holding nothing but
+time, states, inputs and parameters, all of which are set before each use: so
+one instance serves every trajectory and all trajectories advance period by
+period together, one batched network call per period, and one CVode system
+per period stacking the live trajectories (each evaluation of its right-hand
+side sets each trajectory's inputs and states in turn). Its tolerance is
+scaled so every trajectory is integrated at least as accurately as alone; the
+fixed-point corrector needs no Jacobian, whose difference quotients would
+cost a stacked evaluation per component. When the stacked system fails, its
+trajectories are integrated one by one, so a failure stays with its own
+trajectory. FMUs with event indicators, or without model exchange, run in
 co-simulation, one trajectory after the other, the instance reset and
 re-initialised for each (states set as start values), the FMU's own solver
 stepping ``points_per_period`` communication steps per period.
@@ -27,6 +34,7 @@ simulations overlay flowpipe segments period by period.
 from __future__ import annotations
 
 import ctypes
+import functools
 import math
 import tempfile
 from dataclasses import dataclass, field
@@ -296,8 +304,12 @@ class Simulator:
                     bad = ~np.isfinite(u[j, k])
                     if bad.any():
                         errors[j] = f"input {names[int(np.argmax(bad))]} = {u[j, k][bad][0]} at t = {t[k, 0]:g}"
-                        continue
-                    errors[j] = self._plant.advance(x[j, k], t[k], vrs, u[j, k])
+                live = [j for j in live if errors[j] is None]
+                if live:
+                    out = x[live, k]
+                    for j, error in zip(live, self._plant.advance(out, t[k], vrs, u[live, k])):
+                        errors[j] = error
+                    x[live, k] = out
                 if stop is not None and batch == m and k + 1 < K and \
                         stop(Trajectories(self.states, names, t[:k + 1], x[:, :k + 1], u[:, :k + 1], tuple(errors))):
                     done = k + 1
@@ -306,52 +318,81 @@ class Simulator:
 
 
 class _ModelExchange:
-    """One model-exchange instance and one CVode integrator, shared by all trajectories."""
+    """One model-exchange instance shared by all trajectories; CVode integrates the live ones of a period as one system."""
 
     mode = "model exchange"
     shared = True
 
     def __init__(self, root: Path, info, parameters: dict[str, float]):
-        from fmpy.sundials import cvode as cv
+        from fmpy.sundials import cvode
 
+        self.cv = cvode
         self.info, self.n = info, len(info.states)
         self.fmi3 = info.fmi_version.startswith("3")
         self.model = _instantiate(root, info, parameters, "ModelExchange")
         dll, self.component = self.model.dll, self.model.component
         prefix, get_dx = ("fmi3", "GetContinuousStateDerivatives") if self.fmi3 else ("fmi2", "GetDerivatives")
-        self._set_real = dll.fmi3SetFloat64 if self.fmi3 else dll.fmi2SetReal
-        # the right-hand side's three calls take raw addresses: no ctypes objects built per evaluation
+        # the right-hand side's calls take raw addresses: no ctypes objects built per evaluation
         address, size = ctypes.c_void_p, ctypes.c_size_t
+        set_real = (address, address, size, address, size) if self.fmi3 else (address, address, size, address)
+        self._set_real = _c_function(dll, f"{prefix}SetFloat64" if self.fmi3 else "fmi2SetReal", *set_real)
         self._set_time = _c_function(dll, f"{prefix}SetTime", address, ctypes.c_double)
         self._set_x = _c_function(dll, f"{prefix}SetContinuousStates", address, address, size)
         self._get_dx = _c_function(dll, prefix + get_dx, address, address, size)
-        self.cvode = _CVode(cv, self.n, self._rhs)
+        self._integrators: dict[int, _CVode] = {}
+        # per period: one (set inputs, address of the inputs, byte offset of the states) per trajectory
+        self._blocks: list[tuple[Callable[[int], int], int, int]] = []
+
+    def _inputs_setter(self, vrs: list[int]) -> Callable[[int], int]:
+        """Return a function setting the inputs ``vrs`` to the doubles at an address, returning the FMI status."""
+        refs, count = (ctypes.c_uint * len(vrs))(*vrs), len(vrs)
+        if not count:
+            return lambda values: 0
+        if self.fmi3:
+            return lambda values: self._set_real(self.component, refs, count, values, count)
+        return functools.partial(self._set_real, self.component, refs, count)
 
     def _rhs(self, t: float, y: int, ydot: int) -> int:
         # CVode retries a smaller step after a positive (recoverable) return
-        if self._set_time(self.component, t) > 1 or self._set_x(self.component, y, self.n) > 1:
+        component, n, set_x, get_dx = self.component, self.n, self._set_x, self._get_dx
+        if self._set_time(component, t) > 1:
             return -1
-        status = self._get_dx(self.component, ydot, self.n)
-        return 0 if status <= 1 else 1 if status == 2 else -1
+        for set_inputs, values, offset in self._blocks:
+            if set_inputs(values) > 1 or set_x(component, y + offset, n) > 1:
+                return -1
+            status = get_dx(component, ydot + offset, n)
+            if status > 1:
+                return 1 if status == 2 else -1
+        return 0
 
     def start(self, x0: np.ndarray) -> np.ndarray:
         return x0
 
-    def advance(self, out: np.ndarray, times: np.ndarray, vrs: list[int], values: np.ndarray) -> str | None:
-        """Fill out[1:] with the states at times[1:] from out[0]; return an error message or None."""
-        if vrs:
-            refs = (ctypes.c_uint * len(vrs))(*vrs)
-            vals = (ctypes.c_double * len(vrs))(*values)
-            if self.fmi3:
-                status = self._set_real(self.component, refs, len(vrs), vals, len(vrs))
-            else:
-                status = self._set_real(self.component, refs, len(vrs), vals)
+    def advance(self, out: np.ndarray, times: np.ndarray, vrs: list[int],
+                values: np.ndarray) -> list[str | None]:
+        """Fill out[j, 1:] with the states at times[1:] from out[j, 0] under inputs values[j]; return errors or Nones.
+
+        All rows are integrated as one system; when that fails, each row
+        alone, so a failure is reported for the trajectories that fail only.
+        """
+        m, set_inputs = len(out), self._inputs_setter(vrs)
+        values = np.ascontiguousarray(values, dtype=np.float64)
+        base, stride = values.ctypes.data, values.strides[0]
+        if m == 1:
+            status = set_inputs(base)
             if status > 1:
-                return f"the FMU refused the inputs at t = {times[0]:g} (status {status})"
-        return self.cvode.integrate(out, times)
+                return [f"the FMU refused the inputs at t = {times[0]:g} (status {status})"]
+        self._blocks = [(set_inputs, base + j * stride, j * self.n * 8) for j in range(m)]
+        if m not in self._integrators:
+            self._integrators[m] = _CVode(self.cv, self.n, m, self._rhs)
+        error = self._integrators[m].integrate(out, times)
+        if error is None or m == 1:
+            return [error]
+        return [self.advance(out[j:j + 1], times, vrs, values[j:j + 1])[0] for j in range(m)]
 
     def close(self) -> None:
-        self.cvode.free()
+        for integrator in self._integrators.values():
+            integrator.free()
         _free(self.model)
 
 
@@ -385,8 +426,12 @@ class _CoSimulation:
         get = self.model.getFloat64 if self.info.fmi_version.startswith("3") else self.model.getReal
         return np.array(get(self.state_vrs), dtype=np.float64)
 
-    def advance(self, out: np.ndarray, times: np.ndarray, vrs: list[int], values: np.ndarray) -> str | None:
-        """Fill out[1:] with the states at times[1:]; return an error message or None."""
+    def advance(self, out: np.ndarray, times: np.ndarray, vrs: list[int],
+                values: np.ndarray) -> list[str | None]:
+        """Fill out[0, 1:] (one trajectory) with the states at times[1:]; return [an error message or None]."""
+        return [self._step(out[0], times, vrs, values[0])]
+
+    def _step(self, out: np.ndarray, times: np.ndarray, vrs: list[int], values: np.ndarray) -> str | None:
         from fmpy.fmi1 import FMICallException
 
         reached = times[0]
@@ -477,24 +522,28 @@ _RHS = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_double, ctypes.c_void_p, ctypes.c
 
 
 class _CVode:
-    """CVode (Adams-Moulton, dense Newton) on ``n`` states with the right-hand side ``rhs(t, y, ydot) -> status``."""
+    """CVode (Adams-Moulton, functional iteration) on ``blocks`` stacked systems of ``n`` states each.
 
-    def __init__(self, cv, n: int, rhs):
-        from fmpy.sundials.cvode_ls import CVodeSetLinearSolver
+    ``rhs(t, y, ydot)`` gets the addresses of the stacked vectors. The
+    tolerances are ``RTOL / sqrt(blocks)``: CVode's error test bounds the
+    weighted RMS norm over all components, so each block's own norm is then
+    at most what it would be integrated alone at ``RTOL``.
+    """
+
+    def __init__(self, cv, n: int, blocks: int, rhs):
         from fmpy.sundials.libraries import sundials_core, sundials_nvecserial
         from fmpy.sundials.nvector_serial import N_VNew_Serial
         from fmpy.sundials.sundials_nvector import N_Vector
         from fmpy.sundials.sundials_context import SUNContext_Create, SUNContext_PushErrHandler
         from fmpy.sundials.sundials_types import SUN_COMM_NULL, SUNContext, SUNErrHandlerFn
-        from fmpy.sundials.sunlinsol_dense import SUNLinSol_Dense
-        from fmpy.sundials.sunmatrix_dense import SUNDenseMatrix
 
-        self.cv, self.core, self.n = cv, sundials_core, n
+        size = n * blocks
+        self.cv, self.core, self.n, self.blocks = cv, sundials_core, n, blocks
         lib = cv.sundials_cvode
         lib.CVodeSStolerances.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double]
         lib.CVodeSetStopTime.argtypes = [ctypes.c_void_p, ctypes.c_double]
         lib.CVodeSetMaxHnilWarns.argtypes = [ctypes.c_void_p, ctypes.c_int]
-        for name in ("N_VDestroy", "SUNMatDestroy", "SUNLinSolFree", "SUNContext_ClearErrHandlers"):
+        for name in ("N_VDestroy", "SUNContext_ClearErrHandlers", "SUNNonlinSolFree"):
             getattr(sundials_core, name).argtypes = [ctypes.c_void_p]
         sundials_core.SUNContext_Free.argtypes = [ctypes.POINTER(ctypes.c_void_p)]
         self.lib = lib
@@ -505,11 +554,11 @@ class _CVode:
         sundials_core.SUNContext_ClearErrHandlers(self.context)
         self._handler = SUNErrHandlerFn(self._error)
         SUNContext_PushErrHandler(self.context, self._handler, None)
-        self.vector = N_VNew_Serial(n, self.context)
+        self.vector = N_VNew_Serial(size, self.context)
         # the C accessor: fmpy's NV_DATA_S casts in Python and would cost a third of the run
         data = sundials_nvecserial.N_VGetArrayPointer_Serial
         data.argtypes, data.restype = [N_Vector], ctypes.POINTER(ctypes.c_double)
-        self.data = np.ctypeslib.as_array(data(self.vector), (n,))
+        self.data = np.ctypeslib.as_array(data(self.vector), (blocks, n))
         # the callback sees the vectors as addresses and passes their data on as addresses
         address = _c_function(sundials_nvecserial, "N_VGetArrayPointer_Serial", ctypes.c_void_p)
         address.restype = ctypes.c_void_p
@@ -520,10 +569,14 @@ class _CVode:
                                  ctypes.c_int)
         self.mem = cv.CVodeCreate(cv.CV_ADAMS, self.context)
         cv.CVodeInit(self.mem, self._rhs, 0.0, self.vector)
-        lib.CVodeSStolerances(self.mem, RTOL, RTOL)
-        self.matrix = SUNDenseMatrix(n, n, self.context)
-        self.solver = SUNLinSol_Dense(self.vector, self.matrix, self.context)
-        CVodeSetLinearSolver(self.mem, self.solver, self.matrix)
+        tolerance = RTOL / math.sqrt(blocks)
+        lib.CVodeSStolerances(self.mem, tolerance, tolerance)
+        # functional iteration: no Jacobian, whose difference quotients would cost a right-hand side per column
+        lib.SUNNonlinSol_FixedPoint.argtypes = [ctypes.c_void_p, ctypes.c_int, SUNContext]
+        lib.SUNNonlinSol_FixedPoint.restype = ctypes.c_void_p
+        lib.CVodeSetNonlinearSolver.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+        self.nonlinear = lib.SUNNonlinSol_FixedPoint(self.vector, 0, self.context)
+        lib.CVodeSetNonlinearSolver(self.mem, self.nonlinear)
         cv.CVodeSetMaxNumSteps(self.mem, MAX_STEPS)
         # a step too small for t + h != t ends in a failure the trajectory reports; no warnings on stderr
         lib.CVodeSetMaxHnilWarns(self.mem, -1)
@@ -532,8 +585,8 @@ class _CVode:
         self.message = (message or b"").decode("utf-8", "replace")
 
     def integrate(self, out: np.ndarray, times: np.ndarray) -> str | None:
-        """Fill out[1:] with the solution at times[1:] from out[0] at times[0]; return an error or None."""
-        self.data[:] = out[0]
+        """Fill out[:, 1:] (blocks, points, n) with the solution at times[1:] from out[:, 0]; return an error or None."""
+        self.data[:] = out[:, 0]
         self.cv.CVodeReInit(self.mem, float(times[0]), self.vector)
         self.lib.CVodeSetStopTime(self.mem, float(times[-1]))
         reached = ctypes.c_double(0.0)
@@ -543,12 +596,11 @@ class _CVode:
             flag = step(mem, t, vector, where, normal)
             if flag < 0:
                 return f"CVode failed at t = {reached.value:g} (flag {flag}): {self.message}"
-            out[i] = self.data
+            out[:, i] = self.data
         return None
 
     def free(self) -> None:
         self.cv.CVodeFree(ctypes.byref(ctypes.c_void_p(self.mem)))
-        self.core.SUNLinSolFree(self.solver)
-        self.core.SUNMatDestroy(self.matrix)
+        self.core.SUNNonlinSolFree(self.nonlinear)
         self.core.N_VDestroy(self.vector)
         self.core.SUNContext_Free(ctypes.byref(self.context))

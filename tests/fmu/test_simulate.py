@@ -89,6 +89,23 @@ def test_open_loop_matches_the_closed_form():
             np.testing.assert_allclose(tr.samples()[j, i], exact, rtol=1e3 * RTOL, atol=1e3 * RTOL)
 
 
+def test_a_stacked_batch_keeps_every_trajectory_on_its_closed_form():
+    # 24 trajectories share one CVode system; each must stay as close to its closed form as one alone
+    loop = ClosedLoop(FMUS / "ACC.fmu", 0.25, 4, parameters={"mu": 0.0})
+    rng = np.random.default_rng(7)
+    x0 = np.array([100.0, 32.0, 0.0, 10.0, 30.0, 0.0]) + rng.uniform(-5, 5, (24, 6))
+    a = rng.uniform(-2, 2, 24)
+    with Simulator(loop, points_per_period=2) as sim:
+        tr = sim.run(x0, {"a_ego": a})
+        alone = sim.run(x0[:1], {"a_ego": a[:1]})
+    assert tr.errors == (None,) * 24
+    np.testing.assert_allclose(tr.x[0], alone.x[0], rtol=1e3 * RTOL, atol=1e3 * RTOL)
+    for j in range(24):
+        for i, t in enumerate(tr.times()):
+            exact = acc_closed_form(x0[j], a[j], t)
+            np.testing.assert_allclose(tr.samples()[j, i], exact, rtol=1e3 * RTOL, atol=1e3 * RTOL)
+
+
 def test_inputs_held_per_period_follow_the_exact_piecewise_linear_solution():
     # Unicycle open loop: psi' = u2 and v' = u1 + w are integrals of piecewise constants
     loop = ClosedLoop(FMUS / "Unicycle.fmu", 0.2, 5)
