@@ -300,11 +300,11 @@ class Simulator:
                     x[live, k, 0] = x[live, k - 1, P]
                 if self.controller is not None:
                     u[live, k, :len(self.driven)] = self.controller(x[live, k, 0])
-                for j in live:
-                    bad = ~np.isfinite(u[j, k])
-                    if bad.any():
-                        errors[j] = f"input {names[int(np.argmax(bad))]} = {u[j, k][bad][0]} at t = {t[k, 0]:g}"
-                live = [j for j in live if errors[j] is None]
+                finite = np.isfinite(u[live, k]).all(axis=1).tolist()
+                for j in (j for j, ok in zip(live, finite) if not ok):
+                    i = int(np.argmin(np.isfinite(u[j, k])))
+                    errors[j] = f"input {names[i]} = {u[j, k, i]} at t = {t[k, 0]:g}"
+                live = [j for j, ok in zip(live, finite) if ok]
                 if live:
                     out = x[live, k]
                     for j, error in zip(live, self._plant.advance(out, t[k], vrs, u[live, k])):

@@ -126,6 +126,19 @@ def test_inputs_held_per_period_follow_the_exact_piecewise_linear_solution():
                 assert abs(tr.x[j, k, i, 3] - float(v)) <= 1e-8
 
 
+def test_a_non_finite_input_stops_only_its_trajectory():
+    loop = ClosedLoop(FMUS / "Unicycle.fmu", 0.2, 4)
+    w = np.zeros((2, 4))
+    w[0, 2] = np.nan
+    x0 = np.array([[9.5, -4.5, 2.1, 1.5], [9.55, -4.45, 2.11, 1.51]])
+    with Simulator(loop, points_per_period=2) as sim:
+        tr = sim.run(x0, {"u1": 0.5, "u2": -0.25, "w": w})
+        alone = sim.run(x0[1:], {"u1": 0.5, "u2": -0.25, "w": w[1:]})
+    assert tr.errors == ("input w = nan at t = 0.4", None)
+    assert np.all(np.isfinite(tr.x[0, :2])) and np.all(np.isnan(tr.x[0, 2, 1:])) and np.all(np.isnan(tr.x[0, 3]))
+    np.testing.assert_allclose(tr.x[1], alone.x[0], rtol=1e3 * RTOL, atol=1e3 * RTOL)
+
+
 def test_controls_equal_onnxruntime_on_the_sampled_states():
     loop = acc_loop()
     x0 = np.array([[100.0, 32.0, 0.0, 10.0, 30.0, 0.0], [90.0, 32.2, 0.0, 11.0, 30.2, 0.0]])
