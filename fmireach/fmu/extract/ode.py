@@ -11,6 +11,7 @@ expression over state, input and parameter names.
 from __future__ import annotations
 
 import importlib
+import re
 import tempfile
 from dataclasses import dataclass
 from fractions import Fraction
@@ -69,6 +70,40 @@ def _sources(path: Path, info, root: Path) -> tuple[Path, list[Path]]:
     return sources, files
 
 
+_QUOTED_INCLUDE = re.compile(r'^[ \t]*#[ \t]*include[ \t]*"([^"]+)"', re.MULTILINE)
+
+
+def _source_texts(files: list[Path], sources: Path, include_dirs: tuple[str, ...]) -> dict[str, str]:
+    """Return the text of every listed source and of every file it ``#include``s from ``sources``, by file name.
+
+    Layouts are recognised on what the build compiles: a listed ``all.c`` that
+    includes ``model.c`` and ``fmi2Functions.c`` is the Reference FMUs' layout,
+    one that includes ``dsmodel.c`` Dymola's. Quoted includes are followed
+    recursively, resolved against the including file's folder, then ``sources``
+    and the build's include folders; names that leave ``sources`` are not
+    followed (the preprocessor refuses them).
+    """
+    root = sources.resolve()
+    search = [sources] + [sources / d for d in include_dirs]
+    texts: dict[str, str] = {}
+    seen: set[Path] = set()
+    pending = [f.resolve() for f in files]
+    while pending:
+        path = pending.pop()
+        if path in seen or not path.is_file() or not path.is_relative_to(root):
+            continue
+        seen.add(path)
+        text = path.read_text(errors="replace")
+        texts.setdefault(path.name, text)
+        for name in _QUOTED_INCLUDE.findall(text):
+            for folder in [path.parent, *search]:
+                candidate = (folder / name).resolve()
+                if candidate.is_file():
+                    pending.append(candidate)
+                    break
+    return texts
+
+
 def _refuse_wrapper(path: Path, root: Path, texts: dict[str, str]) -> None:
     resources = root / "resources"
     wrapped = [p.name for p in resources.rglob("*") if p.suffix in _WRAPPED_MODELS] if resources.is_dir() else []
@@ -115,7 +150,7 @@ def extract(path: str | Path, parameters: dict[str, float] | None = None) -> Ext
     with tempfile.TemporaryDirectory(prefix="fmireach-") as tmp:
         root = archive.extract(path, Path(tmp) / "fmu")
         sources, files = _sources(path, info, root)
-        texts = {f.name: f.read_text(errors="replace") for f in files}
+        texts = _source_texts(files, sources, info.include_dirs)
         layout = next((m for m in layouts if m.detect(texts)), None)
         if layout is None:
             _refuse_wrapper(path, root, texts)
