@@ -6,6 +6,7 @@ its XML; nothing here runs the FMU.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 
@@ -155,6 +156,26 @@ def _build(md: object) -> tuple[tuple[str, ...], dict[str, str | None], tuple[st
     return tuple(files), defines, tuple(include_dirs)
 
 
+#: fmpy validation problems that concern metadata fmireach never reads: exporting tools write them
+#: (OpenModelica leaves units undeclared, Simulink gives enumerations a continuous variability).
+_METADATA_PROBLEMS = re.compile(r'^The (display )?unit "[^"]*" of (the )?variable|is of type Enumeration and must have '
+                                r'variability != "continuous"')
+
+
+def _read(path: Path) -> object:
+    """Return fmpy's model description; FMUError with the first problem that is not about metadata only."""
+    try:
+        return fmpy.read_model_description(str(path), validate=True)
+    except Exception as exc:  # fmpy raises bare Exception as well as its ValidationError
+        problems = [str(p) for p in getattr(exc, "problems", None) or [str(exc)]]
+        serious = [p for p in problems if not _METADATA_PROBLEMS.search(p)]
+        if serious or not getattr(exc, "problems", None):
+            # schema messages quote the offending value, newlines included; an error is one line
+            first = (serious or problems)[0]
+            raise FMUError(f"{path}: invalid {archive.MODEL_DESCRIPTION}: {' '.join(first.split())}") from exc
+    return fmpy.read_model_description(str(path), validate=False)
+
+
 def read_model_description(path: str | Path) -> ModelInfo:
     """Return the model description of the FMU at ``path``, after checking the archive.
 
@@ -166,12 +187,7 @@ def read_model_description(path: str | Path) -> ModelInfo:
     version = root.get("fmiVersion", "")
     if version != "2.0" and not version.startswith("3."):
         raise FMUError(f"{path}: fmiVersion {version!r} is not supported (FMI 2.0 or 3.0 expected)")
-    try:
-        md = fmpy.read_model_description(str(path), validate=True)
-    except Exception as exc:  # fmpy raises bare Exception as well as its ValidationError
-        problems = getattr(exc, "problems", None) or [str(exc)]
-        # schema messages quote the offending value, newlines included; an error is one line
-        raise FMUError(f"{path}: invalid {archive.MODEL_DESCRIPTION}: {' '.join(str(problems[0]).split())}") from exc
+    md = _read(path)
 
     variables = tuple(_variable(mv) for mv in md.modelVariables)
     states: list[str] = []

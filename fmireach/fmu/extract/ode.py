@@ -55,11 +55,18 @@ class ExtractedODE:
     constraints: tuple[tuple[str, Expr], ...] = ()
 
 
+_QUOTED_INCLUDE = re.compile(r'^[ \t]*#[ \t]*include[ \t]*"([^"]+)"', re.MULTILINE)
+
+
 def _sources(path: Path, info, root: Path) -> tuple[Path, list[Path]]:
     sources = root / "sources"
     files = [sources / f for f in info.source_files if f.endswith(".c")]
     if not files and sources.is_dir():
-        files = sorted(sources.glob("*.c"))
+        # no build description: every top-level .c file that no other one #includes is a translation unit
+        candidates = sorted(sources.glob("*.c"))
+        included = {name.rsplit("/", 1)[-1] for f in candidates
+                    for name in _QUOTED_INCLUDE.findall(f.read_text(errors="replace"))}
+        files = [f for f in candidates if f.name not in included]
     if not files:
         where = ", ".join(info.platforms) or "no platform"
         raise FMUError(f"{path}: binary-only FMU (binaries for {where}, no C sources): it can be simulated "
@@ -68,9 +75,6 @@ def _sources(path: Path, info, root: Path) -> tuple[Path, list[Path]]:
     if missing:
         raise FMUError(f"{path}: source file {missing[0]} is listed in the model description but not in sources/")
     return sources, files
-
-
-_QUOTED_INCLUDE = re.compile(r'^[ \t]*#[ \t]*include[ \t]*"([^"]+)"', re.MULTILINE)
 
 
 def _source_texts(files: list[Path], sources: Path, include_dirs: tuple[str, ...]) -> dict[str, str]:
@@ -144,7 +148,7 @@ def extract(path: str | Path, parameters: dict[str, float] | None = None) -> Ext
     # the C front end (pycparser, the interpreter) is imported here: a run served from the cache never needs it
     from fmireach.fmu.extract import builtins
     from fmireach.fmu.extract.interpreter import Interpreter, Program
-    from fmireach.fmu.extract.preprocess import parse_file, where
+    from fmireach.fmu.extract.preprocess import parse_files, where
 
     layouts = [importlib.import_module(f"fmireach.fmu.extract.{name}") for name in LAYOUTS]
     with tempfile.TemporaryDirectory(prefix="fmireach-") as tmp:
@@ -155,7 +159,7 @@ def extract(path: str | Path, parameters: dict[str, float] | None = None) -> Ext
         if layout is None:
             _refuse_wrapper(path, root, texts)
         selected = layout.translation_units(files, info) if hasattr(layout, "translation_units") else files
-        units = [parse_file(f, sources, info.defines, info.include_dirs) for f in selected]
+        units = parse_files(selected, sources, info.defines, info.include_dirs)
         program = Program(units)
         interp = Interpreter(program, builtins.library(), parameters=values)
         symbols = [v for v in info.variables if v.is_real and (

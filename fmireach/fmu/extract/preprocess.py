@@ -89,7 +89,7 @@ def _run_gcc(source: Path, sources: Path, defines: dict[str, str | None], extra_
     if gcc is None:
         raise FMUError(f"{source.name}: gcc is needed to preprocess FMU sources but is not on PATH")
     command = [gcc, "-E", "-std=c99", "-nostdinc", "-undef", "-D__STDC__=1", "-D__STDC_VERSION__=199901L",
-               "-D__linux__=1", "-D__x86_64__=1", "-D__LP64__=1",
+               "-D__linux__=1", "-D__x86_64__=1", "-D__LP64__=1", "-D__GNUC__=4", "-D__GNUC_MINOR__=2",
                "-isystem", str(INCLUDE_DIR), "-include", str(INCLUDE_DIR / "prelude.h")]
     for name, value in defines.items():
         command.append(f"-D{name}" if value is None else f"-D{name}={value}")
@@ -141,7 +141,11 @@ def _walk(node: c_ast.Node):
 
 def parse_file(source: Path, sources: Path, defines: dict[str, str | None], extra_includes: tuple[str, ...] = ()) -> TranslationUnit:
     """Return the parsed translation unit of ``source``; FMUError naming file:line on a syntax error."""
-    text = preprocess(source, sources, defines, extra_includes)
+    return _parse_text(preprocess(source, sources, defines, extra_includes), source, sources)
+
+
+def _parse_text(text: str, source: Path, sources: Path) -> TranslationUnit:
+    """Return the translation unit of the preprocessed ``text`` of ``source``."""
     try:
         ast = c_parser.CParser().parse(text, filename=str(source))
     except c_parser.ParseError as exc:
@@ -150,3 +154,75 @@ def parse_file(source: Path, sources: Path, defines: dict[str, str | None], extr
     unit = TranslationUnit(path=str(source), ast=ast)
     _index(unit)
     return unit
+
+
+_LINE_MARKER = re.compile(r'^# \d+ "((?:[^"\\]|\\.)*)"', re.MULTILINE)
+#: Typedef written between the units of a merged parse, to split its declarations back into units.
+_BOUNDARY = "__fmireach_unit_boundary"
+
+
+def _chunks(text: str) -> list[tuple[str, str]]:
+    """Return ``text`` cut at its line markers: (the marker line, the text up to the next marker)."""
+    starts = [m.start() for m in _LINE_MARKER.finditer(text)]
+    if not starts or starts[0] != 0:
+        starts.insert(0, 0)
+    ends = starts[1:] + [len(text)]
+    return [(text[s:e].split("\n", 1)[0], text[s:e]) for s, e in zip(starts, ends)]
+
+
+def _merged(texts: list[str]) -> str:
+    """Return the units' texts as one, each header chunk already given by an earlier unit left out.
+
+    A chunk (the text between two line markers) is left out only when an earlier
+    unit had the same marker and the same text: the same header expanded the
+    same way, whose declarations the parse then sees once instead of once per
+    unit. Each unit's own code is kept whole.
+    """
+    seen: set[tuple[str, str]] = set()
+    out = []
+    for i, text in enumerate(texts):
+        mine = set()
+        if i:
+            out.append(f'\n# 1 "<fmireach>"\ntypedef int {_BOUNDARY}{i};\n')
+        for marker, chunk in _chunks(text):
+            key = (marker, chunk[len(marker):])
+            if key in seen:
+                continue
+            mine.add(key)
+            out.append(chunk)
+        seen |= mine
+    return "".join(out)
+
+
+def parse_files(files: list[Path], sources: Path, defines: dict[str, str | None],
+                extra_includes: tuple[str, ...] = ()) -> list[TranslationUnit]:
+    """Return the parsed translation units of ``files``, in order; FMUError naming file:line on a syntax error.
+
+    Generated models come as many units that each include the same runtime
+    headers (an OpenModelica model: some twenty files over 1,400 runtime
+    declarations). They are parsed as one text in which repeated header
+    chunks appear once, then split back into units at boundary markers; the
+    units are the same as parsing each file alone, less the repeated header
+    declarations in later units (which the ``Program`` shares across units anyway).
+    When the merged text does not parse (a header expanded differently in two
+    units, say), each file is parsed alone.
+    """
+    if len(files) < 2:
+        return [parse_file(f, sources, defines, extra_includes) for f in files]
+    texts = [preprocess(f, sources, defines, extra_includes) for f in files]
+    try:
+        ast = c_parser.CParser().parse(_merged(texts), filename=str(files[0]))
+    except c_parser.ParseError:
+        return [_parse_text(t, f, sources) for t, f in zip(texts, files)]
+    parts: list[list[c_ast.Node]] = [[]]
+    for ext in ast.ext:
+        if isinstance(ext, c_ast.Typedef) and ext.name.startswith(_BOUNDARY):
+            parts.append([])
+        else:
+            parts[-1].append(ext)
+    units = []
+    for f, ext in zip(files, parts):
+        unit = TranslationUnit(path=str(f), ast=c_ast.FileAST(ext))
+        _index(unit)
+        units.append(unit)
+    return units
