@@ -1,11 +1,14 @@
 """The problem-file expression language: a whitelisted reader of Python's ``ast``, never ``eval``.
 
-Accepted: numbers (int and float literals, kept exact), names, ``name[int]``
-(network outputs ``y[0]``, FMU array elements), dotted FMU names when they are
-among the known ``names``, ``+ - * / **``, unary ``- +``, parentheses, and calls
-of ``FUNCTIONS``. Conditions (``parse_condition``) add comparisons and ``and``.
-Everything else is refused with an ``ExpressionError`` giving the text, the
-column (1-based) and what was expected.
+Accepted: numbers (int and float literals, kept exact), names (``fmireach.expr.names``: an FMU
+name such as ``damper.w_rel``, ``body.r_0[1]`` or ``'damper.w_rel'`` is one token, a network
+output ``y[0]`` too), ``+ - * / **``, unary ``- +``, parentheses, and calls of ``FUNCTIONS``.
+Conditions (``parse_condition``) add comparisons and ``and``. Everything else is refused with an
+``ExpressionError`` giving the text, the column (1-based) and what was expected.
+
+Python's grammar reads everything but the names: a name token that is not a plain identifier is
+replaced, before ``ast.parse``, by an identifier of as many bytes at the same place, so the tree
+keeps every column and the reader takes the name back by its position.
 
 A decimal literal denotes the float64 nearest to it, exactly (as in Python, C
 and the FMU's own code): ``0.1`` is ``3602879701896397 / 2**55``. Write ``1/10``
@@ -16,6 +19,7 @@ for the rational one tenth; constant arithmetic is folded exactly, so it stays
 from __future__ import annotations
 
 import ast
+import bisect
 import difflib
 import re
 import warnings
@@ -23,6 +27,7 @@ from dataclasses import dataclass
 from typing import Collection
 
 from fmireach.errors import ExpressionError
+from fmireach.expr import names as name_tokens
 from fmireach.expr.nodes import FUNCTIONS, NON_SMOOTH, Expr, add, call, const, div, mul, neg, power, sub, var
 
 #: Longest expression text accepted.
@@ -42,6 +47,42 @@ _OPERATOR_HINT = {
     ast.BitAnd: "'&' is not allowed; use 'and' between conditions",
     ast.BitOr: "'|' is not allowed",
 }
+
+
+# Numbers and double-quoted strings are matched first, so that no name is seen inside them.
+_SCAN = re.compile(
+    r"(?P<number>0[xXoObB][0-9a-fA-F_]*|(?:\d[\d_]*(?:\.[\d_]*)?|\.\d[\d_]*)(?:[eE][+-]?[\d_]+)?[jJ]?)"
+    r'|(?P<string>"(?:[^"\\\r\n]|\\.)*")'
+    rf"|(?P<name>{name_tokens.NAME.pattern})")
+_LINE_BREAK = re.compile(r"\r\n|\r|\n")
+
+
+def _mask_names(text: str) -> tuple[str, dict[tuple[int, int], str]]:
+    """Return ``text`` with each name token that is not a plain identifier replaced by underscores, same bytes.
+
+    The second value maps (line, byte column) of each replacement, as ``ast`` counts them, to
+    the name (indices written plainly). A token glued to a letter, digit, quote or a dot before
+    it is left as it is (``b'x'``, ``(a).b``), so Python refuses it with its own message.
+    """
+    tokens: dict[tuple[int, int], str] = {}
+    pieces, done = [], 0
+    line_starts = [0] + [m.end() for m in _LINE_BREAK.finditer(text)]
+    for m in _SCAN.finditer(text):
+        token = m.group("name")
+        if token is None or not any(c in token for c in ".['"):
+            continue
+        start, end = m.span()
+        before = text[start - 1] if start else " "
+        after = text[end] if end < len(text) else " "
+        if before.isalnum() or before in "_'\"." or after.isalnum() or after in "_'\"":
+            continue
+        line = bisect.bisect_right(line_starts, start)
+        column = len(text[line_starts[line - 1]:start].encode())
+        tokens[(line, column)] = name_tokens.normal(token)
+        pieces += [text[done:start], "_" * len(token.encode())]
+        done = end
+    pieces.append(text[done:])
+    return "".join(pieces), tokens
 
 
 @dataclass(frozen=True)
@@ -79,6 +120,7 @@ class _Reader:
         self.what = what
         self.lead = len(text) - len(text.lstrip()) if isinstance(text, str) else 0
         self._lines: list[bytes] | None = None
+        self.tokens: dict[tuple[int, int], str] = {}
 
     def shown(self) -> str:
         text = self.text if len(self.text) <= 80 else self.text[:77] + "..."
@@ -86,7 +128,8 @@ class _Reader:
 
     def fail(self, node: ast.AST | None, message: str, column: int | None = None) -> ExpressionError:
         if column is None and node is not None and hasattr(node, "col_offset"):
-            column = node.col_offset + 1
+            # ast counts bytes of UTF-8; a message counts characters
+            column = len(self.lines()[node.lineno - 1][:node.col_offset].decode(errors="replace")) + 1
         where = f" at column {column + self.lead}" if column else ""
         return ExpressionError(f"{self.what} {self.shown()}{where}: {message}")
 
@@ -103,7 +146,8 @@ class _Reader:
             with warnings.catch_warnings():
                 # "1and x" parses with a warning in Python; here it is an error, and nothing is printed
                 warnings.simplefilter("error", SyntaxWarning)
-                return ast.parse(self.text.strip(), mode="eval").body
+                masked, self.tokens = _mask_names(self.text.strip())
+                return ast.parse(masked, mode="eval").body
         except SyntaxWarning as exc:
             raise self.fail(None, f"syntax error ({exc}); expected numbers, names, + - * / **, "
                             "parentheses and function calls") from None
@@ -147,17 +191,14 @@ class _Reader:
         if isinstance(node, ast.Constant):
             return self.number(node)
         if isinstance(node, ast.Name):
-            return self.name(node, node.id)
+            return self.name(node, self.written(node))
         if isinstance(node, ast.Call):
             return self.call(node, depth)
         if isinstance(node, ast.Subscript):
             return self.subscript(node)
         if isinstance(node, ast.Attribute):
-            dotted = _dotted(node)
-            if dotted is not None and self.names is not None and dotted in self.names:
-                return var(dotted)
-            raise self.fail(node, "attribute access is not allowed; expected a variable name"
-                            + (f" (no variable {dotted!r} is known)" if dotted else ""))
+            raise self.fail(node, "attribute access is not allowed; a dotted name such as body.v is written "
+                            "without spaces or parentheses around its dots")
         if isinstance(node, (ast.Compare, ast.BoolOp)):
             raise self.fail(node, "a comparison or 'and' is not an expression here; "
                             "conditions are only accepted where a condition is expected")
@@ -185,26 +226,36 @@ class _Reader:
             raise self.fail(node, "number underflows to 0 in float64; write it as a product, e.g. 1e-200 * 1e-200")
         return const(value)
 
+    def lines(self) -> list[bytes]:
+        """Return the lines of the stripped text in UTF-8, split at line breaks as ``ast`` splits them."""
+        # split once per text: ast.get_source_segment splits the whole text on every call,
+        # quadratic in the number of literals
+        if self._lines is None:
+            self._lines = [line.encode() for line in _LINE_BREAK.split(self.text.strip())]
+        return self._lines
+
     def literal(self, node: ast.Constant) -> str:
         """Return the source text of the one-line token ``node`` in the stripped text."""
-        # Lines are split once per text (as ast does, on \r\n, \r, \n): ast.get_source_segment
-        # splits the whole text on every call, quadratic in the number of literals.
-        if self._lines is None:
-            self._lines = [line.encode() for line in re.split(r"\r\n|\r|\n", self.text.strip())]
         if node.lineno != node.end_lineno:
             return ""
-        return self._lines[node.lineno - 1][node.col_offset:node.end_col_offset].decode(errors="replace")
+        return self.lines()[node.lineno - 1][node.col_offset:node.end_col_offset].decode(errors="replace")
+
+    def written(self, node: ast.Name) -> str:
+        """Return the name as written at ``node`` (a masked token's text, indices written plainly)."""
+        return self.tokens.get((node.lineno, node.col_offset), node.id)
 
     def name(self, node: ast.AST, name: str) -> Expr:
-        if self.names is not None and name not in self.names:
-            close = difflib.get_close_matches(name, sorted(self.names), n=1)
-            hint = f"did you mean {close[0]!r}?" if close else \
-                f"known names: {', '.join(sorted(self.names)[:20]) or '(none)'}"
-            raise self.fail(node, f"unknown name {name!r}; {hint}")
-        return var(name)
+        if self.names is None:
+            return var(name)
+        found = name_tokens.matches(name, self.names)
+        if not found:
+            raise self.fail(node, f"unknown name {name!r}; {name_tokens.hint(name, self.names, 'known names:')}")
+        if len(found) > 1:
+            raise self.fail(node, name_tokens.ambiguous(name, found))
+        return var(found[0])
 
     def call(self, node: ast.Call, depth: int) -> Expr:
-        fname = node.func.id if isinstance(node.func, ast.Name) else None
+        fname = self.written(node.func) if isinstance(node.func, ast.Name) else None
         if fname is None:
             raise self.fail(node, "only calls of " + ", ".join(FUNCTIONS) + " are allowed")
         if fname in NON_SMOOTH:
@@ -224,11 +275,9 @@ class _Reader:
             raise self.fail(node, str(exc)) from None
 
     def subscript(self, node: ast.Subscript) -> Expr:
-        index = node.slice
-        if isinstance(node.value, ast.Name) and isinstance(index, ast.Constant) \
-                and type(index.value) is int and index.value >= 0:
-            return self.name(node, f"{node.value.id}[{index.value}]")
-        raise self.fail(node, "subscripts are only allowed as name[integer], e.g. y[0]")
+        # an index written right after a name is part of the name token; anything else is refused
+        raise self.fail(node, "subscripts are only allowed as name[integer], part of the name: "
+                        "y[0], x[2] or T[1,2], with no space before '['")
 
     def condition(self, node: ast.AST) -> list[Inequality]:
         if isinstance(node, ast.BoolOp):
@@ -252,19 +301,12 @@ class _Reader:
         return out
 
 
-def _dotted(node: ast.AST) -> str | None:
-    parts = []
-    while isinstance(node, ast.Attribute):
-        parts.append(node.attr)
-        node = node.value
-    if not isinstance(node, ast.Name):
-        return None
-    parts.append(node.id)
-    return ".".join(reversed(parts))
-
-
 def parse(text: str, names: Collection[str] | None = None) -> Expr:
-    """Return the expression of ``text``; with ``names``, every variable must be one of them."""
+    """Return the expression of ``text``; with ``names``, every variable is the one of them it denotes.
+
+    Without ``names`` a variable is its name as written (indices written plainly); with them, it is
+    the name of ``names`` that ``fmireach.expr.names.matches`` finds, and an unknown name is an error.
+    """
     reader = _Reader(text, names, "expression")
     return reader.expr(reader.tree(), 0)
 

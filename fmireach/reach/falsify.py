@@ -25,9 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fmireach.fmu import read_model_description
 from fmireach.fmu.simulate import ClosedLoop, OnnxController, Simulator, Trajectories
-from fmireach.reach.problem import Problem, load_problem
+from fmireach.reach.problem import Problem, load_checked
 
 #: Objective value of trajectories that could not be integrated to the end.
 _PENALTY = 1e300
@@ -89,15 +88,10 @@ def load(path) -> tuple[Problem, object]:
     The network passes the checks of ``fmireach.nn.load`` (finite weights,
     supported nodes), as for ``verify``, and loads in onnxruntime, which simulates it.
     """
-    from fmireach.nn import load as load_network
-
-    bare = load_problem(path)
-    info = read_model_description(bare.fmu)
-    network = None
-    if bare.controller is not None:
-        network = load_network(bare.controller.onnx, cached=True)
-        OnnxController(bare.controller.onnx)
-    return load_problem(path, model_info=info, network=network), info
+    problem, info = load_checked(path)
+    if problem.controller is not None:
+        OnnxController(problem.controller.onnx)
+    return problem, info
 
 
 def closed_loop(problem: Problem) -> ClosedLoop:

@@ -1,10 +1,12 @@
 """Problem files (TOML): read, validate every key, return a frozen ``Problem``.
 
 The format is documented in docs/reference.md#problem-file. Every error is one ``ProblemFileError``
-reading ``FILE: key: what is wrong; what is expected``. Names are checked
-against the FMU's model description and the network when they are given
-(``model_info`` with ``states``, ``inputs``, ``parameters``; ``network`` with
-``n_inputs``, ``n_outputs``), so the loader also works on a file alone.
+reading ``FILE: key: what is wrong; what is expected``. ``load_checked`` reads the FMU's model
+description and the network as soon as the file has named them, before any name is read, and
+checks every name against them; ``load_problem`` checks against a ``model_info`` (``states``,
+``inputs``, ``parameters``) and a ``network`` (``n_inputs``, ``n_outputs``) given to it, or the
+file alone. A name written in the file (docs/reference.md#names: ``damper.w_rel``, ``x[2]``,
+``'damper.w_rel'``) becomes the model description's own name for that variable.
 
 Parameters (the FMU's values when ``model_info`` is given, overridden by
 ``[plant].parameters``) are substituted exactly into the controller inputs and
@@ -16,18 +18,20 @@ from __future__ import annotations
 
 import difflib
 import math
+import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 from fmireach.errors import ExpressionError, ProblemFileError
-from fmireach.expr import Expr, parse, parse_condition
+from fmireach.expr import Expr, names as name_tokens, parse, parse_condition
 from fmireach.reach.spec import KINDS, Spec
 
 #: Largest problem file read (bytes): a problem file is a page, not a data set.
 MAX_FILE_SIZE = 1_000_000
 VERDICTS = ("holds", "violated")
+_NETWORK_OUTPUT = re.compile(r"y\[\d+\]")
 
 
 @dataclass(frozen=True)
@@ -130,18 +134,33 @@ class _Reader:
         return value
 
     def names_table(self, value, key: str) -> dict:
-        """Return a table keyed by variable names, TOML's dotted keys joined back (``body.v = 1``)."""
+        """Return a table keyed by variable names, TOML's dotted keys and sub-tables joined back (``body.v = 1``)."""
         flat: dict = {}
 
         def walk(table: dict, prefix: str) -> None:
             for k, v in table.items():
                 if isinstance(v, dict) and v:
                     walk(v, prefix + k + ".")
+                elif prefix + k in flat:  # body.v = 1 beside "body.v" = 2
+                    raise self.error(_join(key, prefix + k), "given twice (as a dotted key and as a quoted one); "
+                                     "expected one entry per name")
                 else:
                     flat[prefix + k] = v
 
         walk(self.table(value, key), "")
         return flat
+
+    def names(self, value, key: str, known, what: str) -> dict:
+        """Return ``names_table`` keyed by the names of ``known`` the keys denote (as written without ``known``)."""
+        out: dict = {}
+        written: dict[str, str] = {}
+        for k, v in self.names_table(value, key).items():
+            name = self.name(k, _join(key, k), known, what)
+            if name in out:
+                raise self.error(_join(key, k), f"{name!r} is given twice (also as {written[name]!r}); "
+                                 "expected one entry per variable")
+            out[name], written[name] = v, k
+        return out
 
     def number(self, value, key: str, *, positive=False, nonnegative=False) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -199,11 +218,16 @@ class _Reader:
         return p
 
     def name(self, name: str, key: str, known, what: str) -> str:
-        if known is not None and name not in known:
-            close = difflib.get_close_matches(name, sorted(known), n=1)
-            hint = f"did you mean {close[0]!r}?" if close else f"the {what}s are {', '.join(sorted(known)) or '(none)'}"
-            raise self.error(key, f"{name!r} is not a {what}; {hint}")
-        return name
+        """Return the name of ``known`` that ``name`` denotes (``name`` itself without ``known``)."""
+        if known is None:
+            return name
+        found = name_tokens.matches(name, known)
+        if not found:
+            article = "an" if what[0] in "aeiou" else "a"
+            raise self.error(key, f"{name!r} is not {article} {what}; {name_tokens.hint(name, known)}")
+        if len(found) > 1:
+            raise self.error(key, name_tokens.ambiguous(name, found))
+        return found[0]
 
     def expression(self, value, key: str, names) -> Expr:
         if isinstance(value, (int, float)) and not isinstance(value, bool):
@@ -245,14 +269,38 @@ def _read_toml(path: Path) -> dict:
 
 
 def load_problem(path, *, model_info=None, network=None) -> Problem:
-    """Return the Problem of the TOML file ``path``, every key validated (ProblemFileError otherwise)."""
-    path = Path(path)
+    """Return the Problem of the TOML file ``path``, every key validated (ProblemFileError otherwise).
+
+    Names are checked against ``model_info`` and ``network`` when they are given; without them
+    only their form is (``load_checked`` reads the FMU and the network the file names).
+    """
+    return _load(Path(path), lambda fmu, onnx: (model_info, network))
+
+
+def load_checked(path) -> tuple[Problem, Any]:
+    """Return the problem at ``path`` checked against its FMU's model description and network, and the description.
+
+    Both are read once the file has named them (``plant.fmu``, ``controller.onnx``) and before
+    any name is, so every name is checked against the FMU's own list. The network passes the
+    checks of ``fmireach.nn.load`` (finite weights, supported nodes).
+    """
+    from fmireach.fmu import read_model_description
+    from fmireach.nn import load as load_network
+
+    read = {}
+
+    def describe(fmu: Path, onnx: Path | None):
+        read["info"] = read_model_description(fmu)
+        return read["info"], (load_network(onnx, cached=True) if onnx is not None else None)
+
+    problem = _load(Path(path), describe)
+    return problem, read["info"]
+
+
+def _load(path: Path, describe: Callable[[Path, Path | None], tuple[Any, Any]]) -> Problem:
+    """Return the Problem of ``path``, names checked against the model info and network of ``describe(fmu, onnx)``."""
     r = _Reader(path)
     doc = r.table(_read_toml(path), "", _TOP)
-    states = None if model_info is None else tuple(model_info.states)
-    fmu_inputs = None if model_info is None else tuple(model_info.inputs)
-    fmu_parameters = None if model_info is None else dict(model_info.parameters)
-
     name = r.string(doc["name"], "name") if "name" in doc else path.stem
     if "plant" not in doc:
         raise r.error("plant", "missing; expected a [plant] table with fmu = \"MODEL.fmu\"")
@@ -260,23 +308,34 @@ def load_problem(path, *, model_info=None, network=None) -> Problem:
     if "fmu" not in plant:
         raise r.error("plant.fmu", "missing; expected the FMU path relative to the problem file")
     fmu = r.file(plant["fmu"], "plant.fmu")
-    parameters = {}
-    for k, v in r.names_table(plant.get("parameters", {}), "plant.parameters").items():
-        key = f"plant.parameters.{k}"
-        parameters[r.name(k, key, fmu_parameters, "parameter of the FMU")] = r.number(v, key)
+    c = onnx = None
+    if "controller" in doc:
+        c = r.table(doc["controller"], "controller", _CONTROLLER)
+        for k in _CONTROLLER:
+            if k not in c:
+                raise r.error(f"controller.{k}", "missing; expected " + {
+                    "onnx": "the ONNX path relative to the problem file",
+                    "period": "the control period in seconds (> 0)",
+                    "inputs": "a list of expressions, network input i in FMU names",
+                    "outputs": "a table FMU input = expression of y[j]"}[k])
+        onnx = r.file(c["onnx"], "controller.onnx")
+    model_info, network = describe(fmu, onnx)
+
+    states = None if model_info is None else tuple(model_info.states)
+    fmu_inputs = None if model_info is None else tuple(model_info.inputs)
+    fmu_parameters = None if model_info is None else dict(model_info.parameters)
+    parameters = {k: r.number(v, f"plant.parameters.{k}") for k, v in
+                  r.names(plant.get("parameters", {}), "plant.parameters", fmu_parameters,
+                          "parameter of the FMU").items()}
     values = {**(fmu_parameters or {}), **parameters}
     expr_names = None if states is None else set(states) | set(values)
 
-    controller = None
-    if "controller" in doc:
-        controller = _controller(r, r.table(doc["controller"], "controller", _CONTROLLER),
-                                 expr_names, fmu_inputs, network, values)
+    controller = None if c is None else _controller(r, c, onnx, expr_names, fmu_inputs, network, values)
     driven = set(controller.outputs) if controller else set()
 
     inputs = {}
-    for k, v in r.names_table(doc.get("inputs", {}), "inputs").items():
+    for k, v in r.names(doc.get("inputs", {}), "inputs", fmu_inputs, "input of the FMU").items():
         key = f"inputs.{k}"
-        r.name(k, key, fmu_inputs, "input of the FMU")
         if k in driven:
             raise r.error(key, f"{k!r} is driven by [controller].outputs; expected it in one place only")
         inputs[k] = r.range(v, key, allow_number=True)
@@ -284,12 +343,10 @@ def load_problem(path, *, model_info=None, network=None) -> Problem:
         for u in fmu_inputs:
             if u not in driven and u not in inputs:
                 raise r.error("inputs", f"FMU input {u!r} is neither driven by [controller].outputs nor listed; "
-                              f"expected e.g. {u} = 0.0 or {u} = [lo, hi] in [inputs]")
+                              f"expected e.g. {_toml_key(u)} = 0.0 or {_toml_key(u)} = [lo, hi] in [inputs]")
 
-    initial = {}
-    for k, v in r.names_table(doc.get("initial", {}), "initial").items():
-        key = f"initial.{k}"
-        initial[r.name(k, key, states, "state of the FMU")] = r.range(v, key, allow_number=True)
+    initial = {k: r.range(v, f"initial.{k}", allow_number=True)
+               for k, v in r.names(doc.get("initial", {}), "initial", states, "state of the FMU").items()}
     if model_info is not None:
         initial = _complete_initial(r, initial, model_info)
 
@@ -312,20 +369,19 @@ def load_problem(path, *, model_info=None, network=None) -> Problem:
                    analysis, expect)
 
 
+def _toml_key(name: str) -> str:
+    """Return ``name`` as a TOML key: bare when TOML allows it, else quoted (``"x[2]"``, ``"damper.w_rel"``)."""
+    if all(ch.isascii() and (ch.isalnum() or ch in "_-") for ch in name):
+        return name
+    return '"' + name.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
 def _substitute(e: Expr, values: Mapping[str, float]) -> Expr:
     used = {k: values[k] for k in e.variables() if k in values}
     return e.substitute(used) if used else e
 
 
-def _controller(r: _Reader, c: dict, expr_names, fmu_inputs, network, values) -> Controller:
-    for k in ("onnx", "period", "inputs", "outputs"):
-        if k not in c:
-            raise r.error(f"controller.{k}", "missing; expected " + {
-                "onnx": "the ONNX path relative to the problem file",
-                "period": "the control period in seconds (> 0)",
-                "inputs": "a list of expressions, network input i in FMU names",
-                "outputs": "a table FMU input = expression of y[j]"}[k])
-    onnx = r.file(c["onnx"], "controller.onnx")
+def _controller(r: _Reader, c: dict, onnx: Path, expr_names, fmu_inputs, network, values) -> Controller:
     period = r.number(c["period"], "controller.period", positive=True)
     if not isinstance(c["inputs"], list) or not c["inputs"]:
         raise r.error("controller.inputs", f"expected a non-empty array of expressions, got {_kind(c['inputs'])}")
@@ -336,14 +392,14 @@ def _controller(r: _Reader, c: dict, expr_names, fmu_inputs, network, values) ->
                    for i, v in enumerate(c["inputs"]))
     y_names = None if network is None else {f"y[{j}]" for j in range(network.n_outputs)}
     outputs = {}
-    table = r.names_table(c["outputs"], "controller.outputs")
+    table = r.names(c["outputs"], "controller.outputs", fmu_inputs, "input of the FMU")
     if not table:
         raise r.error("controller.outputs", "empty; expected at least one FMU input = expression of y[j]")
     for k, v in table.items():
         key = f"controller.outputs.{k}"
-        r.name(k, key, fmu_inputs, "input of the FMU")
         e = r.expression(v, key, y_names)
-        stray = sorted(n for n in e.variables() if not (n.startswith("y[") and n.endswith("]")))
+        # y[j] is a network output here and only here: no FMU variable may appear
+        stray = sorted(n for n in e.variables() if not _NETWORK_OUTPUT.fullmatch(n))
         if stray:
             raise r.error(key, f"{stray[0]!r} is not a network output; expected an expression of y[0], y[1], ...")
         outputs[k] = e
@@ -359,7 +415,7 @@ def _complete_initial(r: _Reader, initial: dict, model_info) -> dict:
         start = model_info.variable(s).start if hasattr(model_info, "variable") else None
         if isinstance(start, bool) or not isinstance(start, (int, float)) or not math.isfinite(start):
             raise r.error(f"initial.{s}", f"state {s!r} has no numeric start value in the FMU; "
-                          f"expected {s} = [lo, hi] in [initial]")
+                          f"expected {_toml_key(s)} = [lo, hi] in [initial]")
         out[s] = (float(start), float(start))
     return out
 
@@ -411,11 +467,9 @@ def _analysis(r: _Reader, a: dict, states, initial: dict) -> AnalysisOptions:
         kw["samples"] = r.integer(a["samples"], "analysis.samples", 0, 10**7)
     if "seed" in a:
         kw["seed"] = r.integer(a["seed"], "analysis.seed", 0, 2**63 - 1)
-    split = {}
     known = states if states is not None else (initial or None)
-    for k, v in r.names_table(a.get("split", {}), "analysis.split").items():
-        key = f"analysis.split.{k}"
-        split[r.name(k, key, known, "state")] = r.integer(v, key, 1, 10**4)
+    split = {k: r.integer(v, f"analysis.split.{k}", 1, 10**4)
+             for k, v in r.names(a.get("split", {}), "analysis.split", known, "state").items()}
     cells = math.prod(split.values()) if split else 1
     if cells > 10**6:
         raise r.error("analysis.split", f"{cells} cells is too many; expected at most 1000000")

@@ -93,14 +93,9 @@ class Solution:
 
 def load_problem(path) -> Problem:
     """Return the problem at ``path`` checked against its FMU's model description and its network."""
-    from fmireach.fmu import read_model_description
-    from fmireach.nn import load as load_network
-    from fmireach.reach.problem import load_problem as load_file
+    from fmireach.reach.problem import load_checked
 
-    bare = load_file(path)
-    info = read_model_description(bare.fmu)
-    network = load_network(bare.controller.onnx, cached=True) if bare.controller is not None else None
-    return load_file(path, model_info=info, network=network)
+    return load_checked(path)[0]
 
 
 def reach(problem: Problem, options: ReachOptions = ReachOptions(),
