@@ -216,3 +216,29 @@ def test_side_conditions_normalise_to_sign_conditions():
     assert SymCond("<", var("x"), const(1)).normalised() == (">", parse("1 - x"))
     assert SymCond(">=", var("x"), const(2)).normalised() == (">=", parse("x - 2"))
     assert SymCond("!=", var("x"), const(0)).normalised() == ("!=", var("x"))
+
+
+def test_goto_resumes_at_a_label_of_an_enclosing_block(tmp_path):
+    (tmp_path / "g.c").write_text("double jumps(double x, int n) {\n"
+                                  "    double s = 0;\n"
+                                  "again:\n"
+                                  "    s += x;\n"
+                                  "    if (--n > 0) { if (1) goto again; }\n"
+                                  "    if (n == 0) goto done;\n"
+                                  "    s = -1;\n"
+                                  "finish: done: ;\n"
+                                  "    return s;\n"
+                                  "}\n"
+                                  "double into(int n) { if (n) goto inner; { inner: ; } return 0; }\n")
+    program = Program([parse_file(tmp_path / "g.c", tmp_path, {})])
+    assert value(run(program, "jumps", var("x"), 3)[0], 2.0) == 6.0
+    with pytest.raises(FMUError, match=r"goto inner into a nested statement .* at g.c:11"):
+        run(program, "into", 1)
+
+
+def test_an_expression_compared_with_itself_is_decided(tmp_path):
+    (tmp_path / "s.c").write_text("double same(double x) { double kept = x; if (kept != x) return 0; "
+                                  "return kept <= x ? x : 0; }\n")
+    program = Program([parse_file(tmp_path / "s.c", tmp_path, {})])
+    result, interp = run(program, "same", var("x"))
+    assert result is var("x") and interp.side_conditions == []

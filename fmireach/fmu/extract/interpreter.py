@@ -1,7 +1,10 @@
 """The symbolic C interpreter: runs a derivative computation with real values kept symbolic.
 
 Integers, pointers, loop bounds, flags and indices are concrete, so loops are
-unrolled and calls inlined as the code runs; reals are exact (``values``).
+unrolled and calls inlined as the code runs; reals are exact (``values``). A
+``goto`` resumes at its label in the innermost enclosing block that holds it
+(runtimes jump to a function's exit or back to an iteration's start); a label
+inside a nested statement is refused.
 A branch or loop on a symbolic condition is refused, except
 
 - an *assertion guard*, a branch whose other side only reports an error
@@ -60,6 +63,12 @@ class _Continue(Exception):
 class _Return(Exception):
     def __init__(self, value: object):
         self.value = value
+
+
+class _Goto(Exception):
+    def __init__(self, label: str, node: c_ast.Node):
+        self.label = label
+        self.node = node
 
 
 class Program:
@@ -309,6 +318,9 @@ class Interpreter:
             result = None
         except _Return as ret:
             result = ret.value
+        except _Goto as jump:
+            raise self.refuse(f"unsupported C construct: goto {jump.label} into a nested statement (the label "
+                              "is not in a block enclosing the goto)", jump.node) from None
         finally:
             self._scopes, self._unit = saved, saved_unit
             self._depth -= 1
@@ -340,10 +352,19 @@ class Interpreter:
             method(stmt)
 
     def _s_Compound(self, stmt: c_ast.Compound) -> None:
+        items = stmt.block_items or []
         self._scopes.append({})
         try:
-            for item in stmt.block_items or []:
-                self.execute(item)
+            i = 0
+            while i < len(items):
+                try:
+                    self.execute(items[i])
+                    i += 1
+                except _Goto as jump:
+                    # A goto resumes at its label when the label is an item of this block (or of one enclosing it).
+                    i = next((k for k, item in enumerate(items) if jump.label in _labels(item)), None)
+                    if i is None:
+                        raise
         finally:
             self._scopes.pop()
 
@@ -376,7 +397,7 @@ class Interpreter:
         self.execute(stmt.stmt)
 
     def _s_Goto(self, stmt: c_ast.Goto) -> None:
-        raise self.refuse(f"unsupported C construct: goto {stmt.name}", stmt)
+        raise _Goto(stmt.name, stmt)
 
     def _s_If(self, stmt: c_ast.If) -> None:
         cond = concrete(self.eval(stmt.cond))
@@ -721,6 +742,15 @@ def _reports_error(stmt: c_ast.Node | None) -> bool:
         if isinstance(node, c_ast.FuncCall) and isinstance(node.name, c_ast.ID) and ERROR_CALL.search(node.name.name):
             return True
     return False
+
+
+def _labels(stmt: c_ast.Node) -> tuple[str, ...]:
+    """Return the names of the labels a block item carries (``a: b: stmt`` carries both)."""
+    names = []
+    while isinstance(stmt, c_ast.Label):
+        names.append(stmt.name)
+        stmt = stmt.stmt
+    return tuple(names)
 
 
 def _walk(node: c_ast.Node):

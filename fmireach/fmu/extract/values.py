@@ -180,10 +180,17 @@ def call(fname: str, a: Fraction | Expr) -> Expr:
 
 
 def compare(op: str, a: Fraction | int | Expr, b: Fraction | int | Expr) -> int | SymCond:
-    """Return 1/0 when decidable exactly (both constant), else the symbolic comparison."""
+    """Return 1/0 when decidable exactly (both constant, or one expression twice), else the symbolic comparison.
+
+    Expressions are hash-consed, so ``a is b`` means the same real function:
+    ``x != x`` is false wherever ``x`` is defined (a runtime comparing an input
+    with the copy it kept of it, for instance).
+    """
     a, b = concrete(a), concrete(b)
     if not isinstance(a, Expr) and not isinstance(b, Expr):
         return int(COMPARE[op](a, b))
+    if a is b:
+        return int(op in ("==", "<=", ">="))
     return SymCond(op, as_expr(a), as_expr(b))
 
 
