@@ -64,9 +64,10 @@ def _empty_headers(source: Path, sources: Path, folder: Path) -> None:
     """Create an empty stand-in in ``folder`` for each system header the sources name that is not provided.
 
     Declarations a model really uses from such a header then fail to parse, naming file:line;
-    headers only included (threads, platform APIs of the runtime) cost nothing.
+    headers only included (threads, platform APIs of the runtime) cost nothing. Sources ``#include``
+    other ``.c`` files (Dymola's ``dsmodel.c`` includes ``ModelicaIO.c``), so those are read too.
     """
-    for path in [source, *sources.rglob("*.h")]:
+    for path in [source, *sources.rglob("*.h"), *sources.rglob("*.c")]:
         for name in _SYSTEM_INCLUDE.findall(path.read_text(errors="replace")):
             if ".." in name or name.startswith("/"):
                 continue

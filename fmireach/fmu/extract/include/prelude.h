@@ -2,6 +2,7 @@
    compiler-specific syntax that pycparser does not accept is defined away. The
    interpreter gives meaning to names, never to these annotations. */
 #define __attribute__(x)
+#define __attribute(x)
 #define __declspec(x)
 #define __extension__
 #define __inline inline

@@ -3,6 +3,7 @@
 #include <stddef.h>
 #include <stdarg.h>
 typedef struct fmireach_file FILE;
+typedef long fpos_t;
 extern FILE *stdout; extern FILE *stderr; extern FILE *stdin;
 int printf(const char *, ...); int fprintf(FILE *, const char *, ...); int sprintf(char *, const char *, ...);
 int snprintf(char *, size_t, const char *, ...); int vsnprintf(char *, size_t, const char *, va_list);
