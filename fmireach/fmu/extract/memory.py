@@ -6,7 +6,8 @@ value. Reading a path that holds no cell but has cells below it yields an
 zero-initialised object (static storage, ``calloc``, ``memset(.., 0, ..)``), as a
 fresh object in a *lazy* object when the cell is a pointer (the adapter's view
 of an instance whose allocation it does not interpret), and as ``Opaque``
-otherwise.
+otherwise. A heap block is untyped until it is first stored in a typed pointer,
+whose pointee type it then takes.
 """
 
 from __future__ import annotations
@@ -63,7 +64,20 @@ class Memory:
             for suffix, v in value.cells:
                 cells[path + suffix] = v
             return
-        cells[path] = convert(value, self.type_at(obj, path))
+        t = self.type_at(obj, path)
+        if isinstance(value, Ptr):
+            self._adopt(value, t)
+        cells[path] = convert(value, t)
+
+    def _adopt(self, pointer: Ptr, t: tuple | None) -> None:
+        """Give an untyped heap block (``malloc``, ``calloc``) the pointee type of ``t``, where it is first stored.
+
+        So after ``comp = calloc(1, sizeof(ModelInstance))`` the block holds instances:
+        their arrays decay to pointers and their doubles read 0.0, as the C code expects.
+        """
+        if (t is not None and t[0] == "ptr" and t[1][0] not in ("void", "func") and pointer.path == (0,)
+                and pointer.obj in self.ctypes and self.ctypes[pointer.obj] is None):
+            self.ctypes[pointer.obj] = ("array", t[1], None)
 
     def load(self, obj: Obj, path: tuple) -> object:
         """Return the value at ``path`` (see the module docstring for missing cells)."""
