@@ -1,4 +1,4 @@
-/* Refusal case: control flow the interpreter does not support (goto). */
+/* Refusal case: control flow the interpreter does not support (a goto into a nested block). */
 #include <math.h>
 #include "model.h"
 
@@ -7,7 +7,9 @@ Status calculateValues(ModelInstance *comp) {
     if (M(n) > 1) goto damped;
     M(der_omega) = -M(g) / M(L) * sin(M(theta));
     return OK;
+    {
 damped:
-    M(der_omega) = -M(g) / M(L) * sin(M(theta)) - M(d) * M(omega);
+        M(der_omega) = -M(g) / M(L) * sin(M(theta)) - M(d) * M(omega);
+    }
     return OK;
 }
