@@ -20,6 +20,7 @@ naming the cause and the file:line.
 
 from __future__ import annotations
 
+import math
 import re
 import sys
 from fractions import Fraction
@@ -136,6 +137,9 @@ class Interpreter:
         self.types.dims = self._dimension
         self.memory = Memory(self.types)
         self.builtins = builtins
+        #: Names whose builtin is used even where the sources define the function: a runtime's
+        #: helpers (OpenModelica's checked division) whose meaning the layout states exactly.
+        self.overrides: set[str] = set()
         self.parameters = dict(parameters or {})
         self.side_conditions: list[tuple[SymCond, str]] = []
         self.budget = budget
@@ -163,6 +167,15 @@ class Interpreter:
                 defined.add(decl.name)
         self._unit = None
 
+    def define_global(self, name: str, zero: bool = False) -> None:
+        """Give a global the sources only declare (``extern``, defined in a runtime library) a value.
+
+        With ``zero`` it reads 0 everywhere, as the runtime's static storage does
+        before anything writes it (logging flags, counters).
+        """
+        if name in self._globals and zero:
+            self.memory.zero.add(self._globals[name])
+
     # -- errors and side conditions ------------------------------------------
 
     def refuse(self, message: str, node: c_ast.Node | None = None) -> FMUError:
@@ -188,7 +201,10 @@ class Interpreter:
             names = value.lhs.variables() | value.rhs.variables()
             if names <= set(self.parameters):
                 lhs, rhs = evaluate_float(value.lhs, self.parameters), evaluate_float(value.rhs, self.parameters)
-                exact = all(side.kind in ("var", "const") for side in (value.lhs, value.rhs))
+                # the binary compares these floats; they decide as the reals do where no rounding changed them
+                sides = [side.substitute(self.parameters) for side in (value.lhs, value.rhs)]
+                exact = all(side.kind in ("var", "const") for side in (value.lhs, value.rhs)) or all(
+                    side.is_const and math.isfinite(f) and Fraction(f) == side.value for side, f in zip(sides, (lhs, rhs)))
                 if not exact and not abs(lhs - rhs) > DECISION_MARGIN * max(1.0, abs(lhs), abs(rhs)):
                     raise self.refuse(f"the parameter condition {value.to_string()} is too close to its boundary "
                                       f"to decide in floating point ({lhs!r} vs {rhs!r})", node)
@@ -290,7 +306,7 @@ class Interpreter:
             said = next((a.value for a in args if isinstance(a, Text)), "")
             raise self.refuse(f"the model reports an error on this path ({name}{': ' + said if said else ''}; "
                               "parameters or inputs out of range?)", node)
-        fn = self.program.function(name, self._unit if unit is None else unit)
+        fn = None if name in self.overrides else self.program.function(name, self._unit if unit is None else unit)
         if fn is None:
             builtin = self.builtins.get(name)
             if builtin is not None:
@@ -535,13 +551,18 @@ class Interpreter:
             raise self.refuse(f"dereference of an unknown pointer ({pointer.reason})", node)
         raise self.refuse(f"dereference of {_describe(pointer)} (null or not a pointer)", node)
 
-    def _offset(self, pointer: object, k: int, node: c_ast.Node) -> Ptr:
+    def _offset(self, pointer: object, k: int, node: c_ast.Node) -> Ptr | Opaque:
+        """Return ``pointer + k``; outside an array an opaque pointer, refused only where it is dereferenced.
+
+        Runtimes compute such pointers for bookkeeping the model never reads back
+        (OpenModelica's tagged string literals, ``(char*)&lit.header + 3``).
+        """
         if not isinstance(pointer, Ptr):
             self.deref(pointer, node)
         try:
             return pointer.offset(k)
         except ValueError as exc:
-            raise self.refuse(str(exc), node) from None
+            return Opaque(f"{exc} at {where(node)}")
 
     def _e_StructRef(self, node: c_ast.StructRef) -> object:
         return self.rvalue(*self.lvalue(node))

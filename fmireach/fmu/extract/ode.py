@@ -131,17 +131,29 @@ def _parameter_values(path: Path, info, parameters: dict[str, float] | None) -> 
     return values
 
 
+def _refuse_hybrid(path: Path, info) -> None:
+    """Refuse a model with events for a layout that does not mark what events change as unknown.
+
+    A layout whose ``EVENT_STATE_OPAQUE`` is true gives every value decided at
+    events (relations, discrete-time variables) an opaque value, so a
+    derivative that depends on one is refused by name and the rest of the
+    model is extracted; for any other layout such a value would read as its
+    start value, which the binary may leave at the next event.
+    """
+    if info.event_indicator_count > 0:
+        raise FMUError(f"{path}: hybrid model: {info.event_indicator_count} event indicator(s) (when-clauses "
+                       "or state events); only continuous ODEs can be verified")
+    discrete = next((v for v in info.variables if v.variability == "discrete"
+                     and v.causality not in ("input", "parameter", "calculatedParameter")), None)
+    if discrete is not None:
+        raise FMUError(f"{path}: hybrid model: {discrete.name!r} is a discrete-time variable (time events, "
+                       "sampled or when-equations); only continuous ODEs can be verified")
+
+
 def extract(path: str | Path, parameters: dict[str, float] | None = None) -> ExtractedODE:
     """Return the extracted ODE of the source-code FMU at ``path``; FMUError (exit 2) naming the cause."""
     path = Path(path)
     info = read_model_description(path)
-    if info.event_indicator_count > 0:
-        raise FMUError(f"{path}: hybrid model: {info.event_indicator_count} event indicator(s) (when-clauses "
-                       "or state events); only continuous ODEs can be verified")
-    discrete = next((v for v in info.variables if v.variability == "discrete" and v.causality != "input"), None)
-    if discrete is not None:
-        raise FMUError(f"{path}: hybrid model: {discrete.name!r} is a discrete-time variable (time events, "
-                       "sampled or when-equations); only continuous ODEs can be verified")
     if not info.states:
         raise FMUError(f"{path}: the model has no continuous states")
     values = _parameter_values(path, info, parameters)
@@ -158,6 +170,8 @@ def extract(path: str | Path, parameters: dict[str, float] | None = None) -> Ext
         layout = next((m for m in layouts if m.detect(texts)), None)
         if layout is None:
             _refuse_wrapper(path, root, texts)
+        if not getattr(layout, "EVENT_STATE_OPAQUE", False):
+            _refuse_hybrid(path, info)
         selected = layout.translation_units(files, info) if hasattr(layout, "translation_units") else files
         units = parse_files(selected, sources, info.defines, info.include_dirs)
         program = Program(units)

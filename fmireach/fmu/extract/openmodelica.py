@@ -19,14 +19,17 @@ errors).
 
 from __future__ import annotations
 
+from fractions import Fraction
 from pathlib import Path
 
 from fmireach.errors import FMUError
 from fmireach.fmu.extract import linear
 from fmireach.fmu.extract.interpreter import Interpreter
-from fmireach.fmu.extract.values import FuncRef, Ptr, var
+from fmireach.fmu.extract.values import FuncRef, Opaque, Ptr, SymCond, arith, compare, const, is_real, var
 
 NAME = "openmodelica"
+#: Relations and discrete-time variables read as opaque values (``_continuous_time_mode``, ``_place``).
+EVENT_STATE_OPAQUE = True
 
 
 def detect(texts: dict[str, str]) -> bool:
@@ -111,13 +114,128 @@ def _quiet(interp: Interpreter, args: list, node) -> int:
     return 0
 
 
+#: Runtime calls that only log, time or register resources: nothing a derivative reads.
+_BOOKKEEPING = ("infoStreamPrint", "warningStreamPrint", "debugStreamPrint", "rt_tick", "rt_accumulate",
+                "OpenModelica_updateUriMapping", "GC_asprintf")
+#: The runtime's relation functions (``model_help.h``), by the C operator they compute.
+_RELATIONS = {"Less": "<", "LessEq": "<=", "Greater": ">", "GreaterEq": ">="}
+
+
+def _relation(op: str):
+    """Return the builtin of a runtime relation: ``a op b``, exact on constants, symbolic otherwise."""
+    def run(interp: Interpreter, args: list, node) -> object:
+        a, b = args[0], args[1]
+        for value in (a, b):
+            if isinstance(value, Opaque):
+                return value
+            if not is_real(value) and not isinstance(value, int):
+                raise interp.refuse(f"relation {op} of a non-real value ({type(value).__name__})", node)
+        return compare(op, a, b)
+    return run
+
+
+#: OpenModelica's checked division helpers: (name, index of the dividend, index of the divisor).
+_DIVISIONS = (("__OMC_DIV_SIM", 1, 2),)
+
+
+def _division(dividend: int, divisor: int):
+    """Return the builtin of a checked division: ``a / b`` where ``b != 0`` (a side condition).
+
+    The runtime's helper divides when ``b != 0`` and otherwise reports the
+    error (or, at initialisation, returns 0 for 0/0); its ``valid_number``
+    check of the quotient is about floating-point overflow, which the real
+    quotient of the extracted equations does not have (the cross-check
+    compares with the binary's floats).
+    """
+    def run(interp: Interpreter, args: list, node) -> object:
+        a, b = args[dividend], args[divisor]
+        if not is_real(b) and not isinstance(b, int):
+            raise interp.refuse(f"division by a non-real value ({type(b).__name__})", node)
+        if isinstance(b, (int, Fraction)):
+            if b == 0:
+                raise interp.refuse("division by the constant zero", node)
+        else:
+            interp.require(SymCond("!=", b, const(0)), node)
+        return arith("/", a, b)
+    return run
+
+
 def builtins() -> dict:
     """Return the OpenModelica runtime functions the adapter gives meaning to."""
     table = {"solve_linear_system": _solve_linear_system, "solve_nonlinear_system": _solve_nonlinear_system,
              "fmireach_set_a_element": _set_a_element, "fmireach_set_b_element": _set_b_element}
-    table.update({name: _quiet for name in ("infoStreamPrint", "warningStreamPrint", "debugStreamPrint",
-                                            "rt_tick", "rt_accumulate")})
+    table.update({name: _division(a, b) for name, a, b in _DIVISIONS})
+    table.update({name: _relation(op) for name, op in _RELATIONS.items()})
+    table.update({name: _quiet for name in _BOOKKEEPING})
     return table
+
+
+def _continuous_time_mode(interp: Interpreter, data: Ptr) -> None:
+    """Set the run-time flags as they stand when ``fmi2GetDerivatives`` runs, after initialisation.
+
+    Not initialising (``initial()`` false), not an event iteration (relations
+    read their values decided at the last event), no logging streams, and
+    division by zero is an error. Each relation's value decided at the last
+    event is an opaque value: a derivative that depends on one is a hybrid
+    model and is refused naming where the relation is read.
+    """
+    info = _member(interp, data, "simulationInfo")
+    for flag in ("initial", "discreteCall", "solveContinuous", "noThrowDivZero", "noThrowAsserts"):
+        if flag in interp.types.fields(interp.memory.type_at(info.obj, info.path)[1]):
+            interp.memory.store(info.obj, info.path + (flag,), 0)
+    interp.define_global("useStream", zero=True)
+    count = _member(interp, data, "modelData", "nRelations")
+    for name in ("relationsPre", "relations", "storedRelations"):
+        if name not in interp.types.fields(interp.memory.type_at(info.obj, info.path)[1]):
+            continue
+        cells = _member(interp, data, "simulationInfo", name)
+        for i in range(count if isinstance(count, int) else 0):
+            cell = cells.offset(i)
+            interp.memory.store(cell.obj, cell.path, Opaque(
+                f"relation {i} as decided at the last event (data->simulationInfo->{name}[{i}]: a zero "
+                "crossing or when-condition; only continuous models can be verified)"))
+
+
+def _place(interp: Interpreter, info, data: Ptr, current: Ptr, symbols: list) -> None:
+    """Store each variable where the generated code reads it: symbols, start values, or opaque values.
+
+    OpenModelica numbers value references per type, variables first, then
+    parameters (``realVars[vr]`` / ``realParameter[vr - nVariablesReal]``, the
+    same for integers and booleans). States, real inputs and real parameters
+    are symbols; integer and boolean parameters take their start values
+    (structural: they fix array sizes and branches, and the binary uses the
+    same); discrete-time variables change at events and are opaque.
+    """
+    arrays = {"Real": ("realVars", "realParameter", "nVariablesReal"),
+              "Integer": ("integerVars", "integerParameter", "nVariablesInteger"),
+              "Boolean": ("booleanVars", "booleanParameter", "nVariablesBoolean")}
+    symbolic = {v.name for v in symbols}
+    for variable in info.variables:
+        kind = "Real" if variable.is_real else variable.type if variable.type in arrays else None
+        if kind is None:
+            continue
+        values, parameters, size = arrays[kind]
+        n = _member(interp, data, "modelData", size)
+        if not isinstance(n, int):
+            continue
+        vr = variable.value_reference
+        if vr < n:
+            base, index = _member(interp, current, values), vr
+        else:
+            base, index = _member(interp, data, "simulationInfo", parameters), vr - n
+        cell = base.offset(index)
+        if variable.name in symbolic:
+            value = var(variable.name)
+        elif variable.causality in ("parameter", "calculatedParameter") and kind != "Real":
+            if variable.start is None:
+                continue
+            value = int(variable.start)
+        elif variable.variability == "discrete" and variable.causality != "input":
+            value = Opaque(f"the discrete-time variable {variable.name!r} (it changes at events; only "
+                           "continuous models can be verified)")
+        else:
+            continue
+        interp.memory.store(cell.obj, cell.path, value)
 
 
 def run(interp: Interpreter, info, symbols: list) -> list:
@@ -128,6 +246,7 @@ def run(interp: Interpreter, info, symbols: list) -> list:
     if ode is None:
         raise FMUError(f"OpenModelica layout: no {ident}_functionODE in the sources")
     interp.builtins.update(builtins())
+    interp.overrides.update(name for name, _, _ in _DIVISIONS)
     params = ode.decl.type.args.params
     data_type = interp.types.resolve(params[0].type)
     thread_type = interp.types.resolve(params[1].type)
@@ -143,22 +262,18 @@ def run(interp: Interpreter, info, symbols: list) -> list:
         systems = _member(interp, data, "simulationInfo", "linearSystemData")
         count = _member(interp, data, "modelData", "nLinearSystems")
         interp.call(f"{ident}_initialLinearSystem", [count if isinstance(count, int) else 0, systems])
+    _continuous_time_mode(interp, data)
     local = _member(interp, data, "localData")
     current = interp.memory.load(local.obj, local.path)
     interp.memory.store(*_slot(interp, current, "timeValue"), var("time"))
-    reals = _member(interp, current, "realVars")
-    parameters = _member(interp, data, "simulationInfo", "realParameter")
-    for variable in symbols:
-        vr = variable.value_reference
-        target = reals.offset(vr) if vr < n_reals else parameters.offset(vr - n_reals)
-        interp.memory.store(target.obj, target.path, var(variable.name))
+    _place(interp, info, data, current, symbols)
     if f"{ident}_updateBoundParameters" in program.functions:
         interp.call(f"{ident}_updateBoundParameters", [data, thread])
     interp.call(f"{ident}_functionODE", [data, thread])
+    reals = _member(interp, current, "realVars")
     result = []
     for state in info.states:
         vr = info.variable(info.derivatives[state]).value_reference
         cell = reals.offset(vr)
         result.append(interp.memory.load(cell.obj, cell.path))
     return result
-
