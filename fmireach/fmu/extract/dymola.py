@@ -63,6 +63,8 @@ NAME = "dymola"
 CATEGORIES = {1: "DP_", 2: "X_", 3: "F_", 4: "Y_", 5: "U_", 6: "W_"}
 #: ``IDemandLevel`` of the FMI library: what a ``dsblock_did`` call is asked to compute.
 DEMAND_START, DEMAND_DERIVATIVE, DEMAND_EVENT = 0, 2, 5
+#: Calls of ``fmi2NewDiscreteStates`` allowed for the event iteration at initialisation to converge.
+EVENT_CALLS = 25
 #: The unit the adapter writes beside ``all.c``: its text up to and including ``#include "dsmodel.c"``.
 MODEL_UNIT = "fmireach_dsmodel_unit.c"
 #: Suffix of the symbols that stand for the states and inputs during initialisation.
@@ -190,8 +192,12 @@ class _Instance:
             raise FMUError(f"Dymola layout: {struct.obj.name} (struct {t[1]}) has no member {name}")
         self.interp.memory.store(struct.obj, struct.path + (name,), value)
 
-    def refresh(self, idemand: int, one_iteration: int, caller: str) -> None:
-        """Run ``dsblock_did`` as ``util_refresh_cache`` does, ``DymolaOneIteration`` set before and reset after."""
+    def refresh(self, idemand: int, one_iteration: int, caller: str) -> bool:
+        """Run ``dsblock_did`` as ``util_refresh_cache`` does; return whether its event iteration converged.
+
+        ``DymolaOneIteration`` is set before and reset after; the iteration has
+        converged when the runtime left it at 0.
+        """
         interp = self.interp
         interp.call("SetDymolaOneIteration", [self.did, one_iteration])
         self.write(self.qierr, 0)
@@ -203,22 +209,31 @@ class _Instance:
         # -995 to -990 report events that needed no iteration; the library ignores them
         if err != 0 and not -995 <= err <= -990:
             raise FMUError(f"Dymola layout: dsblock_did reports QiErr = {err} in {caller}")
+        converged = interp.memory.load(self.did.obj, ("DymolaOneIteration_var",)) == 0
         interp.call("SetDymolaOneIteration", [self.did, 0])
+        return converged
 
     def initialise(self) -> None:
         """Run the ``dsblock_did`` calls of fmi2EnterInitializationMode, fmi2ExitInitializationMode, fmi2NewDiscreteStates.
 
         As ``util_initialize_model`` (``DymolaOneIteration`` 2: one pass, the
         library drives the event iteration), ``util_exit_model_initialization_mode``
-        (4) and the first call in event mode (2, demand level "event").
+        (4), then ``fmi2NewDiscreteStates`` until the iteration converged, as
+        fmireach calls it (2 on the first call in event mode, 3 after).
         """
         self.interp.call("InitializeDymosimStruct", [self.dstruct, self.istruct])
         self.interp.call("SetDymolaEventOptional", [self.did, 0])
         self.write(self.icall, DEMAND_START - 1)
         self.refresh(DEMAND_START, 2, "fmi2EnterInitializationMode")
         self.refresh(DEMAND_START, 4, "fmi2ExitInitializationMode")
-        self.write(self.icall, DEMAND_START)
-        self.refresh(DEMAND_EVENT, 2, "fmi2NewDiscreteStates")
+        one_iteration = 2
+        for _ in range(EVENT_CALLS):
+            self.write(self.icall, DEMAND_START)
+            if self.refresh(DEMAND_EVENT, one_iteration, "fmi2NewDiscreteStates"):
+                return
+            one_iteration = 3
+        raise FMUError(f"Dymola layout: the event iteration at initialisation does not converge in {EVENT_CALLS} "
+                       "calls of fmi2NewDiscreteStates")
 
     def derivatives(self) -> None:
         """Run the ``dsblock_did`` call of ``fmi2GetDerivatives`` after states and inputs were set."""
@@ -262,7 +277,7 @@ def run(interp: Interpreter, info, symbols: list) -> list:
                            "at initialisation (a parameter computed from start values, fixed=false); the "
                            "equations would hold for the start values only")
         result.append(value)
-    # conditions on the initial values concern the initialisation only, which no derivative reads
+    # conditions on the initial values were decided at the start values and constrain no state or input
     interp.side_conditions[:] = [(c, w) for c, w in interp.side_conditions
                                  if not any(n.endswith(INITIAL) for n in c.lhs.variables() | c.rhs.variables())]
     return result
