@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import re
 import shutil
-import subprocess
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -21,11 +20,15 @@ import fmpy
 from pycparser import c_ast, c_parser
 
 from fmireach.errors import FMUError
+from fmireach.fmu import sandbox
 
 INCLUDE_DIR = Path(__file__).with_name("include")
 FMI_HEADERS = Path(fmpy.__file__).parent / "c-code"
 #: Seconds allowed to the preprocessor per translation unit.
 GCC_TIMEOUT = 60
+#: What the preprocessor may use per translation unit (its output is one file of at most file_bytes).
+_LIMITS = sandbox.Limits(cpu_seconds=GCC_TIMEOUT, wall_seconds=GCC_TIMEOUT, memory_bytes=2**30,
+                         file_bytes=64 * 2**20)
 
 
 @dataclass
@@ -97,14 +100,14 @@ def _run_gcc(source: Path, sources: Path, defines: dict[str, str | None], extra_
     for folder in include_dirs(sources, extra_includes):
         command += ["-I", str(folder)]
     command += ["-I", str(FMI_HEADERS), "-idirafter", str(stand_ins), str(source)]
+    trusted = (INCLUDE_DIR, FMI_HEADERS, stand_ins)
+    sandbox.check_includes([source], sandbox.search_path(command), sources, trusted)
     try:
-        done = subprocess.run(command, capture_output=True, text=True, timeout=GCC_TIMEOUT, check=False)
-    except subprocess.TimeoutExpired:
-        raise FMUError(f"{source.name}: the preprocessor took longer than {GCC_TIMEOUT} s") from None
-    if done.returncode != 0:
-        first = next((line for line in done.stderr.splitlines() if "error" in line), done.stderr.strip())
-        raise FMUError(f"{source.name}: cannot preprocess: {first.replace(str(sources) + '/', '')}")
-    return done.stdout
+        text = sandbox.run(command, f"{source.name}: the preprocessor", limits=_LIMITS)
+    except sandbox.ToolFailed as exc:
+        raise FMUError(f"{source.name}: cannot preprocess: {exc.first_error.replace(str(sources) + '/', '')}") from None
+    sandbox.check_markers(text, [sources, *trusted], sources)
+    return text
 
 
 def _index(unit: TranslationUnit) -> None:
