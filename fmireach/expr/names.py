@@ -71,7 +71,10 @@ def matches(written: str, known: Collection[str]) -> tuple[str, ...]:
     if not is_name(written):
         return ()
     plain = unquoted(normal(written))
-    return tuple(sorted(k for k in known if unquoted(k) == plain))
+    # a name without quotes is its own unquoted form: only the quoted ones need reading
+    found = {plain} if plain in known else set()
+    found.update(k for k in known if "'" in k and unquoted(k) == plain)
+    return tuple(sorted(found))
 
 
 def closest(written: str, known: Collection[str], n: int = 3) -> list[str]:

@@ -24,7 +24,7 @@ import difflib
 import re
 import warnings
 from dataclasses import dataclass
-from typing import Collection
+from typing import Collection, Mapping
 
 from fmireach.errors import ExpressionError
 from fmireach.expr import names as name_tokens
@@ -114,9 +114,10 @@ class Condition:
 
 
 class _Reader:
-    def __init__(self, text: str, names: Collection[str] | None, what: str):
+    def __init__(self, text: str, names: Collection[str] | None, what: str, others: Mapping[str, str] | None = None):
         self.text = text
         self.names = None if names is None else set(names)
+        self.others = others or {}
         self.what = what
         self.lead = len(text) - len(text.lstrip()) if isinstance(text, str) else 0
         self._lines: list[bytes] | None = None
@@ -249,6 +250,10 @@ class _Reader:
             return var(name)
         found = name_tokens.matches(name, self.names)
         if not found:
+            other = name_tokens.matches(name, self.others)
+            if len(other) == 1:
+                raise self.fail(node, f"{name!r} is {self.others[other[0]]}; "
+                                f"{name_tokens.hint(name, self.names, 'known names:')}")
             raise self.fail(node, f"unknown name {name!r}; {name_tokens.hint(name, self.names, 'known names:')}")
         if len(found) > 1:
             raise self.fail(node, name_tokens.ambiguous(name, found))
@@ -301,17 +306,20 @@ class _Reader:
         return out
 
 
-def parse(text: str, names: Collection[str] | None = None) -> Expr:
+def parse(text: str, names: Collection[str] | None = None, others: Mapping[str, str] | None = None) -> Expr:
     """Return the expression of ``text``; with ``names``, every variable is the one of them it denotes.
 
     Without ``names`` a variable is its name as written (indices written plainly); with them, it is
-    the name of ``names`` that ``fmireach.expr.names.matches`` finds, and an unknown name is an error.
+    the name of ``names`` that ``fmireach.expr.names.matches`` finds, and another name is an error.
+    ``others`` maps names that exist but cannot be used here to what they are, for that error
+    (``{"I": "an output of the FMU, not a state or parameter"}``).
     """
-    reader = _Reader(text, names, "expression")
+    reader = _Reader(text, names, "expression", others)
     return reader.expr(reader.tree(), 0)
 
 
-def parse_condition(text: str, names: Collection[str] | None = None) -> Condition:
+def parse_condition(text: str, names: Collection[str] | None = None,
+                    others: Mapping[str, str] | None = None) -> Condition:
     """Return the conjunction of inequalities of ``text`` (``a >= b and c < d``, chains ``a <= x <= b``)."""
-    reader = _Reader(text, names, "condition")
+    reader = _Reader(text, names, "condition", others)
     return Condition(tuple(reader.condition(reader.tree())), text)

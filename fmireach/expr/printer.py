@@ -4,8 +4,8 @@ Parentheses follow Python's precedence and associativity exactly as the parser
 reads them back: ``a - (b + c)`` keeps its parentheses, ``a - b + c`` needs none.
 Constants print as integers, as the shortest decimal that is the same float when
 the value is a float, and as ``(p/q)`` otherwise, so no digit is lost. Names
-print as they are: a dotted FMU name (``body.v``) reads back when it is among
-the parser's known ``names``.
+print as they are: an FMU name (``body.v``, ``x[2]``) is one token to the parser
+and reads back as itself.
 """
 
 from __future__ import annotations

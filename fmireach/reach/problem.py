@@ -116,6 +116,8 @@ class _Reader:
 
     def __init__(self, path: Path):
         self.path = path
+        #: What each variable of the FMU is ("a state", "an output", ...), for messages; set once known.
+        self.kinds: dict[str, str] = {}
 
     def error(self, key: str, message: str) -> ProblemFileError:
         # a key is any TOML string, newlines included: quote it unless it prints as one line
@@ -224,16 +226,24 @@ class _Reader:
         found = name_tokens.matches(name, known)
         if not found:
             article = "an" if what[0] in "aeiou" else "a"
-            raise self.error(key, f"{name!r} is not {article} {what}; {name_tokens.hint(name, known)}")
+            other = name_tokens.matches(name, self.kinds)
+            role = f" (it is {self.kinds[other[0]]})" if len(other) == 1 else ""
+            raise self.error(key, f"{name!r} is not {article} {what}{role}; {name_tokens.hint(name, known)}")
         if len(found) > 1:
             raise self.error(key, name_tokens.ambiguous(name, found))
         return found[0]
 
-    def expression(self, value, key: str, names) -> Expr:
+    def others(self, names, expected: str = "a state or parameter") -> dict[str, str]:
+        """Return what the FMU's variables outside ``names`` are, for the messages of expressions over ``names``."""
+        if names is None:
+            return {}
+        return {n: f"{kind} of the FMU, not {expected}" for n, kind in self.kinds.items() if n not in names}
+
+    def expression(self, value, key: str, names, others=None) -> Expr:
         if isinstance(value, (int, float)) and not isinstance(value, bool):
             value = repr(value)
         try:
-            return parse(self.string(value, key), names)
+            return parse(self.string(value, key), names, others)
         except ExpressionError as exc:
             raise self.error(key, str(exc)) from None
 
@@ -324,6 +334,8 @@ def _load(path: Path, describe: Callable[[Path, Path | None], tuple[Any, Any]]) 
     states = None if model_info is None else tuple(model_info.states)
     fmu_inputs = None if model_info is None else tuple(model_info.inputs)
     fmu_parameters = None if model_info is None else dict(model_info.parameters)
+    if model_info is not None:
+        r.kinds = _kinds(model_info)
     parameters = {k: r.number(v, f"plant.parameters.{k}") for k, v in
                   r.names(plant.get("parameters", {}), "plant.parameters", fmu_parameters,
                           "parameter of the FMU").items()}
@@ -369,6 +381,24 @@ def _load(path: Path, describe: Callable[[Path, Path | None], tuple[Any, Any]]) 
                    analysis, expect)
 
 
+_CAUSALITY = {"input": "an input", "output": "an output", "local": "a local variable", "parameter": "a parameter",
+              "calculatedParameter": "a calculated parameter", "structuralParameter": "a structural parameter",
+              "independent": "the independent variable"}
+
+
+def _kinds(model_info) -> dict[str, str]:
+    """Return what each variable of the model description is: a state, an input, an output, ..."""
+    kinds = {v.name: _CAUSALITY.get(v.causality, "a variable") for v in getattr(model_info, "variables", ())
+             if not v.name.startswith("der(")}
+    for v in getattr(model_info, "variables", ()):
+        if v.causality == "parameter" and v.name not in model_info.parameters:
+            kinds[v.name] = "a parameter without a real start value"
+    kinds.update({s: "a state" for s in model_info.states})
+    kinds.update({u: "an input" for u in model_info.inputs})
+    kinds.update({p: "a parameter" for p in model_info.parameters})
+    return kinds
+
+
 def _toml_key(name: str) -> str:
     """Return ``name`` as a TOML key: bare when TOML allows it, else quoted (``"x[2]"``, ``"damper.w_rel"``)."""
     if all(ch.isascii() and (ch.isalnum() or ch in "_-") for ch in name):
@@ -388,7 +418,8 @@ def _controller(r: _Reader, c: dict, onnx: Path, expr_names, fmu_inputs, network
     if network is not None and len(c["inputs"]) != network.n_inputs:
         raise r.error("controller.inputs", f"{len(c['inputs'])} expressions for a network with "
                       f"{network.n_inputs} inputs; expected one expression per network input")
-    inputs = tuple(_substitute(r.expression(v, f"controller.inputs[{i}]", expr_names), values)
+    others = r.others(expr_names)
+    inputs = tuple(_substitute(r.expression(v, f"controller.inputs[{i}]", expr_names, others), values)
                    for i, v in enumerate(c["inputs"]))
     y_names = None if network is None else {f"y[{j}]" for j in range(network.n_outputs)}
     outputs = {}
@@ -397,7 +428,7 @@ def _controller(r: _Reader, c: dict, onnx: Path, expr_names, fmu_inputs, network
         raise r.error("controller.outputs", "empty; expected at least one FMU input = expression of y[j]")
     for k, v in table.items():
         key = f"controller.outputs.{k}"
-        e = r.expression(v, key, y_names)
+        e = r.expression(v, key, y_names, r.others(y_names, "a network output"))
         # y[j] is a network output here and only here: no FMU variable may appear
         stray = sorted(n for n in e.variables() if not _NETWORK_OUTPUT.fullmatch(n))
         if stray:
@@ -504,7 +535,7 @@ def _spec(r: _Reader, s, key: str, expr_names, values, horizon: float) -> Spec:
     if "where" not in s:
         raise r.error(f"{key}.where", "missing; expected a condition such as \"x >= 0 and y < 1\"")
     try:
-        cond = parse_condition(r.string(s["where"], f"{key}.where"), expr_names)
+        cond = parse_condition(r.string(s["where"], f"{key}.where"), expr_names, r.others(expr_names))
     except ExpressionError as exc:
         raise r.error(f"{key}.where", str(exc)) from None
     conditions = tuple(type(q)(_substitute(q.expr, values), q.strict) for q in cond.inequalities)

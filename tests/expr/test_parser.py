@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from fmireach.errors import ExpressionError
-from fmireach.expr import MAX_DEPTH, MAX_LENGTH, call, parse, parse_condition, var
+from fmireach.expr import MAX_DEPTH, MAX_LENGTH, call, names, parse, parse_condition, var
 
 x, y = var("x"), var("y")
 
@@ -184,3 +184,86 @@ def test_fuzzed_token_sequences_parse_or_give_an_expression_error(tokens):
             reader(text)
         except ExpressionError as exc:
             assert str(exc).startswith(("expression ", "condition "))
+
+
+@pytest.mark.parametrize("text, name", [
+    ("damper.w_rel", "damper.w_rel"),                      # a component's variable
+    ("x[2]", "x[2]"),                                      # an array element
+    ("fmi.AT[1, 2]", "fmi.AT[1,2]"),                       # a matrix element, indices written plainly
+    ("body.frame_a.r_0[1]", "body.frame_a.r_0[1]"),
+    ("inlet[1].m_flow", "inlet[1].m_flow"),                # an element of an array of components
+    ("'body.frame_a.r_0[1]'", "'body.frame_a.r_0[1]'"),    # a quoted Modelica identifier, kept as written
+    ("'body.frame_a.r_0'[1]", "'body.frame_a.r_0'[1]"),
+    ("a.'b c'", "a.'b c'"),
+    ("_D_outputStateAlias_x", "_D_outputStateAlias_x"),    # OpenModelica's escape of $outputStateAlias_x
+    ("flange.lambda", "flange.lambda"),                    # a segment may be a Python keyword
+])
+def test_a_name_token_is_one_variable(text, name):
+    assert parse(text) is var(name)
+    assert parse(f"2 * sin({text}) ** 2 - {text}/3") is 2 * call("sin", var(name)) ** 2 - var(name) / 3
+    assert parse_condition(f"0 <= {text} <= 1").variables() == {name}
+
+
+def test_a_written_name_is_the_listed_one_it_denotes():
+    listed = {"damper.w_rel", "body.frame_a.r_0[1]", "fmi.AT[1,2]", "y[0]"}
+    assert parse("'damper.w_rel' - damper.w_rel", names=listed) is var("damper.w_rel") - var("damper.w_rel")
+    assert parse("'body.frame_a.r_0[1]'", names=listed) is var("body.frame_a.r_0[1]")
+    assert parse("'body.frame_a.r_0'[1]", names=listed) is var("body.frame_a.r_0[1]")
+    assert parse("fmi.AT[1,2] + 'fmi'.AT[ 1 , 2 ]", names=listed) is var("fmi.AT[1,2]") + var("fmi.AT[1,2]")
+    assert parse("y[ 0 ]", names=listed) is var("y[0]")
+    # the model description's own quoted name is found under its unquoted spelling too
+    assert parse("damper.w_rel", names={"'damper.w_rel'"}) is var("'damper.w_rel'")
+    with pytest.raises(ExpressionError, match=r"at column 1: 'a.b' may be any of \"'a.b'\", \"a.'b'\"; write "
+                                              "the name exactly as the model description lists it"):
+        parse("a.b", names={"'a.b'", "a.'b'"})
+    with pytest.raises(ExpressionError, match=r"unknown name 'damper.w_rl'; did you mean 'damper.w_rel'\?"):
+        parse("damper.w_rl", names=listed)
+    with pytest.raises(ExpressionError, match=r"unknown name 'x'; did you mean 'x\[1\]' or 'x\[2\]'\?"):
+        parse("x", names={"x[1]", "x[2]"})
+    with pytest.raises(ExpressionError, match="at column 3: 'I' is an output of the FMU; known names: x"):
+        parse("x*I", names={"x"}, others={"I": "an output of the FMU"})
+
+
+def test_columns_after_names_count_characters():
+    text = "damper.w_rel + 'é.x' + zz"
+    with pytest.raises(ExpressionError, match=f"at column {text.index('zz') + 1}: unknown name 'zz'"):
+        parse(text, names={"damper.w_rel", "'é.x'"})
+    with pytest.raises(ExpressionError, match="at column 7: unknown name 'a.b'"):  # the column in its line
+        parse("(x +\n x) * a.b", names={"x"})
+    with pytest.raises(ExpressionError, match="at column 16: unknown function 'damper.sin'"):
+        parse("damper.w_rel + damper.sin(x)")
+
+
+def test_names_print_back_to_themselves():
+    for name in ("damper.w_rel", "x[2]", "fmi.AT[1,2]", "'a b'.c", "inlet[1].m_flow"):
+        e = 2 * var(name) - call("sin", var(name))
+        assert parse(e.to_string()) is e
+
+
+_IDENTIFIERS = st.one_of(st.from_regex(r"[A-Za-z_][A-Za-z0-9_]{0,4}", fullmatch=True),
+                         st.sampled_from(["lambda", "if", "and", "not", "None", "True", "in", "y", "sin"]))
+_QUOTED = st.lists(st.one_of(st.sampled_from(list("ab .[]()+-*/,<>=é\"")), st.sampled_from(["\\'", "\\\\"])),
+                   min_size=1, max_size=5).map(lambda chars: "'" + "".join(chars) + "'")
+_SEGMENTS = st.tuples(st.one_of(_IDENTIFIERS, _QUOTED),
+                      st.one_of(st.just(""), st.lists(st.integers(0, 12), min_size=1, max_size=2).map(
+                          lambda ix: "[" + ", ".join(map(str, ix)) + "]")))
+
+
+@settings(max_examples=500, deadline=None)
+@given(st.lists(_SEGMENTS, min_size=1, max_size=4), st.sampled_from(["{} + 1", "2 * ({})", "sin({}) >= -{}"]))
+def test_fuzzed_name_tokens_are_one_variable_and_never_leak_into_messages(segments, template):
+    token = ".".join(ident + index for ident, index in segments)
+    plain = len(segments) == 1 and not segments[0][1] and not segments[0][0].startswith("'")
+    text = template.format(token, token)
+    try:
+        found = parse_condition(text) if ">=" in template else parse(text)
+    except ExpressionError as exc:
+        # only a lone identifier that is a keyword or a function's name can fail, with Python's own message
+        assert plain, (text, str(exc))
+        assert "__" not in str(exc).replace(token, ""), str(exc)
+        return
+    written = names.normal(token)
+    assert found.variables() == {written}
+    listed = names.unquoted(written)
+    resolved = parse_condition(text, names={listed}) if ">=" in template else parse(text, names={listed})
+    assert resolved.variables() == {listed}
