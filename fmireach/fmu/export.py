@@ -2,16 +2,20 @@
 
 The FMU offers model exchange and co-simulation and carries:
 
-- ``sources/``: ``config.h`` (``MODEL_IDENTIFIER``, ``INSTANTIATION_TOKEN``,
-  ``NX``, ``FIXED_SOLVER_STEP``, the ``ValueReference`` enum, the ``ModelData``
+- ``sources/``, in the layout of the Modelica Association's Reference FMUs:
+  ``all.c``, the one source file the model description lists (FMI 2
+  ``<SourceFiles>``, FMI 3 ``buildDescription.xml``) and the one translation
+  unit of the binary, which includes the FMI layer ``fmi2Functions.c`` or
+  ``fmi3Functions.c``, the model ``model.c`` and ``cosimulation.c`` (the
+  instance, ``createModelInstance``, and the fixed-step integrator);
+  ``config.h`` (``MODEL_IDENTIFIER``, ``INSTANTIATION_TOKEN``, ``NX``,
+  ``FIXED_SOLVER_STEP``, the ``ValueReference`` enum, the ``ModelData``
   struct) and ``model.c`` (``setStartValues``, ``calculateValues``,
   ``getFloat64``/``setFloat64`` by value reference, ``getContinuousStates``,
-  ``setContinuousStates``, ``getDerivatives``), generated per model in the
-  layout of the Modelica Association's Reference FMUs; the shared framework
-  ``model.h`` (instance, ``M(v)`` accessor), ``cosimulation.c`` and
-  ``fmi2Functions.c`` or ``fmi3Functions.c`` (package data, ``templates/``);
-  for FMI 3 also ``buildDescription.xml``;
-- a linux64 binary compiled with ``gcc -shared -fPIC -O2 -ffp-contract=off``
+  ``setContinuousStates``, ``getDerivatives``) are generated per model; the
+  framework ``model.h`` (instance, ``M(v)`` accessor), ``cosimulation.c`` and
+  the FMI layer are package data (``templates/``);
+- a linux64 binary compiled from ``all.c`` with ``gcc -shared -fPIC -O2 -ffp-contract=off``
   (no fused multiply-add, so the binary computes exactly the C expressions);
 - ``modelDescription.xml``.
 
@@ -154,9 +158,15 @@ def _model_c(model: Model, layout: _Layout) -> str:
     )
 
 
-def _source_names(fmi_version: str) -> list[str]:
-    """Return the C files compiled into the binary, in build order."""
-    return ["model.c", "cosimulation.c", f"fmi{fmi_version}Functions.c"]
+#: The one source file listed in the model or build description; it includes every other ``.c`` file.
+ALL_C = "all.c"
+
+
+def _all_c(model: Model, fmi_version: str) -> str:
+    """Return ``all.c``: includes of the FMI layer, the model and the instance with its integrator, in that order."""
+    names = (f"fmi{fmi_version}Functions.c", "model.c", "cosimulation.c")
+    return (f"/* {model.name}: the one translation unit of the FMU, as in the Reference FMUs. */\n"
+            + "".join(f'#include "{name}"\n' for name in names))
 
 
 def generate_sources(model: Model, fmi_version: str = "2", solver_step: float = SOLVER_STEP) -> dict[str, str]:
@@ -165,6 +175,7 @@ def generate_sources(model: Model, fmi_version: str = "2", solver_step: float = 
     layout = _Layout(model)
     guid = instantiation_token(model)
     files = {
+        ALL_C: _all_c(model, fmi_version),
         "config.h": _config_h(model, layout, guid, solver_step),
         "model.c": _model_c(model, layout),
     }
@@ -216,9 +227,7 @@ def model_description(model: Model, fmi_version: str = "2") -> bytes:
         if tag == "CoSimulation":
             interface.set("canHandleVariableCommunicationStepSize", "true")
         if fmi_version == "2":
-            files = etree.SubElement(interface, "SourceFiles")
-            for name in _source_names("2"):
-                etree.SubElement(files, "File", name=name)
+            etree.SubElement(etree.SubElement(interface, "SourceFiles"), "File", name=ALL_C)
     if _units(model):
         units = etree.SubElement(root, "UnitDefinitions")
         for unit in _units(model):
@@ -288,18 +297,17 @@ def build_description(model: Model) -> bytes:
     root = etree.Element("fmiBuildDescription", fmiVersion="3.0")
     configuration = etree.SubElement(root, "BuildConfiguration", modelIdentifier=model.name)
     file_set = etree.SubElement(configuration, "SourceFileSet", language="C99")
-    for name in _source_names("3"):
-        etree.SubElement(file_set, "SourceFile", name=name)
+    etree.SubElement(file_set, "SourceFile", name=ALL_C)
     return etree.tostring(root, xml_declaration=True, encoding="UTF-8", pretty_print=True)
 
 
-def _compile(sources: Path, fmi_version: str, target: Path) -> None:
-    """Compile the sources into the shared library ``target``; FMUError with gcc's message on failure."""
+def _compile(sources: Path, target: Path) -> None:
+    """Compile ``all.c`` of ``sources`` into the shared library ``target``; FMUError with gcc's message on failure."""
     compiler = shutil.which("gcc")
     if compiler is None:
         raise FMUError("gcc not found on PATH; the exporter compiles the FMU's linux64 binary with it")
     command = [compiler, *_CFLAGS, "-I", str(sources), "-I", str(_FMI_HEADERS), "-o", str(target)]
-    command += [str(sources / name) for name in _source_names(fmi_version)] + ["-lm"]
+    command += [str(sources / ALL_C), "-lm"]
     result = subprocess.run(command, capture_output=True, text=True, check=False)
     if result.returncode != 0:
         first = (result.stderr.strip().splitlines() or ["(no message)"])[0]
@@ -322,7 +330,7 @@ def export(model: Model, out: str | Path, fmi_version: str = "2", solver_step: f
         for name, text in sources.items():
             (work_path / name).write_text(text, encoding="utf-8")
         library = work_path / f"{model.name}.so"
-        _compile(work_path, fmi_version, library)
+        _compile(work_path, library)
         members[f"binaries/{_PLATFORM_FOLDER[fmi_version]}/{model.name}.so"] = library.read_bytes()
     _write_zip(out, members)
     return out

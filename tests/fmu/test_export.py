@@ -1,22 +1,27 @@
-"""The exporter and fmus/: valid FMUs (FMI 2 and 3), binaries equal to the model, ME against scipy, CS against ME."""
+"""The exporter and fmus/: valid FMUs (FMI 2 and 3) in the Reference FMUs' layout, binaries equal to the model,
+ME against scipy, CS against ME."""
 
 import ctypes
 import math
 import os
 import random
 import re
+import shutil
 import tomllib
+import zipfile
 from pathlib import Path
 
 import numpy as np
 import pytest
 from fmpy import simulate_fmu
+from fmpy.build import build_platform_binary
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Model
 from fmpy.fmi3 import FMU3Model
 from fmpy.validation import validate_fmu
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from lxml import etree
 from scipy.integrate import solve_ivp
 
 from fmireach import expr
@@ -72,19 +77,38 @@ def test_validate_fmu_accepts_the_export(exported, version):
 def test_archive_layout(exported, osc_model, version):
     names = set(archive.member_names(exported[version]))
     platform = {"2": "linux64", "3": "x86_64-linux"}[version]
-    expected = {"modelDescription.xml", f"binaries/{platform}/Osc.so", "sources/config.h", "sources/model.h",
-                "sources/model.c", "sources/cosimulation.c", f"sources/fmi{version}Functions.c"}
+    expected = {"modelDescription.xml", f"binaries/{platform}/Osc.so", "sources/all.c", "sources/config.h",
+                "sources/model.h", "sources/model.c", "sources/cosimulation.c", f"sources/fmi{version}Functions.c"}
     if version == "3":
         expected.add("sources/buildDescription.xml")
     assert names == expected
     info = read_model_description(exported[version])
-    assert info.source_files == ("model.c", "cosimulation.c", f"fmi{version}Functions.c")
+    assert info.source_files == ("all.c",)
     assert info.platforms == (platform,)
     assert info.guid == export.instantiation_token(osc_model)
     config = archive.read_member(exported[version], "sources/config.h").decode()
     assert "#define MODEL_IDENTIFIER Osc\n" in config and f'"{info.guid}"' in config
     enum = dict(re.findall(r"vr_(\w+) = (\d+)", config))
     assert enum == {v.name.replace("der(", "der_").rstrip(")"): str(v.value_reference) for v in info.variables}
+
+
+@pytest.mark.parametrize("version", ["2", "3"])
+def test_all_c_is_the_one_listed_source_and_includes_the_others(exported, version):
+    # The Reference FMUs' layout: FMI layer, model, then the instance and integrator, in one unit.
+    fmu = exported[version]
+    description = etree.fromstring(archive.read_member(fmu, "modelDescription.xml"))
+    if version == "2":
+        assert [f.get("name") for f in description.iter("File")] == ["all.c", "all.c"]  # ME and CS
+    else:
+        assert not list(description.iter("File"))
+        build = etree.fromstring(archive.read_member(fmu, "sources/buildDescription.xml"))
+        assert [f.get("name") for f in build.iter("SourceFile")] == ["all.c"]
+    all_c = archive.read_member(fmu, "sources/all.c").decode()
+    assert re.findall(r'^#include "([^"]+)"$', all_c, re.MULTILINE) == [f"fmi{version}Functions.c", "model.c",
+                                                                         "cosimulation.c"]
+    fmi_layer = archive.read_member(fmu, f"sources/fmi{version}Functions.c").decode()
+    assert "createModelInstance(" in fmi_layer and "calloc" not in fmi_layer
+    assert "ModelInstance *createModelInstance(" in archive.read_member(fmu, "sources/cosimulation.c").decode()
 
 
 def test_model_c_is_plain_assignments(exported):
@@ -145,6 +169,12 @@ def _binary_derivatives(path: Path, version: str, points, inputs):
     return results
 
 
+def _model_derivatives(model: modelica.Model, points, inputs):
+    env = {"k": 2.0, "d": 0.3, **inputs}
+    rhs = [model.rhs(dict(zip(model.states, point)), env) for point in points]
+    return [[der[x] for x in model.states] for der in rhs]
+
+
 @pytest.mark.parametrize("version", ["2", "3"])
 def test_binary_derivatives_equal_the_model_exactly(exported, osc_model, version):
     # Same expression tree, same libm, no contraction: the binary computes the
@@ -152,11 +182,27 @@ def test_binary_derivatives_equal_the_model_exactly(exported, osc_model, version
     rng = random.Random(7)
     points = [[rng.uniform(-3, 3), rng.uniform(-3, 3)] for _ in range(50)]
     inputs = {"u": 0.7}
-    binary = _binary_derivatives(exported[version], version, points, inputs)
-    env = {"k": 2.0, "d": 0.3, **inputs}
-    for point, got in zip(points, binary):
-        want = osc_model.rhs(dict(zip(osc_model.states, point)), env)
-        assert got == [want[x] for x in osc_model.states]
+    assert _binary_derivatives(exported[version], version, points, inputs) == _model_derivatives(
+        osc_model, points, inputs)
+
+
+@pytest.mark.skipif(shutil.which("cmake") is None, reason="fmpy's build needs cmake")
+@pytest.mark.parametrize("version", ["2", "3"])
+def test_fmpy_builds_the_binary_from_the_listed_sources(exported, osc_model, tmp_path, version):
+    unzipped = archive.extract(exported[version], tmp_path / "unzipped")
+    shutil.rmtree(unzipped / "binaries")
+    (tmp_path / "build").mkdir()
+    build_platform_binary(unzipped, tmp_path / "build")
+    rebuilt = tmp_path / f"Osc{version}.fmu"
+    with zipfile.ZipFile(rebuilt, "w") as z:
+        for member in sorted(unzipped.rglob("*")):
+            z.write(member, member.relative_to(unzipped).as_posix())
+    rng = random.Random(8)
+    points = [[rng.uniform(-3, 3), rng.uniform(-3, 3)] for _ in range(20)]
+    got = _binary_derivatives(rebuilt, version, points, {"u": 0.7})
+    # fmpy's compiler flags are its own (contraction is not ruled out), hence not bit-for-bit
+    for row, want in zip(got, _model_derivatives(osc_model, points, {"u": 0.7})):
+        assert row == pytest.approx(want, rel=1e-12, abs=1e-12)
 
 
 def _simulate(path: Path, interface: str, inputs: dict, stop: float, states):

@@ -67,7 +67,7 @@ def test_fields(fmus, model, version):
     assert info.event_indicator_count == 0
     assert info.has_model_exchange and info.has_co_simulation
     assert not info.provides_directional_derivative
-    assert info.source_files == ("model.c", "cosimulation.c", f"fmi{version}Functions.c")
+    assert info.source_files == ("all.c",)
     assert info.defines == {} and info.include_dirs == ()
     assert info.platforms == ({"2": "linux64", "3": "x86_64-linux"}[version],)
 

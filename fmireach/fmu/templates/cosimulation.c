@@ -1,13 +1,43 @@
-/* Co-simulation by the classic fourth-order Runge-Kutta method with a fixed
-   internal step: a communication step h is cut into n = ceil(h / FIXED_SOLVER_STEP - 1e-6)
-   equal sub-steps (at least one), so that every sub-step is at most
-   FIXED_SOLVER_STEP (up to a relative 1e-6). Inputs are held constant over the
-   communication step. */
+/* The instance of every interface type, and co-simulation by the classic
+   fourth-order Runge-Kutta method with a fixed internal step: a communication
+   step h is cut into n = ceil(h / FIXED_SOLVER_STEP - 1e-6) equal sub-steps
+   (at least one), so that every sub-step is at most FIXED_SOLVER_STEP (up to
+   a relative 1e-6). Inputs are held constant over the communication step. */
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "config.h"
 #include "model.h"
+
+/* The FMI layer has checked the instantiation token; NULL when memory runs out. */
+ModelInstance *createModelInstance(const char *instanceName, InterfaceType type, bool loggingOn,
+                                   void (*logger)(void), void *componentEnvironment) {
+    ModelInstance *comp = (ModelInstance *)calloc(1, sizeof(ModelInstance));
+    char *name;
+    if (!comp) return NULL;
+    name = (char *)malloc(strlen(instanceName) + 1);
+    if (!name) {
+        free(comp);
+        return NULL;
+    }
+    strcpy(name, instanceName);
+    comp->instanceName = name;
+    comp->type = type;
+    comp->state = Instantiated;
+    comp->loggingOn = loggingOn;
+    comp->logger = logger;
+    comp->componentEnvironment = componentEnvironment;
+    comp->time = 0.0;
+    setStartValues(comp);
+    return comp;
+}
+
+void freeModelInstance(ModelInstance *comp) {
+    if (!comp) return;
+    free((void *)comp->instanceName);
+    free(comp);
+}
 
 void doFixedStep(ModelInstance *comp, double h) {
     double x0[NX], x[NX], k1[NX], k2[NX], k3[NX], k4[NX];

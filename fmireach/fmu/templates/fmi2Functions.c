@@ -1,7 +1,7 @@
 /* FMI 2.0 entry points (model exchange and co-simulation) over the model
-   functions of model.c. No events, no FMU state, no directional derivatives. */
-#include <stdio.h>
-#include <stdlib.h>
+   functions of model.c and the instance of cosimulation.c. No events, no FMU
+   state, no directional derivatives. */
+#include <stddef.h>
 #include <string.h>
 
 #include "fmi2Functions.h"
@@ -13,7 +13,7 @@
 
 void logError(ModelInstance *comp, const char *message) {
     if (comp->logger) {
-        ((fmi2CallbackLogger)comp->logger)(comp->environment, comp->instanceName, fmi2Error,
+        ((fmi2CallbackLogger)comp->logger)(comp->componentEnvironment, comp->instanceName, fmi2Error,
                                            "logStatusError", "%s", message);
     }
 }
@@ -38,8 +38,6 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
                               fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
                               fmi2Boolean visible, fmi2Boolean loggingOn) {
-    ModelInstance *comp;
-    char *name;
     (void)fmuResourceLocation;
     (void)visible;
     if (!functions || !functions->logger) return NULL;
@@ -49,31 +47,12 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                           fmuGUID ? fmuGUID : "(null)");
         return NULL;
     }
-    comp = (ModelInstance *)calloc(1, sizeof(ModelInstance));
-    name = (char *)malloc(strlen(instanceName ? instanceName : "") + 1);
-    if (!comp || !name) {
-        free(comp);
-        free(name);
-        return NULL;
-    }
-    strcpy(name, instanceName ? instanceName : "");
-    comp->instanceName = name;
-    comp->type = fmuType == fmi2CoSimulation ? CoSimulation : ModelExchange;
-    comp->phase = Instantiated;
-    comp->loggingOn = loggingOn;
-    comp->logger = (void (*)(void))functions->logger;
-    comp->environment = functions->componentEnvironment;
-    comp->time = 0.0;
-    setStartValues(comp);
-    return comp;
+    return createModelInstance(instanceName ? instanceName : "",
+                               fmuType == fmi2CoSimulation ? CoSimulation : ModelExchange, loggingOn,
+                               (void (*)(void))functions->logger, functions->componentEnvironment);
 }
 
-void fmi2FreeInstance(fmi2Component c) {
-    ModelInstance *comp = (ModelInstance *)c;
-    if (!comp) return;
-    free((void *)comp->instanceName);
-    free(comp);
-}
+void fmi2FreeInstance(fmi2Component c) { freeModelInstance((ModelInstance *)c); }
 
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
                                fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
@@ -86,25 +65,25 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
 }
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
-    ((ModelInstance *)c)->phase = InitializationMode;
+    ((ModelInstance *)c)->state = InitializationMode;
     return fmi2OK;
 }
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     ModelInstance *comp = (ModelInstance *)c;
     calculateValues(comp);
-    comp->phase = comp->type == CoSimulation ? StepMode : EventMode;
+    comp->state = comp->type == CoSimulation ? StepMode : EventMode;
     return fmi2OK;
 }
 
 fmi2Status fmi2Terminate(fmi2Component c) {
-    ((ModelInstance *)c)->phase = Terminated;
+    ((ModelInstance *)c)->state = Terminated;
     return fmi2OK;
 }
 
 fmi2Status fmi2Reset(fmi2Component c) {
     ModelInstance *comp = (ModelInstance *)c;
-    comp->phase = Instantiated;
+    comp->state = Instantiated;
     comp->time = 0.0;
     setStartValues(comp);
     return fmi2OK;
@@ -223,7 +202,7 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
 /* Model exchange */
 
 fmi2Status fmi2EnterEventMode(fmi2Component c) {
-    ((ModelInstance *)c)->phase = EventMode;
+    ((ModelInstance *)c)->state = EventMode;
     return fmi2OK;
 }
 
@@ -239,7 +218,7 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo) {
 }
 
 fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) {
-    ((ModelInstance *)c)->phase = ContinuousTimeMode;
+    ((ModelInstance *)c)->state = ContinuousTimeMode;
     return fmi2OK;
 }
 

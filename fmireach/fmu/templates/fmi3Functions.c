@@ -1,8 +1,8 @@
 /* FMI 3.0 entry points (model exchange and co-simulation) over the model
-   functions of model.c. Only Float64 variables; no events, clocks, FMU state,
-   directional or adjoint derivatives, scheduled execution. */
-#include <stdio.h>
-#include <stdlib.h>
+   functions of model.c and the instance of cosimulation.c. Only Float64
+   variables; no events, clocks, FMU state, directional or adjoint derivatives,
+   scheduled execution. */
+#include <stddef.h>
 #include <string.h>
 
 #include "fmi3Functions.h"
@@ -14,7 +14,7 @@
 
 void logError(ModelInstance *comp, const char *message) {
     if (comp->logger) {
-        ((fmi3LogMessageCallback)comp->logger)(comp->environment, fmi3Error, "logStatusError", message);
+        ((fmi3LogMessageCallback)comp->logger)(comp->componentEnvironment, fmi3Error, "logStatusError", message);
     }
 }
 
@@ -26,8 +26,6 @@ static fmi3Status refuse(fmi3Instance instance, const char *message) {
 static fmi3Instance instantiate(fmi3String instanceName, fmi3String instantiationToken, InterfaceType type,
                                 fmi3Boolean loggingOn, fmi3InstanceEnvironment environment,
                                 fmi3LogMessageCallback logMessage) {
-    ModelInstance *comp;
-    char *name;
     if (!instantiationToken || strcmp(instantiationToken, INSTANTIATION_TOKEN) != 0) {
         if (logMessage) {
             logMessage(environment, fmi3Error, "logStatusError",
@@ -35,23 +33,8 @@ static fmi3Instance instantiate(fmi3String instanceName, fmi3String instantiatio
         }
         return NULL;
     }
-    comp = (ModelInstance *)calloc(1, sizeof(ModelInstance));
-    name = (char *)malloc(strlen(instanceName ? instanceName : "") + 1);
-    if (!comp || !name) {
-        free(comp);
-        free(name);
-        return NULL;
-    }
-    strcpy(name, instanceName ? instanceName : "");
-    comp->instanceName = name;
-    comp->type = type;
-    comp->phase = Instantiated;
-    comp->loggingOn = loggingOn;
-    comp->logger = (void (*)(void))logMessage;
-    comp->environment = environment;
-    comp->time = 0.0;
-    setStartValues(comp);
-    return comp;
+    return createModelInstance(instanceName ? instanceName : "", type, loggingOn, (void (*)(void))logMessage,
+                               environment);
 }
 
 const char *fmi3GetVersion(void) { return fmi3Version; }
@@ -116,12 +99,7 @@ fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3Stri
     return NULL;
 }
 
-void fmi3FreeInstance(fmi3Instance instance) {
-    ModelInstance *comp = (ModelInstance *)instance;
-    if (!comp) return;
-    free((void *)comp->instanceName);
-    free(comp);
-}
+void fmi3FreeInstance(fmi3Instance instance) { freeModelInstance((ModelInstance *)instance); }
 
 fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean toleranceDefined, fmi3Float64 tolerance,
                                        fmi3Float64 startTime, fmi3Boolean stopTimeDefined, fmi3Float64 stopTime) {
@@ -131,30 +109,30 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tolera
     (void)stopTimeDefined;
     (void)stopTime;
     comp->time = startTime;
-    comp->phase = InitializationMode;
+    comp->state = InitializationMode;
     return fmi3OK;
 }
 
 fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
     ModelInstance *comp = (ModelInstance *)instance;
     calculateValues(comp);
-    comp->phase = comp->type == CoSimulation ? StepMode : EventMode;
+    comp->state = comp->type == CoSimulation ? StepMode : EventMode;
     return fmi3OK;
 }
 
 fmi3Status fmi3EnterEventMode(fmi3Instance instance) {
-    ((ModelInstance *)instance)->phase = EventMode;
+    ((ModelInstance *)instance)->state = EventMode;
     return fmi3OK;
 }
 
 fmi3Status fmi3Terminate(fmi3Instance instance) {
-    ((ModelInstance *)instance)->phase = Terminated;
+    ((ModelInstance *)instance)->state = Terminated;
     return fmi3OK;
 }
 
 fmi3Status fmi3Reset(fmi3Instance instance) {
     ModelInstance *comp = (ModelInstance *)instance;
-    comp->phase = Instantiated;
+    comp->state = Instantiated;
     comp->time = 0.0;
     setStartValues(comp);
     return fmi3OK;
@@ -449,7 +427,7 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discrete
 /* Model exchange */
 
 fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance) {
-    ((ModelInstance *)instance)->phase = ContinuousTimeMode;
+    ((ModelInstance *)instance)->state = ContinuousTimeMode;
     return fmi3OK;
 }
 
@@ -514,7 +492,7 @@ fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *nConti
 /* Co-simulation */
 
 fmi3Status fmi3EnterStepMode(fmi3Instance instance) {
-    ((ModelInstance *)instance)->phase = StepMode;
+    ((ModelInstance *)instance)->state = StepMode;
     return fmi3OK;
 }
 

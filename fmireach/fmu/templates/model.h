@@ -1,16 +1,21 @@
-/* Framework shared by every FMU fmireach exports: the instance, the M(v)
-   accessor and the functions each model.c provides. The FMI-version specific
-   entry points live in fmi2Functions.c / fmi3Functions.c. */
+/* Framework shared by every FMU fmireach exports, in the layout of the
+   Modelica Association's Reference FMUs: the instance, the M(v) accessor and
+   the functions each file provides. sources/all.c is the one translation
+   unit: it includes the FMI layer (fmi2Functions.c or fmi3Functions.c), the
+   generated model (model.c) and the instance and integrator (cosimulation.c). */
 #ifndef model_h
 #define model_h
 
 #include <stdbool.h>
 #include <stddef.h>
 
+#include "config.h"
+
 typedef enum { OK, Warning, Error } Status;
 
 typedef enum { ModelExchange, CoSimulation } InterfaceType;
 
+/* the FMI state machine, as far as these models need it */
 typedef enum {
     Instantiated,
     InitializationMode,
@@ -18,24 +23,24 @@ typedef enum {
     ContinuousTimeMode,
     StepMode,
     Terminated
-} Phase;
+} ModelState;
 
 typedef struct {
     double time;
     const char *instanceName;
     InterfaceType type;
-    Phase phase;
+    ModelState state;
     bool loggingOn;
-    /* the importer's logger and its environment; the framework of the FMI
-       version in use casts the pointer back to its own logger type */
+    /* the importer's logger and its environment; the FMI layer of the version
+       in use casts the pointer back to its own logger type */
     void (*logger)(void);
-    void *environment;
+    void *componentEnvironment;
     ModelData modelData;
 } ModelInstance;
 
 #define M(v) (comp->modelData.v)
 
-/* provided by model.c (generated per model) */
+/* model.c (generated per model) */
 void setStartValues(ModelInstance *comp);
 void calculateValues(ModelInstance *comp);
 Status getFloat64(ModelInstance *comp, ValueReference vr, double *value);
@@ -44,11 +49,14 @@ void getContinuousStates(ModelInstance *comp, double x[], size_t nx);
 void setContinuousStates(ModelInstance *comp, const double x[], size_t nx);
 void getDerivatives(ModelInstance *comp, double dx[], size_t nx);
 
-/* provided by cosimulation.c */
+/* cosimulation.c: the instance and the fixed-step integrator */
+ModelInstance *createModelInstance(const char *instanceName, InterfaceType type, bool loggingOn,
+                                   void (*logger)(void), void *componentEnvironment);
+void freeModelInstance(ModelInstance *comp);
 void doFixedStep(ModelInstance *comp, double h);
 void doStep(ModelInstance *comp, double communicationStepSize);
 
-/* provided by the FMI framework in use */
+/* the FMI layer (fmi2Functions.c or fmi3Functions.c) */
 void logError(ModelInstance *comp, const char *message);
 
 #endif /* model_h */
