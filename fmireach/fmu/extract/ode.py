@@ -67,10 +67,16 @@ def _sources(path: Path, info, root: Path) -> tuple[Path, list[Path]]:
         included = {name.rsplit("/", 1)[-1] for f in candidates
                     for name in _QUOTED_INCLUDE.findall(f.read_text(errors="replace"))}
         files = [f for f in candidates if f.name not in included]
+    if not files and not info.platforms:
+        raise FMUError(f"{path}: the FMU holds neither C sources nor a binary (only "
+                       f"{archive.MODEL_DESCRIPTION}): export it again with source code")
     if not files:
-        where = ", ".join(info.platforms) or "no platform"
-        raise FMUError(f"{path}: binary-only FMU (binaries for {where}, no C sources): it can be simulated "
-                       "but not verified; export it with source code")
+        raise FMUError(f"{path}: binary-only FMU (binaries for {', '.join(info.platforms)}, no C sources): it "
+                       "can be simulated but not verified; export it with source code")
+    if not sources.is_dir() and not info.platforms:
+        raise FMUError(f"{path}: the FMU holds neither C sources nor a binary (only "
+                       f"{archive.MODEL_DESCRIPTION}; it lists {files[0].name} as a source): export it again "
+                       "with source code")
     missing = [f.name for f in files if not f.is_file()]
     if missing:
         raise FMUError(f"{path}: source file {missing[0]} is listed in the model description but not in sources/")
@@ -168,10 +174,10 @@ def extract(path: str | Path, parameters: dict[str, float] | None = None) -> Ext
         sources, files = _sources(path, info, root)
         texts = _source_texts(files, sources, info.include_dirs)
         layout = next((m for m in layouts if m.detect(texts)), None)
+        if layout is None or not getattr(layout, "EVENT_STATE_OPAQUE", False):
+            _refuse_hybrid(path, info)
         if layout is None:
             _refuse_wrapper(path, root, texts)
-        if not getattr(layout, "EVENT_STATE_OPAQUE", False):
-            _refuse_hybrid(path, info)
         selected = layout.translation_units(files, info) if hasattr(layout, "translation_units") else files
         units = parse_files(selected, sources, info.defines, info.include_dirs)
         program = Program(units)
