@@ -1,4 +1,9 @@
-"""Extraction from Reference-FMUs-layout sources: the hand-written pendulum and the exported plants."""
+"""Extraction from Reference-FMUs-layout sources: the hand-written pendulum and the exported plants.
+
+The pendulum is laid out as the Reference FMUs are: ``all.c`` includes the FMI layer, the model
+and ``cosimulation.c`` (``createModelInstance``); its setters read the instance's interface type
+and state, which only the FMU's own instantiate sets.
+"""
 
 from __future__ import annotations
 
@@ -11,9 +16,11 @@ from hypothesis import strategies as st
 
 from fmireach.errors import FMUError
 from fmireach.expr import Expr, parse
-from fmireach.fmu.extract import cross_check, extract
+from fmireach.fmu import read_model_description
+from fmireach.fmu.extract import cross_check, extract, reference
+from models.fmubuild import build_fmu
 from models.mpeval import mp_eval
-from models.pendulum import closed_form, pendulum
+from models.pendulum import all_c, closed_form, pendulum
 
 REPO = Path(__file__).parents[2]
 FMUS = sorted((REPO / "fmus").glob("*.fmu"))
@@ -31,6 +38,8 @@ def ode(fmu):
 
 
 def test_names_and_metadata(fmu, ode):
+    info = read_model_description(fmu)
+    assert info.source_files == (("all.c",) if info.fmi_version.startswith("2") else ("all.c", "fmi3Unsupported.c"))
     assert ode.layout == "reference"
     assert ode.fmi_version[0] in "23"
     assert ode.states == ("theta", "omega")
@@ -64,6 +73,33 @@ def test_guards_and_divisions_are_side_conditions(ode):
     assert len(ode.constraints) == len(ode.side_conditions) == len(ode.origins)
 
 
+def test_the_fmus_own_instantiate_creates_the_instance(fmu, tmp_path):
+    # createModelInstance compares the token of config.h with the one it is given, the model description's
+    fmi = 2 if read_model_description(fmu).fmi_version.startswith("2") else 3
+    token = "{6d2f0a60-5c1e-4d4b-9a43-7c1f3b0b2a11}"
+    other = pendulum(tmp_path, fmi, binary=False, replace={token: token.replace("6d2f", "0000")})
+    instantiate = "fmi2Instantiate" if fmi == 2 else "fmi3InstantiateModelExchange"
+    with pytest.raises(FMUError, match=f"{instantiate} created no instance"):
+        extract(other)
+
+
+def test_sources_without_the_fmi_layer_get_the_fields_instantiate_sets(tmp_path, ode):
+    # model.c's setFloat64 reads comp->type and comp->state: the lazy instance is given them
+    sources = ["model.c", "equations.c", "cosimulation.c"]
+    files = "".join(f'<File name="{name}"/>' for name in sources)
+    fmu = build_fmu("reference", "modelDescription2.xml", sources, tmp_path, identifier="Pendulum",
+                    headers=("config.h", "model.h"), binary=False, replace={'<File name="all.c"/>': files})
+    assert extract(fmu).derivatives == ode.derivatives
+
+
+def test_translation_units_are_the_files_nothing_else_includes(tmp_path):
+    (tmp_path / "all.c").write_text(all_c(2))
+    for name in ("model.c", "extra.c"):
+        (tmp_path / name).write_text("int x;\n")
+    files = [tmp_path / name for name in ("all.c", "model.c", "extra.c")]
+    assert reference.translation_units(files, None) == [tmp_path / "all.c", tmp_path / "extra.c"]
+
+
 def test_parameter_override_and_unknown_parameter(fmu):
     ode = extract(fmu, parameters={"d": 0.3, "L": 2.0})
     assert ode.parameters["d"] == 0.3 and ode.parameters["L"] == 2.0
@@ -80,6 +116,7 @@ def test_parameter_only_branch_taking_the_error_path_is_refused(fmu):
 @pytest.mark.skipif(not FMUS, reason="no exported plants in fmus/")
 @pytest.mark.parametrize("path", FMUS, ids=[p.stem for p in FMUS])
 def test_exported_plants_extract_and_match(path):
+    assert read_model_description(path).source_files == ("all.c",)
     ode = extract(path)
     assert ode.layout == "reference"
     assert set(ode.derivatives) == set(ode.states)

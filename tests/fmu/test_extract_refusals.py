@@ -28,8 +28,7 @@ def test_binary_only(tmp_path, capsys):
             if not item.filename.startswith("sources/"):
                 text = src.read(item)
                 if item.filename == "modelDescription.xml":
-                    text = text.replace(b'<SourceFiles>\n      <File name="model.c"/>\n      <File name="equations.c"/>\n'
-                                        b'      <File name="fmi2Functions.c"/>\n    </SourceFiles>', b"")
+                    text = text.replace(b'<SourceFiles>\n      <File name="all.c"/>\n    </SourceFiles>', b"")
                 dst.writestr(item, text)
     err = _refusal(stripped, capsys)
     assert "binary-only FMU" in err and "linux64" in err
@@ -43,8 +42,7 @@ def test_generic_wrapper(tmp_path, capsys):
         for item in src.infolist():
             data = src.read(item)
             if item.filename == "modelDescription.xml":
-                data = data.replace(b'<File name="model.c"/>\n      <File name="equations.c"/>\n'
-                                    b'      <File name="fmi2Functions.c"/>', b'<File name="pyfmu.c"/>')
+                data = data.replace(b'<File name="all.c"/>', b'<File name="pyfmu.c"/>')
             if not item.filename.startswith("sources/"):
                 dst.writestr(item, data)
         dst.writestr("sources/pyfmu.c", '#include "Python.h"\nvoid *start(void) { Py_Initialize(); return 0; }\n')

@@ -24,11 +24,13 @@ def compile_binary(folder: Path, sources: list[str], out: Path, defines: tuple[s
 def build_fmu(layout: str, description: str, sources: list[str], dest: Path, *, identifier: str,
               headers: tuple[str, ...] = (), binary: bool = True, build_description: str | None = None,
               resources: dict[str, str] | None = None, replace: dict[str, str] | None = None,
-              build_replace: dict[str, str] | None = None, defines: tuple[str, ...] = ()) -> Path:
+              build_replace: dict[str, str] | None = None, defines: tuple[str, ...] = (),
+              generated: dict[str, str] | None = None) -> Path:
     """Return the path of an FMU zipped from ``models/<layout>``: description, sources, binary.
 
-    ``replace`` and ``build_replace`` rewrite text in the model and build descriptions
-    (to derive variants of one model).
+    ``sources`` are compiled, ``headers`` (and files other sources include) only shipped;
+    ``generated`` are files written for this FMU (name -> text) before both; ``replace`` and
+    ``build_replace`` rewrite text in the model and build descriptions (to derive variants of one model).
     """
     folder = MODELS / layout
     dest.mkdir(parents=True, exist_ok=True)
@@ -38,6 +40,8 @@ def build_fmu(layout: str, description: str, sources: list[str], dest: Path, *, 
     shutil.copytree(folder, work)
     for shared in (MODELS / "common").iterdir():
         shutil.copy(shared, work / shared.name)
+    for name, content in (generated or {}).items():
+        (work / name).write_text(content)
     text = (folder / description).read_text()
     for old, new in (replace or {}).items():
         text = text.replace(old, new)

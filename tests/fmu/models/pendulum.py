@@ -1,4 +1,10 @@
-"""The hand-written Reference-layout pendulum: its FMU variants and its equations in closed form."""
+"""The hand-written Reference-layout pendulum: its FMU variants and its equations in closed form.
+
+As in the Reference FMUs, the one translation unit is ``all.c``, which includes the FMI layer,
+``model.c`` and ``cosimulation.c``; the pendulum's equations are in a file of their own (also
+included), so that the refusal tests can swap them for a variant. FMI 3 builds also compile
+``fmi3Unsupported.c``, the standard's functions the model does not offer.
+"""
 
 from __future__ import annotations
 
@@ -8,27 +14,25 @@ import mpmath
 
 from models.fmubuild import build_fmu
 
-HEADERS = ("config.h", "model.h")
-FMI2_SOURCES = ["model.c", "equations.c", "fmi2Functions.c"]
-FMI3_SOURCES = ["model.c", "equations.c", "fmi3Functions.c", "fmi3Unsupported.c"]
+
+def all_c(fmi: int, equations: str = "equations.c") -> str:
+    """Return the ``all.c`` of the pendulum for FMI ``fmi`` with its equations in ``equations``."""
+    names = [f"fmi{fmi}Functions.c", "model.c", equations, "cosimulation.c"]
+    # strdup is POSIX, not C99
+    return (f"#define _POSIX_C_SOURCE 200809L\n#define FMI_VERSION {fmi}\n"
+            + "".join(f'#include "{name}"\n' for name in names))
 
 
 def pendulum(dest: Path, fmi: int = 2, *, binary: bool = True, equations: str = "equations.c",
              replace: dict[str, str] | None = None, identifier: str = "Pendulum",
              defines: tuple[str, ...] = ()) -> Path:
     """Return the path of a pendulum FMU (FMI ``fmi``) whose equations are in ``equations``."""
-    sources = [equations if s == "equations.c" else s for s in (FMI2_SOURCES if fmi == 2 else FMI3_SOURCES)]
-    replace = dict(replace or {})
+    sources = ["all.c"] + (["fmi3Unsupported.c"] if fmi == 3 else [])
+    included = ("config.h", "model.h", f"fmi{fmi}Functions.c", "model.c", equations, "cosimulation.c")
     description = "modelDescription2.xml" if fmi == 2 else "modelDescription3.xml"
-    if equations != "equations.c":
-        replace['<File name="equations.c"/>'] = f'<File name="{equations}"/>'
-    build = None
-    if fmi == 3:
-        build = "buildDescription.xml"
-    return build_fmu("reference", description, sources, dest, identifier=identifier, headers=HEADERS,
-                     binary=binary, build_description=build, replace=replace,
-                     build_replace={'<SourceFile name="equations.c"/>': f'<SourceFile name="{equations}"/>'},
-                     defines=defines)
+    return build_fmu("reference", description, sources, dest, identifier=identifier, headers=included,
+                     binary=binary, build_description="buildDescription.xml" if fmi == 3 else None,
+                     replace=replace, defines=defines, generated={"all.c": all_c(fmi, equations)})
 
 
 def closed_form(env: dict) -> dict:

@@ -3,9 +3,7 @@
     generationTool="fmireach test models (Reference FMUs layout)" numberOfEventIndicators="0">
   <ModelExchange modelIdentifier="Pendulum" providesDirectionalDerivative="true">
     <SourceFiles>
-      <File name="model.c"/>
-      <File name="equations.c"/>
-      <File name="fmi2Functions.c"/>
+      <File name="all.c"/>
     </SourceFiles>
   </ModelExchange>
   <ModelVariables>
