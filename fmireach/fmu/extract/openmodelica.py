@@ -201,14 +201,15 @@ def _place(interp: Interpreter, info, data: Ptr, current: Ptr, symbols: list) ->
 
     OpenModelica numbers value references per type, variables first, then
     parameters (``realVars[vr]`` / ``realParameter[vr - nVariablesReal]``, the
-    same for integers and booleans). States, real inputs and real parameters
-    are symbols; integer and boolean parameters take their start values
+    same for integers, enumerations and booleans). States, real inputs and real
+    parameters are symbols; integer, enumeration and boolean parameters take their start values
     (structural: they fix array sizes and branches, and the binary uses the
     same); discrete-time variables change at events and are opaque.
     """
     arrays = {"Real": ("realVars", "realParameter", "nVariablesReal"),
               "Integer": ("integerVars", "integerParameter", "nVariablesInteger"),
               "Boolean": ("booleanVars", "booleanParameter", "nVariablesBoolean")}
+    arrays["Enumeration"] = arrays["Integer"]
     symbolic = {v.name for v in symbols}
     for variable in info.variables:
         kind = "Real" if variable.is_real else variable.type if variable.type in arrays else None
