@@ -1,4 +1,4 @@
-"""Cache of equation extraction and cross-check keyed by the FMU's content: unchanged FMUs skip both.
+"""Cache of equation extraction, cross-check and compiled binaries keyed by the FMU's content: unchanged FMUs skip them.
 
 The key is the SHA-256 of the FMU file's bytes, the parameter overrides, the
 cross-check region and number of points, and the fmireach version (a new
@@ -8,7 +8,9 @@ a computation and the result is stored only if they did not change meanwhile.
 Entries live in the ``extract`` folder of the store :mod:`fmireach.cache`
 (atomic writes, the user's own directory, an unwritable directory never fails
 an analysis); an entry that cannot be read back as the expected pair is ignored
-and rewritten.
+and rewritten. The binary compiled here for an FMU that ships none for this
+platform (:mod:`fmireach.fmu.build`) is kept the same way, in the ``binary``
+folder, keyed by the FMU's bytes, the compiler flags and the fmireach version.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import dataclasses
 import hashlib
 import os
 from pathlib import Path
+from typing import Callable
 
 import fmireach
 from fmireach.cache import (ENV_CACHE_DIR, ENV_NO_CACHE, default_cache_dir, enabled_by_environment, entry_path,
@@ -26,7 +29,7 @@ from fmireach.fmu.extract import CrossCheckResult, ExtractedODE, cross_check, ex
 from fmireach.fmu.extract.crosscheck import MIN_POINTS
 
 __all__ = ["ENV_CACHE_DIR", "ENV_NO_CACHE", "add_cache_arguments", "apply_cache_arguments", "cache_key",
-           "content_hash", "default_cache_dir", "enabled_by_environment", "extract_cached"]
+           "compiled_binary", "content_hash", "default_cache_dir", "enabled_by_environment", "extract_cached"]
 
 #: Bumped when the layout of an entry changes.
 _FORMAT = 1
@@ -82,7 +85,8 @@ def extract_cached(path, parameters: dict | None = None, region: dict | None = N
                    enabled: bool | None = None, points: int = MIN_POINTS) -> tuple[ExtractedODE, CrossCheckResult]:
     """Return ``extract(path, parameters)`` and its ``cross_check``, from the cache when the FMU is unchanged.
 
-    The check is ``cross_check(path, ode, region, points=points)``; ``cache_dir``
+    The check is ``cross_check(path, ode, region, points=points)`` (a binary it
+    compiles is cached alike); ``cache_dir``
     None means ``default_cache_dir()``; ``enabled=False`` computes without
     reading or writing the cache (None: as ``$FMIREACH_NO_CACHE`` says). Errors
     (FMUError) are not cached.
@@ -91,7 +95,7 @@ def extract_cached(path, parameters: dict | None = None, region: dict | None = N
         enabled = enabled_by_environment()
     if not enabled:
         ode = extract(path, parameters)
-        return ode, cross_check(path, ode, region, points=points)
+        return ode, cross_check(path, ode, region, points=points, cache_dir=cache_dir, cache_enabled=False)
     fmu_hash = content_hash(path)
     key = cache_key(fmu_hash, parameters, region, points)
     entry = entry_path(cache_dir, "extract", key)
@@ -100,7 +104,31 @@ def extract_cached(path, parameters: dict | None = None, region: dict | None = N
         ode, check = cached
         return dataclasses.replace(ode, path=str(path)), check
     ode = extract(path, parameters)
-    check = cross_check(path, ode, region, points=points)
+    check = cross_check(path, ode, region, points=points, cache_dir=cache_dir, cache_enabled=True)
     if content_hash(path) == fmu_hash:
         write_entry(entry, key, ode, check)
     return ode, check
+
+
+def compiled_binary(path, build: Callable[[], bytes], variant: str, cache_dir=None,
+                    enabled: bool | None = None) -> bytes:
+    """Return the binary ``build()`` compiles from the FMU's sources (bytes), from the cache when the FMU is unchanged.
+
+    ``variant`` names how ``build`` compiles (its flags): another variant is
+    another entry. ``cache_dir`` and ``enabled`` as in ``extract_cached``;
+    errors (FMUError) are not cached.
+    """
+    if enabled is None:
+        enabled = enabled_by_environment()
+    if not enabled:
+        return build()
+    fmu_hash = content_hash(path)
+    key = hashlib.sha256(repr((_FORMAT, fmireach.__version__, "binary", fmu_hash, variant)).encode()).hexdigest()
+    entry = entry_path(cache_dir, "binary", key)
+    parts = read_entry(entry, key, 1)
+    if parts is not None and isinstance(parts[0], bytes):
+        return parts[0]
+    data = build()
+    if content_hash(path) == fmu_hash:
+        write_entry(entry, key, data)
+    return data

@@ -2,6 +2,9 @@
 
 Exit 0 when the equations were extracted and matched the binary; 2 (through
 ``FMUError``) when the FMU cannot be analysed, with the reason on one line.
+``binary`` says whether that binary is the FMU's own ("shipped") or was
+compiled from its sources because it ships none for this platform ("compiled
+here").
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ def inspect_fmu(path: str, points: int = 100) -> dict:
         "parameters": dict(ode.parameters),
         "derivatives": {s: e.to_string() for s, e in ode.derivatives.items()},
         "side_conditions": list(ode.side_conditions),
+        "binary": "compiled here" if check.compiled else "shipped",
         "cross_check": {"points": check.points, "max_rel_err": check.max_rel_err, "passed": check.passed,
                         "compiled": check.compiled, "jacobian_checked": check.jacobian_checked},
         "variables": [{"name": v.name, "causality": v.causality, "variability": v.variability,
@@ -45,7 +49,7 @@ def _text(report: dict, path: str) -> str:
     lines += [f"  der({s}) = {e}" for s, e in report["derivatives"].items()]
     lines.append("side conditions: " + ("; ".join(report["side_conditions"]) or "none"))
     c = report["cross_check"]
-    binary = "compiled from the sources" if c["compiled"] else "shipped binary"
+    binary = "shipped binary" if report["binary"] == "shipped" else "binary compiled here from the sources"
     jacobian = ", directional derivatives too" if c["jacobian_checked"] else ""
     lines.append(f"cross-check: {'passed' if c['passed'] else 'FAILED'} at {c['points']} points against the "
                  f"{binary}{jacobian}, largest relative error {c['max_rel_err']:.3g}")

@@ -5,10 +5,12 @@ the pre-processed sampled state; its post-processed outputs are written to the
 FMU's inputs and held, together with the free inputs (disturbances, fixed
 values) of that period, while the plant is integrated to the period's end.
 
-The plant is the FMU binary itself. With model exchange (preferred) the
-derivatives come from ``fmi2GetDerivatives`` / ``fmi3GetContinuousStateDerivatives``
-and CVode (SUNDIALS, as shipped with fmpy) integrates them at relative and
-absolute tolerance ``RTOL``, restarting at every period because the inputs jump
+The plant is the FMU binary itself, or, when the FMU ships none for this
+platform, the one compiled here from its sources (:mod:`fmireach.fmu.build`,
+cached by the FMU's content; ``Simulator.compiled`` says which). With model
+exchange (preferred) the derivatives come from ``fmi2GetDerivatives`` /
+``fmi3GetContinuousStateDerivatives`` and CVode (SUNDIALS, as shipped with
+fmpy) integrates them at relative and absolute tolerance ``RTOL``, restarting at every period because the inputs jump
 there. CVode runs its Adams-Moulton method (orders up to 12): on these
 non-stiff plants at tight tolerance it needs a third of the steps of BDF
 (``fmpy simulate``'s choice) and ends closer to closed forms. A model-exchange
@@ -46,12 +48,12 @@ import numpy as np
 from fmireach.errors import FMUError, ONNXError
 from fmireach.expr import Expr, compile as compile_program
 from fmireach.fmu import archive, read_model_description
+from fmireach.fmu.build import provide_binary
 
 #: Relative (and absolute) tolerance of CVode.
 RTOL = 1e-10
 #: Largest number of CVode steps between two output points.
 MAX_STEPS = 100_000
-_PLATFORM = {"2": "linux64", "3": "x86_64-linux"}
 
 
 @dataclass(frozen=True)
@@ -216,10 +218,6 @@ class Simulator:
             if name not in self.info.inputs:
                 raise FMUError(f"{loop.fmu}: the controller drives {name!r}, which is not an input of the FMU; "
                                f"its inputs are {list(self.info.inputs)}")
-        platform = _PLATFORM.get(self.info.fmi_version[0])
-        if platform not in self.info.platforms:
-            raise FMUError(f"{loop.fmu}: no {platform} binary; simulation runs the FMU's own binary, "
-                           "so export or build the FMU for this platform")
         if not (self.info.has_model_exchange and self.info.event_indicator_count == 0) and \
                 not self.info.has_co_simulation:
             raise FMUError(f"{loop.fmu}: model exchange with {self.info.event_indicator_count} event indicators "
@@ -228,6 +226,7 @@ class Simulator:
         self._dir = tempfile.TemporaryDirectory(prefix="fmireach-sim-")
         try:
             root = archive.extract(loop.fmu, self._dir.name)
+            self.compiled = provide_binary(loop.fmu, self.info, root)
             if self.info.has_model_exchange and self.info.event_indicator_count == 0:
                 self._plant = _ModelExchange(root, self.info, dict(loop.parameters))
             else:

@@ -230,3 +230,37 @@ def test_a_hit_does_not_import_the_c_front_end(tmp_path):
     runs = [subprocess.run([sys.executable, "-c", script, str(PENDULUM)], env=env, capture_output=True, text=True,
                            check=True).stdout.split(" ", 1) for _ in range(2)]
     assert [r[0] for r in runs] == ["True", "False"] and runs[0][1] == runs[1][1]
+
+
+def test_a_binary_compiled_here_is_served_from_the_cache_without_compiling(tmp_path, monkeypatch):
+    from fmireach.fmu import archive, build, read_model_description
+    from models.pendulum import pendulum
+
+    fmu = pendulum(tmp_path / "src", 2, binary=False)
+    info = read_model_description(fmu)
+    compiles = []
+    real = build.compile_binary
+    monkeypatch.setattr(build, "compile_binary", lambda *args: compiles.append(args[0]) or real(*args))
+    store = tmp_path / "c"
+    first, second, third = (archive.extract(fmu, tmp_path / f"unpacked{i}") for i in range(3))
+    assert build.provide_binary(fmu, info, first, cache_dir=store)
+    start = time.perf_counter()
+    assert build.provide_binary(fmu, info, second, cache_dir=store)
+    assert time.perf_counter() - start < 0.5 and compiles == [fmu]
+    library = Path("binaries") / build.platform(info) / (info.model_identifiers["ModelExchange"] + build.SUFFIX)
+    assert (first / library).read_bytes() == (second / library).read_bytes()
+    assert len(list((store / "binary").glob("*.pickle"))) == 1
+    with zipfile.ZipFile(fmu, "a") as z:
+        z.comment = b"re-packed"  # other bytes: compiled again
+    build.provide_binary(fmu, info, third, cache_dir=store)
+    build.provide_binary(fmu, info, third, cache_dir=store, enabled=False)
+    assert len(compiles) == 3 and len(list((store / "binary").glob("*.pickle"))) == 2
+
+
+def test_extract_cached_keeps_the_binary_its_cross_check_compiled(tmp_path):
+    from models.pendulum import pendulum
+
+    fmu = pendulum(tmp_path, 3, binary=False)
+    _, check = cache.extract_cached(fmu, cache_dir=tmp_path / "c")
+    assert check.compiled and check.passed
+    assert len(list((tmp_path / "c" / "binary").glob("*.pickle"))) == 1

@@ -32,8 +32,23 @@ def test_shipped_binary_passes(fmu, ode):
 def test_binary_compiled_from_sources_passes(tmp_path, fmu, ode):
     fmi = 3 if ode.fmi_version.startswith("3") else 2
     source_only = pendulum(tmp_path, fmi, binary=False)
-    result = cross_check(source_only, ode)
+    result = cross_check(source_only, ode, cache_enabled=False)
     assert result.passed and result.compiled
+
+
+def test_a_binary_that_does_not_compile_is_refused_with_the_compiler_error(tmp_path, ode):
+    import zipfile
+
+    fmi = 3 if ode.fmi_version.startswith("3") else 2
+    source_only = pendulum(tmp_path / "a", fmi, binary=False)
+    broken = tmp_path / "Broken.fmu"
+    with zipfile.ZipFile(source_only) as zin, zipfile.ZipFile(broken, "w") as zout:
+        for info in zin.infolist():
+            data = zin.read(info)
+            zout.writestr(info, data + b"\nint broken = ;\n" if info.filename.endswith(".c") else data)
+    with pytest.raises(FMUError, match=r"Broken\.fmu: no (linux64|x86_64-linux) binary, and its sources do not "
+                                       r"compile: sources/.*error: expected expression"):
+        cross_check(broken, ode, cache_enabled=False)
 
 
 def test_small_perturbation_is_refused_with_the_worst_point(fmu, ode):

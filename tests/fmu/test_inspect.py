@@ -10,7 +10,7 @@ import pytest
 from fmireach.cli import main
 from fmireach.expr import parse
 from fmireach.fmu.extract import extract
-from models.builders import rlc, two_mass
+from models.builders import two_mass
 from models.pendulum import pendulum
 
 
@@ -23,7 +23,7 @@ def test_json_fields_and_exit_code(fmu, capsys):
     assert main(["inspect", "--json", str(fmu)]) == 0
     report = json.loads(capsys.readouterr().out)
     assert {"fmi_version", "generation_tool", "states", "inputs", "parameters", "derivatives",
-            "side_conditions", "cross_check"} <= set(report)
+            "side_conditions", "binary", "cross_check"} <= set(report)
     assert report["states"] == ["theta", "omega"] and report["inputs"] == ["u"]
     assert report["parameters"] == {"g": 9.81, "L": 1.25, "m": 0.5, "d": 0.1}
     assert report["cross_check"]["passed"] is True and report["cross_check"]["points"] == 100
@@ -31,13 +31,23 @@ def test_json_fields_and_exit_code(fmu, capsys):
     for state, text in report["derivatives"].items():
         assert parse(text) is ode.derivatives[state]
     assert "L > 0" in report["side_conditions"]
+    assert report["binary"] == "shipped" and report["cross_check"]["compiled"] is False
+
+
+def test_a_binary_compiled_here_is_reported(tmp_path, capsys):
+    fmu = pendulum(tmp_path, 2, binary=False)
+    assert main(["inspect", "--json", str(fmu)]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["binary"] == "compiled here" and report["cross_check"]["compiled"] is True
+    assert main(["inspect", str(fmu)]) == 0
+    assert "passed at 100 points against the binary compiled here from the sources" in capsys.readouterr().out
 
 
 def test_human_output(fmu, capsys):
     assert main(["inspect", str(fmu), "--points", "120"]) == 0
     out = capsys.readouterr().out
     assert "der(theta) = omega" in out
-    assert "cross-check: passed at 120 points" in out
+    assert "cross-check: passed at 120 points against the shipped binary" in out
     assert "parameters: g = 9.81" in out
 
 
@@ -55,7 +65,6 @@ def _all_test_fmus(dest):
     for fmi in (2, 3):
         yield f"reference-fmi{fmi}", pendulum(dest / f"ref{fmi}", fmi)
         yield f"openmodelica-fmi{fmi}", two_mass(dest / f"om{fmi}", fmi)
-        yield f"dymola-fmi{fmi}", rlc(dest / f"dy{fmi}", fmi)
         yield f"source-only-fmi{fmi}", pendulum(dest / f"src{fmi}", fmi, binary=False)
 
 
@@ -67,7 +76,8 @@ def test_every_test_fmu_of_every_layout_passes(tmp_path, capsys):
         assert report["cross_check"]["passed"] is True, label
         assert report["fmi_version"][0] == label[-1], label
         layouts.add(report["layout"])
-    assert layouts == {"reference", "openmodelica", "dymola"}
+    # the Dymola layout is tested on a real export (tests/fmu/test_extract_dymola.py), too slow to inspect here
+    assert layouts == {"reference", "openmodelica"}
 
 
 FMUS = sorted((Path(__file__).parents[2] / "fmus").glob("*.fmu"))

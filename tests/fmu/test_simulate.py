@@ -210,8 +210,9 @@ def test_binary_only_fmu_simulates(tmp_path):
 
 
 def test_refusals_name_the_cause(tmp_path):
-    no_binary = rewrite_fmu(FMUS / "ACC.fmu", tmp_path / "ACC.fmu", keep=lambda n: not n.startswith("binaries/"))
-    with pytest.raises(FMUError, match="no linux64 binary"):
+    no_binary = rewrite_fmu(FMUS / "ACC.fmu", tmp_path / "ACC.fmu",
+                            keep=lambda n: not n.startswith(("binaries/", "sources/")))
+    with pytest.raises(FMUError, match="no linux64 binary and no C sources to compile one from"):
         Simulator(acc_loop(no_binary))
     with pytest.raises(FMUError, match="'nu' is not a real parameter"):
         Simulator(ClosedLoop(FMUS / "ACC.fmu", 0.1, 1, parameters={"nu": 1.0}))

@@ -1,7 +1,8 @@
 """The cross-check gate: the extracted right-hand side against the FMU binary's derivatives.
 
-The binary for this platform is loaded through fmpy, or compiled from the
-sources with gcc when the FMU ships none. It is instantiated for model
+The binary for this platform is loaded through fmpy; when the FMU ships none
+it is compiled from the sources (:mod:`fmireach.fmu.build`, cached by the
+FMU's content) and ``compiled`` says so. It is instantiated for model
 exchange, given the parameter values, initialised and put in continuous-time
 mode; then at ``points`` random points (states and inputs from the region,
 by default a box around the start values and an input's declared [min, max],
@@ -17,9 +18,6 @@ compared with the symbolic Jacobian the same way.
 from __future__ import annotations
 
 import ctypes
-import shutil
-import subprocess
-import sys
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -31,6 +29,7 @@ from fmireach.errors import FMUError
 from fmireach.expr import compile as compile_program
 from fmireach.expr import derivative
 from fmireach.fmu import archive, read_model_description
+from fmireach.fmu.build import provide_binary
 from fmireach.fmu.extract.ode import ExtractedODE
 
 #: Largest accepted error (see the module docstring).
@@ -39,12 +38,6 @@ TOLERANCE = 1e-9
 MIN_POINTS = 100
 #: Points at which directional derivatives are compared (each costs one call per state).
 JACOBIAN_POINTS = 10
-#: This platform's binaries folder, by FMI major version.
-PLATFORM = {
-    "linux": {"2": "linux64", "3": "x86_64-linux"}, "darwin": {"2": "darwin64", "3": "x86_64-darwin"},
-    "win32": {"2": "win64", "3": "x86_64-windows"},
-}.get(sys.platform, {"2": "linux64", "3": "x86_64-linux"})
-_SUFFIX = {"linux": ".so", "darwin": ".dylib", "win32": ".dll"}.get(sys.platform, ".so")
 
 
 @dataclass(frozen=True)
@@ -90,33 +83,6 @@ def default_region(ode: ExtractedODE, info, declared: dict[str, tuple[float, flo
         r = abs(c) / 2 + 0.5
         region[name] = (c - r, c + r)
     return region
-
-
-def platform(info) -> str:
-    """Return the binaries folder of this platform for the FMU's FMI version."""
-    return PLATFORM[info.fmi_version[0]]
-
-
-def _compile(root: Path, info) -> None:
-    """Compile the FMU's sources into ``binaries/<platform>/<model_identifier>``."""
-    from fmireach.fmu.extract.preprocess import FMI_HEADERS, include_dirs  # pycparser: imported when needed
-
-    sources = root / "sources"
-    files = [sources / f for f in info.source_files if f.endswith(".c")] or sorted(sources.glob("*.c"))
-    target = root / "binaries" / platform(info) / (info.model_identifiers["ModelExchange"] + _SUFFIX)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    gcc = shutil.which("gcc")
-    if gcc is None:
-        raise FMUError(f"{info.path}: no {platform(info)} binary and no gcc to compile the sources")
-    command = [gcc, "-shared", "-fPIC", "-O1", "-DDISABLE_PREFIX"]
-    command += [f"-D{k}" if v is None else f"-D{k}={v}" for k, v in info.defines.items()]
-    for folder in include_dirs(sources, info.include_dirs):
-        command += ["-I", str(folder)]
-    command += ["-I", str(FMI_HEADERS)] + [str(f) for f in files] + ["-o", str(target), "-lm"]
-    done = subprocess.run(command, capture_output=True, text=True, check=False, timeout=300)
-    if done.returncode != 0:
-        first = next((ln for ln in done.stderr.splitlines() if "error" in ln), done.stderr.strip())
-        raise FMUError(f"{info.path}: no {platform(info)} binary, and its sources do not compile: {first}")
 
 
 class _Binary:
@@ -186,8 +152,13 @@ def _errors(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def cross_check(path: str | Path, ode: ExtractedODE, region: dict[str, tuple[float, float]] | None = None,
-                points: int = 100, seed: int = 0) -> CrossCheckResult:
-    """Return the comparison of ``ode`` with the FMU binary; FMUError naming the worst point on mismatch."""
+                points: int = 100, seed: int = 0, cache_dir=None, cache_enabled: bool | None = None
+                ) -> CrossCheckResult:
+    """Return the comparison of ``ode`` with the FMU binary; FMUError naming the worst point on mismatch.
+
+    ``cache_dir`` and ``cache_enabled`` say where a binary compiled here is
+    cached (as ``cache_dir`` and ``enabled`` of ``fmireach.fmu.cache.extract_cached``).
+    """
     path = Path(path)
     if points < MIN_POINTS:
         raise FMUError(f"{path}: a cross-check needs at least {MIN_POINTS} points (got {points})")
@@ -205,9 +176,7 @@ def cross_check(path: str | Path, ode: ExtractedODE, region: dict[str, tuple[flo
     times = rng.random(points)
     with tempfile.TemporaryDirectory(prefix="fmireach-") as tmp:
         root = archive.extract(path, Path(tmp) / "fmu")
-        compiled = platform(info) not in info.platforms
-        if compiled:
-            _compile(root, info)
+        compiled = provide_binary(path, info, root, cache_dir, cache_enabled)
         try:
             binary = _Binary(root, info, ode.parameters)
         except Exception as exc:  # fmpy raises bare Exception on a failed FMI call
