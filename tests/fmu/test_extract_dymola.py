@@ -115,7 +115,7 @@ def test_cross_check_with_the_binary(extracted):
     assert result.passed and result.jacobian_checked and not result.compiled
     # the resistance at temperature is bound at initialisation: with alpha != 0 the binary's depends on T
     warm = {"resistor.alpha": 0.0039, "resistor.T": 350.0, "inductor.L": 0.002, "emf.k": 0.05}
-    (derivative,), interp = rerun(program, warm)
+    (derivative,), _ = rerun(program, warm)
     assert derivative is ode.derivatives["inductor.i"]
     assert cross_check(EMACHINE, dataclasses.replace(ode, parameters={**ode.parameters, **warm})).passed
 
