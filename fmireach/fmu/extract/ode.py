@@ -123,7 +123,7 @@ def _refuse_wrapper(path: Path, root: Path, texts: dict[str, str]) -> None:
             raise FMUError(f"{path}: sources are a generic wrapper ({name} calls {marker}); the model lives "
                            f"elsewhere{' (resources/' + wrapped[0] + ')' if wrapped else ''} and cannot be extracted")
     raise FMUError(f"{path}: sources are a generic wrapper or an unknown layout: no Reference-FMU "
-                   "calculateValues/getDerivatives, no OpenModelica <model>_functionODE, no Dymola equations_"
+                   "calculateValues/getDerivatives, no OpenModelica <model>_functionODE, no Dymola dsmodel.c with TranslatedEquations"
                    + (f"; the model seems to live in resources/{wrapped[0]}" if wrapped else ""))
 
 
@@ -178,7 +178,10 @@ def extract(path: str | Path, parameters: dict[str, float] | None = None) -> Ext
             _refuse_hybrid(path, info)
         if layout is None:
             _refuse_wrapper(path, root, texts)
-        selected = layout.translation_units(files, info) if hasattr(layout, "translation_units") else files
+        try:
+            selected = layout.translation_units(files, info) if hasattr(layout, "translation_units") else files
+        except FMUError as exc:
+            raise FMUError(f"{path}: {exc}") from None
         units = parse_files(selected, sources, info.defines, info.include_dirs)
         program = Program(units)
         interp = Interpreter(program, builtins.library(), parameters=values)

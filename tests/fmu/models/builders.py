@@ -1,4 +1,4 @@
-"""Builders of the OpenModelica- and Dymola-style test FMUs (FMI 2.0 or 3.0, with or without binary)."""
+"""Builders of the OpenModelica-style test FMUs (FMI 2.0 or 3.0, with or without binary)."""
 
 from __future__ import annotations
 
@@ -17,10 +17,3 @@ def two_mass(dest, fmi=2, main="TwoMass.c", binary=True):
                      build_description="buildDescription.xml" if fmi == 3 else None,
                      build_replace={'<SourceFile name="TwoMass.c"/>': f'<SourceFile name="{main}"/>'})
 
-
-def rlc(dest, fmi=2, replace=None, binary=True):
-    """Return the path of the Dymola-style RLC FMU (``replace`` edits its model description)."""
-    wrapper = ["fmi2Wrapper.c", "fmi2Unsupported.c"] if fmi == 2 else ["fmi3Wrapper.c", "fmi3Unsupported.c"]
-    return build_fmu("dymola", f"modelDescription{fmi}.xml", ["dsmodel.c", "dsmodel_fmu.c"] + wrapper, dest,
-                     identifier="RLC", headers=("dsblock.h", "model_api.h"), replace=replace, binary=binary,
-                     build_description="buildDescription.xml" if fmi == 3 else None)
