@@ -62,6 +62,9 @@ STDERR_BYTES = 2**20
 _POLL = 0.01
 
 
+_ERROR = re.compile(r"error|fatal|out of memory", re.I)
+
+
 @dataclass(frozen=True)
 class Finished:
     """A process that ran to its end within its limits: exit status and captured output."""
@@ -71,13 +74,10 @@ class Finished:
     stderr: str
 
     def first_error(self) -> str:
-        """Return the first line of standard error that says "error", else all of it on one line."""
+        """Return the first line of standard error saying error, fatal or out of memory, else all of it on one line."""
         lines = self.stderr.splitlines()
         first = next((line for line in lines if _ERROR.search(line)), None)
         return (first or " ".join(self.stderr.split()) or f"exit status {self.returncode}").strip()
-
-
-_ERROR = re.compile(r"error|fatal|out of memory", re.I)
 
 
 class ToolFailed(FMUError):
@@ -101,9 +101,9 @@ def _limiter(limits: Limits):
     for which, value in wanted.items():
         _, hard = resource.getrlimit(which)
         soft = value if hard == resource.RLIM_INFINITY else min(value, hard)
-        # one more second of hard CPU limit: SIGXCPU first, so the cause can be named
-        settings.append((which, (soft, hard if which != resource.RLIMIT_CPU or hard != resource.RLIM_INFINITY
-                                 else soft + 1)))
+        if which == resource.RLIMIT_CPU and hard == resource.RLIM_INFINITY:
+            hard = soft + 1  # SIGXCPU at the soft limit names the cause; SIGKILL a second later if ignored
+        settings.append((which, (soft, hard)))
 
     def apply() -> None:
         for which, pair in settings:
@@ -130,7 +130,7 @@ def run_all(commands: Sequence[Sequence[str]], what: str, *, cwd: Path | None = 
     Raises FMUError when a process overran a limit or the tool is missing; an
     exit status other than 0 is not an error here (see ``Finished``).
     """
-    jobs = max(1, jobs or len(os.sched_getaffinity(0)))
+    jobs = max(1, jobs or _cpus())
     results: list[Finished | None] = [None] * len(commands)
     running: dict[int, tuple[subprocess.Popen, float, Path, Path]] = {}
     with tempfile.TemporaryDirectory(prefix="fmireach-run-") as tmp:
@@ -153,6 +153,13 @@ def run_all(commands: Sequence[Sequence[str]], what: str, *, cwd: Path | None = 
             for process, *_ in running.values():
                 _kill(process)
     return results
+
+
+def _cpus() -> int:
+    """Return the number of CPUs this process may run on."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
 
 
 def _start(command: Sequence[str], what: str, cwd: Path | None, limits: Limits, tmp: Path, index: int):
@@ -195,7 +202,8 @@ def system_include_dirs(compiler: str) -> tuple[Path, ...]:
     with tempfile.TemporaryDirectory(prefix="fmireach-cc-") as tmp:
         empty = Path(tmp) / "empty.c"
         empty.touch()
-        done = run_all([[compiler, "-E", "-v", str(empty)]], f"{Path(compiler).name} -v", limits=Limits(60, 60))[0]
+        done = run_all([[compiler, "-E", "-v", str(empty)]], f"{Path(compiler).name} -v",
+                       limits=Limits(cpu_seconds=60, wall_seconds=60))[0]
     lines = done.stderr.splitlines()
     try:
         first = lines.index("#include <...> search starts here:") + 1
@@ -216,7 +224,7 @@ class SearchPath:
 
 
 def search_path(command: Sequence[str], system: Sequence[Path] = ()) -> SearchPath:
-    """Return the include search path of a gcc ``command`` (``-iquote``, ``-I``, ``-isystem``, ``system``, ``-idirafter``)."""
+    """Return the include search path of a gcc ``command``: ``-iquote -I -isystem``, ``system``, ``-idirafter``."""
     found: dict[str, list[Path]] = {"-iquote": [], "-I": [], "-isystem": [], "-idirafter": []}
     args = list(command)
     for i, arg in enumerate(args):
@@ -382,7 +390,7 @@ def check_markers(preprocessed: str, allowed: Sequence[Path], display: Path) -> 
     where, line, previous = "?", 0, 0
     for m in _MARKER.finditer(preprocessed):
         name = _unescape(m.group(2))
-        if name == bad[0] and " 1" in m.group(3):
+        if name == bad[0] and "1" in m.group(3).split():
             # the including file's line: its last marker's number plus the lines since
             line += preprocessed.count("\n", previous, m.start())
             break
@@ -397,7 +405,7 @@ def _unescape(name: str) -> str:
 
 
 def check_dependencies(text: str, allowed: Sequence[Path], source: str, cwd: Path) -> None:
-    """Return nothing when every prerequisite of a ``gcc -MD`` rule is inside ``allowed``; FMUError naming it otherwise."""
+    """Return nothing when every prerequisite of a ``gcc -MD`` rule is in ``allowed``; FMUError naming one if not."""
     roots = [Path(a).resolve() for a in allowed]
     _, _, deps = text.replace("\\\n", " ").partition(": ")
     for name in re.findall(r"(?:\\ |[^\s])+", deps):

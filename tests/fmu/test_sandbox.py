@@ -99,7 +99,8 @@ def test_run_gives_a_clean_environment(monkeypatch):
 
 
 def test_a_failure_raises_with_the_first_error_line():
-    script = "import sys; sys.stderr.write('note: first\\nfile.c:3: error: bad\\nfile.c:4: error: worse\\n'); sys.exit(1)"
+    script = ("import sys; sys.stderr.write('note: first\\nfile.c:3: error: bad\\nfile.c:4: error: worse\\n'); "
+              "sys.exit(1)")
     with pytest.raises(sandbox.ToolFailed, match="^probe failed: file.c:3: error: bad$") as caught:
         sandbox.run(_python(script), "probe")
     assert caught.value.first_error == "file.c:3: error: bad"
