@@ -63,28 +63,46 @@ def include_dirs(sources: Path, extra: tuple[str, ...] = ()) -> list[Path]:
 _SYSTEM_INCLUDE = re.compile(r'^\s*#\s*include\s*<([^>]+)>', re.MULTILINE)
 
 
-def _empty_headers(source: Path, sources: Path, folder: Path) -> None:
-    """Create an empty stand-in in ``folder`` for each system header the sources name that is not provided.
+def system_headers(sources: Path) -> set[str]:
+    """Return the names the sources include as ``<name>`` that neither fmireach's headers nor ``sources`` provide.
 
-    Declarations a model really uses from such a header then fail to parse, naming file:line;
-    headers only included (threads, platform APIs of the runtime) cost nothing. Sources ``#include``
-    other ``.c`` files (Dymola's ``dsmodel.c`` includes ``ModelicaIO.c``), so those are read too.
+    Only regular files inside ``sources`` are read (the include check refuses
+    the rest before gcc runs). Sources ``#include`` other ``.c`` files (Dymola's
+    ``dsmodel.c`` includes ``ModelicaIO.c``), so those are read too.
     """
-    for path in [source, *sources.rglob("*.h"), *sources.rglob("*.c")]:
+    names: set[str] = set()
+    for path in [*sources.rglob("*.h"), *sources.rglob("*.c")]:
+        if path.is_symlink() or not path.is_file():
+            continue
         for name in _SYSTEM_INCLUDE.findall(path.read_text(errors="replace")):
             if ".." in name or name.startswith("/"):
                 continue
             if not (INCLUDE_DIR / name).exists() and not (sources / name).exists():
-                target = folder / name
-                target.parent.mkdir(parents=True, exist_ok=True)
-                target.touch()
+                names.add(name)
+    return names
 
 
-def preprocess(source: Path, sources: Path, defines: dict[str, str | None], extra_includes: tuple[str, ...] = ()) -> str:
-    """Return the preprocessed text of ``source``; FMUError with gcc's first error line on failure."""
-    with tempfile.TemporaryDirectory(prefix="fmireach-headers-") as stand_ins:
-        _empty_headers(source, sources, Path(stand_ins))
-        return _run_gcc(source, sources, defines, extra_includes, Path(stand_ins))
+def _empty_headers(names: set[str], folder: Path) -> None:
+    """Create an empty stand-in in ``folder`` for each of the system headers ``names``.
+
+    Declarations a model really uses from such a header then fail to parse, naming file:line;
+    headers only included (threads, platform APIs of the runtime) cost nothing.
+    """
+    for name in names:
+        target = folder / name
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.touch()
+
+
+def preprocess(source: Path, sources: Path, defines: dict[str, str | None], extra_includes: tuple[str, ...] = (),
+               stand_ins: set[str] | None = None) -> str:
+    """Return the preprocessed text of ``source``; FMUError with gcc's first error line on failure.
+
+    ``stand_ins`` is ``system_headers(sources)`` when the caller has it already.
+    """
+    with tempfile.TemporaryDirectory(prefix="fmireach-headers-") as folder:
+        _empty_headers(system_headers(sources) if stand_ins is None else stand_ins, Path(folder))
+        return _run_gcc(source, sources, defines, extra_includes, Path(folder))
 
 
 def _run_gcc(source: Path, sources: Path, defines: dict[str, str | None], extra_includes: tuple[str, ...],
@@ -213,7 +231,8 @@ def parse_files(files: list[Path], sources: Path, defines: dict[str, str | None]
     """
     if len(files) < 2:
         return [parse_file(f, sources, defines, extra_includes) for f in files]
-    texts = [preprocess(f, sources, defines, extra_includes) for f in files]
+    stand_ins = system_headers(sources)
+    texts = [preprocess(f, sources, defines, extra_includes, stand_ins) for f in files]
     try:
         ast = c_parser.CParser().parse(_merged(texts), filename=str(files[0]))
     except c_parser.ParseError:
