@@ -25,7 +25,7 @@ from pathlib import Path
 from fmireach.errors import FMUError
 from fmireach.fmu.extract import linear
 from fmireach.fmu.extract.interpreter import Interpreter
-from fmireach.fmu.extract.values import FuncRef, Opaque, Ptr, SymCond, arith, compare, const, is_real, var
+from fmireach.fmu.extract.values import FuncRef, Opaque, Ptr, compare, is_real, var
 
 NAME = "openmodelica"
 #: Relations and discrete-time variables read as opaque values (``_continuous_time_mode``, ``_place``).
@@ -148,15 +148,9 @@ def _division(dividend: int, divisor: int):
     compares with the binary's floats).
     """
     def run(interp: Interpreter, args: list, node) -> object:
-        a, b = args[dividend], args[divisor]
-        if not is_real(b) and not isinstance(b, int):
-            raise interp.refuse(f"division by a non-real value ({type(b).__name__})", node)
-        if isinstance(b, (int, Fraction)):
-            if b == 0:
-                raise interp.refuse("division by the constant zero", node)
-        else:
-            interp.require(SymCond("!=", b, const(0)), node)
-        return arith("/", a, b)
+        # the helper's parameters are doubles: an integer argument divides as a real
+        a, b = (Fraction(v) if isinstance(v, int) else v for v in (args[dividend], args[divisor]))
+        return interp.binary("/", a, b, node)
     return run
 
 
