@@ -81,13 +81,16 @@ def closest(written: str, known: Collection[str], n: int = 3) -> list[str]:
     """Return up to ``n`` names of ``known`` a user writing ``written`` may have meant, best first.
 
     The elements of an array written without index (``w_a`` for ``w_a[1]``), the names ending in
-    the one written (``body.v`` for ``bodycylinder1.body.v``), then the closest by spelling.
+    the one written (``body.v`` for ``bodycylinder1.body.v``), then the closest by spelling (those
+    equally close: ``x[1]`` and ``x[2]`` for ``x[3]``).
     """
     plain = unquoted(written)
     by_plain = {unquoted(k): k for k in sorted(known)}
     found = [k for p, k in by_plain.items() if p.startswith(plain + "[")]
     found += [k for p, k in by_plain.items() if p.endswith("." + plain)]
-    found += [by_plain[p] for p in difflib.get_close_matches(plain, list(by_plain), n=n)]
+    spelled = difflib.get_close_matches(plain, list(by_plain), n=n)
+    ratios = [difflib.SequenceMatcher(None, p, plain).ratio() for p in spelled]
+    found += sorted(by_plain[p] for p, r in zip(spelled, ratios) if r == ratios[0])
     return list(dict.fromkeys(found))[:n]
 
 

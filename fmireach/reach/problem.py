@@ -388,11 +388,9 @@ _CAUSALITY = {"input": "an input", "output": "an output", "local": "a local vari
 
 def _kinds(model_info) -> dict[str, str]:
     """Return what each variable of the model description is: a state, an input, an output, ..."""
-    kinds = {v.name: _CAUSALITY.get(v.causality, "a variable") for v in getattr(model_info, "variables", ())
-             if not v.name.startswith("der(")}
-    for v in getattr(model_info, "variables", ()):
-        if v.causality == "parameter" and v.name not in model_info.parameters:
-            kinds[v.name] = "a parameter without a real start value"
+    kinds = {v.name: "a parameter without a real start value" if v.causality == "parameter"
+             else _CAUSALITY.get(v.causality, "a variable")
+             for v in getattr(model_info, "variables", ()) if not v.name.startswith("der(")}
     kinds.update({s: "a state" for s in model_info.states})
     kinds.update({u: "an input" for u in model_info.inputs})
     kinds.update({p: "a parameter" for p in model_info.parameters})

@@ -55,6 +55,8 @@ def test_suggestions_offer_array_elements_then_whole_names_then_spellings():
     assert closest("body.w_a", known) == ["body.w_a[1]", "body.w_a[2]"]
     assert closest("body.v", known) == ["bodycylinder1.body.v"]
     assert closest("thetta", known) == ["theta"]
+    assert closest("x_leed", {"x_lead", "v_lead", "x_ego"}) == ["x_lead"]  # only the closest spellings
+    assert closest("x[3]", {"x[1]", "x[2]", "y"}) == ["x[1]", "x[2]"]
     assert closest("'thetta'", known) == ["theta"]
     assert closest("zzz", known) == []
 

@@ -77,7 +77,7 @@ def test_unknown_names_get_the_nearest_valid_name():
         parse("x_lead - v_eg", names={"x_lead", "v_ego", "x_ego"})
     with pytest.raises(ExpressionError, match="unknown name 'qqq'; known names: a, b"):
         parse("qqq", names={"a", "b"})
-    with pytest.raises(ExpressionError, match=r"unknown name 'y\[2\]'; did you mean .y\[1\]."):
+    with pytest.raises(ExpressionError, match=r"unknown name 'y\[2\]'; did you mean 'y\[0\]' or 'y\[1\]'\?"):
         parse("y[2]", names={"y[0]", "y[1]"})
 
 

@@ -371,3 +371,12 @@ steps = 10
     assert main(["verify", str(path), "--jobs", "1", "--no-cache"]) == 2
     assert capsys.readouterr().err == (f"fmireach: {path}: initial.x[2]: 'x[2]' is not a state of the FMU; "
                                        "did you mean 'x[1]'?\n")
+
+
+def test_a_missing_array_element_input_is_asked_for_as_a_quoted_key(tmp_path):
+    path = pendulum_problem(tmp_path, "", "bodycylinder1.body.w_a[1] <= 1")
+    path.write_text(path.read_text().replace('"f[2]" = 0\n', ""))
+    with pytest.raises(ProblemFileError, match=re.escape(
+            "inputs: FMU input 'f[2]' is neither driven by [controller].outputs nor listed; "
+            'expected e.g. "f[2]" = 0.0 or "f[2]" = [lo, hi] in [inputs]')):
+        load_checked(path)
