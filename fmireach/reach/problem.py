@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any, Callable, Mapping
 
 from fmireach.errors import ExpressionError, ProblemFileError
-from fmireach.expr import Expr, names as name_tokens, parse, parse_condition
+from fmireach.expr import Expr, names as name_tokens, parse, parse_condition, var
 from fmireach.reach.spec import KINDS, Spec
 
 #: Largest problem file read (bytes): a problem file is a page, not a data set.
@@ -118,6 +118,8 @@ class _Reader:
         self.path = path
         #: What each variable of the FMU is ("a state", "an output", ...), for messages; set once known.
         self.kinds: dict[str, str] = {}
+        #: Alias -> the state, input or parameter whose value it shares (same type and value reference).
+        self.aliases: dict[str, str] = {}
 
     def error(self, key: str, message: str) -> ProblemFileError:
         # a key is any TOML string, newlines included: quote it unless it prints as one line
@@ -224,6 +226,9 @@ class _Reader:
         if known is None:
             return name
         found = name_tokens.matches(name, known)
+        if not found:
+            found = tuple(sorted({self.aliases[a] for a in name_tokens.matches(name, self.aliases)
+                                  if self.aliases[a] in known}))
         if not found:
             article = "an" if what[0] in "aeiou" else "a"
             other = name_tokens.matches(name, self.kinds)
@@ -336,11 +341,17 @@ def _load(path: Path, describe: Callable[[Path, Path | None], tuple[Any, Any]]) 
     fmu_parameters = None if model_info is None else dict(model_info.parameters)
     if model_info is not None:
         r.kinds = _kinds(model_info)
+        r.aliases = _aliases(model_info)
     parameters = {k: r.number(v, f"plant.parameters.{k}") for k, v in
                   r.names(plant.get("parameters", {}), "plant.parameters", fmu_parameters,
                           "parameter of the FMU").items()}
     values = {**(fmu_parameters or {}), **parameters}
     expr_names = None if states is None else set(states) | set(values)
+    if expr_names is not None:
+        # an alias in an expression is the variable it shares its value with
+        renames = {a: values[c] if c in values else var(c) for a, c in r.aliases.items() if c in expr_names}
+        expr_names |= set(renames)
+        values = {**values, **renames}
 
     controller = None if c is None else _controller(r, c, onnx, expr_names, fmu_inputs, network, values)
     driven = set(controller.outputs) if controller else set()
@@ -386,6 +397,25 @@ _CAUSALITY = {"input": "an input", "output": "an output", "local": "a local vari
               "independent": "the independent variable"}
 
 
+def _aliases(model_info) -> dict[str, str]:
+    """Return each alias of a state, input or parameter: a variable of the same type and value reference.
+
+    FMI 2 lists a variable's aliases as variables of their own sharing its value
+    reference (OpenModelica's ``add1.u2`` is the state ``integrator.y``); they
+    denote the same value, so a problem file may write either name.
+    """
+    primary = set(model_info.states) | set(model_info.inputs) | set(model_info.parameters)
+    groups: dict[tuple, list[str]] = {}
+    for v in getattr(model_info, "variables", ()):
+        groups.setdefault((v.type, v.value_reference), []).append(v.name)
+    aliases = {}
+    for names in groups.values():
+        canonical = [n for n in names if n in primary]
+        if len(canonical) == 1:
+            aliases.update({n: canonical[0] for n in names if n != canonical[0] and not n.startswith("der(")})
+    return aliases
+
+
 def _kinds(model_info) -> dict[str, str]:
     """Return what each variable of the model description is: a state, an input, an output, ..."""
     kinds = {v.name: "a parameter without a real start value" if v.causality == "parameter"
@@ -404,7 +434,7 @@ def _toml_key(name: str) -> str:
     return '"' + name.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
-def _substitute(e: Expr, values: Mapping[str, float]) -> Expr:
+def _substitute(e: Expr, values: Mapping[str, float | Expr]) -> Expr:
     used = {k: values[k] for k in e.variables() if k in values}
     return e.substitute(used) if used else e
 

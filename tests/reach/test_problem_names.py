@@ -380,3 +380,41 @@ def test_a_missing_array_element_input_is_asked_for_as_a_quoted_key(tmp_path):
             "inputs: FMU input 'f[2]' is neither driven by [controller].outputs nor listed; "
             'expected e.g. "f[2]" = 0.0 or "f[2]" = [lo, hi] in [inputs]')):
         load_checked(path)
+
+
+DRIVER = FMUS_REAL / "OpenModelica1.18.0_VehProp.SimulationModel.Driver_2.fmu"  # add1.u2 shares integrator.y's vr
+
+
+def test_an_alias_sharing_a_value_reference_is_the_variable_it_shares(tmp_path):
+    """OpenModelica lists add1.u2 beside the state integrator.y with one value reference: either name works."""
+    network(tmp_path / "net.onnx", 1, 1)
+    path = tmp_path / "driver.toml"
+    path.write_text(f"""\
+[plant]
+fmu = "{real(DRIVER).as_posix()}"
+[controller]
+onnx = "net.onnx"
+period = 0.1
+inputs = ["add1.u2 + 2 * integrator.k"]
+outputs = {{ v_set = "y[0]" }}
+[inputs]
+"add.u2" = [9.9, 10.1]
+[initial]
+add1.u2 = [-0.1, 0.1]
+"derivative.x" = 0
+[[spec]]
+kind = "always"
+during = [0, 1]
+where = "add1.u2 <= 1"
+[analysis]
+steps = 10
+""")
+    problem, _ = load_checked(path)
+    assert problem.initial["integrator.y"] == (-0.1, 0.1)
+    assert problem.inputs == {"v_is": (9.9, 10.1)}
+    # integrator.k is a parameter (0.0): substituted; the alias is the state
+    assert problem.controller.inputs[0] is var("integrator.y")
+    assert problem.specs[0].conditions[0].expr.variables() == {"integrator.y"}
+    path.write_text(path.read_text().replace('add1.u2 = [-0.1, 0.1]', '"integrator.y" = [0, 1]\nadd1.u2 = [0, 1]'))
+    with pytest.raises(ProblemFileError, match="'integrator.y' is given twice"):
+        load_checked(path)
