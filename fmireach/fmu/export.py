@@ -20,7 +20,8 @@ The FMU offers model exchange and co-simulation and carries:
 - ``modelDescription.xml``.
 
 Every value of ``calculateValues`` is one plain C assignment ``M(v) = expr;``
-whose expression is fully parenthesised, reads ``M(name)`` accesses, writes
+whose expression is fully parenthesised, reads ``M(name)`` accesses (and
+``comp->time``, the instance's time, for the model's ``time``), writes
 literals with ``%.17g`` (round-trip exact) and calls ``<math.h>`` functions
 (``^`` becomes ``pow``). Co-simulation integrates with classic RK4 at a fixed
 internal step of at most ``solver_step`` (see ``templates/cosimulation.c``).
@@ -68,11 +69,11 @@ def c_literal(value: float) -> str:
 
 
 def c_expression(expr: Expr) -> str:
-    """Return the fully parenthesised C expression of a model expression over ``M(name)``."""
+    """Return the fully parenthesised C expression of a model expression over ``M(name)`` and ``comp->time``."""
     if isinstance(expr, Number):
         return c_literal(expr.value)
     if isinstance(expr, Name):
-        return f"M({expr.name})"
+        return "comp->time" if expr.name == modelica.TIME else f"M({expr.name})"
     if isinstance(expr, Neg):
         return f"(-{c_expression(expr.arg)})"
     if isinstance(expr, Call):

@@ -17,9 +17,12 @@ The subset (a strict subset of Modelica 3, so any Modelica tool accepts it)::
 Expressions follow the Modelica grammar: ``[+|-] term {(+|-) term}``, terms of
 factors joined by ``*`` and ``/``, a factor is ``primary [^ primary]``, a
 primary a number, a name, a call of one of ``FUNCTIONS`` or a parenthesised
-expression. Comments ``//`` and ``/* */``. Every ``Real`` with a ``der(x)``
-equation is a state; every output and local has exactly one algebraic
-equation; algebraic equations are sorted by dependency and cycles refused.
+expression. ``time`` is the built-in independent variable: any equation may
+read it (``der(x) = -x + sin(time);``), none may declare or define it; in the
+generated C it is the instance's time. Comments ``//`` and ``/* */``. Every
+``Real`` with a ``der(x)`` equation is a state; every output and local has
+exactly one algebraic equation; algebraic equations are sorted by dependency
+and cycles refused.
 Errors are ``InputError`` with ``file:line:col`` and what was expected.
 """
 
@@ -36,6 +39,9 @@ from fmireach.errors import InputError
 FUNCTIONS = ("sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh", "tanh", "exp", "log", "sqrt")
 
 _KEYWORDS = {"model", "end", "parameter", "input", "output", "Real", "equation", "der", "true", "false"}
+#: The built-in independent variable: read by equations, never declared.
+TIME = "time"
+
 # Names that would clash in generated C, in FMI ("time") or in Modelica.
 _RESERVED = _KEYWORDS | set(FUNCTIONS) | {
     "time", "algorithm", "and", "annotation", "block", "break", "class", "connect", "constant", "discrete",
@@ -187,9 +193,10 @@ class Model:
         """Return the state names in declaration order."""
         return tuple(d.name for d in self.of_kind("state"))
 
-    def rhs(self, state_values: dict[str, float], env: dict[str, float]) -> dict[str, float]:
-        """Return der(x) for every state, floats (parameters and inputs in ``env``)."""
-        values = dict(env)
+    def rhs(self, state_values: dict[str, float], env: dict[str, float], time: float = 0.0) -> dict[str, float]:
+        """Return der(x) for every state at ``time``, floats (parameters and inputs in ``env``)."""
+        values = {TIME: time}
+        values.update(env)
         values.update(state_values)
         for equation in self.algebraic:
             values[equation.target] = evaluate(equation.rhs, values)
@@ -364,6 +371,8 @@ class _Parser:
         else:
             target = self.identifier("an equation 'der(x) = ...;' or 'y = ...;', or 'end'")
             is_derivative = False
+        if target.text == TIME:
+            raise self.error(target, "'time' is the independent variable (der(time) = 1); it cannot have an equation")
         self.expect("=", "'=' in the equation")
         rhs = self.expression()
         self.expect(";", "an operator or ';' after the expression")
@@ -433,7 +442,7 @@ def parse(text: str, source: str = "<model>") -> Model:
         place = f"{source}:{token.line}:{token.col}"
         if target is None:
             raise InputError(f"{place}: unknown variable {equation.target!r}; declare it as 'Real {equation.target};'")
-        for used in sorted(names(equation.rhs)):
+        for used in sorted(names(equation.rhs) - {TIME}):
             if used not in by_name:
                 raise InputError(f"{place}: unknown variable {used!r} in the equation of {equation.target!r}; "
                                  f"declare it")
