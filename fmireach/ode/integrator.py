@@ -28,6 +28,13 @@ One step from Taylor models ``X0`` (domain variables ``xi``), of length ``h``:
 Times are float64; a step ends exactly on the next requested time point. A
 step whose length ``t1 - t0`` is not a float is handled as the enclosing
 interval of lengths, so segment times are exact.
+
+A non-autonomous field ``x' = f(x, t)`` is integrated as the autonomous
+``(x, t)' = (f(x, t), 1)``, with the time kept exact rather than enclosed: at
+each step from ``t0`` its Taylor model is the constant ``t0`` (no remainder,
+no remainder coordinate: it is not framed), its jet ``t0 + s``, its a-priori
+box ``[t0, t0 + h]`` and its Lagrange factor 0. The proof of step 2 then
+covers the states over the step's whole time interval.
 """
 
 from __future__ import annotations
@@ -51,23 +58,33 @@ from fmireach.ode.shrink_wrap import shrink_wrap
 
 @dataclass(frozen=True)
 class VectorField:
-    """The right-hand side ``x' = f(x)`` over ``names``; variables not ``dynamic`` are constant in time."""
+    """The right-hand side ``x' = f(x, t)`` over ``names``; variables not ``dynamic`` are constant in time.
+
+    ``clock`` is the index of the time among ``names`` (None when the field
+    does not read it): a dynamic variable with derivative 1 whose Taylor model
+    the integrator keeps exact, ``t0 + s`` within the step from ``t0``.
+    """
 
     plan: Plan
     names: tuple[str, ...]
     dynamic: tuple[bool, ...]
     outputs: tuple[int, ...]
+    clock: int | None = None
 
     @classmethod
     def from_equations(cls, equations: Mapping[str, object], constants: Sequence[str] = (),
-                       parameters: Mapping[str, float] | None = None) -> "VectorField":
+                       parameters: Mapping[str, float] | None = None, clock: str | None = None) -> "VectorField":
         """Return the field of ``equations`` (name -> expression text or Expr) with held ``constants``.
 
-        Variables are ordered as ``equations`` then ``constants``; ``parameters``
-        (name -> number) are substituted exactly.
+        Variables are ordered as ``equations``, then ``clock`` when given (the
+        name of the time, which the equations may read: a non-autonomous
+        field), then ``constants``; ``parameters`` (name -> number) are
+        substituted exactly.
         """
-        names = tuple(equations) + tuple(constants)
+        names = tuple(equations) + ((clock,) if clock is not None else ()) + tuple(constants)
         if len(set(names)) != len(names):
+            if clock is not None and names.count(clock) > 1:
+                raise InputError(f"{clock!r} is the time; it cannot also be a state or a constant")
             raise InputError(f"variables {list(names)}: a name is both a state and a constant")
         exprs = []
         for name, rhs in equations.items():
@@ -84,9 +101,10 @@ class VectorField:
             exprs.append(e)
         program = compile(exprs, names)
         plan = Plan(program, where="right-hand side")
-        n = len(equations)
-        outputs = tuple(plan.outputs) + tuple(-1 for _ in constants)
-        return cls(plan, names, tuple(i < n for i in range(len(names))), outputs)
+        n = len(equations) + (clock is not None)
+        outputs = tuple(plan.outputs) + ((-1,) if clock is not None else ()) + tuple(-1 for _ in constants)
+        return cls(plan, names, tuple(i < n for i in range(len(names))), outputs,
+                   len(equations) if clock is not None else None)
 
 
 def _enclose_length(t0: float, t1: float) -> tuple[float, float]:
@@ -241,9 +259,14 @@ def _frame_scales(B, X, C, r):
 
 
 class _Stepper:
-    """Integration state: the current Taylor models (with remainder coordinates), the field and the options."""
+    """Integration state: the current Taylor models (with remainder coordinates), the field and the options.
 
-    def __init__(self, field: VectorField, x: TMVector, options: IntegratorOptions, lagrange=None):
+    The time (``field.clock``) is not framed: its Taylor model is set to the
+    exact constant ``t`` at every step's start, its jet is ``t + s``, so it
+    takes no remainder coordinate and has no remainder.
+    """
+
+    def __init__(self, field: VectorField, x: TMVector, options: IntegratorOptions, lagrange=None, t: float = 0.0):
         m = x.coeffs.shape[0]
         if m != len(field.names):
             raise InputError(f"{m} initial Taylor models for the {len(field.names)} "
@@ -252,9 +275,10 @@ class _Stepper:
             raise InputError(f"lagrange: {np.shape(lagrange)} values for the {m} variables {list(field.names)}")
         self.field, self.opt = field, options
         self.nvars, self.order = x.nvars, x.order
-        # one coordinate per variable; twice that when they persist across integrations (closed loops), so
-        # that the m largest columns are kept exactly while the others absorb each period's new intervals
-        k = 2 * m if options.keep_coordinates else m
+        self.framed = np.array([i for i in range(m) if i != field.clock], dtype=np.int64)
+        # one coordinate per framed variable; twice that when they persist across integrations (closed loops), so
+        # that the largest columns are kept exactly while the others absorb each period's new intervals
+        k = 2 * self.framed.size if options.keep_coordinates else self.framed.size
         self.b = tm.basis(x.nvars, x.order, k)
         self.b0 = tm.basis(0, 0)
         self.dyn = np.array(field.dynamic)
@@ -271,14 +295,26 @@ class _Stepper:
             c = np.zeros((m, self.b.ncoef))
             c[:, : self.b.plain] = p.coeffs
             lo, hi = p.lo, p.hi
-        self.c, self.lo, self.hi = _frame(self.b, c, lo, hi, self.opt.keep_coordinates)
+        self.c, self.lo, self.hi = self._frame(c, lo, hi, t)
+
+    def _frame(self, c, lo, hi, t: float):
+        """Return the Taylor models re-framed (``_frame``), the time's set to the exact constant ``t``."""
+        self.t = t
+        if self.field.clock is None:
+            return _frame(self.b, c, lo, hi, self.opt.keep_coordinates)
+        rows = self.framed
+        fc, fl, fh = _frame(self.b, c[rows], lo[rows], hi[rows], self.opt.keep_coordinates)
+        c, lo, hi = np.zeros_like(c), np.zeros(c.shape[0]), np.zeros(c.shape[0])
+        c[rows], lo[rows], hi[rows] = fc, fl, fh
+        c[self.field.clock, 0] = t
+        return c, lo, hi
 
     def state(self) -> TMVector:
         return TMVector(self.c, self.lo, self.hi, self.nvars, self.order, self.b.extra)
 
     def jet(self):
         f = self.field
-        return run_jet(f.plan, self.b, self.c, self.lo, self.hi, f.dynamic, f.outputs, self.opt.order_t)
+        return run_jet(f.plan, self.b, self.c, self.lo, self.hi, f.dynamic, f.outputs, self.opt.order_t, f.clock)
 
     def propose(self, rl, rh) -> float:
         opt = self.opt
@@ -296,8 +332,12 @@ class _Stepper:
                 h = min(h, float(np.min((opt.abs_tol / a) ** (1.0 / k))))
         return max(0.9 * h, opt.min_step)
 
-    def validate(self, rl, rh, hh: float):
-        """Return ``(B, E)`` proving the step ``[0, hh]``, or raise ValidationError / DomainError."""
+    def validate(self, rl, rh, hh: float, t: float):
+        """Return ``(B, E)`` proving the step ``[0, hh]`` from time ``t``, or raise ValidationError / DomainError.
+
+        The time's row is exact: its box is the step's time interval ``[t, t + hh]`` (rounded up), its
+        Lagrange factor 0 (its series ends at order 1).
+        """
         K = self.opt.order_t
         p = _powers_up(hh, K + 1)
         tl, th = tm.imul(rl, rh, 0.0, p[None, : K + 1])
@@ -307,13 +347,19 @@ class _Stepper:
         guess = up(2.0 * self.last_lagrange * p[K + 1])
         bl, bh = sub_down(pl, guess), add_up(ph, guess)
         f = self.field
+        clock = f.clock
         for _ in range(self.opt.picard_tries):
+            if clock is not None:
+                bl[clock], bh[clock] = t, add_up(t, hh)
             c0, l0, h0 = tm.constant(self.b0, bl, bh)
-            jc, jl, jh = run_jet(f.plan, self.b0, c0, l0, h0, f.dynamic, f.outputs, K + 1)
+            jc, jl, jh = run_jet(f.plan, self.b0, c0, l0, h0, f.dynamic, f.outputs, K + 1, clock)
             tm.check_finite(jc, jl, jh, "a-priori enclosure")
             el, eh = tm.bound(self.b0, jc[:, K + 1], jl[:, K + 1], jh[:, K + 1])
             rem_l, rem_h = tm.imul(el, eh, 0.0, p[K + 1])
             nl, nh = add_down(pl, rem_l), add_up(ph, rem_h)
+            if clock is not None:
+                el[clock] = eh[clock] = 0.0
+                nl[clock], nh[clock] = bl[clock], bh[clock]
             if ((bl <= nl) & (nh <= bh)).all():
                 self.last_lagrange = np.maximum(np.abs(el), np.abs(eh))
                 return (nl, nh), (el, eh)
@@ -324,8 +370,8 @@ class _Stepper:
         raise ValidationError("the Picard inclusion of the a-priori enclosure failed "
                               f"after {self.opt.picard_tries} inflations")
 
-    def advance(self, jc, jl, jh, hl: float, hh: float, el, eh):
-        """Set the Taylor models to their values at ``s`` in ``[hl, hh]`` (the step's end)."""
+    def advance(self, jc, jl, jh, hl: float, hh: float, el, eh, t: float):
+        """Set the Taylor models to their values at ``s`` in ``[hl, hh]`` (the step's end, time ``t``)."""
         K = self.opt.order_t
         c, lo, hi = jc[:, K], jl[:, K], jh[:, K]
         for k in range(K - 1, -1, -1):
@@ -336,7 +382,7 @@ class _Stepper:
         rl, rh = tm.imul(el, eh, pl, ph)
         lo, hi = add_down(lo, rl), add_up(hi, rh)
         tm.check_finite(c, lo, hi, "state at the end of a step")
-        self.c, self.lo, self.hi = _frame(self.b, c, lo, hi, self.opt.keep_coordinates)
+        self.c, self.lo, self.hi = self._frame(c, lo, hi, t)
 
     def final(self) -> TMVector:
         """Return the current Taylor models: with their remainder coordinates under ``keep_coordinates``,
@@ -347,7 +393,12 @@ class _Stepper:
         if self.opt.shrink_wrap:
             wrapped = shrink_wrap(x.basis, x.coeffs, x.lo, x.hi)
             if wrapped is not None:
-                x = TMVector(wrapped[0], wrapped[1], wrapped[2], x.nvars, x.order)
+                c, lo, hi = wrapped
+                if self.field.clock is not None:  # the time's row is a constant: its rounding margin is not needed
+                    c, lo, hi = c.copy(), lo.copy(), hi.copy()
+                    c[self.field.clock], lo[self.field.clock], hi[self.field.clock] = 0.0, 0.0, 0.0
+                    c[self.field.clock, 0] = self.t
+                x = TMVector(c, lo, hi, x.nvars, x.order)
         return x
 
 
@@ -363,9 +414,12 @@ def integrate(field: VectorField, x0: TMVector, t_start: float, t_end: float,
     models at the last time reached, in ``x0``'s domain variables (rescaled by
     shrink wrapping when enabled; with their remainder coordinates under
     ``keep_coordinates``). The hulls cover the variables listed in
-    ``states`` (default: all of the field's variables). ``check``, when
-    given, is called before every step; an exception it raises (a deadline
-    passed) ends the integration and propagates. ``lagrange``, when given
+    ``states`` (default: all of the field's variables). A non-autonomous
+    field's time (``field.clock``) starts at ``t_start`` exactly, whatever
+    its row of ``x0`` holds; its hull over a step is the step's time
+    interval. ``check``, when given, is called before every step; an
+    exception it raises (a deadline passed) ends the integration and
+    propagates. ``lagrange``, when given
     (one magnitude per variable of the field, as ``Flowpipe.lagrange()`` of
     an earlier integration returns), seeds the first step's a-priori
     enclosure as each later step is seeded by its predecessor's: a guess,
@@ -379,7 +433,7 @@ def integrate(field: VectorField, x0: TMVector, t_start: float, t_end: float,
         raise InputError(f"time span [{t_start}, {t_end}]: expected finite t_start <= t_end")
     names = tuple(states) if states is not None else field.names
     keep = np.array([field.names.index(n) for n in names], dtype=np.int64)
-    stepper = _Stepper(field, x0, opt, lagrange)
+    stepper = _Stepper(field, x0, opt, lagrange, float(t_start))
     stops = sorted({float(t) for t in land_at if t_start < t < t_end} | {float(t_end)})
     pipe = Flowpipe(names, [], final=x0)
     t = float(t_start)
@@ -412,7 +466,7 @@ def _run(pipe: Flowpipe, stepper: _Stepper, stops: list[float], t: float, keep,
                 t_next = stop if t + h >= stop else float(t + h)
                 hl, hh = _enclose_length(t, t_next)
                 try:
-                    box, lagrange = stepper.validate(rl, rh, hh)
+                    box, lagrange = stepper.validate(rl, rh, hh, t)
                     break
                 except (DomainError, ValidationError) as exc:
                     cause = str(exc)
@@ -423,7 +477,7 @@ def _run(pipe: Flowpipe, stepper: _Stepper, stops: list[float], t: float, keep,
                                              "the domain of the right-hand side", stepper)
                     return
             try:
-                stepper.advance(jc, jl, jh, hl, hh, *lagrange)
+                stepper.advance(jc, jl, jh, hl, hh, *lagrange, t_next)
             except (DomainError, ValidationError) as exc:
                 _unknown(pipe, t, str(exc), stepper)
                 return

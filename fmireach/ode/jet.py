@@ -450,17 +450,22 @@ def _atan_weight(within):
 _UNBOUNDED = Interval(-np.inf, np.inf)
 
 
-def run_jet(plan: Plan, b: tm.Basis, c0, lo0, hi0, dynamic, outputs, n: int):
+def run_jet(plan: Plan, b: tm.Basis, c0, lo0, hi0, dynamic, outputs, n: int, clock: int | None = None):
     """Return coefficient arrays ``(c, lo, hi)`` of the inputs' series to order ``n`` (enclosures).
 
     ``c0, lo0, hi0`` are the inputs' order-0 Taylor models; input ``i`` with
     ``dynamic[i]`` follows ``x_i' = slot outputs[i]``, the others are constant.
+    Input ``clock``, when given, is the time: its series is ``c0 + s`` (the
+    coefficient of ``s`` exactly 1, the higher ones 0), exact.
     """
     jet = _Jet(plan.ops, plan.n_inputs, b, n)
     jet.c[: plan.n_inputs, 0] = c0
     jet.lo[: plan.n_inputs, 0] = lo0
     jet.hi[: plan.n_inputs, 0] = hi0
-    dyn = np.array([i for i in range(plan.n_inputs) if dynamic[i]], dtype=np.int64)
+    if clock is not None and n >= 1:
+        jet.c[clock, 1, 0] = 1.0
+        jet.deg[clock] = 1
+    dyn = np.array([i for i in range(plan.n_inputs) if dynamic[i] and i != clock], dtype=np.int64)
     derivative = np.array([outputs[i] for i in dyn], dtype=np.int64)
     jet.deg[dyn] = n
     for k in range(n):

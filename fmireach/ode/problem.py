@@ -10,10 +10,14 @@ from typing import Mapping
 
 import numpy as np
 
-from fmireach.errors import InputError, ProblemFileError
+from fmireach.errors import ExpressionError, InputError, ProblemFileError
+from fmireach.expr import Expr, parse
 from fmireach.ode.flowpipe import Flowpipe, TMVector
 from fmireach.ode.integrator import VectorField, integrate
 from fmireach.ode.options import IntegratorOptions
+
+#: The independent variable, which right-hand sides may read.
+TIME = "time"
 
 
 def _pair(value, what: str) -> tuple[float, float]:
@@ -30,10 +34,12 @@ def _pair(value, what: str) -> tuple[float, float]:
 def reach_ode(equations: Mapping[str, str], initial: Mapping[str, object], t_end: float,
               parameters: Mapping[str, object] | None = None,
               options: IntegratorOptions | None = None) -> Flowpipe:
-    """Return the validated flowpipe of ``x' = f(x)`` from the box ``initial`` over ``[0, t_end]``.
+    """Return the validated flowpipe of ``x' = f(x, time)`` from the box ``initial`` over ``[0, t_end]``.
 
     ``equations`` maps state names to right-hand sides in the problem-file
-    expression language, ``initial`` maps every state to ``(lo, hi)`` (or a
+    expression language, which may read ``time`` (the independent variable,
+    0 at the start: a non-autonomous ODE; it is not a state of the flowpipe),
+    ``initial`` maps every state to ``(lo, hi)`` (or a
     number), ``parameters`` maps names to numbers (substituted exactly) or to
     ``(lo, hi)`` (uncertain constants, one domain variable each). Every
     solution from the box, for every parameter value, lies at each time of
@@ -49,6 +55,10 @@ def reach_ode(equations: Mapping[str, str], initial: Mapping[str, object], t_end
     if missing or extra:
         raise InputError(f"reach_ode initial set: states without a box {missing}, boxes for unknown states {extra}; "
                          f"give one (lo, hi) per state of {list(states)}")
+    taken = [n for n in (*states, *(parameters or {})) if n == TIME]
+    if taken:
+        raise InputError(f"{TIME!r} is the independent variable, which the equations may read; "
+                         "name the state or parameter otherwise")
     fixed, uncertain = {}, {}
     for name, value in (parameters or {}).items():
         if name in equations:
@@ -58,10 +68,20 @@ def reach_ode(equations: Mapping[str, str], initial: Mapping[str, object], t_end
             fixed[name] = lo
         else:
             uncertain[name] = (lo, hi)
-    boxes = [_pair(initial[s], f"initial {s}") for s in states] + list(uncertain.values())
-    field = VectorField.from_equations(equations, constants=tuple(uncertain), parameters=fixed)
+    clock = TIME if any(_reads_time(rhs) for rhs in equations.values()) else None
+    boxes = [_pair(initial[s], f"initial {s}") for s in states] + [(0.0, 0.0)] * (clock is not None)
+    boxes += list(uncertain.values())
+    field = VectorField.from_equations(equations, constants=tuple(uncertain), parameters=fixed, clock=clock)
     x0 = TMVector.from_box([b[0] for b in boxes], [b[1] for b in boxes], opt.order_q)
     return integrate(field, x0, 0.0, float(t_end), opt, states=states)
+
+
+def _reads_time(rhs) -> bool:
+    """Return whether a right-hand side reads ``time`` (False when it does not parse: the field reports that)."""
+    try:
+        return TIME in (rhs if isinstance(rhs, Expr) else parse(str(rhs))).variables()
+    except ExpressionError:
+        return False
 
 
 _ANALYSIS_KEYS = {f.name for f in dataclasses.fields(IntegratorOptions)}

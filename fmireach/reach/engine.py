@@ -25,6 +25,14 @@ intervals. Boxing them instead (or absorbing them by shrink wrapping) loses the
 feedback the controller exerts on its own past errors, and the control sets
 widen period after period.
 
+A right-hand side that reads ``time`` (a source, a ramp, a forcing term) is
+integrated with the time as one more state after the plant's own, with
+derivative 1, starting at 0 exactly: the integrator keeps its Taylor model
+exact (``t0 + s`` within a step from ``t0``, no remainder, no remainder
+coordinate), so the Taylor models of the states depend on it as on any other
+state and the step's proof covers its time interval. It is an internal
+coordinate: segments, cells and sensitivities are over the plant's states only.
+
 Free inputs with an interval (disturbances) are held within a period but free
 between periods: each period enters them as a Taylor model with a zero
 polynomial and the interval as remainder, so no period claims the value of
@@ -60,6 +68,8 @@ from fmireach.sets import to_taylor_model, to_zonotope
 
 #: Integration steps allowed per control period: a flowpipe that needs more is blowing up, so it ends unknown.
 MAX_STEPS_PER_PERIOD = 2000
+#: The independent variable, as the extracted equations name it.
+TIME = "time"
 
 
 @dataclass(frozen=True)
@@ -97,8 +107,10 @@ class Plant:
     Built once per process and problem (it extracts and cross-checks the FMU's
     equations and loads the network); ``reach_cell`` then runs any cell.
     ``equations`` is the right-hand side the engine encloses: state -> expression
-    over the states, the controls and the free inputs (``self.free``), the
-    parameters and fixed inputs substituted.
+    over the states, ``time``, the controls and the free inputs (``self.free``), the
+    parameters and fixed inputs substituted. ``integrated`` names the
+    variables the integrator carries from period to period: ``states``, then
+    ``time`` when the right-hand side reads it.
     """
 
     def __init__(self, problem: Problem):
@@ -109,9 +121,6 @@ class Plant:
         self.states = problem.states
         # extraction and its cross-check, skipped when this FMU's bytes were already checked (the cache)
         ode, _ = extract_cached(problem.fmu, problem.parameters or None, region=_region(problem))
-        if any("time" in e.variables() for e in ode.derivatives.values()):
-            raise FMUError(f"{problem.fmu}: the right-hand side depends on time; only autonomous plants "
-                           "can be verified")
         _check_parameter_conditions(problem, ode)
         c = problem.controller
         self.controls = tuple(c.outputs) if c is not None else ()
@@ -125,7 +134,12 @@ class Plant:
             raise FMUError(f"{problem.fmu}: input(s) {unused} neither driven by the controller nor given in [inputs]")
         constants = {**ode.parameters, **fixed}
         self.equations = {s: ode.derivatives[s].substitute(constants) for s in self.states}
-        self.field = VectorField.from_equations(self.equations, constants=held)
+        clock = TIME if any(TIME in e.variables() for e in self.equations.values()) else None
+        if clock is not None and TIME in self.states + held:
+            raise FMUError(f"{problem.fmu}: a state or input is named {TIME!r}, the independent variable its "
+                           "right-hand side reads; the equations cannot tell them apart")
+        self.integrated = self.states + ((TIME,) if clock is not None else ())
+        self.field = VectorField.from_equations(self.equations, constants=held, clock=clock)
         a = problem.analysis
         self.period = c.period if c is not None else problem.horizon
         self.steps = problem.steps if c is not None else 1
@@ -172,8 +186,9 @@ class Plant:
         start = time.perf_counter()
         lo = tuple(float(v) for v in lo)
         hi = tuple(float(v) for v in hi)
-        x = TMVector.from_box(lo, hi, self.options.order_q)
-        n = len(self.states)
+        n, shown = len(self.integrated), len(self.states)
+        # the time, when integrated, starts at 0 exactly: a point, so no domain variable
+        x = TMVector.from_box(lo + (0.0,) * (n - shown), hi + (0.0,) * (n - shown), self.options.order_q)
         checks: list[list[SegmentCheck]] = [[] for _ in self.problem.specs]
         segments, controls = [], []
         status, when, reason = None, None, ""
@@ -188,17 +203,17 @@ class Plant:
             try:
                 merged = self._merge(x, k, controls)
                 pipe = integrate(self.field, merged, t0, t1, self.options,
-                                 land_at=_landings(self.problem.specs, t0, t1), states=self.states, check=check,
-                                 lagrange=lagrange)
+                                 land_at=_landings(self.problem.specs, t0, t1), states=self.integrated,
+                                 check=check, lagrange=lagrange)
             except (DomainError, ValidationError, ZeroDivisionError) as exc:
                 status, when, reason = UNKNOWN, t0, f"period {k} at t = {t0:g}: {exc}"
                 break
             for s in pipe.segments:
-                segments.append((s.t[0], s.t[1], s.lo.tolist(), s.hi.tolist()))
+                segments.append((s.t[0], s.t[1], s.lo[:shown].tolist(), s.hi[:shown].tolist()))
                 for spec, found in zip(self.problem.specs, checks):
                     # once a spec cannot hold on the cell, its later segments are recorded without bisection
                     lost = spec.kind != "eventually" and any(c.status in (UNKNOWN, VIOLATED) for c in found)
-                    c = check_segment(spec, s, self.states, budget=0 if lost else REFINE_BUDGET)
+                    c = check_segment(spec, s, self.integrated, budget=0 if lost else REFINE_BUDGET)
                     if c is not None:
                         found.append(c)
             if pipe.status != "ok":

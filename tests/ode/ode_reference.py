@@ -36,19 +36,21 @@ def check_flowpipe(pipe, equations, points, parameters=None, samples=20, slack=R
     """Return the number of checked (point, time) pairs; assert every trajectory lies in its segments.
 
     ``points`` has one column per state then one per uncertain parameter (in
-    the order of ``parameters``' interval entries); trajectories come from one
-    vectorised ``solve_ivp`` (DOP853, rtol = atol = 1e-12).
+    the order of ``parameters``' interval entries); the equations may read
+    ``time``; trajectories come from one vectorised ``solve_ivp`` (DOP853,
+    rtol = atol = 1e-12).
     """
     states = list(equations)
     fixed = {k: v for k, v in (parameters or {}).items() if not isinstance(v, (tuple, list))}
     held = [k for k, v in (parameters or {}).items() if isinstance(v, (tuple, list))]
     exprs = [parse(equations[s]).substitute(fixed) for s in states]
-    program = compile(exprs, states + held)
+    program = compile(exprs, states + held + ["time"])
     n, npts = len(states), len(points)
 
-    def rhs(_t, z):
+    def rhs(t, z):
         x = z.reshape(n, npts)
-        out = program.evaluate([x[i] for i in range(n)] + [points[:, n + j] for j in range(len(held))])
+        out = program.evaluate([x[i] for i in range(n)] + [points[:, n + j] for j in range(len(held))]
+                               + [np.full(npts, t)])
         return np.concatenate([np.broadcast_to(o, (npts,)) for o in out])
 
     segs = pipe.segments

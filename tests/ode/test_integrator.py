@@ -272,3 +272,75 @@ def test_divisor_bounded_by_its_interval_image_where_the_taylor_model_reaches_ze
             for y0 in np.linspace(-2.0, 2.0, 41):
                 exact = mpmath.mpf(t) / (mpmath.cos(mpmath.mpf(y0)) ** 2 / 2 - 1)
                 assert _mp_contains(seg.lo[0], seg.hi[0], exact)
+
+
+# -- non-autonomous fields: the time as an exact state --------------------------------------------
+
+#: x' = f(x, time) with closed forms x(t; x0, t0) from x(t0) = x0
+NON_AUTONOMOUS = {
+    "-x + sin(time)": lambda x0, t0, t: ((x0 - (mpmath.sin(t0) - mpmath.cos(t0)) / 2) * mpmath.exp(t0 - t)
+                                         + (mpmath.sin(t) - mpmath.cos(t)) / 2),
+    "-time*x": lambda x0, t0, t: x0 * mpmath.exp((t0**2 - t**2) / 2),
+    "cos(time)": lambda x0, t0, t: x0 + mpmath.sin(t) - mpmath.sin(t0),
+}
+
+
+@pytest.mark.parametrize("rhs", sorted(NON_AUTONOMOUS))
+@pytest.mark.parametrize("t_start", [0.0, 1.3])
+@pytest.mark.parametrize("keep", [False, True])
+def test_non_autonomous_closed_forms_zero_slack(rhs, t_start, keep):
+    opts = dataclasses.replace(FAST, keep_coordinates=keep)
+    field = VectorField.from_equations({"x": rhs}, clock="time")
+    assert field.names == ("x", "time") and field.clock == 1
+    # the time's row of x0 is ignored: the integrator starts it at t_start
+    x0 = TMVector.from_box([0.5, 99.0], [1.5, 99.0], opts.order_q)
+    pipe = integrate(field, x0, t_start, t_start + 2.0, opts, states=["x"])
+    assert pipe.status == "ok", pipe.reason
+    assert pipe.segments[0].t[0] == t_start and pipe.segments[-1].t[1] == t_start + 2.0
+    t0 = mpmath.mpf(t_start)
+    for seg in pipe.segments:
+        for t in np.linspace(seg.t[0], seg.t[1], 7):
+            for v in np.linspace(0.5, 1.5, 5):
+                exact = NON_AUTONOMOUS[rhs](mpmath.mpf(v), t0, mpmath.mpf(t))
+                assert _mp_contains(seg.lo[0], seg.hi[0], exact), (rhs, t, v)
+
+
+@pytest.mark.parametrize("keep", [False, True])
+def test_the_time_is_exact_in_every_segment_and_takes_no_coordinate(keep):
+    opts = dataclasses.replace(FAST, keep_coordinates=keep)
+    field = VectorField.from_equations({"x": "y + sin(time)", "y": "-x"}, clock="time")
+    x0 = TMVector.from_box([0.9, -0.1, 0.0], [1.1, 0.1, 0.0], opts.order_q)
+    pipe = integrate(field, x0, 0.5, 2.0, opts, land_at=[1.0])
+    assert pipe.status == "ok", pipe.reason
+    assert pipe.states == ("x", "y", "time") and 1.0 in [s.t[1] for s in pipe.segments]
+    for seg in pipe.segments:
+        t0, t1 = seg.t
+        # the hull is the step's time interval, its upper end rounded up once
+        assert seg.lo[2] == t0 and t1 <= seg.hi[2] <= np.nextafter(add_up(t0, t1 - t0), np.inf)
+        assert seg.lagrange_lo[2] == seg.lagrange_hi[2] == 0.0
+        # the series t0 + s: no domain variable, no remainder coordinate, no remainder
+        for k, x in enumerate(seg.jet):
+            expected = np.zeros(x.coeffs.shape[1])
+            expected[0] = {0: t0, 1: 1.0}.get(k, 0.0)
+            assert x.coeffs[2].tolist() == expected.tolist() and x.lo[2] == x.hi[2] == 0.0, k
+    f = pipe.final
+    assert f.coeffs[2, 0] == 2.0 and not f.coeffs[2, 1:].any() and f.lo[2] == f.hi[2] == 0.0
+    # the coordinates are those of the two states
+    assert f.extra == (4 if keep else 0)
+
+
+def test_a_clock_nothing_reads_leaves_the_other_variables_unchanged():
+    plain = VectorField.from_equations({"x": "y", "y": "(1 - x**2)*y - x"})
+    clocked = VectorField.from_equations({"x": "y", "y": "(1 - x**2)*y - x"}, clock="time")
+    lo, hi = [1.1, 2.35], [1.4, 2.45]
+    a = integrate(plain, TMVector.from_box(lo, hi, FAST.order_q), 0.0, 1.0, FAST)
+    b = integrate(clocked, TMVector.from_box(lo + [0.0], hi + [0.0], FAST.order_q), 0.0, 1.0, FAST, states=["x", "y"])
+    assert [s.t for s in a.segments] == [s.t for s in b.segments]
+    assert all(np.array_equal(s.lo, r.lo) and np.array_equal(s.hi, r.hi) for s, r in zip(a.segments, b.segments))
+
+
+def test_the_time_cannot_also_be_a_state_or_a_constant():
+    with pytest.raises(InputError, match="'time' is the time"):
+        VectorField.from_equations({"time": "1", "x": "time"}, clock="time")
+    with pytest.raises(InputError, match="'time' is the time"):
+        VectorField.from_equations({"x": "time"}, constants=("time",), clock="time")

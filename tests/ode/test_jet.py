@@ -88,3 +88,17 @@ def test_plan_refuses_unknown_operations():
 
     with pytest.raises(ExpressionError, match="'erf' is not supported"):
         Plan(Program(("x",), (Op("erf", (0,)),), (1,)))
+
+
+def test_the_clock_series_is_exact():
+    # x' = time * x with the time as input 1: its series is t0 + s exactly, and x's is x0 exp(t0 s + s^2 / 2)
+    plan = Plan(compile([parse("time*x")], ["x", "time"]))
+    b = tm.basis(0, 0)
+    c, lo, hi = tm.constant(b, np.array([0.5, 0.25]), np.array([0.5, 0.25]))
+    jc, jl, jh = run_jet(plan, b, c, lo, hi, [True, True], plan.outputs + (-1,), ORDER, clock=1)
+    assert jc[1, :, 0].tolist() == [0.25, 1.0] + [0.0] * (ORDER - 1)
+    assert not jl[1].any() and not jh[1].any()
+    blo, bhi = tm.bound(b, jc[0], jl[0], jh[0])
+    exact = mpmath.taylor(lambda s: mpmath.mpf(0.5) * mpmath.exp(s / 4 + s**2 / 2), 0, ORDER)
+    for k in range(ORDER + 1):
+        assert _mp(blo[k]) <= exact[k] <= _mp(bhi[k]), k

@@ -62,3 +62,44 @@ def _write(tmp_path, text):
 def test_problem_file_errors_name_the_file_and_key(tmp_path, text, match):
     with pytest.raises(ProblemFileError, match=match):
         load_problem(_write(tmp_path, text))
+
+
+def test_a_non_autonomous_ode_reads_time_and_reports_only_its_states():
+    import mpmath
+
+    # x' = -k x + sin(time), k uncertain: x(t) = (x0 - c) e^-kt + (k sin t - cos t) / (1 + k^2), c = -1 / (1 + k^2)
+    pipe = reach_ode({"x": "-k*x + sin(time)"}, {"x": (0.5, 1.5)}, 3.0, parameters={"k": (0.8, 1.2)})
+    assert pipe.status == "ok", pipe.reason
+    assert pipe.states == ("x",) and all(s.lo.shape == (1,) for s in pipe.segments)
+    # domain variables: x and k; the time is a point
+    assert pipe.final.nvars == 2
+    for seg in pipe.segments:
+        for t in np.linspace(seg.t[0], seg.t[1], 5):
+            t = mpmath.mpf(t)
+            for x0 in (0.5, 1.0, 1.5):
+                for k in (0.8, 1.0, 1.2):
+                    k = mpmath.mpf(k)
+                    c = -1 / (1 + k**2)
+                    exact = (x0 - c) * mpmath.exp(-k * t) + (k * mpmath.sin(t) - mpmath.cos(t)) / (1 + k**2)
+                    assert mpmath.mpf(seg.lo[0]) <= exact <= mpmath.mpf(seg.hi[0])
+
+
+@pytest.mark.parametrize("equations, initial, parameters", [
+    ({"time": "1", "x": "time"}, {"time": 0, "x": 0}, None),
+    ({"x": "-time*x"}, {"x": 1}, {"time": 2.0}),
+])
+def test_time_is_not_a_state_or_parameter_name(equations, initial, parameters):
+    with pytest.raises(InputError, match="'time' is the independent variable"):
+        reach_ode(equations, initial, 1.0, parameters=parameters)
+
+
+def test_the_forced_example_encloses_reference_trajectories():
+    from ode_reference import check_flowpipe, sample_box
+
+    spec = load_problem(EXAMPLE.with_name("forced_duffing.toml"))
+    spec.pop("name")
+    pipe = reach_ode(**spec)
+    assert pipe.status == "ok", pipe.reason
+    assert pipe.segments[-1].t[1] == spec["t_end"]
+    points = sample_box([v[0] for v in spec["initial"].values()], [v[1] for v in spec["initial"].values()], 30)
+    assert check_flowpipe(pipe, spec["equations"], points, parameters=spec["parameters"]) > 0

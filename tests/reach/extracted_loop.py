@@ -1,8 +1,8 @@
 """Closed-loop simulation of the extracted equations, the right-hand side the engine encloses.
 
 The plant is ``Plant.equations`` (the model-exchange equations extracted from
-the FMU's C sources, parameters and fixed inputs substituted) evaluated in
-float64, every trajectory stacked into one system that
+the FMU's C sources, parameters and fixed inputs substituted; ``time`` the
+solver's time) evaluated in float64, every trajectory stacked into one system that
 ``scipy.integrate.solve_ivp`` (DOP853) integrates period by period, restarted
 at each period start because the inputs jump there. The controller is the FMU
 simulation's (``LoopController``: onnxruntime on the pre-processed sampled
@@ -36,7 +36,7 @@ def simulate(p: Plant, x0: np.ndarray, inputs: dict[str, np.ndarray], points_per
     """
     loop = closed_loop(p.problem)
     names = p.controls + p.free
-    rhs_program = compile(list(p.equations.values()), p.states + names)
+    rhs_program = compile(list(p.equations.values()), p.states + names + ("time",))
     controller = LoopController(loop, p.states) if loop.onnx is not None else None
     t = sample_times(loop, points_per_period)
     m, n = x0.shape
@@ -61,9 +61,9 @@ def simulate(p: Plant, x0: np.ndarray, inputs: dict[str, np.ndarray], points_per
             break
         held = [u[rows, k, i] for i in range(len(names))]
 
-        def rhs(_t, z, r=rows.size, held=held):
+        def rhs(t_, z, r=rows.size, held=held):
             s = z.reshape(n, r)
-            return np.concatenate(rhs_program.evaluate([s[i] for i in range(n)] + held))
+            return np.concatenate(rhs_program.evaluate([s[i] for i in range(n)] + held + [np.full(r, t_)]))
 
         scale = np.sqrt(n * rows.size)
         sol = solve_ivp(rhs, (t[k, 0], t[k, -1]), x[rows, k, 0].T.ravel(), method="DOP853", t_eval=t[k],
