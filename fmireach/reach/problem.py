@@ -424,6 +424,8 @@ def _kinds(model_info) -> dict[str, str]:
     kinds.update({s: "a state" for s in model_info.states})
     kinds.update({u: "an input" for u in model_info.inputs})
     kinds.update({p: "a parameter" for p in model_info.parameters})
+    # every FMU has its independent variable, listed or not (OpenModelica's FMI 2 exports do not list it)
+    kinds.setdefault("time", _CAUSALITY["independent"])
     return kinds
 
 

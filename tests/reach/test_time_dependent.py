@@ -274,6 +274,21 @@ def test_time_in_conditions_and_controller_inputs_is_refused(folder, tmp_path):
         load_problem(inputs)
 
 
+@pytest.mark.skipif(not (CORPUS / "OpenModelica1.13.0-dev-514_Lin2DimODE.fmu").is_file(),
+                    reason=f"the corpus of real FMUs is not at {CORPUS}")
+def test_time_is_refused_by_its_role_where_the_fmu_does_not_list_it(tmp_path):
+    from fmireach.errors import ProblemFileError
+    from fmireach.fmu import read_model_description
+
+    fmu = CORPUS / "OpenModelica1.13.0-dev-514_Lin2DimODE.fmu"
+    assert "time" not in {v.name for v in read_model_description(fmu).variables}
+    path = tmp_path / "lin.toml"
+    path.write_text(f'[plant]\nfmu = "{fmu}"\n[[spec]]\nkind = "always"\nduring = [0, 1]\n'
+                    'where = "x1 <= 1 + time"\n[analysis]\nhorizon = 1.0\n')
+    with pytest.raises(ProblemFileError, match="'time' is the independent variable of the FMU"):
+        load_problem(path)
+
+
 @pytest.mark.skipif(not (CORPUS / "OpenModelica1.13.0-dev.867_Mass.fmu").is_file(),
                     reason=f"the corpus of real FMUs is not at {CORPUS}")
 def test_time_read_through_a_relation_stays_refused(tmp_path):
