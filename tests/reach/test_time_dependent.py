@@ -291,11 +291,13 @@ def test_time_is_refused_by_its_role_where_the_fmu_does_not_list_it(tmp_path):
 
 @pytest.mark.skipif(not (CORPUS / "OpenModelica1.13.0-dev.867_Mass.fmu").is_file(),
                     reason=f"the corpus of real FMUs is not at {CORPUS}")
-def test_time_read_through_a_relation_stays_refused(tmp_path):
+def test_time_read_through_a_relation_stays_refused_across_its_event(tmp_path):
+    """Mass reads time only in ``fstep = if time < tstep ...``: a time event at tstep = 0.1, inside the horizon."""
     from fmireach.reach.engine import Plant
 
     path = tmp_path / "mass.toml"
     path.write_text(f'[plant]\nfmu = "{CORPUS / "OpenModelica1.13.0-dev.867_Mass.fmu"}"\n'
+                    "parameters = { tstep = 0.1 }\n"
                     "[inputs]\nf = 0.0\n[initial]\nx = 0.0\nv = 0.0\n[analysis]\nhorizon = 1.0\n")
-    with pytest.raises(FMUError, match="relation 0 as decided at the last event"):
+    with pytest.raises(FMUError, match="relation 0 as decided at the last event|time event"):
         Plant(load_problem(path))
