@@ -108,6 +108,11 @@ def translation_units(files: list[Path], info) -> list[Path]:
     return chosen
 
 
+def roots(info) -> set[str]:
+    """Return the functions the adapter calls or looks up by name: the parse keeps their bodies and all they reach."""
+    return {*_RUNTIME, "setBasicStruct"}
+
+
 def split(vr: int) -> tuple[str, int]:
     """Return the ``dsblock_did`` array name and the index a Dymola value reference encodes."""
     category, index = (vr >> 24) & 0xF, vr & 0xFFFFFF

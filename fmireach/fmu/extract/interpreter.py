@@ -32,6 +32,7 @@ from fmireach.errors import FMUError
 from fmireach.fmu.extract import ctype
 from fmireach.fmu.extract.memory import Memory, convert
 from fmireach.fmu.extract.preprocess import TranslationUnit, where
+from fmireach.fmu.extract.prune import PrunedFunction
 from fmireach.fmu.extract.values import (
     Aggregate, Expr, FuncRef, Obj, Opaque, Ptr, SymCond, Text, arith, compare, concrete, const,
     evaluate_float, is_real, negate,
@@ -86,6 +87,8 @@ class Program:
         self.statics: list[dict[str, c_ast.FuncDef]] = []
         self.home: dict[int, int] = {}
         self.prototypes: set[str] = set()
+        #: Functions whose bodies the parse left out as unreachable: calling one raises ``PrunedFunction``.
+        self.pruned: set[str] = set()
         typedefs: dict[str, c_ast.Node] = {}
         structs: dict[str, c_ast.Node] = {}
         self.enumerators: dict[str, c_ast.Node] = {}
@@ -101,6 +104,7 @@ class Program:
                     self.functions.setdefault(name, fn)
             self.statics.append(own)
             self.prototypes |= unit.prototypes
+            self.pruned |= unit.pruned
             for name, t in unit.typedefs.items():
                 typedefs.setdefault(name, t)
             for name, s in unit.structs.items():
@@ -312,6 +316,8 @@ class Interpreter:
             if builtin is not None:
                 return builtin(self, args, node)
             return self._external(name, args, node)
+        if name in self.program.pruned:
+            raise PrunedFunction(name, where(node))
         params = fn.decl.type.args.params if fn.decl.type.args is not None else []
         scope: dict[str, Obj] = {}
         for i, param in enumerate(params):

@@ -167,6 +167,7 @@ def extract(path: str | Path, parameters: dict[str, float] | None = None) -> Ext
     from fmireach.fmu.extract import builtins
     from fmireach.fmu.extract.interpreter import Interpreter, Program
     from fmireach.fmu.extract.preprocess import parse_files, where
+    from fmireach.fmu.extract.prune import PrunedFunction
 
     layouts = [importlib.import_module(f"fmireach.fmu.extract.{name}") for name in LAYOUTS]
     with tempfile.TemporaryDirectory(prefix="fmireach-") as tmp:
@@ -182,18 +183,22 @@ def extract(path: str | Path, parameters: dict[str, float] | None = None) -> Ext
             selected = layout.translation_units(files, info) if hasattr(layout, "translation_units") else files
         except FMUError as exc:
             raise FMUError(f"{path}: {exc}") from None
-        units = parse_files(selected, sources, info.defines, info.include_dirs)
-        program = Program(units)
-        interp = Interpreter(program, builtins.library(), parameters=values)
         symbols = [v for v in info.variables if v.is_real and (
             v.name in info.states or v.name in info.inputs or v.name in values)]
-        try:
-            results = layout.run(interp, info, symbols)
-        except FMUError as exc:
-            raise FMUError(f"{path}: {exc}") from None
-        except RecursionError:
-            raise FMUError(f"{path}: the code nests expressions or statements too deeply to interpret "
-                           f"(near {where(interp.node)})") from None
+        # bodies unreachable from the adapter's entry points are left out of the parse, unless one is called after all
+        for roots in ([layout.roots(info)] if hasattr(layout, "roots") else []) + [None]:
+            units = parse_files(selected, sources, info.defines, info.include_dirs, roots=roots)
+            interp = Interpreter(Program(units), builtins.library(), parameters=values)
+            try:
+                results = layout.run(interp, info, symbols)
+                break
+            except PrunedFunction:
+                continue
+            except FMUError as exc:
+                raise FMUError(f"{path}: {exc}") from None
+            except RecursionError:
+                raise FMUError(f"{path}: the code nests expressions or statements too deeply to interpret "
+                               f"(near {where(interp.node)})") from None
     derivatives = {}
     allowed = set(info.states) | set(info.inputs) | set(values) | {"time"}
     for state, value in zip(info.states, results):

@@ -49,6 +49,13 @@ def translation_units(files: list[Path], info) -> list[Path]:
     return chosen or files
 
 
+def roots(info) -> set[str]:
+    """Return the functions the adapter calls or looks up by name: the parse keeps their bodies and all they reach."""
+    ident = _identifier(info)
+    return {f"{ident}_{name}" for name in ("setupDataStruc", "initialLinearSystem", "updateBoundParameters",
+                                           "functionODE")}
+
+
 def _member(interp: Interpreter, pointer: Ptr, *fields: str) -> object:
     """Return ``pointer->f1->f2...`` (lazy pointers bound on the way)."""
     value: object = pointer

@@ -21,6 +21,7 @@ from pycparser import c_ast, c_parser
 
 from fmireach.errors import FMUError
 from fmireach.fmu import sandbox
+from fmireach.fmu.extract import prune
 
 INCLUDE_DIR = Path(__file__).with_name("include")
 FMI_HEADERS = Path(fmpy.__file__).parent / "c-code"
@@ -43,6 +44,8 @@ class TranslationUnit:
     structs: dict[str, c_ast.Node] = field(default_factory=dict)
     enumerators: dict[str, c_ast.Node] = field(default_factory=dict)
     prototypes: set[str] = field(default_factory=set)
+    #: Functions whose bodies were left out of the parse as unreachable (``prune``): defined with a stub body.
+    pruned: set[str] = field(default_factory=set)
 
 
 def where(node: c_ast.Node | None) -> str:
@@ -161,9 +164,13 @@ def _walk(node: c_ast.Node):
         yield from _walk(child)
 
 
-def parse_file(source: Path, sources: Path, defines: dict[str, str | None], extra_includes: tuple[str, ...] = ()) -> TranslationUnit:
-    """Return the parsed translation unit of ``source``; FMUError naming file:line on a syntax error."""
-    return _parse_text(preprocess(source, sources, defines, extra_includes), source, sources)
+def parse_file(source: Path, sources: Path, defines: dict[str, str | None], extra_includes: tuple[str, ...] = (),
+               roots: set[str] | None = None) -> TranslationUnit:
+    """Return the parsed translation unit of ``source``; FMUError naming file:line on a syntax error.
+
+    With ``roots``, the bodies of functions not reachable from them are left out (see ``parse_files``).
+    """
+    return parse_files([source], sources, defines, extra_includes, roots)[0]
 
 
 def _parse_text(text: str, source: Path, sources: Path) -> TranslationUnit:
@@ -217,7 +224,7 @@ def _merged(texts: list[str]) -> str:
 
 
 def parse_files(files: list[Path], sources: Path, defines: dict[str, str | None],
-                extra_includes: tuple[str, ...] = ()) -> list[TranslationUnit]:
+                extra_includes: tuple[str, ...] = (), roots: set[str] | None = None) -> list[TranslationUnit]:
     """Return the parsed translation units of ``files``, in order; FMUError naming file:line on a syntax error.
 
     Generated models come as many units that each include the same runtime
@@ -228,15 +235,54 @@ def parse_files(files: list[Path], sources: Path, defines: dict[str, str | None]
     declarations in later units (which the ``Program`` shares across units anyway).
     When the merged text does not parse (a header expanded differently in two
     units, say), each file is parsed alone.
+
+    With ``roots`` (the functions the layout's adapter calls), the bodies of
+    functions that no kept text names are emptied in that text before it is
+    parsed (``prune``), and listed in each unit's ``pruned``. When the pruned
+    text does not parse, or a stub is not parsed as the body of the function
+    it was written for, the full text is parsed as above.
     """
-    if len(files) < 2:
-        return [parse_file(f, sources, defines, extra_includes) for f in files]
-    stand_ins = system_headers(sources)
-    texts = [preprocess(f, sources, defines, extra_includes, stand_ins) for f in files]
-    try:
-        ast = c_parser.CParser().parse(_merged(texts), filename=str(files[0]))
-    except c_parser.ParseError:
-        return [_parse_text(t, f, sources) for t, f in zip(texts, files)]
+    texts = [preprocess(f, sources, defines, extra_includes) for f in files]
+    text = _merged(texts) if len(files) > 1 else texts[0] if files else ""
+    if roots is not None and files:
+        [kept], _ = prune.prune([text], roots)
+        try:
+            units = _parse_together(kept, files, sources)
+        except c_parser.ParseError:
+            units = []
+        if units and _stubs_in_place(units):
+            return units
+    if len(files) > 1:
+        try:
+            return _parse_together(text, files, sources)
+        except c_parser.ParseError:
+            pass
+    return [_parse_text(t, f, sources) for t, f in zip(texts, files)]
+
+
+def _stubs_in_place(units: list[TranslationUnit]) -> bool:
+    """Return whether every stub is parsed as the body of the function it was written for; list those in ``pruned``.
+
+    A stub written for one name but parsed as another function's body means
+    the scan misread a declarator; the pruned parse is then not used.
+    """
+    for unit in units:
+        for fn in (ext for ext in unit.ast.ext if isinstance(ext, c_ast.FuncDef)):
+            written = prune.stubbed(fn.body)
+            if written is not None and written != fn.decl.name:
+                return False
+            if written is not None:
+                unit.pruned.add(written)
+    return True
+
+
+def _parse_together(text: str, files: list[Path], sources: Path) -> list[TranslationUnit]:
+    """Return the units of ``files`` from their preprocessed, merged ``text``; ParseError when it does not parse."""
+    ast = c_parser.CParser().parse(text, filename=str(files[0]))
+    if len(files) == 1:
+        unit = TranslationUnit(path=str(files[0]), ast=ast)
+        _index(unit)
+        return [unit]
     parts: list[list[c_ast.Node]] = [[]]
     for ext in ast.ext:
         if isinstance(ext, c_ast.Typedef) and ext.name.startswith(_BOUNDARY):
