@@ -242,7 +242,8 @@ def parse_files(files: list[Path], sources: Path, defines: dict[str, str | None]
     text does not parse, or a stub is not parsed as the body of the function
     it was written for, the full text is parsed as above.
     """
-    texts = [preprocess(f, sources, defines, extra_includes) for f in files]
+    stand_ins = system_headers(sources)
+    texts = [preprocess(f, sources, defines, extra_includes, stand_ins) for f in files]
     text = _merged(texts) if len(files) > 1 else texts[0] if files else ""
     if roots is not None and files:
         [kept], _ = prune.prune([text], roots)
