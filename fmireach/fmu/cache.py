@@ -32,7 +32,7 @@ __all__ = ["ENV_CACHE_DIR", "ENV_NO_CACHE", "add_cache_arguments", "apply_cache_
            "compiled_binary", "content_hash", "default_cache_dir", "enabled_by_environment", "extract_cached"]
 
 #: Bumped when the layout of an entry changes.
-_FORMAT = 1
+_FORMAT = 2
 
 
 def content_hash(path) -> str:

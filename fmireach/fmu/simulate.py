@@ -27,7 +27,12 @@ trajectories are integrated one by one, so a failure stays with its own
 trajectory. FMUs with event indicators, or without model exchange, run in
 co-simulation, one trajectory after the other, the instance reset and
 re-initialised for each (states set as start values), the FMU's own solver
-stepping ``points_per_period`` communication steps per period.
+stepping ``points_per_period`` communication steps per period. A
+model-exchange FMU with event indicators and no co-simulation runs as one
+without, up to its first event: a trajectory ends with an error where an event
+indicator's sign at a sample differs from its sign at the instance's
+initialisation (at t = 0, the start values), since that initialisation fixed
+the discrete state all trajectories share.
 
 Results come in the per-period shape of reach results (``Trajectories``), so
 simulations overlay flowpipe segments period by period.
@@ -218,16 +223,16 @@ class Simulator:
             if name not in self.info.inputs:
                 raise FMUError(f"{loop.fmu}: the controller drives {name!r}, which is not an input of the FMU; "
                                f"its inputs are {list(self.info.inputs)}")
-        if not (self.info.has_model_exchange and self.info.event_indicator_count == 0) and \
-                not self.info.has_co_simulation:
-            raise FMUError(f"{loop.fmu}: model exchange with {self.info.event_indicator_count} event indicators "
-                           "and no co-simulation; simulation handles events only through co-simulation")
+        if not self.info.has_model_exchange and not self.info.has_co_simulation:
+            raise FMUError(f"{loop.fmu}: the FMU declares neither model exchange nor co-simulation")
         self._plant = None
         self._dir = tempfile.TemporaryDirectory(prefix="fmireach-sim-")
         try:
             root = archive.extract(loop.fmu, self._dir.name)
             self.compiled = provide_binary(loop.fmu, self.info, root)
-            if self.info.has_model_exchange and self.info.event_indicator_count == 0:
+            # events are handled by the FMU's own co-simulation solver where it has one
+            if self.info.has_model_exchange and (self.info.event_indicator_count == 0
+                                                 or not self.info.has_co_simulation):
                 self._plant = _ModelExchange(root, self.info, dict(loop.parameters))
             else:
                 self._plant = _CoSimulation(root, self.info, dict(loop.parameters))
@@ -341,6 +346,15 @@ class _ModelExchange:
         self._integrators: dict[int, _CVode] = {}
         # per period: one (set inputs, address of the inputs, byte offset of the states) per trajectory
         self._blocks: list[tuple[Callable[[int], int], int, int]] = []
+        self.nz = info.event_indicator_count
+        if self.nz:
+            getter = f"{prefix}GetEventIndicators"
+            self._get_z = _c_function(dll, getter, address, address, size)
+            self._z = np.zeros(self.nz)
+            if self._get_z(self.component, self._z.ctypes.data, self.nz) > 1:
+                raise FMUError(f"{info.path}: {getter} failed after initialisation")
+            #: The event indicators' signs as initialised: the discrete state every trajectory shares.
+            self._signs = np.sign(self._z)
 
     def _inputs_setter(self, vrs: list[int]) -> Callable[[int], int]:
         """Return a function setting the inputs ``vrs`` to the doubles at an address, returning the FMI status."""
@@ -385,9 +399,31 @@ class _ModelExchange:
         if m not in self._integrators:
             self._integrators[m] = _CVode(self.cv, self.n, m, self._rhs)
         error = self._integrators[m].integrate(out, times)
+        if error is None and self.nz:
+            return [self._event(out[j], times, set_inputs, base + j * stride) for j in range(m)]
         if error is None or m == 1:
-            return [error]
+            return [error] * m
         return [self.advance(out[j:j + 1], times, vrs, values[j:j + 1])[0] for j in range(m)]
+
+    def _event(self, states: np.ndarray, times: np.ndarray, set_inputs, values: int) -> str | None:
+        """Return why the trajectory ``states`` (at ``times``) leaves the discrete state it was run in, else None.
+
+        The shared instance keeps the discrete state (relations, modes) of its
+        initialisation, and model exchange here handles no event: a trajectory is
+        the model's only while every event indicator keeps the sign it had then,
+        checked at each sample.
+        """
+        z, address = self._z, self._z.ctypes.data
+        for t, x in zip(times, states):
+            if (self._set_time(self.component, float(t)) > 1 or set_inputs(values) > 1
+                    or self._set_x(self.component, np.ascontiguousarray(x).ctypes.data, self.n) > 1
+                    or self._get_z(self.component, address, self.nz) > 1):
+                return f"the FMU failed to give its event indicators at t = {t:g}"
+            changed = np.flatnonzero(np.sign(z) != self._signs)
+            if changed.size:
+                return (f"event indicator {int(changed[0])} changes sign by t = {t:g}: an event, which "
+                        "model exchange is not simulated through (the FMU has no co-simulation)")
+        return None
 
     def close(self) -> None:
         for integrator in self._integrators.values():

@@ -56,7 +56,7 @@ import numpy as np
 
 from fmireach.arith import Interval, TaylorModel
 from fmireach.errors import DomainError, FMUError, ValidationError
-from fmireach.expr import RIGOROUS, compile, parse
+from fmireach.expr import RIGOROUS, compile
 from fmireach.ode import IntegratorOptions, TMVector, VectorField, integrate
 from fmireach.nn import PropagationOptions, propagate_pieces
 from fmireach.ode import tmarray as tm
@@ -320,22 +320,34 @@ def _region(problem: Problem) -> dict[str, tuple[float, float]]:
 
 
 def _check_parameter_conditions(problem: Problem, ode) -> None:
-    """Raise FMUError when a side condition over parameters alone fails (states' ones are guarded in the integrator)."""
-    for text, origin in zip(ode.side_conditions, ode.origins or [""] * len(ode.side_conditions)):
-        op = next((o for o in (" != ", " >= ", " > ") if o in text), None)
-        if op is None:
+    """Raise FMUError when a side condition over parameters (and time) fails on the analysis.
+
+    A condition over parameters alone is checked for their values; one that
+    reads time too (a branch decided at the start, ``time < tstep``) must hold
+    over the whole horizon [0, T], evaluated over that interval with outward
+    rounding: else the model leaves that branch at a time event inside the
+    analysis. Conditions over states are guarded where they arise (the
+    integrator's enclosures of divisions, roots and logarithms).
+    """
+    horizon = Interval(0.0, problem.horizon)
+    for (op, g), text, origin in zip(ode.constraints, ode.side_conditions,
+                                     ode.origins or [""] * len(ode.side_conditions)):
+        names = g.variables()
+        if names - set(ode.parameters) - {"time"}:
             continue
-        left, right = text.split(op, 1)
-        e = parse(f"({left}) - ({right})")
-        if e.variables() - set(ode.parameters):
-            continue
-        v = e.substitute({k: ode.parameters[k] for k in e.variables()})
-        value = compile([v], []).evaluate([], RIGOROUS)[0]
+        v = g.substitute({k: ode.parameters[k] for k in names if k != "time"})
+        timed = "time" in names
+        value = compile([v], ["time"]).evaluate([horizon if timed else 0.0], RIGOROUS)[0]
         lo, hi = (value, value) if isinstance(value, float) else (float(value.lo), float(value.hi))
-        ok = {" != ": lo > 0 or hi < 0, " >= ": lo >= 0, " > ": lo > 0}[op]
-        if not ok:
-            raise FMUError(f"{problem.fmu}: side condition {text} ({origin}) fails for the parameters; "
-                           "the equations are not valid for them")
+        ok = {"!=": lo > 0 or hi < 0, ">=": lo >= 0, ">": lo > 0, "==": lo == hi == 0}[op]
+        if ok:
+            continue
+        if timed:
+            raise FMUError(f"{problem.fmu}: the model's equations hold while {text} ({origin}), not over the "
+                           f"whole horizon [0, {problem.horizon:g}] s: the model switches at a time event there "
+                           "(a hybrid model); analyse up to that time")
+        raise FMUError(f"{problem.fmu}: side condition {text} ({origin}) fails for the parameters; "
+                       "the equations are not valid for them")
 
 
 def _landings(specs: Sequence[Spec], t0: float, t1: float) -> list[float]:

@@ -16,6 +16,7 @@ import re
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from fmireach.cli import main
@@ -42,9 +43,9 @@ REFUSED = {
     "OpenModelica1.26.0_Modelica.Blocks.Sources.Pulse.fmu": r"no continuous states",
     "ParkerHannifin_L90LS_UD_OS_OS.fmu": r"no continuous states",
     "Simulink8.11-FMIKit2.7_OpenSW_cs.fmu": r"no continuous states",
-    # hybrid: a derivative reads a value decided at events (the force step `if time < tstep`)
-    "OpenModelica1.12.0-dev.352_Mass_cs.fmu": r"relation 0 as decided at the last event .* at Mass\.c:\d+",
-    "OpenModelica1.13.0-dev.867_Mass.fmu": r"relation 0 as decided at the last event .* at Mass\.c:\d+",
+    # co-simulation only: the gate compares the binary's derivatives, which only model exchange gives
+    # (its model-exchange twin, OpenModelica1.13.0-dev.867_Mass.fmu, extracts: valid while time < tstep)
+    "OpenModelica1.12.0-dev.352_Mass_cs.fmu": r"no model-exchange interface",
     # hand-written FMU SDK code with a state event (h < 0 reinitialises v)
     "FMUSDK_bouncingBall.fmu": r"hybrid model: 1 event indicator",
     # a derivative is the solution of a nonlinear algebraic system the runtime solves by iteration
@@ -76,7 +77,7 @@ def test_extracts_and_passes_the_gate(fmu):
 @pytest.mark.parametrize("fmu", [f for f in FMUS if f.name in REFUSED], ids=lambda f: f.name)
 def test_refused_for_its_reason(fmu, capsys):
     with pytest.raises(FMUError) as refusal:
-        extract(fmu)
+        cross_check(fmu, extract(fmu), points=MIN_POINTS)
     assert re.search(REFUSED[fmu.name], str(refusal.value)), str(refusal.value)
     assert main(["inspect", "--no-cache", str(fmu)]) == 2
     err = capsys.readouterr().err.strip()
@@ -86,3 +87,26 @@ def test_refused_for_its_reason(fmu, capsys):
 def test_every_expectation_names_a_corpus_file():
     missing = sorted(set(REFUSED) - {f.name for f in FMUS})
     assert not missing, f"REFUSED lists files the corpus does not hold: {missing}"
+
+
+def test_model_exchange_without_co_simulation_is_simulated_up_to_its_first_event():
+    """OpenModelica's Mass (model exchange only) steps its force at t = tstep: trajectories stop there, named."""
+    from fmireach.fmu.simulate import ClosedLoop, Simulator
+
+    fmu = CORPUS / "OpenModelica1.13.0-dev.867_Mass.fmu"
+    if not fmu.is_file():
+        pytest.skip(f"needs {fmu.name} of the corpus")
+    x0 = np.array([[0.5, 0.0], [0.2, 0.1]])
+    # before the step: x' = v, v' = -(B / M) v with f = fstep1 = 0, a closed form
+    with Simulator(ClosedLoop(fmu, 0.05, 4, parameters={"tstep": 0.5}), 10) as sim:
+        assert sim.mode == "model exchange"
+        run = sim.run(x0, {"f": 0.0})
+    assert run.errors == (None, None)
+    t = run.t[-1, -1]
+    v, x = run.x[:, -1, -1, 0], run.x[:, -1, -1, 1]
+    np.testing.assert_allclose(v, x0[:, 0] * np.exp(-t), rtol=1e-8)
+    np.testing.assert_allclose(x, x0[:, 1] + x0[:, 0] * (1 - np.exp(-t)), rtol=1e-8)
+    with Simulator(ClosedLoop(fmu, 0.05, 4, parameters={"tstep": 0.12}), 10) as sim:
+        run = sim.run(x0, {"f": 0.0})
+    assert all(e is not None and "event indicator 0 changes sign by t = 0.12" in e for e in run.errors), run.errors
+    assert np.isnan(run.x[:, 3]).all() and np.isfinite(run.x[:, 1]).all()

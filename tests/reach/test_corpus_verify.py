@@ -31,6 +31,7 @@ PROBLEMS = Path(__file__).with_name("corpus")
 NETWORKS = {
     "current_controller.onnx": ([[-2.0], [-1.0], [1.0], [0.5]], [2.0, 1.0, -1.0, 0.0],
                                 [[0.3, 0.2, -0.1, 0.05]], [1.0]),
+    "force.onnx": ([[1.0], [-2.0], [0.5], [3.0]], [0.0, 0.5, -0.2, 0.0], [[1.0, -0.5, 0.3, 0.2]], [0.0]),
     "speed_demand.onnx": ([[2.0, 0.0], [0.0, 1.0], [1.0, 1.0], [-1.0, 0.5]], [0.0, 0.0, 0.1, 0.0],
                           [[-0.5, -0.2, -0.1, 0.1]], [10.0]),
 }
@@ -82,3 +83,13 @@ def test_verified_as_expected_and_enclosing_the_binary(name, tmp_path, monkeypat
     assert r["verdict"] == "holds" and r["segments"]
     solution = _run(path)
     assert solution.verdict == "holds"
+
+
+def test_a_time_event_inside_the_horizon_is_refused(tmp_path, monkeypatch, capsys):
+    """Mass's equations hold while time < tstep: a step inside the analysis makes it hybrid there."""
+    monkeypatch.setenv("FMIREACH_CACHE_DIR", str(tmp_path / "cache"))
+    path = problem_copy("mass.toml", tmp_path)
+    path.write_text(path.read_text().replace("tstep = 2.5", "tstep = 1.5"))
+    assert cli.main(["verify", str(path), "--jobs", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "hold while time < tstep (Mass.c:" in err and "not over the whole horizon [0, 2] s" in err

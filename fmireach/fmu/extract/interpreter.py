@@ -73,6 +73,10 @@ class _Goto(Exception):
         self.node = node
 
 
+#: The time at which fmireach starts every run of a model: analyses, the cross-check, simulations.
+START_TIME = 0.0
+
+
 class Program:
     """The translation units of an FMU in one name space; ``static`` names stay in their own unit.
 
@@ -193,7 +197,13 @@ class Interpreter:
             self.side_conditions.append((cond, where(node or self.node)))
 
     def truth(self, value: object, node: c_ast.Node) -> bool:
-        """Return the truth of a condition; refuse symbolic ones unless they involve parameters only."""
+        """Return the truth of a condition; refuse symbolic ones unless they involve parameters and time only.
+
+        A condition over parameters is decided for their values; one that reads
+        ``time`` too is decided at ``START_TIME``, and either way the condition
+        that held is recorded as a side condition: over time it bounds how long
+        the branch taken is the one the model takes (a time event ends it).
+        """
         value = concrete(value)
         if isinstance(value, (int, Fraction)):
             return value != 0
@@ -203,14 +213,18 @@ class Interpreter:
             value = SymCond("!=", value, const(0))
         if isinstance(value, SymCond):
             names = value.lhs.variables() | value.rhs.variables()
-            if names <= set(self.parameters):
-                lhs, rhs = evaluate_float(value.lhs, self.parameters), evaluate_float(value.rhs, self.parameters)
+            if names <= set(self.parameters) | {"time"}:
+                # a condition on time is decided where every run starts; its side condition then says how
+                # long the branch taken is the model's (callers check it over the time they analyse)
+                env = {**self.parameters, "time": START_TIME}
+                lhs, rhs = evaluate_float(value.lhs, env), evaluate_float(value.rhs, env)
                 # the binary compares these floats; they decide as the reals do where no rounding changed them
-                sides = [side.substitute(self.parameters) for side in (value.lhs, value.rhs)]
+                sides = [side.substitute(env) for side in (value.lhs, value.rhs)]
                 exact = all(side.kind in ("var", "const") for side in (value.lhs, value.rhs)) or all(
                     side.is_const and math.isfinite(f) and Fraction(f) == side.value for side, f in zip(sides, (lhs, rhs)))
                 if not exact and not abs(lhs - rhs) > DECISION_MARGIN * max(1.0, abs(lhs), abs(rhs)):
-                    raise self.refuse(f"the parameter condition {value.to_string()} is too close to its boundary "
+                    what = "condition" if "time" in names else "parameter condition"
+                    raise self.refuse(f"the {what} {value.to_string()} is too close to its boundary "
                                       f"to decide in floating point ({lhs!r} vs {rhs!r})", node)
                 decided = bool(compare(value.op, Fraction(lhs), Fraction(rhs)))
                 self.require(value if decided else value.negate(), node)

@@ -28,7 +28,8 @@ from fmireach.fmu.extract.interpreter import Interpreter
 from fmireach.fmu.extract.values import FuncRef, Opaque, Ptr, compare, is_real, var
 
 NAME = "openmodelica"
-#: Relations and discrete-time variables read as opaque values (``_continuous_time_mode``, ``_place``).
+#: Relations computed from the values they compare, discrete-time variables opaque
+#: (``_continuous_time_mode``, ``_place``): a derivative that reads either is refused by name.
 EVENT_STATE_OPAQUE = True
 
 
@@ -129,7 +130,12 @@ _RELATIONS = {"Less": "<", "LessEq": "<=", "Greater": ">", "GreaterEq": ">="}
 
 
 def _relation(op: str):
-    """Return the builtin of a runtime relation: ``a op b``, exact on constants, symbolic otherwise."""
+    """Return the builtin of a runtime relation: ``a op b``, exact on constants, symbolic otherwise.
+
+    The zero-crossing forms (``LessZC(a, b, direction)``) differ from the plain
+    ones only within the runtime's hysteresis of the boundary, where an event
+    is due; the relation itself is ``a op b``.
+    """
     def run(interp: Interpreter, args: list, node) -> object:
         a, b = args[0], args[1]
         for value in (a, b):
@@ -167,34 +173,42 @@ def builtins() -> dict:
              "fmireach_set_a_element": _set_a_element, "fmireach_set_b_element": _set_b_element}
     table.update({name: _division(a, b) for name, a, b in _DIVISIONS})
     table.update({name: _relation(op) for name, op in _RELATIONS.items()})
+    table.update({name + "ZC": _relation(op) for name, op in _RELATIONS.items()})
     table.update({name: _quiet for name in _BOOKKEEPING})
     return table
 
 
 def _continuous_time_mode(interp: Interpreter, data: Ptr) -> None:
-    """Set the run-time flags as they stand when ``fmi2GetDerivatives`` runs, after initialisation.
+    """Set the run-time flags of ``fmi2GetDerivatives`` after initialisation, relations read as they are decided.
 
-    Not initialising (``initial()`` false), not an event iteration (relations
-    read their values decided at the last event), no logging streams, and
-    division by zero is an error. Each relation's value decided at the last
-    event is an opaque value: a derivative that depends on one is a hybrid
-    model and is refused naming where the relation is read.
+    Not initialising (``initial()`` false), no logging streams, division by
+    zero an error. In continuous-time mode a relation reads its value of the
+    last event (``relationsPre``); the adapter runs the model as in an event
+    iteration instead (``discreteCall``), where each relation is computed from
+    the current values, and that is the value of the last event wherever no
+    relation changes. A relation over states or inputs then is a symbolic
+    branch, refused naming where it is read (the model is hybrid there); one
+    over parameters is decided for them; one over time and parameters is
+    decided at the start, and its side condition says until when the model
+    keeps that branch: a time event ends the interval the equations are valid on.
     """
     info = _member(interp, data, "simulationInfo")
-    for flag in ("initial", "discreteCall", "solveContinuous", "noThrowDivZero", "noThrowAsserts"):
-        if flag in interp.types.fields(interp.memory.type_at(info.obj, info.path)[1]):
+    fields = interp.types.fields(interp.memory.type_at(info.obj, info.path)[1])
+    for flag in ("initial", "solveContinuous", "noThrowDivZero", "noThrowAsserts"):
+        if flag in fields:
             interp.memory.store(info.obj, info.path + (flag,), 0)
+    if "discreteCall" in fields:
+        interp.memory.store(info.obj, info.path + ("discreteCall",), 1)
     interp.define_global("useStream", zero=True)
     count = _member(interp, data, "modelData", "nRelations")
-    for name in ("relationsPre", "relations", "storedRelations"):
-        if name not in interp.types.fields(interp.memory.type_at(info.obj, info.path)[1]):
+    for name in ("relationsPre", "storedRelations"):
+        if name not in fields:
             continue
         cells = _member(interp, data, "simulationInfo", name)
         for i in range(count if isinstance(count, int) else 0):
             cell = cells.offset(i)
             interp.memory.store(cell.obj, cell.path, Opaque(
-                f"relation {i} as decided at the last event (data->simulationInfo->{name}[{i}]: a zero "
-                "crossing or when-condition; only continuous models can be verified)"))
+                f"relation {i} as decided at the last event (data->simulationInfo->{name}[{i}])"))
 
 
 def _place(interp: Interpreter, info, data: Ptr, current: Ptr, symbols: list) -> None:
