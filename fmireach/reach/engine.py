@@ -313,9 +313,10 @@ def _ncoef(q: int, order: int) -> int:
 
 
 def _region(problem: Problem) -> dict[str, tuple[float, float]]:
-    """Return the cross-check region: the initial box and the free inputs' intervals."""
+    """Return the cross-check region: the initial box, the free inputs' intervals and the horizon's times."""
     region = {s: problem.initial[s] for s in problem.states}
     region.update({u: v for u, v in problem.inputs.items()})
+    region["time"] = (0.0, problem.horizon)
     return region
 
 

@@ -114,3 +114,19 @@ def test_declared_input_range_is_sampled(tmp_path):
     with pytest.raises(FMUError, match=r"der\(omega\).* u=(49|5\d|60)\."):
         cross_check(fmu, bad)
     assert cross_check(fmu, ode).passed
+
+
+def test_time_is_sampled_over_the_region_s_time_interval(fmu, ode, monkeypatch):
+    """A plant that reads time is compared with its binary over the analysed times, not only [0, 1]."""
+    import fmireach.fmu.extract.crosscheck as crosscheck
+
+    seen = []
+    real = crosscheck._evaluate
+
+    def spy(ode, samples, times):
+        seen.append(times.copy())
+        return real(ode, samples, times)
+
+    monkeypatch.setattr(crosscheck, "_evaluate", spy)
+    cross_check(fmu, ode, region={"time": (3.0, 7.0)})
+    assert seen and 3.0 <= seen[0].min() and seen[0].max() <= 7.0 and seen[0].max() - seen[0].min() > 3.0

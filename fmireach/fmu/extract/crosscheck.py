@@ -6,7 +6,8 @@ FMU's content) and ``compiled`` says so. It is instantiated for model
 exchange, given the parameter values, initialised and put in continuous-time
 mode; then at ``points`` random points (states and inputs from the region,
 by default a box around the start values and an input's declared [min, max],
-widened by 10 % of its width on each side; time in [0, 1]) its derivatives are
+widened by 10 % of its width on each side; time in the region's ``time``
+interval, by default [0, 1]) its derivatives are
 compared with the extracted expressions evaluated in float64. The error of
 component ``i`` at a point is ``|a - b| / max(|a|, |b|, s_i)``, ``s_i`` the root
 mean square of the binary's values of component ``i`` over all points, so that
@@ -173,7 +174,8 @@ def cross_check(path: str | Path, ode: ExtractedODE, region: dict[str, tuple[flo
     hi = np.array([box[n][1] for n in names], dtype=np.float64)
     lo, hi = lo - 0.1 * (hi - lo), hi + 0.1 * (hi - lo)
     samples = lo + (hi - lo) * rng.random((points, len(names)))
-    times = rng.random(points)
+    t_lo, t_hi = box.get("time", (0.0, 1.0))
+    times = t_lo + (t_hi - t_lo) * rng.random(points)
     with tempfile.TemporaryDirectory(prefix="fmireach-") as tmp:
         root = archive.extract(path, Path(tmp) / "fmu")
         compiled = provide_binary(path, info, root, cache_dir, cache_enabled)
