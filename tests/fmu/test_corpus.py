@@ -43,9 +43,6 @@ REFUSED = {
     "OpenModelica1.26.0_Modelica.Blocks.Sources.Pulse.fmu": r"no continuous states",
     "ParkerHannifin_L90LS_UD_OS_OS.fmu": r"no continuous states",
     "Simulink8.11-FMIKit2.7_OpenSW_cs.fmu": r"no continuous states",
-    # co-simulation only: the gate compares the binary's derivatives, which only model exchange gives
-    # (its model-exchange twin, OpenModelica1.13.0-dev.867_Mass.fmu, extracts: valid while time < tstep)
-    "OpenModelica1.12.0-dev.352_Mass_cs.fmu": r"no model-exchange interface",
     # hand-written FMU SDK code with a state event (h < 0 reinitialises v)
     "FMUSDK_bouncingBall.fmu": r"hybrid model: 1 event indicator",
     # a derivative is the solution of a nonlinear algebraic system the runtime solves by iteration

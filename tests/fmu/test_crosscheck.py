@@ -130,3 +130,22 @@ def test_time_is_sampled_over_the_region_s_time_interval(fmu, ode, monkeypatch):
     monkeypatch.setattr(crosscheck, "_evaluate", spy)
     cross_check(fmu, ode, region={"time": (3.0, 7.0)})
     assert seen and 3.0 <= seen[0].min() and seen[0].max() <= 7.0 and seen[0].max() - seen[0].min() > 3.0
+
+
+def test_a_co_simulation_only_fmu_is_checked_through_the_model_exchange_functions_it_exports(tmp_path, monkeypatch):
+    """A model description declaring co-simulation only; its binary still exports the model-exchange functions."""
+    import fmireach.fmu.extract.crosscheck as crosscheck
+
+    cs = pendulum(tmp_path, 2, replace={'<ModelExchange modelIdentifier="Pendulum"': '<CoSimulation modelIdentifier="Pendulum"',
+                                        "</ModelExchange>": "</CoSimulation>"})
+    cs_ode = extract(cs)
+    result = cross_check(cs, cs_ode)
+    assert result.passed and result.max_rel_err <= TOLERANCE
+
+    def refuses(*args):
+        raise Exception("fmi2Instantiate failed")
+
+    monkeypatch.setattr(crosscheck, "_Binary", refuses)
+    with pytest.raises(FMUError, match="no model-exchange interface, and its co-simulation binary does not give its "
+                                       "derivatives through the model-exchange functions .fmi2Instantiate failed."):
+        cross_check(cs, cs_ode)

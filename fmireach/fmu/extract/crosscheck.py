@@ -4,7 +4,9 @@ The binary for this platform is loaded through fmpy; when the FMU ships none
 it is compiled from the sources (:mod:`fmireach.fmu.build`, cached by the
 FMU's content) and ``compiled`` says so. It is instantiated for model
 exchange, given the parameter values, initialised and put in continuous-time
-mode; then at ``points`` random points (states and inputs from the region,
+mode (an FMU that declares co-simulation only is checked through the
+model-exchange functions its binary exports: OpenModelica's co-simulation
+steps those derivatives with its own solver); then at ``points`` random points (states and inputs from the region,
 by default a box around the start values and an input's declared [min, max],
 widened by 10 % of its width on each side; time in the region's ``time``
 interval, by default [0, 1]) its derivatives are
@@ -97,7 +99,7 @@ class _Binary:
         else:
             from fmpy.fmi2 import FMU2Model as Model
         self.model = Model(guid=info.guid, unzipDirectory=str(root),
-                           modelIdentifier=info.model_identifiers["ModelExchange"], instanceName="crosscheck")
+                           modelIdentifier=info.model_identifier, instanceName="crosscheck")
         self.model.instantiate()
         vrs = [info.variable(n).value_reference for n in parameters]
         if self.fmi3:
@@ -164,8 +166,6 @@ def cross_check(path: str | Path, ode: ExtractedODE, region: dict[str, tuple[flo
     if points < MIN_POINTS:
         raise FMUError(f"{path}: a cross-check needs at least {MIN_POINTS} points (got {points})")
     info = read_model_description(path)
-    if not info.has_model_exchange:
-        raise FMUError(f"{path}: no model-exchange interface: the binary's derivatives cannot be compared")
     box = default_region(ode, info, _declared_ranges(path))
     box.update(region or {})
     rng = np.random.default_rng(seed)
@@ -182,6 +182,10 @@ def cross_check(path: str | Path, ode: ExtractedODE, region: dict[str, tuple[flo
         try:
             binary = _Binary(root, info, ode.parameters)
         except Exception as exc:  # fmpy raises bare Exception on a failed FMI call
+            if not info.has_model_exchange:
+                raise FMUError(f"{path}: no model-exchange interface, and its co-simulation binary does not give "
+                               f"its derivatives through the model-exchange functions ({exc}): the binary's "
+                               "derivatives cannot be compared") from exc
             raise FMUError(f"{path}: the binary could not be initialised: {exc}") from exc
         try:
             n = len(ode.states)
