@@ -76,7 +76,7 @@ def test_refused_for_its_reason(fmu, capsys):
     with pytest.raises(FMUError) as refusal:
         cross_check(fmu, extract(fmu), points=MIN_POINTS)
     assert re.search(REFUSED[fmu.name], str(refusal.value)), str(refusal.value)
-    assert main(["inspect", "--no-cache", str(fmu)]) == 2
+    assert main(["inspect", str(fmu)]) == 2  # the cache is private to the test; --no-cache would leak to the process
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and re.search(REFUSED[fmu.name], err), err
 

@@ -3,7 +3,7 @@ internal state.
 
 The plant is ``der(x) = -x + sin(time) (+ u)``, exported by ``fmireach export``. Open loop, the report's
 segments enclose the closed form ``x(t) = x0 e^-t + (sin t - cos t + e^-t) / 2`` at sampled times with zero
-slack (mpmath at 40 digits, compared exactly with the segments' floats); closed by a linear network, the
+slack (mpmath at 50 digits, compared exactly with the segments' floats); closed by a linear network, the
 closed form of the sampled-data loop, period by period, with zero slack; closed by a tanh network, 200
 simulations of the FMU binary and 200 of the extracted equations (``test_soundness._run``). The time appears
 nowhere in what the run reports.
@@ -87,7 +87,7 @@ LINEAR_W, LINEAR_B = -0.5, 0.2
 #: y = W2 tanh(W1 x + b1) + b2
 TANH = ([[1.5], [-0.7]], [0.2, 0.1], [[-0.4, 0.3]], [0.05])
 
-mpmath.mp.dps = 40
+mpmath.mp.dps = 50  # as every test module that sets it: one precision for the whole run
 
 
 @pytest.fixture(scope="module")
