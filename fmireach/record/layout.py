@@ -20,7 +20,7 @@ STATUS_COLOURS = {"holds": (46, 160, 67, 200), "violated": (214, 39, 40, 220),
 #: Colour of specification regions a trajectory must stay in or reach, and of forbidden ones (``never``).
 SPEC_COLOUR, FORBIDDEN_COLOUR = (230, 180, 0, 255), (214, 39, 40, 255)
 #: Colour of simulations and of the witness.
-SIMULATION_COLOUR, WITNESS_COLOUR = (120, 120, 230, 160), (214, 39, 40, 255)
+SIMULATION_COLOUR, WITNESS_COLOUR = (110, 110, 220, 130), (214, 39, 40, 255)
 #: Groups of segments per horizon when there is no control period (open loop).
 OPEN_LOOP_GROUPS = 100
 
@@ -162,18 +162,26 @@ def margin_bounds(spec, lo: np.ndarray, hi: np.ndarray, states: Sequence[str]) -
     """Return (G, 2) bounds of the spec's margin (min over conjuncts of g_i) over each segment's hull.
 
     Returns B such that {min_i g_i(x) : x in segment g} ⊆ [B_g0, B_g1] (interval
-    evaluation on the hull, ``Spec.condition_bounds``); an unbounded hull or a
-    conjunct leaving its domain gives infinite ends.
+    evaluation on the hull, ``Spec.condition_values``, on all segments at
+    once); an unbounded hull or a conjunct leaving its domain gives infinite ends.
     """
+    from fmireach.arith import Interval
+
     cols = [states.index(v) for v in spec.variables]
-    out = np.empty((lo.shape[0], 2))
-    for g in range(lo.shape[0]):
-        hull = {v: (float(lo[g, c]), float(hi[g, c])) for v, c in zip(spec.variables, cols)}
-        if all(math.isfinite(a) and math.isfinite(b) for a, b in hull.values()):
-            bounds = spec.condition_bounds(hull)
-            out[g] = (min(b[0] for b in bounds), min(b[1] for b in bounds))
-        else:
-            out[g] = (-math.inf, math.inf)
+    out = np.tile([-math.inf, math.inf], (lo.shape[0], 1))
+    finite = np.all(np.isfinite(lo[:, cols]) & np.isfinite(hi[:, cols]), axis=1)
+    if not np.any(finite):
+        return out
+    hull = {v: Interval(lo[finite, c], hi[finite, c]) for v, c in zip(spec.variables, cols)}
+    values = spec.condition_values(hull)
+    if all(isinstance(v, Interval) for v in values):
+        n = int(np.sum(finite))
+        out[finite, 0] = np.min([np.broadcast_to(v.lo, (n,)) for v in values], axis=0)
+        out[finite, 1] = np.min([np.broadcast_to(v.hi, (n,)) for v in values], axis=0)
+        return out
+    for g in np.flatnonzero(finite):  # some conjunct leaves its domain somewhere: find where, segment by segment
+        bounds = spec.condition_bounds({v: (float(lo[g, c]), float(hi[g, c])) for v, c in zip(spec.variables, cols)})
+        out[g] = (min(b[0] for b in bounds), min(b[1] for b in bounds))
     return out
 
 
@@ -183,3 +191,72 @@ def margin_values(spec, values: Mapping[str, np.ndarray]) -> np.ndarray:
     shape = np.shape(values[spec.variables[0]])
     with np.errstate(invalid="ignore"):
         return np.min(np.stack([np.broadcast_to(np.asarray(v, dtype=np.float64), shape) for v in g]), axis=0)
+
+
+def merge_intervals(keys: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Return (keys, lo, hi) of disjoint intervals whose union per key is that of the given ones (exact).
+
+    Intervals of one key that overlap or touch become one; the result is
+    sorted by key, then by lo. Ends must be finite.
+    """
+    keys, lo, hi = (np.asarray(a) for a in (keys, lo, hi))
+    if keys.size == 0:
+        return keys, lo, hi
+    order = np.lexsort((lo, keys))
+    k, a, b = keys[order], lo[order], hi[order]
+    # ranks instead of values, so that a running maximum can restart at each key by an integer offset
+    _, rank = np.unique(np.concatenate([a, b]), return_inverse=True)
+    ra, rb = rank[: a.size], rank[a.size:]
+    group = np.concatenate([[0], np.cumsum(k[1:] != k[:-1])])
+    offset = group * (2 * a.size + 1)
+    reach = np.maximum.accumulate(rb + offset)
+    start = np.ones(a.size, dtype=bool)
+    start[1:] = (group[1:] != group[:-1]) | (ra[1:] + offset[1:] > reach[:-1])
+    first = np.flatnonzero(start)
+    return k[first], a[first], np.maximum.reduceat(b, first)
+
+
+def union_outline(mins: np.ndarray, maxs: np.ndarray, x_range: tuple[float, float], y_range: tuple[float, float],
+                  cells: int) -> np.ndarray:
+    """Return the outline of the union of boxes as segments (m, 2, 2), on a raster of cells x cells over the ranges.
+
+    Returns an outline of U such that every box (clipped to the ranges) ⊆ U:
+    each box is rounded outward to the raster, so the outline lies at most one
+    raster cell outside the exact union. Collinear edges are joined.
+    """
+    (x0, x1), (y0, y1) = x_range, y_range
+    dx, dy = (x1 - x0) / cells, (y1 - y0) / cells
+    with np.errstate(invalid="ignore"):
+        ix0 = np.clip(np.floor((mins[:, 0] - x0) / dx), 0, cells).astype(np.int64)
+        ix1 = np.clip(np.ceil((maxs[:, 0] - x0) / dx), 0, cells).astype(np.int64)
+        iy0 = np.clip(np.floor((mins[:, 1] - y0) / dy), 0, cells).astype(np.int64)
+        iy1 = np.clip(np.ceil((maxs[:, 1] - y0) / dy), 0, cells).astype(np.int64)
+    keep = (ix1 > ix0) & (iy1 > iy0)
+    ix0, ix1, iy0, iy1 = ix0[keep], ix1[keep], iy0[keep], iy1[keep]
+    count = np.zeros((cells + 1, cells + 1), dtype=np.int64)  # a difference array, summed along both axes
+    np.add.at(count, (iy0, ix0), 1)
+    np.add.at(count, (iy0, ix1), -1)
+    np.add.at(count, (iy1, ix0), -1)
+    np.add.at(count, (iy1, ix1), 1)
+    filled = np.zeros((cells + 2, cells + 2), dtype=bool)
+    filled[1:-1, 1:-1] = count.cumsum(axis=0).cumsum(axis=1)[:cells, :cells] > 0
+    out = []
+    horizontal = filled[1:, 1:-1] != filled[:-1, 1:-1]  # (cells + 1, cells): edge on row line r over column c
+    for r, c0, c1 in _runs(horizontal):
+        y = y0 + r * dy
+        out.append(((x0 + c0 * dx, y), (x0 + c1 * dx, y)))
+    vertical = (filled[1:-1, 1:] != filled[1:-1, :-1]).T  # (cells + 1, cells): edge on column line c over row r
+    for c, r0, r1 in _runs(vertical):
+        x = x0 + c * dx
+        out.append(((x, y0 + r0 * dy), (x, y0 + r1 * dy)))
+    return np.array(out, dtype=np.float64).reshape(-1, 2, 2)
+
+
+def _runs(edges: np.ndarray) -> list[tuple[int, int, int]]:
+    """Return (line, start, end) of every run of consecutive True values along the rows of ``edges``."""
+    padded = np.zeros((edges.shape[0], edges.shape[1] + 2), dtype=np.int8)
+    padded[:, 1:-1] = edges
+    step = np.diff(padded, axis=1)
+    rows, starts = np.nonzero(step == 1)
+    _, ends = np.nonzero(step == -1)
+    return list(zip(rows.tolist(), starts.tolist(), ends.tolist()))

@@ -3,11 +3,17 @@
 Every plot is a ``Spatial2DView`` of boxes and line strips in data units,
 placed by one ``Transform3D`` per view (scale and flip) so that axes of very
 different spans (seconds against metres) fill a wide frame, value axis up.
-Reach segments are batched as one ``Boxes2D`` per view and control period,
-simulations as one ``LineStrips2D`` per view and period, each logged at the
-period's start on the ``time`` timeline; the blueprint's views show everything
-from the start up to the time cursor, so tubes and trajectories advance with
-the timeline and the whole run shows at its end.
+
+The web viewer ingests a bounded amount of data per frame it draws, and a
+frame takes long where it renders in software: what decides how long a
+recording takes to show is the number of chunks it holds. So each plot has
+one static entity (transform, frame, ticks, spec regions, labels) and one
+entity per kind of timed data (reach boxes, simulations, witness), each sent
+as a single chunk with one row per control period on the ``time`` timeline;
+the blueprint's views show everything from the start up to the time cursor.
+Boxes of one status that overlap in a time view are merged into their union
+(exact); a phase plane with more than ``OUTLINE_ABOVE`` boxes of one status
+in a period draws the outline of their union instead.
 """
 
 from __future__ import annotations
@@ -23,25 +29,52 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from fmireach.errors import InputError
-from fmireach.record import layout
+from fmireach.record import glyphs, layout
 
 TIMELINE = "time"
 #: Plotted frame of time plots and of phase planes (view units).
 TIME_FRAME, PHASE_FRAME = (200.0, 100.0), (100.0, 100.0)
-_LINE, _BOX, _TICK = -1.2, -1.0, -2.0  # negative radii are screen points: lines keep their width when zooming
+#: Plotted frame of the cells view, larger in view units because its panel is larger (same tick size on screen).
+CELLS_FRAME = (180.0, 160.0)
+#: Height of tick numbers and the gaps around them (view units).
+TICK_HEIGHT, TICK_LENGTH, TICK_GAP = 6.0, 2.0, 3.5
+#: Draw order, bottom to top: frame, simulations, reach boxes, spec regions and their labels, witness.
+ORDER = {"frame": 0.0, "simulations": 30.0, "reach": 40.0, "spec": 45.0, "labels": 46.0, "witness": 50.0}
+#: Line widths (negative radii are screen points: lines keep their width when zooming).
+_FRAME, _SIMULATION, _BOX, _SPEC, _WITNESS = -0.5, -0.5, -0.8, -1.6, -1.6
+_FRAME_COLOUR = (150, 150, 150, 255)
+#: Above this many boxes of one status in one period, a phase plane draws the outline of their union.
+OUTLINE_ABOVE = 256
+#: Raster (cells per side of the plotted range) of those outlines.
+OUTLINE_RASTER = 400
+#: Sampling intervals drawn of a simulation over the whole horizon at most (at least 2 per period; the
+#: samples are 20 per period, more than a plot resolves).
+DRAWN_INTERVALS = 100
+#: Cells labelled in the cells view at most.
+LABELLED_CELLS = 32
 
 
 @dataclass(frozen=True)
 class _Axes:
-    """A plot: entity ``origin``, its axis names and data ranges, its plotted frame."""
+    """A plot: entity ``origin``, its title, its data ranges, its plotted frame."""
 
     origin: str
     title: str
-    x_name: str
-    y_name: str
     x_range: tuple[float, float]
     y_range: tuple[float, float]
     frame: tuple[float, float]
+    right_margin: float = 4.0
+
+    @property
+    def scale(self) -> tuple[float, float]:
+        """Return view units per data unit along x and y."""
+        (x0, x1), (y0, y1) = self.x_range, self.y_range
+        return self.frame[0] / (x1 - x0), self.frame[1] / (y1 - y0)
+
+    def data(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Return data points of frame points (u right, v up, in view units from the frame's lower left)."""
+        sx, sy = self.scale
+        return np.c_[self.x_range[0] + np.asarray(u) / sx, self.y_range[0] + np.asarray(v) / sy]
 
 
 def write(path, *, problem, report: Mapping, trajectories=None, pairs: Sequence[tuple[str, str]] | None = None,
@@ -72,10 +105,14 @@ class _Recording:
         n = len(self.states)
         segments = list(report.get("segments") or [])
         self.cells, self.t, self.lo, self.hi = layout.segment_arrays(segments, n)
-        statuses = layout.cell_statuses(report)
-        self.status = [statuses.get(int(c), "none") for c in self.cells]
+        self.statuses = layout.cell_statuses(report)
+        self.status = np.array([self.statuses.get(int(c), "none") for c in self.cells], dtype=object)
         self.width = layout.group_width(problem)
         self.group = layout.groups(self.t, self.width)
+        finite = np.all(np.isfinite(self.lo) & np.isfinite(self.hi), axis=1)
+        if not np.all(finite):
+            self.warnings.append(f"{int(np.sum(~finite))} segments are unbounded in some state; "
+                                 "their boxes are not drawn where they are")
         self.regions, self.undrawn = layout.regions(problem.specs, self.states)
         self.margin_specs = [i for i, spec in enumerate(problem.specs)
                              if set(spec.variables) <= set(self.states)
@@ -97,20 +134,20 @@ class _Recording:
     def state_axes(self, i: int) -> _Axes:
         name = self.states[i]
         y = layout.plot_range(self._values(name), [self.lo[:, i], self.hi[:, i]])
-        return _Axes(f"/state/{_part(name)}", f"{name} over t", "t [s]", name, self.time_range, y, TIME_FRAME)
+        return _Axes(f"/state/{_part(name)}", f"{name} over t [s]", self.time_range, y, TIME_FRAME)
 
     def phase_axes(self, a: str, b: str) -> _Axes:
         ia, ib = self.states.index(a), self.states.index(b)
         x = layout.plot_range(self._values(a), [self.lo[:, ia], self.hi[:, ia]])
         y = layout.plot_range(self._values(b), [self.lo[:, ib], self.hi[:, ib]])
-        return _Axes(f"/phase/{_part(a)}__{_part(b)}", f"{b} over {a}", a, b, x, y, PHASE_FRAME)
+        return _Axes(f"/phase/{_part(a)}__{_part(b)}", f"{b} over {a}", x, y, PHASE_FRAME)
 
     def control_axes(self, j: int) -> _Axes:
         name = self.controls[j]
         values = [s.control(j) for s in (self.sim, self.witness) if s is not None and s.u is not None]
-        tube = [np.array([c["lo"][j] for c in self.control_sets], dtype=float),
-                np.array([c["hi"][j] for c in self.control_sets], dtype=float)] if self.control_sets else []
-        return _Axes(f"/control/{_part(name)}", f"control {name} over t", "t [s]", name, self.time_range,
+        tube = [np.array([_num(c["lo"][j], -math.inf) for c in self.control_sets]),
+                np.array([_num(c["hi"][j], math.inf) for c in self.control_sets])] if self.control_sets else []
+        return _Axes(f"/control/{_part(name)}", f"control {name} over t [s]", self.time_range,
                      layout.plot_range(values, tube), TIME_FRAME)
 
     def margin_axes(self, i: int) -> _Axes:
@@ -122,126 +159,8 @@ class _Recording:
             values = layout.margin_values(spec, {v: self.sim.x[..., self.sim.names.index(v)] for v in spec.variables})
         self._margins[i] = (bounds, values)
         y = layout.plot_range([np.zeros(1)] + ([values] if values is not None else []), [bounds[:, 0], bounds[:, 1]])
-        return _Axes(f"/spec/{i + 1}", f"spec {i + 1}: margin over t", "t [s]", "margin", self.time_range, y,
-                     TIME_FRAME)
+        return _Axes(f"/spec/{i + 1}", f"spec {i + 1}: margin over t [s]", self.time_range, y, TIME_FRAME)
 
-    def log_margin(self, rec, axes: _Axes, i: int) -> None:
-        """Return nothing; log the margin's bounds per segment, its sign region over the window, the simulations' margins."""
-        spec = self.problem.specs[i]
-        bounds, values = self._margins[i]
-        region = layout.Region(i, spec.kind, spec.window, {"margin": (0.0, math.inf)})
-        _regions(rec, axes, [(region, _widen_at(spec.window, self.time_range), (0.0, math.inf))], time_axis=True)
-        self._log_tube(rec, axes, self.t[:, 0], self.t[:, 1] - self.t[:, 0], bounds[:, 0], bounds[:, 1])
-        if values is not None:
-            for k in range(self.sim.t.shape[0]):
-                strips = [np.c_[self.sim.t[k], values[m, k]] for m in range(self.sim.count)]
-                rec.set_time(TIMELINE, duration=float(self.sim.t[k, 0]))
-                rec.log(f"{axes.origin}/plot/simulations", rr.LineStrips2D(
-                    [p for p in strips if np.all(np.isfinite(p))], radii=_LINE, colors=layout.SIMULATION_COLOUR,
-                    draw_order=30))
-
-    # -- writing -----------------------------------------------------------
-    def save(self, target: str) -> None:
-        """Return nothing; log every view and the blueprint into ``target``."""
-        states = [self.state_axes(i) for i in range(len(self.states))]
-        phases = [self.phase_axes(a, b) for a, b in self.pairs]
-        controls = [self.control_axes(j) for j in range(len(self.controls))]
-        margins = [self.margin_axes(i) for i in self.margin_specs]
-        cells = self.cells_axes()
-        rec = rr.RecordingStream("fmireach", recording_id=f"fmireach-{self.problem.name}",
-                                 send_properties=True)
-        rec.save(target, default_blueprint=self.blueprint(states, phases + margins, controls, cells))
-        rec.set_log_tick_enabled(False)
-        rec.set_log_time_enabled(False)
-        with rec:
-            rec.send_recording_name(self.problem.name)
-            for axes in states + phases + controls + margins + [cells]:
-                _frame(rec, axes)
-            rec.log("/verdict", rr.TextDocument(self.text(), media_type="text/markdown"), static=True)
-            self.log_cells(rec, cells)
-            for i, axes in enumerate(states):
-                self.log_state(rec, axes, i)
-            for (a, b), axes in zip(self.pairs, phases):
-                self.log_phase(rec, axes, self.states.index(a), self.states.index(b))
-            for j, axes in enumerate(controls):
-                self.log_control(rec, axes, j)
-            for i, axes in zip(self.margin_specs, margins):
-                self.log_margin(rec, axes, i)
-
-    def log_state(self, rec, axes: _Axes, i: int) -> None:
-        """Return nothing; log state i over time: spec bands, segment boxes, simulations."""
-        name = self.states[i]
-        boxes = [(r, _widen_at(r.window, self.time_range), r.bounds[name]) for r in self.regions if name in r.bounds]
-        _regions(rec, axes, boxes, time_axis=True)
-        self._log_tube(rec, axes, self.t[:, 0], self.t[:, 1] - self.t[:, 0], self.lo[:, i], self.hi[:, i])
-        for sims, path, colour, radius, order in self._strips():
-            if sims.has(name):
-                for t0, strips in sims.strips_over_time(name):
-                    rec.set_time(TIMELINE, duration=t0)
-                    rec.log(f"{axes.origin}/plot/{path}", rr.LineStrips2D(strips, radii=radius, colors=colour, draw_order=order))
-
-    def log_phase(self, rec, axes: _Axes, ia: int, ib: int) -> None:
-        """Return nothing; log a phase plane: spec boxes, segment boxes, simulations."""
-        a, b = self.states[ia], self.states[ib]
-        boxes = []
-        for r in self.regions:
-            if a in r.bounds or b in r.bounds:
-                boxes.append((r, r.bounds.get(a, (-math.inf, math.inf)), r.bounds.get(b, (-math.inf, math.inf))))
-        _regions(rec, axes, boxes, time_axis=False)
-        self._log_tube(rec, axes, self.lo[:, ia], self.hi[:, ia] - self.lo[:, ia], self.lo[:, ib], self.hi[:, ib])
-        for sims, path, colour, radius, order in self._strips():
-            if sims.has(a) and sims.has(b):
-                for t0, strips in sims.strips_phase(a, b):
-                    rec.set_time(TIMELINE, duration=t0)
-                    rec.log(f"{axes.origin}/plot/{path}", rr.LineStrips2D(strips, radii=radius, colors=colour, draw_order=order))
-
-    def log_control(self, rec, axes: _Axes, j: int) -> None:
-        """Return nothing; log control j over time: control-set boxes per period, simulated controls."""
-        if self.control_sets:
-            k = np.array([int(c["k"]) for c in self.control_sets])
-            cells = np.array([int(c.get("cell", 0)) for c in self.control_sets])
-            lo = np.array([_num(c["lo"][j], -math.inf) for c in self.control_sets])
-            hi = np.array([_num(c["hi"][j], math.inf) for c in self.control_sets])
-            statuses = layout.cell_statuses(self.report)
-            colours = np.array([layout.colour(statuses.get(int(c))) for c in cells], dtype=np.uint8)
-            for step in np.unique(k):
-                sel = (k == step) & np.isfinite(lo) & np.isfinite(hi)
-                if np.any(sel):
-                    rec.set_time(TIMELINE, duration=float(step) * self.width)
-                    rec.log(f"{axes.origin}/plot/reach", rr.Boxes2D(
-                        mins=np.c_[np.full(sel.sum(), step * self.width), lo[sel]],
-                        sizes=np.c_[np.full(sel.sum(), self.width), hi[sel] - lo[sel]],
-                        colors=colours[sel], radii=_BOX, draw_order=20))
-        for sims, path, colour, radius, order in self._strips():
-            if sims.u is not None:
-                for t0, strips in sims.strips_control(j):
-                    rec.set_time(TIMELINE, duration=t0)
-                    rec.log(f"{axes.origin}/plot/{path}", rr.LineStrips2D(strips, radii=radius, colors=colour, draw_order=order))
-
-    def _strips(self):
-        """Return (simulations, entity name, colour, radius, draw order) of what is drawn as line strips."""
-        out = []
-        if self.sim is not None:
-            out.append((self.sim, "simulations", layout.SIMULATION_COLOUR, _LINE, 30))
-        if self.witness is not None:
-            out.append((self.witness, "witness", layout.WITNESS_COLOUR, 2 * _LINE, 40))
-        return out
-
-    def _log_tube(self, rec, axes: _Axes, x, w, lo, hi) -> None:
-        """Return nothing; log the boxes (x, lo) + (w, hi - lo) one batch per segment group."""
-        finite = np.isfinite(x) & np.isfinite(w) & np.isfinite(lo) & np.isfinite(hi)
-        if np.any(~finite) and not any("unbounded" in s for s in self.warnings):
-            self.warnings.append(f"{int(np.sum(~finite))} segment boxes are unbounded and not drawn")
-        colours = np.array([layout.colour(s) for s in self.status], dtype=np.uint8).reshape(-1, 4)
-        for g in np.unique(self.group):
-            sel = (self.group == g) & finite
-            if np.any(sel):
-                rec.set_time(TIMELINE, duration=float(g) * self.width)
-                rec.log(f"{axes.origin}/plot/reach", rr.Boxes2D(
-                    mins=np.c_[x[sel], lo[sel]], sizes=np.c_[w[sel], hi[sel] - lo[sel]],
-                    colors=colours[sel], radii=_BOX, draw_order=20))
-
-    # -- cells -------------------------------------------------------------
     def cells_axes(self) -> _Axes:
         """Return the cells view over the two states split into most pieces."""
         boxes = self.report.get("cell_boxes") or []
@@ -256,30 +175,199 @@ class _Recording:
         self._cell_data = (a, b, lo, hi)
         x = layout.plot_range([lo[:, a], hi[:, a]])
         y = layout.plot_range([lo[:, b], hi[:, b]])
-        return _Axes("/cells", f"initial cells over ({self.states[a]}, {self.states[b]})",
-                     self.states[a], self.states[b], x, y, PHASE_FRAME)
+        # room on the right for the witness's label, often at a corner of the initial set
+        return _Axes("/cells", f"initial cells: {self.states[b]} over {self.states[a]}", x, y, CELLS_FRAME, 20.0)
+
+    # -- writing -----------------------------------------------------------
+    def save(self, target: str) -> None:
+        """Return nothing; log every view and the blueprint into ``target``."""
+        states = [self.state_axes(i) for i in range(len(self.states))]
+        phases = [self.phase_axes(a, b) for a, b in self.pairs]
+        controls = [self.control_axes(j) for j in range(len(self.controls))]
+        margins = [self.margin_axes(i) for i in self.margin_specs]
+        cells = self.cells_axes()
+        rec = rr.RecordingStream("fmireach", recording_id=f"fmireach-{self.problem.name}", send_properties=True)
+        rec.save(target, default_blueprint=self.blueprint(states, phases + margins, controls, cells))
+        rec.set_log_tick_enabled(False)
+        rec.set_log_time_enabled(False)
+        with rec:
+            rec.send_recording_name(self.problem.name)
+            for i, axes in enumerate(states):
+                self.log_state(rec, axes, i)
+            for (a, b), axes in zip(self.pairs, phases):
+                self.log_phase(rec, axes, self.states.index(a), self.states.index(b))
+            for j, axes in enumerate(controls):
+                self.log_control(rec, axes, j)
+            for i, axes in zip(self.margin_specs, margins):
+                self.log_margin(rec, axes, i)
+            self.log_cells(rec, cells)
+            rec.log("/verdict", rr.TextDocument(self.text(), media_type="text/markdown"), static=True)
+
+    def log_state(self, rec, axes: _Axes, i: int) -> None:
+        """Return nothing; log state i over time: spec bands, segment boxes, simulations, witness."""
+        name = self.states[i]
+        regions = [(r, _widen_at(r.window, self.time_range), r.bounds[name]) for r in self.regions if name in r.bounds]
+        _static(rec, axes, *_spec_boxes(axes, regions))
+        _send_boxes(rec, f"{axes.origin}/plot/reach", self._time_boxes(self.t[:, 0], self.t[:, 1],
+                                                                        self.lo[:, i], self.hi[:, i]))
+        for sims, entity in self._strips():
+            if sims.has(name):
+                _send_strips(rec, f"{axes.origin}/plot/{entity}", sims.strips_over_time(name), *_style(entity))
+
+    def log_phase(self, rec, axes: _Axes, ia: int, ib: int) -> None:
+        """Return nothing; log a phase plane: spec regions (an ``at`` spec at its time), segment boxes, simulations."""
+        a, b = self.states[ia], self.states[ib]
+        regions, slices = [], []
+        for r in self.regions:
+            if a not in r.bounds and b not in r.bounds:
+                continue
+            box = [r.bounds.get(a, (-math.inf, math.inf)), r.bounds.get(b, (-math.inf, math.inf))]
+            if r.kind == "at":
+                extent, slice_boxes = self._at_time(r.window[0], ia, ib)
+                for d in (0, 1):  # a side the spec leaves free spans what is there at its time, not the whole axis
+                    if not math.isfinite(box[d][0]) and not math.isfinite(box[d][1]) and extent is not None:
+                        box[d] = extent[d]
+                slices.append(slice_boxes)
+            regions.append((r, box[0], box[1]))
+        spec = _spec_boxes(axes, regions)
+        if slices:
+            mins = np.concatenate([s[0] for s in slices])
+            maxs = np.concatenate([s[1] for s in slices])
+            spec = _add_boxes(spec, mins, maxs, layout.SPEC_COLOUR, _BOX)
+        _static(rec, axes, *spec)
+        ok = np.all(np.isfinite(self.lo[:, [ia, ib]]) & np.isfinite(self.hi[:, [ia, ib]]), axis=1)
+        rows: dict[float, list] = {}
+        for g in np.unique(self.group[ok]):
+            for status in np.unique(self.status[ok & (self.group == g)]):
+                sel = ok & (self.group == g) & (self.status == status)
+                mins, maxs = np.unique(np.c_[self.lo[sel][:, [ia, ib]], self.hi[sel][:, [ia, ib]]], axis=0).reshape(
+                    -1, 2, 2).transpose(1, 0, 2)
+                rows.setdefault(float(g) * self.width, []).append((mins, maxs, layout.colour(status)))
+        _send_boxes(rec, f"{axes.origin}/plot/reach", rows, axes)
+        for sims, entity in self._strips():
+            if sims.has(a) and sims.has(b):
+                _send_strips(rec, f"{axes.origin}/plot/{entity}", sims.strips_phase(a, b), *_style(entity))
+                if entity == "witness":
+                    start = np.c_[sims.values(a)[:, 0], sims.values(b)[:, 0]]
+                    rec.log(f"{axes.origin}/plot/witness", rr.Points2D(start, radii=-4.0, colors=layout.WITNESS_COLOUR,
+                                                                       draw_order=ORDER["witness"]), static=True)
+
+    def _at_time(self, t: float, ia: int, ib: int) -> tuple[list[tuple[float, float]] | None, tuple]:
+        """Return the extent in (a, b) of what is there at time t (segments covering t, simulations at t), and
+        those segments' boxes (mins, maxs; none beyond ``OUTLINE_ABOVE``)."""
+        cover = (self.t[:, 0] <= t) & (t <= self.t[:, 1])
+        cover &= np.all(np.isfinite(self.lo[:, [ia, ib]]) & np.isfinite(self.hi[:, [ia, ib]]), axis=1)
+        lo, hi = self.lo[cover][:, [ia, ib]], self.hi[cover][:, [ia, ib]]
+        parts_lo, parts_hi = [lo], [hi]
+        if self.sim is not None and self.sim.has(self.states[ia]) and self.sim.has(self.states[ib]):
+            p = np.c_[self.sim.at(self.states[ia], t), self.sim.at(self.states[ib], t)]
+            p = p[np.all(np.isfinite(p), axis=1)]
+            parts_lo.append(p)
+            parts_hi.append(p)
+        lo_all, hi_all = np.concatenate(parts_lo), np.concatenate(parts_hi)
+        boxes = (lo, hi) if 0 < len(lo) <= OUTLINE_ABOVE else (np.zeros((0, 2)), np.zeros((0, 2)))
+        if lo_all.size == 0:
+            return None, boxes
+        a, b = lo_all.min(axis=0), hi_all.max(axis=0)
+        pad = 0.1 * np.maximum(b - a, 1e-9 + 1e-9 * np.abs(a))
+        return [(float(a[d] - pad[d]), float(b[d] + pad[d])) for d in (0, 1)], boxes
+
+    def log_control(self, rec, axes: _Axes, j: int) -> None:
+        """Return nothing; log control j over time: control-set boxes per period, simulated controls."""
+        _static(rec, axes)
+        if self.control_sets:
+            k = np.array([int(c["k"]) for c in self.control_sets])
+            cells = np.array([int(c.get("cell", 0)) for c in self.control_sets])
+            lo = np.array([_num(c["lo"][j], -math.inf) for c in self.control_sets])
+            hi = np.array([_num(c["hi"][j], math.inf) for c in self.control_sets])
+            status = np.array([self.statuses.get(int(c), "none") for c in cells], dtype=object)
+            start = k * self.width
+            _send_boxes(rec, f"{axes.origin}/plot/reach", self._time_boxes(start, start + self.width, lo, hi, status,
+                                                                            groups=k))
+        for sims, entity in self._strips():
+            if sims.u is not None:
+                _send_strips(rec, f"{axes.origin}/plot/{entity}", sims.strips_control(j), *_style(entity))
+
+    def log_margin(self, rec, axes: _Axes, i: int) -> None:
+        """Return nothing; log the margin's bounds per segment, its sign region over the window, the simulations' margins."""
+        spec = self.problem.specs[i]
+        bounds, values = self._margins[i]
+        region = layout.Region(i, spec.kind, spec.window, {"margin": (0.0, math.inf)})
+        _static(rec, axes, *_spec_boxes(axes, [(region, _widen_at(spec.window, self.time_range), (0.0, math.inf))]))
+        _send_boxes(rec, f"{axes.origin}/plot/reach", self._time_boxes(self.t[:, 0], self.t[:, 1],
+                                                                        bounds[:, 0], bounds[:, 1]))
+        if values is not None:
+            def strips():
+                for k in range(self.sim.t.shape[0]):
+                    drawn = self.sim.drawn
+                    found = [np.c_[self.sim.t[k, drawn], values[m, k, drawn]] for m in range(self.sim.count)]
+                    yield float(self.sim.t[k, 0]), [p for p in found if np.all(np.isfinite(p))]
+
+            _send_strips(rec, f"{axes.origin}/plot/simulations", strips(), *_style("simulations"))
+
+    def _time_boxes(self, t0, t1, lo, hi, status=None, groups=None) -> dict[float, list]:
+        """Return a time plot's boxes per period start: per time interval and status, the union of the intervals
+        [lo, hi] as disjoint boxes (exact); boxes with an infinite side are left out."""
+        status = self.status if status is None else status
+        groups = self.group if groups is None else groups
+        ok = np.isfinite(t0) & np.isfinite(t1) & np.isfinite(lo) & np.isfinite(hi)
+        rows: dict[float, list] = {}
+        if not np.any(ok):
+            return rows
+        t0, t1, lo, hi, status, groups = t0[ok], t1[ok], lo[ok], hi[ok], status[ok], groups[ok]
+        names = sorted(set(status.tolist()))
+        intervals, index = np.unique(np.c_[t0, t1], axis=0, return_inverse=True)
+        index = index.ravel()
+        code = np.array([names.index(s) for s in status])
+        keys, mlo, mhi = layout.merge_intervals(index * len(names) + code, lo, hi)
+        interval, which = keys // len(names), keys % len(names)
+        group_of = np.empty(len(intervals), dtype=np.int64)
+        group_of[index] = groups
+        entry_group = group_of[interval]
+        for g in np.unique(entry_group):
+            for c in np.unique(which[entry_group == g]):
+                part = (entry_group == g) & (which == c)
+                iv = intervals[interval[part]]
+                rows.setdefault(float(g) * self.width, []).append(
+                    (np.c_[iv[:, 0], mlo[part]], np.c_[iv[:, 1], mhi[part]], layout.colour(names[c])))
+        return rows
 
     def log_cells(self, rec, axes: _Axes) -> None:
-        """Return nothing; log the initial cells coloured by status and the simulations' initial points."""
+        """Return nothing; log the initial cells coloured by status, the simulations' initial points, the witness's."""
         a, b, lo, hi = self._cell_data
         boxes = self.report.get("cell_boxes") or []
         statuses = [str(c.get("status", "none")) for c in boxes] or ["none"]
         labels = [f"cell {int(c['cell'])}" for c in boxes] or ["X0"]
-        rec.log(f"{axes.origin}/plot/cells", rr.Boxes2D(
-            mins=np.c_[lo[:, a], lo[:, b]], sizes=np.c_[hi[:, a] - lo[:, a], hi[:, b] - lo[:, b]],
-            colors=[layout.colour(s) for s in statuses],
-            labels=labels, show_labels=len(labels) <= 32, radii=_BOX), static=True)
+        mins, maxs = np.c_[lo[:, a], lo[:, b]], np.c_[hi[:, a], hi[:, b]]
+        colours = np.array([layout.colour(s) for s in statuses], dtype=np.uint8)
+        if len(labels) > LABELLED_CELLS:  # many cells share a projection: one box per projection and status
+            _, first = np.unique(np.c_[mins, maxs, colours], axis=0, return_index=True)
+            mins, maxs, colours, labels = mins[first], maxs[first], colours[first], None
+        cells = rr.Boxes2D(mins=mins, sizes=maxs - mins, colors=colours, labels=labels, show_labels=labels is not None,
+                           radii=_BOX, draw_order=ORDER["reach"])
+        extra = [cells]
         if self.sim is not None and self.sim.has(self.states[a]) and self.sim.has(self.states[b]):
             p = np.c_[self.sim.values(self.states[a])[:, 0], self.sim.values(self.states[b])[:, 0]]
-            rec.log(f"{axes.origin}/plot/simulations", rr.Points2D(
-                p[np.all(np.isfinite(p), axis=1)], radii=-2.0, colors=layout.SIMULATION_COLOUR), static=True)
+            extra.append(rr.Points2D(p[np.all(np.isfinite(p), axis=1)], radii=-2.0, colors=layout.SIMULATION_COLOUR,
+                                     draw_order=ORDER["simulations"]))
+        _static(rec, axes, extra=extra)
+        w = self.witness
+        if w is not None and w.has(self.states[a]) and w.has(self.states[b]):
+            start = np.c_[w.values(self.states[a])[:, 0], w.values(self.states[b])[:, 0]]
+            rec.log(f"{axes.origin}/plot/witness", rr.Points2D(start, radii=-5.0, colors=layout.WITNESS_COLOUR,
+                                                               labels=["witness"], show_labels=True,
+                                                               draw_order=ORDER["witness"]), static=True)
+
+    def _strips(self):
+        """Return (simulations, entity name) of what is drawn as line strips: the simulations, then the witness."""
+        return [(s, e) for s, e in ((self.sim, "simulations"), (self.witness, "witness")) if s is not None]
 
     # -- text and layout ---------------------------------------------------
     def text(self) -> str:
         """Return the verdict document (markdown): verdict, reason, cells, specs, settings, warnings, legend."""
         r = self.report
         lines = [f"# {self.problem.name}: {r.get('verdict', '?')}", "", str(r.get("reason", "")), ""]
-        statuses = layout.cell_statuses(r)
+        statuses = self.statuses
         counts = {s: list(statuses.values()).count(s) for s in ("holds", "unknown", "violated") if s in statuses.values()}
         if r.get("cells") or statuses:
             lines.append(f"- cells: {r.get('cells', len(statuses))}"
@@ -290,7 +378,9 @@ class _Recording:
             lines.append(f"- simulations: {self.sim.count}")
         if r.get("witness"):
             w = r["witness"]
-            lines.append(f"- witness (red): violates {w.get('spec', '?')} at t = {w.get('time', '?')}")
+            start = ", ".join(f"{k} = {v:.6g}" for k, v in (w.get("initial") or {}).items())
+            lines.append(f"- witness (thick red line; its start is the red point): from {start or '?'}, "
+                         f"violates {w.get('spec', '?')} at t = {w.get('time', '?')}")
         if r.get("elapsed_s") is not None:
             lines.append(f"- elapsed: {float(r['elapsed_s']):.3g} s")
         lines += ["", "## Specifications", ""]
@@ -307,9 +397,10 @@ class _Recording:
         lines += ["", "## Warnings", ""] + ([f"- {w}" for w in warnings] or ["none"])
         lines += ["", "## Legend", "",
                   "Boxes: reach segments and control sets, coloured by their cell's status "
-                  "(green holds, orange unknown, red violated, blue: no status). "
-                  "Yellow boxes: regions a spec requires; red: regions it forbids. "
-                  "Lines: simulations of the FMU binary in closed loop (red: the witness). "
+                  "(green holds, orange unknown, red violated, blue: no status), drawn above the simulations. "
+                  "Yellow: regions a spec requires (an `at` spec at its time, with the reach boxes of that time "
+                  "in yellow in the phase planes); red: regions it forbids. "
+                  "Thin lines: simulations of the FMU binary in closed loop; thick red: the witness. "
                   "Views show everything up to the time cursor."]
         return "\n".join(lines)
 
@@ -319,10 +410,9 @@ class _Recording:
                                    end=rr.TimeRangeBoundary.cursor_relative(seconds=0.0))
 
         def view(axes: _Axes) -> rrb.Spatial2DView:
-            w, h = axes.frame
+            (left, right), (top, bottom) = _bounds(axes)
             return rrb.Spatial2DView(origin=axes.origin, name=axes.title, time_ranges=upto,
-                                     visual_bounds=rrb.VisualBounds2D(x_range=[-0.16 * w, 1.12 * w],
-                                                                      y_range=[-0.14 * h, 1.14 * h]))
+                                     visual_bounds=rrb.VisualBounds2D(x_range=[left, right], y_range=[top, bottom]))
 
         left = rrb.Grid(*[view(a) for a in states], grid_columns=2 if len(states) > 3 else 1, name="states over time")
         middle = [view(a) for a in phases + controls]
@@ -334,10 +424,18 @@ class _Recording:
 
 
 class _Simulations:
-    """Trajectories per period: ``t`` (K, P + 1), ``x`` (m, K, P + 1, n) over ``names``, ``u`` (m, K, controls)."""
+    """Trajectories per period: ``t`` (K, P + 1), ``x`` (m, K, P + 1, n) over ``names``, ``u`` (m, K, controls).
 
-    def __init__(self, t, x, names, u):
+    ``drawn`` are the sample indices within a period that line strips go
+    through: both ends and evenly spaced ones between, at most
+    ``DRAWN_INTERVALS`` over the horizon (every sample when ``thin`` is False).
+    """
+
+    def __init__(self, t, x, names, u, thin: bool = True):
         self.t, self.x, self.names, self.u = t, x, tuple(names), u
+        periods, points = t.shape
+        step = max(1, min(math.ceil(periods * (points - 1) / DRAWN_INTERVALS), (points - 1) // 2)) if thin else 1
+        self.drawn = np.unique(np.r_[np.arange(0, points, step), points - 1])
 
     @property
     def count(self) -> int:
@@ -371,7 +469,7 @@ class _Simulations:
         u = None
         if controls and all(c in wc for c in controls):
             u = np.array([[wc[c][k] for c in controls] for k in range(periods)], dtype=float)[None]
-        return cls(times[index], values[index][None], names, u)
+        return cls(times[index], values[index][None], names, u, thin=False)
 
     def has(self, name: str) -> bool:
         return name in self.names
@@ -380,6 +478,11 @@ class _Simulations:
         """Return the samples of one state: shape (m, K (P + 1))."""
         return self.x[..., self.names.index(name)].reshape(self.count, -1)
 
+    def at(self, name: str, t: float) -> np.ndarray:
+        """Return each trajectory's state ``name`` at time t (linear between samples): shape (m,)."""
+        times = self.t.ravel()
+        return np.array([np.interp(t, times, v) for v in self.values(name)])
+
     def control(self, j: int) -> np.ndarray:
         return self.u[..., j]
 
@@ -387,14 +490,14 @@ class _Simulations:
         """Yield per period its start time and the (t, name) strips of every trajectory that is finite there."""
         i = self.names.index(name)
         for k in range(self.t.shape[0]):
-            strips = [np.c_[self.t[k], self.x[m, k, :, i]] for m in range(self.count)]
+            strips = [np.c_[self.t[k, self.drawn], self.x[m, k, self.drawn, i]] for m in range(self.count)]
             yield float(self.t[k, 0]), [s for s in strips if np.all(np.isfinite(s))]
 
     def strips_phase(self, a: str, b: str):
         """Yield per period its start time and the (a, b) strips of every trajectory that is finite there."""
         ia, ib = self.names.index(a), self.names.index(b)
         for k in range(self.t.shape[0]):
-            strips = [np.c_[self.x[m, k, :, ia], self.x[m, k, :, ib]] for m in range(self.count)]
+            strips = [np.c_[self.x[m, k, self.drawn, ia], self.x[m, k, self.drawn, ib]] for m in range(self.count)]
             yield float(self.t[k, 0]), [s for s in strips if np.all(np.isfinite(s))]
 
     def strips_control(self, j: int):
@@ -413,6 +516,13 @@ def _num(v, missing: float) -> float:
     return missing if v is None else float(v)
 
 
+def _style(entity: str) -> tuple[float, tuple[int, int, int, int], float]:
+    """Return (radius, colour, draw order) of the line strips of ``simulations`` or ``witness``."""
+    if entity == "witness":
+        return _WITNESS, layout.WITNESS_COLOUR, ORDER["witness"]
+    return _SIMULATION, layout.SIMULATION_COLOUR, ORDER["simulations"]
+
+
 def _widen_at(window: tuple[float, float], time_range: tuple[float, float]) -> tuple[float, float]:
     """Return an ``at`` spec's instant as a thin slab of 1 % of the time axis (a zero-width box is invisible)."""
     if window[1] > window[0]:
@@ -425,42 +535,144 @@ def _clip(v: float, lo: float, hi: float) -> float:
     return min(max(v, lo), hi)
 
 
-def _regions(rec, axes: _Axes, boxes, time_axis: bool) -> None:
-    """Return nothing; log spec regions (x interval, y interval) clipped to the plot, static."""
-    if not boxes:
-        return
+def _spec_boxes(axes: _Axes, boxes) -> tuple[list, list, list, list, list]:
+    """Return mins, maxs, colours, radii and labels of spec regions (x interval, y interval), clipped to the plot."""
     (x0, x1), (y0, y1) = axes.x_range, axes.y_range
-    mins, sizes, colours, labels = [], [], [], []
+    mins, maxs, colours, radii, labels = [], [], [], [], []
     for r, (a, b), (c, d) in boxes:
         a, b, c, d = _clip(a, x0, x1), _clip(b, x0, x1), _clip(c, y0, y1), _clip(d, y0, y1)
         if b < a or d < c:
             continue
         mins.append((a, c))
-        sizes.append((b - a, d - c))
+        maxs.append((b, d))
         colours.append(r.colour)
-        when = "" if not time_axis else (f" at t = {r.window[0]:g}" if r.kind == "at" else "")
-        labels.append(f"spec {r.spec + 1} ({r.kind}{when})")
-    if mins:
-        rec.log(f"{axes.origin}/plot/spec", rr.Boxes2D(mins=mins, sizes=sizes, colors=colours, labels=labels,
-                                                       show_labels=False, radii=2 * _BOX, draw_order=10), static=True)
-        # the viewer places box labels before this view's flip; a point at each box's upper left carries them instead
-        corners = [(x, y + h) for (x, y), (_, h) in zip(mins, sizes)]
-        rec.log(f"{axes.origin}/plot/spec_labels", rr.Points2D(corners, radii=-1.0, colors=colours, labels=labels,
-                                                               show_labels=True, draw_order=11), static=True)
+        radii.append(_SPEC)
+        labels.append(f"spec {r.spec + 1} (" + (f"at t = {r.window[0]:g})" if r.kind == "at" else f"{r.kind})"))
+    return mins, maxs, colours, radii, labels
 
 
-def _frame(rec, axes: _Axes) -> None:
-    """Return nothing; log the view's transform (data units to the plotted frame), its frame and tick labels."""
+def _add_boxes(spec, mins, maxs, colour, radius):
+    """Return ``spec`` (as ``_spec_boxes`` returns it) with unlabelled boxes added after the labelled ones."""
+    m, M, c, r, labels = spec
+    return (m + [tuple(p) for p in mins], M + [tuple(p) for p in maxs], c + [colour] * len(mins),
+            r + [radius] * len(mins), labels)
+
+
+def _bounds(axes: _Axes) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Return the view's visual bounds (view units, y down): the frame, its tick numbers and a margin."""
+    w, h = axes.frame
+    widest = max([glyphs.width(label, TICK_HEIGHT) for _, label in _ticks(axes)[1]] or [0.0])
+    left = TICK_GAP + widest + 3.0
+    return (-left, w + axes.right_margin), (-5.0, h + TICK_GAP + TICK_HEIGHT + 3.0)
+
+
+def _ticks(axes: _Axes) -> tuple[list[tuple[float, str]], list[tuple[float, str]]]:
+    """Return the x and y ticks as (value, label) pairs, fewer where neighbouring numbers would touch."""
+    (x0, x1), (y0, y1) = axes.x_range, axes.y_range
+    sx, sy = axes.scale
+    for count in (5, 4, 3, 2, 1):
+        xt = [(t, f"{t:g}") for t in layout.ticks(x0, x1, count)]
+        widest = max(glyphs.width(label, TICK_HEIGHT) for _, label in xt)
+        if len(xt) < 2 or (xt[1][0] - xt[0][0]) * sx >= widest + 2 * TICK_HEIGHT:
+            break
+    for count in (5, 4, 3, 2, 1):
+        yt = [(v, f"{v:g}") for v in layout.ticks(y0, y1, count)]
+        if len(yt) < 2 or (yt[1][0] - yt[0][0]) * sy >= 2 * TICK_HEIGHT:
+            break
+    return xt, yt
+
+
+def _decorations(axes: _Axes) -> list[np.ndarray]:
+    """Return the frame, the tick marks and the tick numbers as strips in data units."""
     (x0, x1), (y0, y1) = axes.x_range, axes.y_range
     w, h = axes.frame
-    sx, sy = w / (x1 - x0), h / (y1 - y0)
-    rec.log(f"{axes.origin}/plot", rr.Transform3D(translation=[-x0 * sx, y1 * sy, 0.0], scale=[sx, -sy, 1.0]),
-            static=True)
-    rec.log(f"{axes.origin}/plot/frame", rr.LineStrips2D([[(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)]],
-                                                         radii=-0.75, colors=(160, 160, 160, 255), draw_order=0),
-            static=True)
-    xt, yt = layout.ticks(x0, x1), layout.ticks(y0, y1)
-    points = [(t, y0) for t in xt] + [(x0, v) for v in yt] + [(x1 + 0.04 * (x1 - x0), y0), (x0, y1 + 0.06 * (y1 - y0))]
-    labels = [f"{t:g}" for t in xt] + [f"{v:g}" for v in yt] + [axes.x_name, axes.y_name]
-    rec.log(f"{axes.origin}/plot/ticks", rr.Points2D(points, radii=_TICK, labels=labels, show_labels=True,
-                                                     colors=(160, 160, 160, 255), draw_order=1), static=True)
+    sx, sy = axes.scale
+    frame = axes.data([0, w, w, 0, 0], [0, 0, h, h, 0])
+    strips = [frame]
+    xt, yt = _ticks(axes)
+    for t, label in xt:
+        u = (t - x0) * sx
+        strips.append(axes.data([u, u], [0, -TICK_LENGTH]))
+        strips += [axes.data(p[:, 0], p[:, 1]) for p in glyphs.strokes(label, u, -TICK_GAP, TICK_HEIGHT, "top")]
+    for v, label in yt:
+        q = (v - y0) * sy
+        strips.append(axes.data([0, -TICK_LENGTH], [q, q]))
+        strips += [axes.data(p[:, 0], p[:, 1]) for p in glyphs.strokes(label, -TICK_GAP, q, TICK_HEIGHT, "right")]
+    return strips
+
+
+def _static(rec, axes: _Axes, mins=(), maxs=(), colours=(), radii=(), labels=(), extra=()) -> None:
+    """Return nothing; log the view's static entity in one row: its transform (data units to the plotted frame),
+    frame, ticks and tick numbers, spec regions with their labels (at each region's upper left), and ``extra``."""
+    (x0, x1), (y0, y1) = axes.x_range, axes.y_range
+    sx, sy = axes.scale
+    parts = [rr.Transform3D(translation=[-x0 * sx, y1 * sy, 0.0], scale=[sx, -sy, 1.0]),
+             rr.LineStrips2D(_decorations(axes), radii=_FRAME, colors=_FRAME_COLOUR, draw_order=ORDER["frame"])]
+    if mins:
+        mins, maxs = np.asarray(mins, dtype=float), np.asarray(maxs, dtype=float)
+        parts.append(rr.Boxes2D(mins=mins, sizes=maxs - mins, colors=colours, radii=radii, draw_order=ORDER["spec"]))
+        if labels:
+            # the viewer hangs labels below their anchor: at a region's upper left, inside the region
+            corners = np.c_[mins[: len(labels), 0], maxs[: len(labels), 1]]
+            parts.append(rr.Points2D(corners, radii=-1.0, colors=colours[: len(labels)], labels=labels,
+                                     show_labels=True, draw_order=ORDER["labels"]))
+    parts += list(extra)
+    rec.log(f"{axes.origin}/plot", *parts, static=True)
+
+
+def _send_boxes(rec, entity: str, rows: Mapping[float, list], axes: _Axes | None = None) -> None:
+    """Return nothing; send the boxes of every period as one chunk, one row per period.
+
+    ``rows`` maps a period's start time to a list of (mins, maxs, colour)
+    groups; with ``axes`` (a phase plane), a group of more than
+    ``OUTLINE_ABOVE`` boxes is drawn as the outline of its union.
+    """
+    times, centers, halves, colours, box_counts, outlines, outline_colours, outline_counts = [], [], [], [], [], [], [], []
+    for t in sorted(rows):
+        n_boxes = n_outlines = 0
+        for mins, maxs, colour in rows[t]:
+            if axes is not None and len(mins) > OUTLINE_ABOVE:
+                segments = layout.union_outline(mins, maxs, axes.x_range, axes.y_range, OUTLINE_RASTER)
+                outlines += list(segments)
+                outline_colours += [colour] * len(segments)
+                n_outlines += len(segments)
+            else:
+                centers.append((mins + maxs) / 2)
+                halves.append((maxs - mins) / 2)
+                colours += [colour] * len(mins)
+                n_boxes += len(mins)
+        times.append(t)
+        box_counts.append(n_boxes)
+        outline_counts.append(n_outlines)
+    if not times:
+        return
+    index = [rr.TimeColumn(TIMELINE, duration=times)]
+    columns = []
+    if sum(box_counts):
+        columns += rr.Boxes2D.columns(centers=np.concatenate(centers), half_sizes=np.concatenate(halves),
+                                      colors=np.array(colours, dtype=np.uint8)).partition(box_counts)
+        columns += rr.Boxes2D.columns(radii=np.full(len(times), _BOX), draw_order=np.full(len(times), ORDER["reach"]))
+    if sum(outline_counts):
+        columns += rr.LineStrips2D.columns(strips=outlines, colors=np.array(outline_colours, dtype=np.uint8)).partition(
+            outline_counts)
+        columns += rr.LineStrips2D.columns(radii=np.full(len(times), _BOX),
+                                           draw_order=np.full(len(times), ORDER["reach"]))
+    if columns:
+        rec.send_columns(entity, indexes=index, columns=columns)
+
+
+def _send_strips(rec, entity: str, periods, radius: float, colour, order: float) -> None:
+    """Return nothing; send line strips given per period as (start time, strips) in one chunk, one row per period."""
+    times, strips, counts = [], [], []
+    for t0, found in periods:
+        if found:
+            times.append(t0)
+            strips += found
+            counts.append(len(found))
+    if not times:
+        return
+    rows = len(times)
+    rec.send_columns(entity, indexes=[rr.TimeColumn(TIMELINE, duration=times)],
+                     columns=[*rr.LineStrips2D.columns(strips=strips).partition(counts),
+                              *rr.LineStrips2D.columns(radii=np.full(rows, radius), colors=np.tile(np.array(colour, dtype=np.uint8), (rows, 1)),
+                                                       draw_order=np.full(rows, order))])

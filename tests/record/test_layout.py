@@ -103,3 +103,77 @@ def test_margin_bounds_contain_the_exact_margin(box, rnd):
                                         "v_ego": np.array(points)[:, 2]})
     assert values.shape == (len(points),) and np.all((b[0] - 1e-9 <= values) & (values <= b[1] + 1e-9))
     assert np.all(np.isinf(layout.margin_bounds(acc, np.array([[-np.inf, 0, 0]]), np.ones((1, 3)), states)))
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 3), st.integers(-20, 20), st.integers(0, 8)), min_size=1, max_size=40))
+def test_merge_intervals_keeps_each_keys_union_exactly(triples):
+    keys = np.array([k for k, _, _ in triples])
+    lo = np.array([a / 4 for _, a, _ in triples])
+    hi = np.array([(a + w) / 4 for _, a, w in triples])
+    mk, mlo, mhi = layout.merge_intervals(keys, lo, hi)
+    for key in set(keys.tolist()):
+        wanted = {Fraction(int(x)) / 8 for a, b in zip(lo[keys == key], hi[keys == key])
+                  for x in range(int(a * 8), int(b * 8) + 1)}  # the union sampled on a grid finer than the ends
+        got = [(a, b) for k, a, b in zip(mk, mlo, mhi) if k == key]
+        assert all(a[1] < b[0] for a, b in zip(got, got[1:]))  # disjoint, apart, sorted
+        assert {Fraction(int(x)) / 8 for a, b in got for x in range(int(a * 8), int(b * 8) + 1)} == wanted
+        assert {a for a, _ in got} <= set(lo[keys == key]) and {b for _, b in got} <= set(hi[keys == key])
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(st.floats(-1, 1), st.floats(-1, 1), st.floats(0.01, 1), st.floats(0.01, 1)),
+                min_size=1, max_size=12), st.integers(4, 40))
+def test_union_outline_is_the_boundary_of_the_outward_rounded_boxes(boxes, cells):
+    mins = np.array([(x, y) for x, y, _, _ in boxes])
+    maxs = np.array([(x + w, y + h) for x, y, w, h in boxes])
+    ranges = (-1.2, 1.5), (-1.1, 1.6)
+    segments = layout.union_outline(mins, maxs, *ranges, cells)
+    # the same raster filled box by box, and its boundary as unit edges
+    (x0, x1), (y0, y1) = ranges
+    dx, dy = (x1 - x0) / cells, (y1 - y0) / cells
+    grid = np.zeros((cells, cells), dtype=bool)
+    for (a, b), (c, d) in zip(mins, maxs):
+        i0, i1 = int(np.clip(np.floor((a - x0) / dx), 0, cells)), int(np.clip(np.ceil((c - x0) / dx), 0, cells))
+        j0, j1 = int(np.clip(np.floor((b - y0) / dy), 0, cells)), int(np.clip(np.ceil((d - y0) / dy), 0, cells))
+        grid[j0:j1, i0:i1] = True
+        # outward: the box, clipped to the ranges, lies inside its cells
+        assert x0 + i0 * dx <= max(a, x0) + 1e-12 and min(c, x1) - 1e-12 <= x0 + i1 * dx
+    padded = np.pad(grid, 1)
+    wanted = set()
+    for r in range(cells + 1):
+        for c in range(cells):
+            if padded[r, c + 1] != padded[r + 1, c + 1]:
+                wanted.add(("h", r, c))
+    for c in range(cells + 1):
+        for r in range(cells):
+            if padded[r + 1, c] != padded[r + 1, c + 1]:
+                wanted.add(("v", c, r))
+    got = set()
+    for (ax, ay), (bx, by) in segments:
+        if ay == by:
+            r = round((ay - y0) / dy)
+            got |= {("h", r, c) for c in range(round((ax - x0) / dx), round((bx - x0) / dx))}
+        else:
+            c = round((ax - x0) / dx)
+            got |= {("v", c, r) for r in range(round((ay - y0) / dy), round((by - y0) / dy))}
+    assert got == wanted
+
+
+def test_margin_bounds_on_all_segments_at_once_equal_those_segment_by_segment():
+    acc = spec("always", (0, 5), "x_lead - x_ego - 1.4 * v_ego - 10 >= 0 and v_ego <= 40")
+    states = ("x_lead", "x_ego", "v_ego")
+    rng = np.random.default_rng(4)
+    lo = rng.uniform(-50, 50, size=(30, 3))
+    hi = lo + rng.uniform(0, 20, size=(30, 3))
+    lo[3, 1] = -np.inf
+    got = layout.margin_bounds(acc, lo, hi, states)
+    for g in range(30):
+        if g == 3:
+            assert np.all(np.isinf(got[g]))
+            continue
+        bounds = acc.condition_bounds({v: (lo[g, c], hi[g, c]) for c, v in enumerate(states)})
+        assert tuple(got[g]) == (min(b[0] for b in bounds), min(b[1] for b in bounds))
+    root = spec("always", (0, 5), "sqrt(x_lead) >= 1")  # leaves its domain on some segments only
+    mixed = layout.margin_bounds(root, lo, hi, states)
+    assert np.all(np.isinf(mixed[lo[:, 0] < 0])) and np.all(np.isfinite(mixed[(lo[:, 0] > 0) & np.isfinite(lo[:, 1])]))
