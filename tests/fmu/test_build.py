@@ -26,7 +26,8 @@ ENGINE = "OpenModelica1.18.0_VehProp.SimulationModel.Vehicle.Engine.fmu"
 def corpus(name: str) -> Path:
     path = CORPUS / name
     if not path.is_file():
-        pytest.skip(f"{name} not found in {CORPUS} (set FMIREACH_FMUS_REAL)")
+        pytest.skip(f"{name} of the real-FMU corpus not found in {CORPUS}, data outside the repository "
+                    "(set FMIREACH_FMUS_REAL)")
     return path
 
 

@@ -320,7 +320,8 @@ _SPEC = {
 def test_fmus_follow_the_benchmark_dynamics(plant):
     spec_path = _benchmarks() / _SPEC[plant] / "spec.toml"
     if not spec_path.is_file():
-        pytest.skip(f"benchmark data not found at {spec_path} (set FMIREACH_BENCHMARKS)")
+        pytest.skip(f"compares fmus/ with the ARCH-COMP benchmark definition {spec_path}, "
+                    "data outside the repository (set FMIREACH_BENCHMARKS)")
     dynamics = tomllib.loads(spec_path.read_text())["dynamics"]
     model = modelica.read(FMUS / f"{plant}.mo")
     inputs = [d.name for d in model.of_kind("input")]

@@ -1,6 +1,5 @@
 """Closed-loop FMU simulation: closed forms, controller equal to onnxruntime, co-simulation and binary-only FMUs."""
 
-import os
 import zipfile
 from fractions import Fraction
 from pathlib import Path
@@ -16,16 +15,12 @@ from fmireach.fmu.simulate import RTOL, ClosedLoop, Simulator
 
 REPO = Path(__file__).parents[2]
 FMUS = REPO / "fmus"
-BENCHMARKS = Path(os.environ.get("FMIREACH_BENCHMARKS", REPO.parent / "shared" / "benchmarks"))
 ACC_STATES = ("x_lead", "v_lead", "gamma_lead", "x_ego", "v_ego", "gamma_ego")
 ACC_PRE = ("30", "1.4", "v_ego", "x_lead - x_ego", "v_lead - v_ego")
 
 
 def acc_controller() -> Path:
-    path = BENCHMARKS / "acc" / "controller_relu.onnx"
-    if not path.is_file():
-        pytest.skip(f"benchmark data not found at {BENCHMARKS} (set FMIREACH_BENCHMARKS)")
-    return path
+    return REPO / "examples" / "acc" / "controller_relu.onnx"
 
 
 def acc_loop(fmu=FMUS / "ACC.fmu", steps=5) -> ClosedLoop:

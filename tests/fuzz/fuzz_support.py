@@ -6,7 +6,6 @@ import collections
 import contextlib
 import json
 import math
-import os
 import signal
 from pathlib import Path
 
@@ -17,7 +16,6 @@ from fmireach.errors import InputError
 REPO = Path(__file__).resolve().parents[2]
 EXAMPLES = REPO / "examples"
 FMUS = REPO / "fmus"
-BENCHMARKS = Path(os.environ.get("FMIREACH_BENCHMARKS", REPO.parent / "shared" / "benchmarks"))
 
 #: Inputs tried per suite in this process, printed at the end of the run (conftest).
 TRIED: collections.Counter = collections.Counter()

@@ -84,8 +84,6 @@ def speed_table() -> list[str]:
 
 @pytest.mark.bench
 def test_print_precision_and_speed():
-    if not benchmark_path("tora/controller.onnx").exists():
-        pytest.skip("benchmark networks not found (set FMIREACH_BENCHMARKS)")
     print("\n" + "\n".join(precision_table()) + "\n\n" + "\n".join(speed_table()))
 
 

@@ -1,8 +1,7 @@
-"""Small ONNX networks built with onnx.helper for the nn tests, and the benchmark networks' locations."""
+"""Small ONNX networks built with onnx.helper for the nn tests, and the benchmark networks' copies in examples/."""
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
@@ -10,18 +9,16 @@ import onnx
 from onnx import TensorProto, helper, numpy_helper
 
 REPO = Path(__file__).parents[2]
-BENCHMARKS = Path(os.environ.get("FMIREACH_BENCHMARKS", REPO.parent / "shared" / "benchmarks"))
+EXAMPLES = REPO / "examples"
 
-#: Benchmark network -> its input box (network inputs) from the benchmark's initial set.
+#: Benchmark network (its path under examples/) -> its input box (network inputs) from the benchmark's initial set.
 BENCHMARK_BOXES = {
     "acc/controller_relu.onnx": ([30, 1.4, 30, 79, 1.8], [30, 1.4, 30.2, 100, 2.2]),
     "acc/controller_tanh.onnx": ([30, 1.4, 30, 79, 1.8], [30, 1.4, 30.2, 100, 2.2]),
     "airplane/controller.onnx": ([0] * 12, [0] * 3 + [1] * 6 + [0] * 3),
     "airplane/controller_fullprecision.onnx": ([0] * 12, [0] * 3 + [1] * 6 + [0] * 3),
     "double_pendulum/controller_less_robust.onnx": ([1] * 4, [1.3] * 4),
-    "double_pendulum/controller_less_robust_fullprecision.onnx": ([1] * 4, [1.3] * 4),
     "double_pendulum/controller_more_robust.onnx": ([1] * 4, [1.3] * 4),
-    "double_pendulum/controller_more_robust_fullprecision.onnx": ([1] * 4, [1.3] * 4),
     "quadrotor/controller.onnx": ([-0.4] * 6 + [0] * 6, [0.4] * 6 + [0] * 6),
     "single_pendulum/controller.onnx": ([1, 0], [1.2, 0.2]),
     "single_pendulum/controller_fullprecision.onnx": ([1, 0], [1.2, 0.2]),
@@ -31,14 +28,11 @@ BENCHMARK_BOXES = {
     "tora_heterogeneous/controller_sigmoid.onnx": ([-0.77, -0.45, 0.51, -0.3], [-0.75, -0.43, 0.54, -0.28]),
     "unicycle/controller.onnx": ([9.5, -4.5, 2.1, 1.5], [9.55, -4.45, 2.11, 1.51]),
 }
-# vertical CAS: (h, hdot0, tau) normalised by mean (0, 0, 20) and range (16000, 5000, 40)
-for _name in ("1_COC", "2_DNC", "3_DND", "4_DES1500", "5_CL1500", "6_SDES1500", "7_SCL1500", "8_SDES2500", "9_SCL2500"):
-    BENCHMARK_BOXES[f"vertical_cas/controller_{_name}.onnx"] = ([-133 / 16000, -28.5 / 5000, 5 / 40], [-129 / 16000, -19.5 / 5000, 5 / 40])
 
 
 def benchmark_path(name: str) -> Path:
-    """Return the path of a benchmark network (the caller skips when it is absent)."""
-    return BENCHMARKS / name
+    """Return the path of a benchmark network: the repository's copy under examples/."""
+    return EXAMPLES / name
 
 
 _TYPES = {"float32": TensorProto.FLOAT, "float64": TensorProto.DOUBLE}

@@ -18,10 +18,7 @@ TOLERANCE = {"float64": 1e-12, "float32": 1e-5}
 
 
 def _benchmark(name):
-    path = benchmark_path(name)
-    if not path.exists():
-        pytest.skip(f"benchmark network {name} not found (set FMIREACH_BENCHMARKS)")
-    return path
+    return benchmark_path(name)
 
 
 #: Bits of the sampling grids: generators on 2**-GRID of their row's size, coefficients on 2**-GRID.

@@ -5,7 +5,6 @@ from __future__ import annotations
 from fractions import Fraction
 
 import numpy as np
-import pytest
 from nn_nets import benchmark_path, reference_outputs
 
 from fmireach.nn import PropagationOptions, load, propagate_pieces
@@ -14,8 +13,6 @@ from fmireach.sets import StructuredZonotope
 
 def _quadrotor():
     path = benchmark_path("quadrotor/controller.onnx")
-    if not path.exists():
-        pytest.skip("benchmark network quadrotor/controller.onnx not found (set FMIREACH_BENCHMARKS)")
     return path, load(path)
 
 

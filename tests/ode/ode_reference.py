@@ -1,8 +1,5 @@
 """Shared helpers of the ODE tests: reference trajectories and the containment check."""
 
-import os
-from pathlib import Path
-
 import numpy as np
 from scipy.integrate import solve_ivp
 
@@ -10,12 +7,6 @@ from fmireach.expr import compile, parse
 
 #: Slack allowed beyond the computed hulls: the reference solver's own error (DOP853, rtol = atol = 1e-12).
 REFERENCE_SLACK = 1e-9
-
-
-def benchmarks_dir() -> Path:
-    """Return the read-only benchmark folder (FMIREACH_BENCHMARKS or <repo>/../shared/benchmarks)."""
-    env = os.environ.get("FMIREACH_BENCHMARKS")
-    return Path(env) if env else Path(__file__).resolve().parents[2].parent / "shared" / "benchmarks"
 
 
 def sample_box(lo, hi, n_random, seed=0):

@@ -7,7 +7,7 @@ from pathlib import Path
 import mpmath
 import numpy as np
 import pytest
-from ode_reference import benchmarks_dir, check_flowpipe, sample_box
+from ode_reference import check_flowpipe, sample_box
 
 from fmireach.arith.rounding import add_up, sub_down
 from fmireach.errors import InputError
@@ -149,18 +149,18 @@ def test_landing_on_requested_times():
 
 
 def _plant(folder):
-    spec_path = benchmarks_dir() / folder / "spec.toml"
-    if not spec_path.exists():
-        pytest.skip(f"benchmark data not found at {spec_path} (set FMIREACH_BENCHMARKS)")
-    spec = tomllib.loads(spec_path.read_text())
-    dyn = spec["dynamics"]
-    controls = {u: 0.25 for u in dyn.get("controls", [])}
-    params = {**dyn.get("parameters", {}), **controls}
-    params.update({w: tuple(b) for w, b in dyn.get("disturbance_bounds", {}).items()})
-    equations = dict(zip(dyn["states"], dyn["rhs"]))
-    box = spec["initial_set"]["box"]
-    initial = {s: tuple(box[s]) for s in dyn["states"]}
-    return equations, initial, params, float(spec["controller"]["period"])
+    """Return the equations extracted from the example's FMU, its initial box, parameters and period."""
+    from fmireach.fmu.extract import extract
+    from fmireach.reach.falsify import load
+
+    problem, _ = load(Path(__file__).parents[2] / "examples" / folder / "problem.toml")
+    ode = extract(problem.fmu)
+    controls = {u: 0.25 for u in problem.controller.outputs}
+    params = {**ode.parameters, **controls}
+    params.update({w: tuple(b) for w, b in problem.inputs.items()})
+    equations = {s: e.to_string() for s, e in ode.derivatives.items()}
+    initial = {s: tuple(problem.initial[s]) for s in ode.states}
+    return equations, initial, params, float(problem.controller.period)
 
 
 PLANTS = ["single_pendulum", "tora", "unicycle", "acc", "spacecraft_docking",

@@ -21,7 +21,8 @@ FOLDERS = sorted({p.parent.name for p in FILES})
 def benchmark(folder: str) -> dict:
     path = BENCHMARKS / folder / "spec.toml"
     if not path.is_file():
-        pytest.skip(f"benchmark data not found at {BENCHMARKS} (set FMIREACH_BENCHMARKS)")
+        pytest.skip(f"compares the examples with the ARCH-COMP benchmark definitions at {BENCHMARKS}, "
+                    "data outside the repository (set FMIREACH_BENCHMARKS)")
     return tomllib.loads(path.read_text())
 
 

@@ -385,14 +385,11 @@ def test_fuzzed_problem_files_load_or_give_a_problem_file_error(folder, edits, i
 
 
 REPO = Path(__file__).resolve().parents[2]
-BENCHMARKS = Path(os.environ.get("FMIREACH_BENCHMARKS", REPO.parent / "shared" / "benchmarks"))
 
 
 def test_loads_against_a_real_fmu_and_network(tmp_path):
     fmu = REPO / "fmus" / "ACC.fmu"
-    onnx = BENCHMARKS / "acc" / "controller_relu.onnx"
-    if not fmu.is_file() or not onnx.is_file():
-        pytest.skip("needs fmus/ACC.fmu and the ACC benchmark controller (FMIREACH_BENCHMARKS)")
+    onnx = REPO / "examples" / "acc" / "controller_relu.onnx"
     from fmireach.fmu import read_model_description
     from fmireach.nn import load
 
