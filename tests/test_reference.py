@@ -155,3 +155,20 @@ def test_every_citation_of_the_reference_names_one_of_its_sections():
              for m in re.findall(r"docs/reference\.md#([\w-]+)", f.read_text(encoding="utf-8"))}
     cited |= set(re.findall(r"\]\(#([\w-]+)\)", DOC))  # the reference's own links
     assert cited and cited <= anchors, cited - anchors
+
+
+def test_the_keys_of_simulate_out_are_those_documented(tmp_path, capsys):
+    violated = ROOT / "examples" / "single_pendulum" / "problem_2021-2023.toml"
+    out = tmp_path / "s.json"
+    assert cli.main(["simulate", str(violated), "--samples", "1", "--out", str(out)]) == 1
+    capsys.readouterr()
+    data = json.loads(out.read_text())
+    text = section("Simulations (`simulate --out`)")
+    assert set(data) == {n for row in table(text) for n in names(row[0])}
+    m = re.search(r"- \*\*`trajectories`\*\*: `\{([^}]*)\}`", text)
+    documented = set(json.loads("[" + m.group(1) + "]"))
+    assert data["trajectories"] and all(set(t) == documented for t in data["trajectories"])
+    violations = [t["violation"] for t in data["trajectories"] if t["violation"] is not None]
+    assert violations and all(set(v) == {"time", "spec"} and '`{"time", "spec"}`' in text for v in violations)
+    assert set(data["witness"]) == set(Witness(*(None for _ in dataclasses.fields(Witness))).to_json())
+    assert data["mode"] in names(table(text)[1][2]) and all(isinstance(s, str) for s in data["specs"])
