@@ -260,3 +260,36 @@ def _runs(edges: np.ndarray) -> list[tuple[int, int, int]]:
     rows, starts = np.nonzero(step == 1)
     _, ends = np.nonzero(step == -1)
     return list(zip(rows.tolist(), starts.tolist(), ends.tolist()))
+
+
+#: The window the blueprint is laid out for (px), the height of the viewer's own bars and of a view's title.
+NOMINAL_WINDOW, VIEWER_BARS, VIEW_TITLE = (1600.0, 1000.0), 60.0, 24.0
+#: Column shares of the state views, the middle column (phase planes, margins, controls) and the right one;
+#: row shares of the verdict and the cells view in the right column.
+COLUMN_SHARES, RIGHT_ROWS = (3.0, 2.0, 1.6), (3.0, 2.0)
+#: Screen pixels per view unit in the nominal window, and the room (px) a frame leaves for its ticks.
+PX_PER_UNIT, TICK_ROOM = 1.5, (50.0, 30.0)
+
+
+def state_columns(n_states: int) -> int:
+    """Return the columns of the grid of state views."""
+    return 2 if n_states > 3 else 1
+
+
+def panel_frames(n_states: int, n_middle: int) -> dict[str, tuple[float, float]]:
+    """Return the plotted frame (view units) of a state view, a middle-column view and the cells view.
+
+    Each is the panel the blueprint gives the view in the nominal window, less
+    the room for its ticks, at ``PX_PER_UNIT``: frames fill their panels, and
+    text of a given size in view units has the same size on screen in every view.
+    """
+    width, height = NOMINAL_WINDOW[0], NOMINAL_WINDOW[1] - VIEWER_BARS
+    shares = COLUMN_SHARES if n_middle else (COLUMN_SHARES[0], COLUMN_SHARES[2])
+    column = [width * s / sum(shares) for s in shares]
+    cols = state_columns(n_states)
+    rows = math.ceil(max(n_states, 1) / cols)
+    panels = {"state": (column[0] / cols, height / rows - VIEW_TITLE),
+              "middle": (column[1] if n_middle else 0.0, height / max(n_middle, 1) - VIEW_TITLE),
+              "cells": (column[-1], height * RIGHT_ROWS[1] / sum(RIGHT_ROWS) - VIEW_TITLE)}
+    return {kind: (max(w - TICK_ROOM[0], 60.0) / PX_PER_UNIT, max(h - TICK_ROOM[1], 40.0) / PX_PER_UNIT)
+            for kind, (w, h) in panels.items()}

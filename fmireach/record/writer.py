@@ -2,7 +2,8 @@
 
 Every plot is a ``Spatial2DView`` of boxes and line strips in data units,
 placed by one ``Transform3D`` per view (scale and flip) so that axes of very
-different spans (seconds against metres) fill a wide frame, value axis up.
+different spans (seconds against metres) fill a frame the size of the view's
+panel in the blueprint (``layout.panel_frames``), value axis up.
 
 The web viewer ingests a bounded amount of data per frame it draws, and a
 frame takes long where it renders in software: what decides how long a
@@ -32,16 +33,12 @@ from fmireach.errors import InputError
 from fmireach.record import glyphs, layout
 
 TIMELINE = "time"
-#: Plotted frame of time plots and of phase planes (view units).
-TIME_FRAME, PHASE_FRAME = (200.0, 100.0), (100.0, 100.0)
-#: Plotted frame of the cells view, larger in view units because its panel is larger (same tick size on screen).
-CELLS_FRAME = (180.0, 160.0)
 #: Height of tick numbers and the gaps around them (view units).
-TICK_HEIGHT, TICK_LENGTH, TICK_GAP = 6.0, 2.0, 3.5
+TICK_HEIGHT, TICK_LENGTH, TICK_GAP = 7.0, 2.0, 3.5
 #: Draw order, bottom to top: frame, simulations, reach boxes, spec regions and their labels, witness.
 ORDER = {"frame": 0.0, "simulations": 30.0, "reach": 40.0, "spec": 45.0, "labels": 46.0, "witness": 50.0}
 #: Line widths (negative radii are screen points: lines keep their width when zooming).
-_FRAME, _SIMULATION, _BOX, _SPEC, _WITNESS = -0.5, -0.5, -0.8, -1.6, -1.6
+_FRAME, _SIMULATION, _BOX, _SPEC, _WITNESS = -0.6, -0.5, -0.8, -1.6, -1.6
 _FRAME_COLOUR = (150, 150, 150, 255)
 #: Above this many boxes of one status in one period, a phase plane draws the outline of their union.
 OUTLINE_ABOVE = 256
@@ -123,6 +120,8 @@ class _Recording:
         self.control_sets = list(report.get("control_sets") or [])
         end = max([float(problem.horizon)] + ([float(self.t[:, 1].max())] if len(self.t) else []))
         self.time_range = (-0.02 * end, 1.02 * end)
+        middle = len(self.pairs) + len(self.margin_specs) + len(self.controls)
+        self.frames = layout.panel_frames(len(self.states), middle)
         self._margins: dict[int, tuple[np.ndarray, np.ndarray | None]] = {}  # filled by margin_axes
         self._cell_data: tuple = ()  # filled by cells_axes
 
@@ -134,13 +133,13 @@ class _Recording:
     def state_axes(self, i: int) -> _Axes:
         name = self.states[i]
         y = layout.plot_range(self._values(name), [self.lo[:, i], self.hi[:, i]])
-        return _Axes(f"/state/{_part(name)}", f"{name} over t [s]", self.time_range, y, TIME_FRAME)
+        return _Axes(f"/state/{_part(name)}", f"{name} over t [s]", self.time_range, y, self.frames["state"])
 
     def phase_axes(self, a: str, b: str) -> _Axes:
         ia, ib = self.states.index(a), self.states.index(b)
         x = layout.plot_range(self._values(a), [self.lo[:, ia], self.hi[:, ia]])
         y = layout.plot_range(self._values(b), [self.lo[:, ib], self.hi[:, ib]])
-        return _Axes(f"/phase/{_part(a)}__{_part(b)}", f"{b} over {a}", x, y, PHASE_FRAME)
+        return _Axes(f"/phase/{_part(a)}__{_part(b)}", f"{b} over {a}", x, y, self.frames["middle"])
 
     def control_axes(self, j: int) -> _Axes:
         name = self.controls[j]
@@ -148,7 +147,7 @@ class _Recording:
         tube = [np.array([_num(c["lo"][j], -math.inf) for c in self.control_sets]),
                 np.array([_num(c["hi"][j], math.inf) for c in self.control_sets])] if self.control_sets else []
         return _Axes(f"/control/{_part(name)}", f"control {name} over t [s]", self.time_range,
-                     layout.plot_range(values, tube), TIME_FRAME)
+                     layout.plot_range(values, tube), self.frames["middle"])
 
     def margin_axes(self, i: int) -> _Axes:
         """Return the margin view of spec i, computing its bounds per segment and the simulations' margins."""
@@ -159,7 +158,8 @@ class _Recording:
             values = layout.margin_values(spec, {v: self.sim.x[..., self.sim.names.index(v)] for v in spec.variables})
         self._margins[i] = (bounds, values)
         y = layout.plot_range([np.zeros(1)] + ([values] if values is not None else []), [bounds[:, 0], bounds[:, 1]])
-        return _Axes(f"/spec/{i + 1}", f"spec {i + 1}: margin over t [s]", self.time_range, y, TIME_FRAME)
+        return _Axes(f"/spec/{i + 1}", f"spec {i + 1}: margin over t [s]", self.time_range, y,
+                     self.frames["middle"])
 
     def cells_axes(self) -> _Axes:
         """Return the cells view over the two states split into most pieces."""
@@ -176,7 +176,8 @@ class _Recording:
         x = layout.plot_range([lo[:, a], hi[:, a]])
         y = layout.plot_range([lo[:, b], hi[:, b]])
         # room on the right for the witness's label, often at a corner of the initial set
-        return _Axes("/cells", f"initial cells: {self.states[b]} over {self.states[a]}", x, y, CELLS_FRAME, 20.0)
+        return _Axes("/cells", f"initial cells: {self.states[b]} over {self.states[a]}", x, y,
+                     self.frames["cells"], 20.0)
 
     # -- writing -----------------------------------------------------------
     def save(self, target: str) -> None:
@@ -343,14 +344,16 @@ class _Recording:
         if len(labels) > LABELLED_CELLS:  # many cells share a projection: one box per projection and status
             _, first = np.unique(np.c_[mins, maxs, colours], axis=0, return_index=True)
             mins, maxs, colours, labels = mins[first], maxs[first], colours[first], None
-        cells = rr.Boxes2D(mins=mins, sizes=maxs - mins, colors=colours, labels=labels, show_labels=labels is not None,
-                           radii=_BOX, draw_order=ORDER["reach"])
-        extra = [cells]
+        extra = [rr.Boxes2D(mins=mins, sizes=maxs - mins, colors=colours, radii=_BOX, draw_order=ORDER["reach"])]
+        if labels:  # at the middle of each cell's top edge: the viewer hangs a label below its anchor
+            extra.append(rr.Points2D(np.c_[(mins[:, 0] + maxs[:, 0]) / 2, maxs[:, 1]], radii=-1.0, colors=colours,
+                                     labels=labels, show_labels=True, draw_order=ORDER["labels"]))
+        _static(rec, axes, extra=extra)
         if self.sim is not None and self.sim.has(self.states[a]) and self.sim.has(self.states[b]):
             p = np.c_[self.sim.values(self.states[a])[:, 0], self.sim.values(self.states[b])[:, 0]]
-            extra.append(rr.Points2D(p[np.all(np.isfinite(p), axis=1)], radii=-2.0, colors=layout.SIMULATION_COLOUR,
-                                     draw_order=ORDER["simulations"]))
-        _static(rec, axes, extra=extra)
+            rec.log(f"{axes.origin}/plot/simulations", rr.Points2D(
+                p[np.all(np.isfinite(p), axis=1)], radii=-2.0, colors=layout.SIMULATION_COLOUR,
+                draw_order=ORDER["simulations"]), static=True)
         w = self.witness
         if w is not None and w.has(self.states[a]) and w.has(self.states[b]):
             start = np.c_[w.values(self.states[a])[:, 0], w.values(self.states[b])[:, 0]]
@@ -414,11 +417,14 @@ class _Recording:
             return rrb.Spatial2DView(origin=axes.origin, name=axes.title, time_ranges=upto,
                                      visual_bounds=rrb.VisualBounds2D(x_range=[left, right], y_range=[top, bottom]))
 
-        left = rrb.Grid(*[view(a) for a in states], grid_columns=2 if len(states) > 3 else 1, name="states over time")
+        left = rrb.Grid(*[view(a) for a in states], grid_columns=layout.state_columns(len(states)),
+                        name="states over time")
         middle = [view(a) for a in phases + controls]
-        right = rrb.Vertical(rrb.TextDocumentView(origin="/verdict", name="verdict"), view(cells), row_shares=[3, 2])
+        right = rrb.Vertical(rrb.TextDocumentView(origin="/verdict", name="verdict"), view(cells),
+                             row_shares=list(layout.RIGHT_ROWS))
         columns = [left] + ([rrb.Vertical(*middle)] if middle else []) + [right]
-        shares = [3.0] + ([2.0] if middle else []) + [1.6]
+        first, centre, last = layout.COLUMN_SHARES
+        shares = [first] + ([centre] if middle else []) + [last]
         return rrb.Blueprint(rrb.Horizontal(*columns, column_shares=shares), rrb.TimePanel(timeline=TIMELINE, state="collapsed"),
                              collapse_panels=True)
 
@@ -612,8 +618,8 @@ def _static(rec, axes: _Axes, mins=(), maxs=(), colours=(), radii=(), labels=(),
         mins, maxs = np.asarray(mins, dtype=float), np.asarray(maxs, dtype=float)
         parts.append(rr.Boxes2D(mins=mins, sizes=maxs - mins, colors=colours, radii=radii, draw_order=ORDER["spec"]))
         if labels:
-            # the viewer hangs labels below their anchor: at a region's upper left, inside the region
-            corners = np.c_[mins[: len(labels), 0], maxs[: len(labels), 1]]
+            # the viewer hangs labels below their anchor: at the middle of a region's top edge, inside the region
+            corners = np.c_[(mins[: len(labels), 0] + maxs[: len(labels), 0]) / 2, maxs[: len(labels), 1]]
             parts.append(rr.Points2D(corners, radii=-1.0, colors=colours[: len(labels)], labels=labels,
                                      show_labels=True, draw_order=ORDER["labels"]))
     parts += list(extra)
@@ -627,7 +633,8 @@ def _send_boxes(rec, entity: str, rows: Mapping[float, list], axes: _Axes | None
     groups; with ``axes`` (a phase plane), a group of more than
     ``OUTLINE_ABOVE`` boxes is drawn as the outline of its union.
     """
-    times, centers, halves, colours, box_counts, outlines, outline_colours, outline_counts = [], [], [], [], [], [], [], []
+    times, centers, halves, colours, box_counts = [], [], [], [], []
+    outlines, outline_colours, outline_counts = [], [], []
     for t in sorted(rows):
         n_boxes = n_outlines = 0
         for mins, maxs, colour in rows[t]:
@@ -674,5 +681,6 @@ def _send_strips(rec, entity: str, periods, radius: float, colour, order: float)
     rows = len(times)
     rec.send_columns(entity, indexes=[rr.TimeColumn(TIMELINE, duration=times)],
                      columns=[*rr.LineStrips2D.columns(strips=strips).partition(counts),
-                              *rr.LineStrips2D.columns(radii=np.full(rows, radius), colors=np.tile(np.array(colour, dtype=np.uint8), (rows, 1)),
+                              *rr.LineStrips2D.columns(radii=np.full(rows, radius),
+                                                       colors=np.tile(np.array(colour, dtype=np.uint8), (rows, 1)),
                                                        draw_order=np.full(rows, order))])

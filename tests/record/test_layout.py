@@ -5,6 +5,7 @@ from fractions import Fraction
 from types import SimpleNamespace
 
 import numpy as np
+import pytest
 from hypothesis import given, settings, strategies as st
 
 from fmireach.expr import parse_condition
@@ -177,3 +178,16 @@ def test_margin_bounds_on_all_segments_at_once_equal_those_segment_by_segment():
     root = spec("always", (0, 5), "sqrt(x_lead) >= 1")  # leaves its domain on some segments only
     mixed = layout.margin_bounds(root, lo, hi, states)
     assert np.all(np.isinf(mixed[lo[:, 0] < 0])) and np.all(np.isfinite(mixed[(lo[:, 0] > 0) & np.isfinite(lo[:, 1])]))
+
+
+def test_panel_frames_fill_the_nominal_panels():
+    few, many = layout.panel_frames(2, 1), layout.panel_frames(12, 9)
+    width, height = layout.NOMINAL_WINDOW[0], layout.NOMINAL_WINDOW[1] - layout.VIEWER_BARS
+    share = layout.COLUMN_SHARES[0] / sum(layout.COLUMN_SHARES)
+    w, h = few["state"]
+    assert (w * layout.PX_PER_UNIT + layout.TICK_ROOM[0]) == pytest.approx(width * share)
+    assert (h * layout.PX_PER_UNIT + layout.TICK_ROOM[1]) == pytest.approx(height / 2 - layout.VIEW_TITLE)
+    assert many["state"][0] < few["state"][0] and many["state"][1] < few["state"][1]  # 2 columns, 6 rows
+    assert many["middle"][1] < few["middle"][1] and many["cells"] == few["cells"]
+    alone = layout.panel_frames(3, 0)  # no middle column: the right one is where the share goes
+    assert alone["state"][0] > few["state"][0]

@@ -119,7 +119,8 @@ def test_recording_reads_back_with_every_view(acc, tmp_path):
     (mins_y,) = [c[1] - h[1] for c, h in zip(spec["Boxes2D:centers"], spec["Boxes2D:half_sizes"])]
     assert abs(mins_y - 20.0) <= F32 * 64  # centre and half size are rounded to float32
     cells = _static(entities["/cells/plot"])
-    assert cells["Boxes2D:labels"] == ["cell 0", "cell 1"]
+    assert cells["Points2D:labels"] == ["cell 0", "cell 1"] and len(cells["Boxes2D:centers"]) == 2
+    assert len(_static(entities["/cells/plot/simulations"])["Points2D:positions"]) == trajectories.count
     (_, _, text), = entities["/verdict"]
     doc = text.column("TextDocument:text").to_pylist()[0][0]
     assert doc.startswith("# ACC relu: unknown") and report["reason"] in doc
@@ -307,7 +308,7 @@ def test_many_cells_draw_union_outlines_in_phase_planes_and_one_box_per_projecti
     cells = _static(entities["/cells/plot"])
     i, j = many.states.index("x_lead"), many.states.index("v_lead")
     projections = {(b["lo"][i], b["lo"][j], b["status"]) for b in report["cell_boxes"]}
-    assert "Boxes2D:labels" not in cells and len(cells["Boxes2D:centers"]) == len(projections) < 400
+    assert "Points2D:labels" not in cells and len(cells["Boxes2D:centers"]) == len(projections) < 400
 
 
 def test_unwritable_path_is_an_input_error(acc, tmp_path):
