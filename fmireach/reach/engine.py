@@ -197,7 +197,9 @@ class Plant:
         for k in range(self.steps):
             last = x  # the states that started the last period run, for the choice of a split
             t0 = k * self.period
-            t1 = (k + 1) * self.period if k + 1 < self.steps else self.problem.horizon
+            # the last period reaches the windows' ends too: steps * period may round just below a window's end
+            t1 = (k + 1) * self.period if k + 1 < self.steps else \
+                max([self.problem.horizon] + [s.window[1] for s in self.problem.specs])
             if check is not None:
                 check()
             try:
@@ -376,10 +378,9 @@ def _result(spec: Spec, found: list[SegmentCheck]) -> SpecResult:
     """Return the spec's result on the cell; a cell stopped early names its first undecided segment, not the gap."""
     r = spec.check_flowpipe(found)
     if r.status == UNKNOWN and spec.kind != "eventually":
-        first = next((c for c in sorted(found, key=lambda c: c.t) if c.status == UNKNOWN), None)
+        first = spec.undecided(found)
         if first is not None:
-            return SpecResult(UNKNOWN, max(first.t[0], spec.window[0]),
-                              f"undecided on [{first.t[0]:g}, {first.t[1]:g}]: the enclosure meets the boundary")
+            return SpecResult(UNKNOWN, max(first.t[0], spec.window[0]), spec.undecided_reason(first))
     return r
 
 

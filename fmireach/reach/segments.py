@@ -79,17 +79,21 @@ def check(spec: Spec, seg, names: Sequence[str], budget: int = REFINE_BUDGET) ->
     s0, s1 = seg.t
     if s1 < t0 or s0 > t1:
         return None
+    # only the part of the segment inside the window is checked, and the check carries its times
+    a, b = max(s0, t0), min(s1, t1)
     pieces = _Pieces(spec, seg, names)
-    if spec.kind == "at":
-        sl, sh = local_times(seg, t0, t0)
-        return _refine(spec, (t0, t0), pieces, _Piece(sl, sh, pieces.whole_lo, pieces.whole_hi), None,
+    if a == b:
+        # one time (an 'at' spec, a window [t, t], a segment touching the window): the models at it,
+        # not the hull over the whole segment
+        sl, sh = local_times(seg, a, a)
+        return _refine(spec, (a, a), pieces, _Piece(sl, sh, pieces.whole_lo, pieces.whole_hi), None,
                        budget, split_time=False)
     hull = {v: (float(seg.lo[i]), float(seg.hi[i])) for i, v in enumerate(names) if v in spec.variables}
-    c = spec.check_segment(seg.t, hull=hull)
+    c = spec.check_segment((a, b), hull=hull)
     if c.status != UNKNOWN:
         return c
-    sl, sh = local_times(seg, s0, s1)
-    return _refine(spec, seg.t, pieces, _Piece(sl, sh, pieces.whole_lo, pieces.whole_hi), c.bounds,
+    sl, sh = local_times(seg, a, b)
+    return _refine(spec, (a, b), pieces, _Piece(sl, sh, pieces.whole_lo, pieces.whole_hi), c.bounds,
                    budget, split_time=True)
 
 

@@ -198,28 +198,56 @@ class Spec:
         return SegmentCheck(status, (s0, s1), tuple(b))
 
     def check_flowpipe(self, checks: Iterable[SegmentCheck]) -> SpecResult:
-        """Return the spec's status over a flowpipe from its segments' checks (in any order)."""
+        """Return the spec's status over a flowpipe from its segments' checks (in any order).
+
+        On a window of one time ``[t, t]`` every kind is decided as ``at`` is:
+        each segment covering ``t`` encloses every trajectory there, so one
+        segment's proof (or refutation) at ``t`` decides it.
+        """
         relevant = sorted((c for c in checks if c.status is not None), key=lambda c: c.t)
         t0, t1 = self.window
-        if self.kind in ("eventually", "at"):
+        instant = t0 == t1
+        if self.kind in ("eventually", "at") or instant:
             hit = next((c for c in relevant if c.status == HOLDS), None)
             if hit is not None:
-                return SpecResult(HOLDS, max(hit.t[0], t0), f"condition met on [{hit.t[0]:g}, {hit.t[1]:g}]")
-        if self.kind != "eventually":
+                return SpecResult(HOLDS, max(hit.t[0], t0), f"condition met on {self.span(hit.t)}")
+        if self.kind != "eventually" or instant:
             bad = next((c for c in relevant if c.status == VIOLATED), None)
             if bad is not None:
                 return SpecResult(VIOLATED, max(bad.t[0], t0),
-                                  f"every reachable state violates it on [{bad.t[0]:g}, {bad.t[1]:g}]")
+                                  f"every reachable state violates it on {self.span(bad.t)}")
         gap = _first_gap(relevant, t0, t1)
         if gap is not None:
             return SpecResult(UNKNOWN, gap, f"the flowpipe does not cover t = {gap:g} of the window")
-        open_ = next((c for c in relevant if c.status == UNKNOWN), None)
+        open_ = self.undecided(relevant)
         if open_ is not None:
-            return SpecResult(UNKNOWN, max(open_.t[0], t0),
-                              f"undecided on [{open_.t[0]:g}, {open_.t[1]:g}]: the enclosure meets the boundary")
+            return SpecResult(UNKNOWN, max(open_.t[0], t0), self.undecided_reason(open_))
         if self.kind == "eventually":
             return SpecResult(VIOLATED, t1, "no reachable state meets the condition in the window")
         return SpecResult(HOLDS, None, "proved on every segment of the window")
+
+    def undecided(self, checks: Iterable[SegmentCheck]) -> SegmentCheck | None:
+        """Return the undecided check that keeps the spec from a verdict, None when there is none.
+
+        For ``eventually`` the one nearest to meeting the condition (the
+        greatest least conjunct bound: where a sharper enclosure would prove it
+        first); for the other kinds the first in time (where it stops holding).
+        """
+        open_ = sorted((c for c in checks if c.status == UNKNOWN), key=lambda c: c.t)
+        if not open_:
+            return None
+        if self.kind == "eventually":
+            return max(open_, key=lambda c: min((lo for lo, _ in c.bounds), default=-math.inf))
+        return open_[0]
+
+    def undecided_reason(self, c: SegmentCheck) -> str:
+        """Return the reason text of the undecided check ``c``: its times within the window."""
+        return f"undecided on {self.span(c.t)}: the enclosure meets the boundary"
+
+    def span(self, t: tuple[float, float]) -> str:
+        """Return the part of the time interval ``t`` inside the window, as text: ``[a, b]`` or ``t = a``."""
+        a, b = max(t[0], self.window[0]), min(t[1], self.window[1])
+        return f"t = {a:g}" if a == b else f"[{a:g}, {b:g}]"
 
 
 def value_bounds(r) -> tuple[float, float]:

@@ -173,3 +173,34 @@ def test_three_valued_checks_agree_with_sampled_trajectories(kind, template, k, 
         assert sampled.satisfied.all(), (s.describe(), result)
     else:
         assert not sampled.satisfied.any(), (s.describe(), result)
+
+
+@pytest.mark.parametrize("kind", ["always", "never", "eventually"])
+def test_a_window_of_one_time_is_decided_as_at_that_time(kind):
+    s, a = spec(kind, (0.5, 0.5), "x >= 0"), spec("at", (0.5, 0.5), "x >= 0")
+    negate = {HOLDS: VIOLATED, VIOLATED: HOLDS, UNKNOWN: UNKNOWN} if kind == "never" else None
+    for decided in ((1, 2), (-2, -1), (-1, 1)):
+        # two segments meet at t = 0.5: the first is undecided over its hull, the second decides at t
+        hulls = [((0.4, 0.5), (-1, 1)), ((0.5, 0.6), decided)]
+        ours = s.check_flowpipe([s.check_segment(t, hull={"x": h}) for t, h in hulls])
+        at = a.check_flowpipe([a.check_segment(t, hull={"x": h}) for t, h in hulls])
+        assert ours.status == (negate[at.status] if negate else at.status)
+        assert at.status == {(1, 2): HOLDS, (-2, -1): VIOLATED, (-1, 1): UNKNOWN}[decided]
+        assert ours.time == at.time == 0.5
+    # a segment ending exactly at the instant covers it: no gap
+    r = s.check_flowpipe([s.check_segment((0.48998, 0.5), hull={"x": (1, 2)})])
+    assert r.status == (VIOLATED if kind == "never" else HOLDS) and r.time == 0.5
+
+
+def test_reasons_name_times_inside_the_window():
+    e = spec("eventually", (2.0, 5.0), "x >= 0")
+    checks = [e.check_segment((1.9539, 2.0), hull={"x": (-1, 1)}), e.check_segment((2.0, 3.5), hull={"x": (-3, 0.5)}),
+              e.check_segment((3.5, 5.0), hull={"x": (-0.5, 2)})]
+    r = e.check_flowpipe(checks)
+    # the undecided segment nearest to meeting the condition, and only its part inside the window
+    assert r.status == UNKNOWN and r.time == 3.5 and r.reason == "undecided on [3.5, 5]: the enclosure meets the boundary"
+    r = e.check_flowpipe(checks[:1] + [e.check_segment((2.0, 5.0), hull={"x": (-2, -1)})])
+    assert r.status == UNKNOWN and r.reason == "undecided on t = 2: the enclosure meets the boundary"
+    s = spec("always", (2.0, 5.0), "x >= 0")
+    r = s.check_flowpipe([s.check_segment((1.9539, 2.5), hull={"x": (-1, 1)}), s.check_segment((2.5, 5), hull={"x": (1, 2)})])
+    assert r.time == 2.0 and r.reason == "undecided on [2, 2.5]: the enclosure meets the boundary"
