@@ -1,9 +1,7 @@
 """fmireach: sound reachability of FMU plants driven by ONNX neural-network controllers."""
 
 from fmireach.errors import FmireachError
-
-#: The package version; pyproject.toml reads it from here (importlib.metadata would cost a run ~20 ms).
-__version__ = "0.1.0"
+from fmireach.version import __version__
 
 __all__ = ["FmireachError", "__version__", "load_problem", "reach"]
 

@@ -17,19 +17,18 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
-import os
 from pathlib import Path
 from typing import Callable
 
-import fmireach
 from fmireach.cache import (ENV_CACHE_DIR, ENV_NO_CACHE, default_cache_dir, enabled_by_environment, entry_path,
                             file_digest, read_entry, write_entry)
 from fmireach.errors import FMUError
 from fmireach.fmu.extract import CrossCheckResult, ExtractedODE, cross_check, extract
 from fmireach.fmu.extract.crosscheck import MIN_POINTS
+from fmireach.version import __version__
 
-__all__ = ["ENV_CACHE_DIR", "ENV_NO_CACHE", "add_cache_arguments", "apply_cache_arguments", "cache_key",
-           "compiled_binary", "content_hash", "default_cache_dir", "enabled_by_environment", "extract_cached"]
+__all__ = ["ENV_CACHE_DIR", "ENV_NO_CACHE", "cache_key", "compiled_binary", "content_hash", "default_cache_dir",
+           "enabled_by_environment", "extract_cached"]
 
 #: Bumped when the layout of an entry changes.
 _FORMAT = 2
@@ -47,7 +46,7 @@ def cache_key(fmu_hash: str, parameters: dict | None, region: dict | None, point
     """Return the entry key of an FMU content hash with these parameter overrides, region and points (hex SHA-256)."""
     params = sorted((str(k), float(v).hex()) for k, v in (parameters or {}).items())
     box = sorted((str(k), float(lo).hex(), float(hi).hex()) for k, (lo, hi) in (region or {}).items())
-    text = repr((_FORMAT, fmireach.__version__, fmu_hash, params, box, int(points)))
+    text = repr((_FORMAT, __version__, fmu_hash, params, box, int(points)))
     return hashlib.sha256(text.encode()).hexdigest()
 
 
@@ -57,28 +56,6 @@ def _load(entry: Path, key: str):
     if parts is None or not isinstance(parts[0], ExtractedODE) or not isinstance(parts[1], CrossCheckResult):
         return None
     return parts
-
-
-def add_cache_arguments(parser) -> None:
-    """Return nothing; add ``--cache-dir DIR`` and ``--no-cache`` to a command's parser."""
-    parser.add_argument("--cache-dir", metavar="DIR", default=None,
-                        help=f"cache of extracted equations and read networks (default: ${ENV_CACHE_DIR}, "
-                             "else the user cache directory)")
-    parser.add_argument("--no-cache", action="store_true", dest="no_cache",
-                        help="recompute what the cache would serve (extraction and cross-check, the read network) "
-                             "without reading or writing it")
-
-
-def apply_cache_arguments(args) -> None:
-    """Return nothing; pass ``--cache-dir`` / ``--no-cache`` on through the environment.
-
-    The environment reaches the worker processes that load the plant, so every
-    process of a run uses the same cache setting.
-    """
-    if args.cache_dir is not None:
-        os.environ[ENV_CACHE_DIR] = str(Path(args.cache_dir).resolve())
-    if args.no_cache:
-        os.environ[ENV_NO_CACHE] = "1"
 
 
 def extract_cached(path, parameters: dict | None = None, region: dict | None = None, cache_dir=None,
@@ -123,7 +100,7 @@ def compiled_binary(path, build: Callable[[], bytes], variant: str, cache_dir=No
     if not enabled:
         return build()
     fmu_hash = content_hash(path)
-    key = hashlib.sha256(repr((_FORMAT, fmireach.__version__, "binary", fmu_hash, variant)).encode()).hexdigest()
+    key = hashlib.sha256(repr((_FORMAT, __version__, "binary", fmu_hash, variant)).encode()).hexdigest()
     entry = entry_path(cache_dir, "binary", key)
     parts = read_entry(entry, key, 1)
     if parts is not None and isinstance(parts[0], bytes):

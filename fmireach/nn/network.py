@@ -9,7 +9,6 @@ from pathlib import Path
 
 import numpy as np
 
-import fmireach
 from fmireach import cache
 from fmireach.arith.rounding import up
 from fmireach.errors import DomainError, ONNXError
@@ -17,6 +16,7 @@ from fmireach.nn import backsub, deepz
 from fmireach.nn.bounds import eval_error
 from fmireach.nn.ops import features
 from fmireach.sets import Zonotope
+from fmireach.version import __version__
 
 
 @dataclass(frozen=True)
@@ -50,7 +50,7 @@ def load(path, cached: bool = False, cache_dir=None) -> "Network":
 @lru_cache(maxsize=1)
 def _loader_digest() -> str:
     """Return the SHA-256 of fmireach's sources, among them all code that turned an ONNX file into a cached entry."""
-    root = Path(fmireach.__file__).parent
+    root = Path(__file__).resolve().parents[1]
     digest = hashlib.sha256()
     for source in sorted(root.rglob("*.py")):
         digest.update(source.relative_to(root).as_posix().encode() + b"\0")
@@ -64,7 +64,7 @@ def _entry_key(path) -> str | None:
         onnx_hash = cache.file_digest(path)
     except OSError:
         return None
-    text = repr((_FORMAT, fmireach.__version__, _loader_digest(), onnx_hash))
+    text = repr((_FORMAT, __version__, _loader_digest(), onnx_hash))
     return hashlib.sha256(text.encode()).hexdigest()
 
 

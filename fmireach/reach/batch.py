@@ -33,9 +33,9 @@ import tomllib
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-import fmireach
 from fmireach.errors import InputError
 from fmireach.files import write_atomically
+from fmireach.version import __version__
 
 #: Outcomes from least to most severe, with their exit codes.
 SEVERITY = ("expected", "holds", "unknown", "violated", "regressed", "unexpected", "bad_input", "internal")
@@ -173,7 +173,7 @@ def summary_table(results) -> str:
 def summary(results) -> dict:
     """Return the JSON summary: version, exit code, counts per outcome and every result."""
     results = list(results)
-    return {"fmireach_version": fmireach.__version__, "exit_code": outcome_exit_code(results),
+    return {"fmireach_version": __version__, "exit_code": outcome_exit_code(results),
             "counts": {o: sum(r.outcome == o for r in results) for o in SEVERITY},
             "problems": [{**dataclasses.asdict(r), "exit_code": r.exit_code} for r in results]}
 

@@ -1,4 +1,4 @@
-"""``fmireach compare OLD.json NEW.json [--tolerance 0.05]``: regression check of two reports of one problem.
+"""Regression check of two reports of one problem (``fmireach compare OLD.json NEW.json``).
 
 Two things are compared: the verdict (holds < unknown < violated, a move to
 the right is a regression) and the width of the reach tube over time, state
@@ -9,9 +9,10 @@ points of the two reports together, so evaluating them at every end point and
 at the midpoint between consecutive end points visits every value the width
 ratio takes: the maximum found is the maximum over all times both tubes cover.
 
-Exit codes: 0 within tolerance, 1 a regression (verdict worse, a width ratio
-new/old above 1 + tolerance, or a tube that stops earlier), 2 bad input
-(unreadable report, different problems or states).
+``Comparison.exit_code`` is the command's: 0 within tolerance, 1 a regression
+(verdict worse, a width ratio new/old above 1 + tolerance, or a tube that stops
+earlier); bad input (unreadable report, different problems or states) raises
+``InputError`` (exit 2).
 """
 
 from __future__ import annotations
@@ -220,22 +221,3 @@ def compare_reports(old, new, tolerance: float = 0.05) -> Comparison:
                            f"(tolerance {tolerance:g})")
     return Comparison(str(old["problem"]), states, old["verdict"], new["verdict"], float(tolerance), times,
                       old_w, new_w, ratio, max_ratio, max_time, max_state, tuple(reasons))
-
-
-def add_parser(subparsers) -> None:
-    """Return nothing; add the ``compare`` sub-parser."""
-    p = subparsers.add_parser("compare", help="compare two reports of one problem: verdict and tube widths",
-                              description=__doc__.split("\n\n")[0] + " Exit 0 within tolerance, 1 on a regression, "
-                                          "2 bad input.")
-    p.add_argument("old", type=Path, metavar="OLD.json", help="baseline report (fmireach verify --report)")
-    p.add_argument("new", type=Path, metavar="NEW.json", help="report to check against the baseline")
-    p.add_argument("--tolerance", type=float, default=0.05,
-                   help="allowed relative growth of a tube width (default 0.05: 5 %%)")
-    p.set_defaults(handler=run)
-
-
-def run(args) -> int:
-    """Return the exit code after printing the comparison table."""
-    comparison = compare_reports(args.old, args.new, args.tolerance)
-    print(comparison.table())
-    return comparison.exit_code

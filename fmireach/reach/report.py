@@ -5,16 +5,16 @@ from __future__ import annotations
 import json
 import math
 
-import fmireach
 from fmireach.files import write_atomically
 from fmireach.reach.solution import Solution
+from fmireach.version import __version__
 
 
 def to_json(solution: Solution) -> dict:
     """Return the report object: verdict, reason, every segment of every cell, control sets, witness, settings."""
     witness = solution.witness
     return {
-        "fmireach_version": fmireach.__version__,
+        "fmireach_version": __version__,
         "problem": solution.problem.name,
         "verdict": solution.verdict,
         "reason": solution.reason,
@@ -23,8 +23,7 @@ def to_json(solution: Solution) -> dict:
         "states": list(solution.states),
         "controls": list(solution.controls),
         "cells": len(solution.cells),
-        "cell_boxes": [{"cell": i, "lo": list(c.lo), "hi": list(c.hi), "status": r.status, "reason": r.reason,
-                        "elapsed_s": r.elapsed_s} for i, (c, r) in enumerate(solution.cells)],
+        "cell_boxes": solution.cell_boxes,
         "segments": solution.segments,
         "control_sets": solution.control_sets,
         "witness": None if witness is None else witness.to_json(),

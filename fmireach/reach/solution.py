@@ -7,6 +7,11 @@ flowpipe, all ``[analysis].samples`` random points and the falsifier's
 optimisation for a witness. "holds" needs every cell
 proved; "violated" needs a witness replayed on the FMU binary with onnxruntime;
 anything else is "unknown" with the first time and reason a cell gave.
+
+Last, every falsification simulation is checked against the tube
+(``fmireach.reach.containment``): a sample outside it is a soundness bug of the
+analysis, never a verdict, and raises ``SoundnessAlarm`` (the CLI's exit 4), so
+a Python caller gets the same guarantee as the command line.
 """
 
 from __future__ import annotations
@@ -72,6 +77,8 @@ class Solution:
     settings: dict = field(default_factory=dict)
     #: Why the analysis stopped before its end: "interrupted" (Ctrl-C) or the run timeout's reason; None if it did not.
     halted: str | None = None
+    #: Simulated samples found inside the tube by the containment check (0 when nothing was simulated or analysed).
+    contained_samples: int = 0
 
     @property
     def interrupted(self) -> bool:
@@ -83,6 +90,12 @@ class Solution:
         """Return every segment of every cell: ``{"cell", "t", "lo", "hi"}`` (interval hulls, order ``states``)."""
         return [{"cell": i, "t": [t0, t1], "lo": lo, "hi": hi}
                 for i, (_, r) in enumerate(self.cells) for t0, t1, lo, hi in r.segments]
+
+    @property
+    def cell_boxes(self) -> list[dict]:
+        """Return every cell's box with its outcome: ``{"cell", "lo", "hi", "status", "reason", "elapsed_s"}``."""
+        return [{"cell": i, "lo": list(c.lo), "hi": list(c.hi), "status": r.status, "reason": r.reason,
+                 "elapsed_s": r.elapsed_s} for i, (c, r) in enumerate(self.cells)]
 
     @property
     def control_sets(self) -> list[dict]:
@@ -104,7 +117,8 @@ def reach(problem: Problem, options: ReachOptions = ReachOptions(),
 
     Ctrl-C or the run timeout stops the analysis without losing what is done:
     the solution then holds the finished cells, the others unknown with the
-    reason, and ``halted`` says why.
+    reason, and ``halted`` says why. A falsification simulation outside the
+    tube raises ``SoundnessAlarm`` (module docstring).
     """
     start = time.perf_counter()
     limits = ex.Limits(options.cell_timeout, options.timeout)
@@ -127,6 +141,12 @@ def reach(problem: Problem, options: ReachOptions = ReachOptions(),
         solution.cells = [(c, ex.stopped((problem, c.lo, c.hi), solution.halted)) for c in grid(problem)]
     _conclude(solution)
     solution.elapsed_s = time.perf_counter() - start
+    if solution.simulations is not None and solution.cells:
+        from fmireach.reach.containment import check_containment
+
+        solution.contained_samples = check_containment({"segments": solution.segments,
+                                                        "cell_boxes": solution.cell_boxes},
+                                                       solution.simulations, solution.states)
     return solution
 
 

@@ -97,7 +97,7 @@ def test_the_key_covers_parameters_region_points_and_version(tmp_path, counted, 
     base = {"parameters": None, "region": None, "points": 100}
     cache.extract_cached(fmu, cache_dir=tmp_path / "c", **base)
     if change == "version":
-        monkeypatch.setattr(fmireach, "__version__", fmireach.__version__ + ".post1")
+        monkeypatch.setattr(cache, "__version__", fmireach.__version__ + ".post1")  # the version the key reads
     else:
         base[change] = {"parameters": {"g": 2.0}, "region": {"theta": (-0.5, 0.5)}, "points": 101}[change]
     ode, check = cache.extract_cached(fmu, cache_dir=tmp_path / "c", **base)

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from fmireach.reach.bench import POLAR_S
+from fmireach.commands.bench import POLAR_S
 from fmireach.reach.solution import ReachOptions, load_problem, reach
 
 ROOT = Path(__file__).parents[2]

@@ -163,21 +163,38 @@ def test_rerun_recording_of_verify_holds_the_tube_and_verifies(tmp_path):
         assert done.returncode == 0, done.stderr
 
 
+def _shrink_the_tube(monkeypatch):
+    """Return nothing; make every solution's segments a test double shrunk to their lower ends.
+
+    The falsifier's FMU simulations cannot lie in such a tube, so the analysis must raise the alarm.
+    """
+    real = Solution.segments.fget
+
+    def shrunk(self):
+        return [{**s, "hi": list(s["lo"])} for s in real(self)]
+
+    monkeypatch.setattr(Solution, "segments", property(shrunk))
+
+
 def test_a_simulation_outside_the_tube_stops_verify_with_exit_4(monkeypatch, capsys):
-    # a test double of the report that shrinks every segment to its lower end: the falsifier's
-    # FMU simulations cannot lie in it, and verify must raise the alarm rather than answer
-    real = report.to_json
-
-    def shrunk(solution):
-        data = real(solution)
-        for s in data["segments"]:
-            s["hi"] = list(s["lo"])
-        return data
-
-    monkeypatch.setattr(report, "to_json", shrunk)
+    _shrink_the_tube(monkeypatch)
     assert cli.main(["verify", str(TORA_H), "--jobs", "1"]) == 4
     err = capsys.readouterr().err
     assert "outside" in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_python_caller_of_reach_gets_the_containment_alarm(monkeypatch):
+    import fmireach
+    from fmireach.errors import SoundnessAlarm
+
+    problem = fmireach.load_problem(TORA_H)
+    solution = fmireach.reach(problem, fmireach.reach.ReachOptions(jobs=1))
+    # every corner and quick sample of the falsifier was held against the tube, and lay in it
+    assert solution.verdict == "holds" and solution.contained_samples > 0
+    assert solution.contained_samples == solution.simulations.count * len(solution.simulations.times())
+    _shrink_the_tube(monkeypatch)
+    with pytest.raises(SoundnessAlarm, match="outside every reach segment"):
+        fmireach.reach(problem, fmireach.reach.ReachOptions(jobs=1))
 
 
 def test_baseline_of_an_identical_run_is_within_tolerance(tmp_path, capsys):

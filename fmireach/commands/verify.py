@@ -26,19 +26,19 @@ import sys
 import traceback
 from pathlib import Path
 
+from fmireach.commands.arguments import add_cache_arguments, add_rerun_argument, apply_cache_arguments
 from fmireach.errors import FmireachError, InputError
 
 EXIT = {"holds": 0, "violated": 1, "unknown": 3}
 EXIT_INTERNAL = 4
 
 
-def add_parser(subparsers) -> None:
-    """Return nothing; add the ``verify`` sub-parser."""
-    p = subparsers.add_parser("verify", help="prove or refute the problem's specifications (reachability + falsification)",
-                              description=__doc__.split("\n\n")[0],
-                              epilog="exit codes: 0 holds, 1 violated, 3 unknown (also after --timeout), 2 bad input, "
-                              "4 internal error, 5 verdict differs from expect, 6 worse than --baseline, "
-                              "130 interrupted (Ctrl-C; the partial report is written)")
+def add_arguments(p) -> None:
+    """Return nothing; add the arguments of ``verify`` to its sub-parser ``p``."""
+    p.description = __doc__.split("\n\n")[0]
+    p.epilog = ("exit codes: 0 holds, 1 violated, 3 unknown (also after --timeout), 2 bad input, "
+                "4 internal error, 5 verdict differs from expect, 6 worse than --baseline, "
+                "130 interrupted (Ctrl-C; the partial report is written)")
     p.add_argument("problems", type=Path, nargs="+", metavar="PROBLEM.toml",
                    help="problem files, or directories: every *.toml problem file below them")
     p.add_argument("--report", type=Path, metavar="R.json", help="write the JSON report (every segment of every cell)")
@@ -58,9 +58,6 @@ def add_parser(subparsers) -> None:
     p.add_argument("--timeout", type=float, default=None, metavar="S",
                    help="wall-time budget of each problem's run: cells not finished then end unknown "
                    "(the report keeps the finished ones)")
-    from fmireach.fmu.cache import add_cache_arguments
-    from fmireach.record import add_rerun_argument
-
     add_rerun_argument(p)
     add_cache_arguments(p)
     p.set_defaults(handler=run)
@@ -87,7 +84,6 @@ def run(args) -> int:
 
 
 def _verify(args) -> int:
-    from fmireach.fmu.cache import apply_cache_arguments
     from fmireach.reach import batch
 
     apply_cache_arguments(args)
@@ -116,15 +112,12 @@ def _verify_one(args, path: Path, batch_mode: bool = False):
     options = ReachOptions(jobs=args.jobs, scheduler=args.scheduler, max_cells=args.max_cells, falsify=args.falsify,
                            cell_timeout=args.cell_timeout, timeout=args.timeout)
     progress = _progress if sys.stderr.isatty() else None
-    solution = reach(problem, options, progress)
-    if progress is not None:
-        print(file=sys.stderr)
+    try:
+        solution = reach(problem, options, progress)
+    finally:
+        if progress is not None:
+            print(file=sys.stderr)
     data = report.to_json(solution)
-    if solution.simulations is not None and solution.cells:
-        # every simulation must lie in the tube: a sample outside is a soundness bug (exit 4), not a verdict
-        from fmireach.reach.containment import check_containment
-
-        check_containment(data, solution.simulations, solution.states)
     if args.report is not None:
         report.write_data(data, args.report)
     if args.rerun is not None:

@@ -14,20 +14,19 @@ from pathlib import Path
 
 import numpy as np
 
+from fmireach.commands.arguments import add_rerun_argument
 from fmireach.errors import InputError
 from fmireach.fmu.simulate import Simulator
 from fmireach.reach.falsify import FalsificationOptions, check, closed_loop, initial_points, load, replay
-from fmireach.record import add_rerun_argument
 
 EXIT_NONE, EXIT_VIOLATED = 0, 1
 
 
-def add_parser(subparsers) -> None:
-    """Add the ``simulate`` sub-command."""
-    p = subparsers.add_parser("simulate", help="closed-loop FMU + onnxruntime simulations from corners and random points of X0",
-                              description="Simulate the FMU binary in closed loop with the controller in onnxruntime "
-                              "from the corners and seeded random points of the initial set; exit 1 if one violates "
-                              "a spec (replayed from scratch), 0 if none does, 2 on bad input.")
+def add_arguments(p) -> None:
+    """Return nothing; add the arguments of ``simulate`` to its sub-parser ``p``."""
+    p.description = ("Simulate the FMU binary in closed loop with the controller in onnxruntime "
+                     "from the corners and seeded random points of the initial set; exit 1 if one violates "
+                     "a spec (replayed from scratch), 0 if none does, 2 on bad input.")
     p.add_argument("problem", type=Path, help="problem file (TOML)")
     p.add_argument("--samples", type=int, default=None, help="random initial points after the corners "
                    "(default: [analysis].samples of the problem file)")

@@ -39,10 +39,9 @@ def default_examples() -> Path:
     return Path(__file__).resolve().parents[2] / "examples"
 
 
-def add_parser(subparsers) -> None:
-    """Return nothing; add the ``bench`` sub-parser."""
-    p = subparsers.add_parser("bench", help="run the example benchmarks: verdicts, times, ratios to POLAR",
-                              description=__doc__.split("\n\n")[0])
+def add_arguments(p) -> None:
+    """Return nothing; add the arguments of ``bench`` to its sub-parser ``p``."""
+    p.description = __doc__.split("\n\n")[0]
     p.add_argument("names", nargs="*", metavar="NAME",
                    help="benchmark folders (acc) or instances (acc/problem_tanh.toml); default: all")
     p.add_argument("--out", type=Path, metavar="TABLE.md", help="also write the table as Markdown")

@@ -6,18 +6,17 @@ import dataclasses
 import json
 import time
 
-import fmireach
 from fmireach.errors import InputError, ProblemFileError
 from fmireach.ode.problem import load_problem, reach_ode
+from fmireach.version import __version__
 
 EXIT_UNKNOWN = 3
 
 
-def add_parser(subparsers) -> None:
-    """Return nothing; add the ``reach-ode`` sub-parser."""
-    p = subparsers.add_parser("reach-ode", help="validated Taylor-model reach tube of an ODE given as equations",
-                              description="Integrate an ODE problem file (TOML: [equations], [initial], "
-                                          "[parameters], [analysis]) and print the final enclosure.")
+def add_arguments(p) -> None:
+    """Return nothing; add the arguments of ``reach-ode`` to its sub-parser ``p``."""
+    p.description = ("Integrate an ODE problem file (TOML: [equations], [initial], "
+                     "[parameters], [analysis]) and print the final enclosure.")
     p.add_argument("problem", metavar="FILE.toml")
     p.add_argument("--report", metavar="R.json", help="write the segments and the final box as JSON")
     p.set_defaults(handler=run)
@@ -44,7 +43,7 @@ def run(args) -> int:
         print(f"  {s}(t = {t_final:g}) in [{final_lo[i]:.17g}, {final_hi[i]:.17g}]")
     if args.report:
         report = {
-            "fmireach_version": fmireach.__version__, "problem": name, "status": pipe.status,
+            "fmireach_version": __version__, "problem": name, "status": pipe.status,
             "reason": pipe.reason, "elapsed_s": elapsed, "states": list(pipe.states),
             "final": {"t": t_final, "lo": [float(v) for v in final_lo[:n]], "hi": [float(v) for v in final_hi[:n]]},
             "segments": [{"t": list(s.t), "lo": s.lo.tolist(), "hi": s.hi.tolist()} for s in pipe.segments],
