@@ -185,7 +185,7 @@ def test_algebraic_cycle_is_refused():
         ("model M parameter Real p = 1; Real x; equation der(x) = p; p = 2; end M;", "cannot have an equation"),
         ("model M parameter Real p; Real x; equation der(x) = p; end M;", "'=' and the parameter's value"),
         ("model M output Real y; equation der(y) = 1; end M;", "cannot be a state"),
-        ("model M Real x(nominal = 1); equation der(x) = x; end M;", "a modifier: start, unit or fixed"),
+        ("model M Real x(nominl = 1); equation der(x) = x; end M;", "an attribute: start, fixed, min, max"),
         ("model M Real x; equation der(x) = x; /* open", "an end of comment"),
         ("model M Real x; equation der(x) = x # 1; end M;", "found '#'"),
         ("model M Real x; equation der(x) = sin; end M;", "'sin' is a function"),
