@@ -92,13 +92,13 @@ _ESCAPE = re.compile(r"\\(.)", re.DOTALL)
 _ESCAPES = {"n": "\n", "t": "\t", "r": "\r", "a": "\a", "b": "\b", "f": "\f", "v": "\v"}
 
 # Messages for Modelica constructs outside the subset, by the word that opens them.
-_BRANCHES = ("need set-valued enclosures of both branches, which the verifier does not compute yet")
+_ENCLOSURES = "set-valued enclosures, which the verifier does not compute yet"
 _EVENTS = "the verifier handles continuous plants only"
 _FLATTEN = ("export a flattened model of Real variables, or the tool's own FMU (fmireach extracts OpenModelica's "
             "and Dymola's)")
 _ARRAYS = "arrays are not in the subset: declare one Real per element (x1, x2, ...)"
 _OUTSIDE = {
-    "if": f"if-expressions are not in the subset yet: they {_BRANCHES}",
+    "if": f"if-expressions are not in the subset yet: their branches need {_ENCLOSURES}",
     "when": f"when-equations (events) are not in the subset: {_EVENTS}",
     "algorithm": "algorithm sections are not in the subset: write the assignments as equations 'y = ...;'",
     "initial": "initial equations are not in the subset: give start values (Real x(start = 1.0))",
@@ -123,10 +123,11 @@ for _word in ("final", "each", "inner", "outer", "redeclare", "replaceable"):
 _OUTSIDE_FUNCTIONS = {name: f"{name}() is not in the subset: {_EVENTS}"
                       for name in ("pre", "edge", "change", "sample", "initial", "terminal", "reinit")}
 for _name in ("abs", "sign", "min", "max", "floor", "ceil", "integer", "mod", "rem", "div"):
-    _OUTSIDE_FUNCTIONS[_name] = f"{_name}() is not in the subset yet: non-smooth functions {_BRANCHES}"
+    _OUTSIDE_FUNCTIONS[_name] = f"{_name}() is not in the subset yet: non-smooth functions need {_ENCLOSURES}"
 for _name in ("assert", "terminate"):
     _OUTSIDE_FUNCTIONS[_name] = f"{_name}() is not in the subset: remove it (a specification states what must hold)"
-_RELATION = f"relations and Boolean expressions are not in the subset yet: they belong to branches, which {_BRANCHES}"
+_RELATION = (f"relations and Boolean expressions are not in the subset yet: they serve branches (if-expressions), "
+             f"which need {_ENCLOSURES}")
 
 
 # Expressions ---------------------------------------------------------------------------------
@@ -599,7 +600,7 @@ class _Parser:
     def equation(self) -> tuple[_Token, Expr, Expr]:
         first = self.peek()
         if self.at("if"):
-            raise self.error(first, f"if-equations are not in the subset yet: they {_BRANCHES}")
+            raise self.error(first, f"if-equations are not in the subset yet: their branches need {_ENCLOSURES}")
         self.refuse_outside(first)
         if first.kind == "name" and self.at("(", ahead=1):
             self.refuse_outside(first, _OUTSIDE_FUNCTIONS)
@@ -681,7 +682,9 @@ class _Parser:
         if token.kind == "name" and token.text not in _MODELICA_KEYWORDS:
             self.next()
             if self.at("."):
-                raise self.error(token, f"dotted names ({token.text}.{self.peek(1).text}) are not in the subset: "
+                self.pos -= 1
+                _, dotted = self.dotted_name("a name")
+                raise self.error(token, f"dotted names ({dotted}) are not in the subset: "
                                         f"declare a constant or parameter for a library constant "
                                         f"(constant Real pi = 3.141592653589793;), or {_FLATTEN}")
             if self.at("["):
@@ -710,6 +713,7 @@ class _Checker:
 
     def __init__(self, source: str, raws: list[_Raw]) -> None:
         self.source = source
+        self.states: set[str] = set()
         self.raws: dict[str, _Raw] = {}
         for raw in raws:
             if raw.token.text in self.raws:
@@ -721,8 +725,12 @@ class _Checker:
         return InputError(f"{self.source}:{token.line}:{token.col}: {message}")
 
     def _kind_of(self, name: str) -> str:
-        raw = self.raws[name]
-        return {"parameter": "parameter", "constant": "constant"}.get(raw.prefix, raw.prefix or "variable")
+        """Return what ``name`` is, with its article: 'the independent variable', 'a parameter', 'an input'..."""
+        if name == TIME:
+            return "the independent variable"
+        prefix = self.raws[name].prefix
+        kind = prefix or ("state" if name in self.states else "local variable")
+        return f"{'an' if kind[0] in 'aeiou' else 'a'} {kind}"
 
     def _check_known(self, token: _Token, expr: Expr, what: str) -> None:
         for used in sorted(names(expr) - {TIME}):
@@ -741,9 +749,9 @@ class _Checker:
             self._check_known(raw.token, raw.binding, f"the value of {name!r}")
             for used in sorted(names(raw.binding)):
                 if used == TIME or self.raws[used].prefix != "constant":
-                    kind = "the independent variable" if used == TIME else f"a {self._kind_of(used)}"
-                    raise self.error(raw.token, f"constant {name!r} reads {used!r}, {kind}: a constant's value "
-                                                f"reads constants only; declare {name!r} a parameter")
+                    raise self.error(raw.token, f"constant {name!r} reads {used!r}, {self._kind_of(used)}: a "
+                                                f"constant's value reads constants only; declare {name!r} a "
+                                                "parameter")
             bindings[name] = Equation(name, raw.binding, False, raw.token.line)
             where[name] = raw.token
         values: dict[str, Expr] = {}
@@ -759,8 +767,7 @@ class _Checker:
             raise self.error(token, f"{what} reads der(): it must be a number or an expression of constants")
         read = sorted(names(expr))
         if read:
-            kind = "the independent variable" if read[0] == TIME else f"a {self._kind_of(read[0])}"
-            raise self.error(token, f"{what} reads {read[0]!r}, {kind}: it must be a number or an expression of "
+            raise self.error(token, f"{what} reads {read[0]!r}, {self._kind_of(read[0])}: it must be a number or an expression of "
                                     "constants (a value bound to parameters is not in the subset yet)")
         try:
             value = evaluate(expr, {})
@@ -770,9 +777,8 @@ class _Checker:
             raise self.error(token, f"{what} is {value!r}, not a finite real")
         return expr if isinstance(expr, Number) else Number(value, repr(value))
 
-    def declarations(self, equations: list[tuple[_Token, Equation]]) -> tuple[list[Declaration], dict[str, Equation]]:
+    def declarations(self) -> tuple[list[Declaration], dict[str, Equation]]:
         """Return the declarations (constants left out) and the bindings of the calculated parameters."""
-        states = {eq.target for _, eq in equations if eq.is_derivative}
         result = []
         bound: dict[str, Equation] = {}
         for name, raw in self.raws.items():
@@ -793,7 +799,7 @@ class _Checker:
             elif raw.binding is not None and raw.prefix == "input":
                 raise self.error(raw.token, f"input {name!r} cannot have a binding; give its start value, "
                                             f"input Real {name}(start = ...)")
-            if name in states and raw.prefix is None:
+            if name in self.states and raw.prefix is None:
                 kind, start = "state", 0.0 if start is None else start
             minimum = values["min"].value if "min" in values else None
             maximum = values["max"].value if "max" in values else None
@@ -811,9 +817,8 @@ class _Checker:
             return "parameter", self.number(raw.token, binding, {}, f"the value of parameter {name!r}").value
         for used in read:
             if used == TIME or self.raws[used].prefix != "parameter":
-                kind = "the independent variable" if used == TIME else f"a {self._kind_of(used)}"
-                raise self.error(raw.token, f"parameter {name!r} is bound to {used!r}, {kind}: a parameter's value "
-                                            "reads parameters and constants only")
+                raise self.error(raw.token, f"parameter {name!r} is bound to {used!r}, {self._kind_of(used)}: a "
+                                            "parameter's value reads parameters and constants only")
         bound[name] = Equation(name, binding, False, raw.token.line)
         return "calculatedParameter", None
 
@@ -932,7 +937,8 @@ def parse(text: str, source: str = "<model>") -> Model:
                 raise checker.error(raw.token, f"the binding of {raw.token.text!r} reads der(): write it as an "
                                                "equation")
             equations.append((raw.token, Equation(raw.token.text, binding, False, raw.token.line)))
-    declared, bound = checker.declarations(equations)
+    checker.states = {eq.target for _, eq in equations if eq.is_derivative}
+    declared, bound = checker.declarations()
     by_name = {d.name: d for d in declared}
 
     where = {eq.target: token for token, eq in equations}
