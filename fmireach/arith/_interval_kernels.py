@@ -94,10 +94,20 @@ def corner_hull(bounds, alo, ahi, blo, bhi):
     return lo.min(axis=0), hi.max(axis=0)
 
 
-@quiet
-def mul(alo, ahi, blo, bhi):
-    """Return bounds of ``[alo, ahi] * [blo, bhi]``: the hull of the four end products."""
-    return corner_hull(prod_bounds, alo, ahi, blo, bhi)
+def imul(alo, ahi, blo, bhi):
+    """Return bounds of ``[alo, ahi] * [blo, bhi]`` (elementwise): the hull of the four end products.
+
+    The one interval product of the package: each end product is rounded one
+    ulp outwards, a product with a zero factor is exactly 0 (also against an
+    infinite end: the intervals hold reals, never infinity). Python floats
+    take the same steps without numpy (the common case inside Taylor-model and
+    series code); the results are the same floats.
+    """
+    if type(alo) is float and type(ahi) is float and type(blo) is float and type(bhi) is float:
+        ends = (prod_s(alo, blo), prod_s(alo, bhi), prod_s(ahi, blo), prod_s(ahi, bhi))
+        return min(e[0] for e in ends), max(e[1] for e in ends)
+    with np.errstate(all="ignore"):
+        return corner_hull(prod_bounds, alo, ahi, blo, bhi)
 
 
 def quot_bounds(a, b):
@@ -347,14 +357,6 @@ def prod_s(a, b):
         return 0.0, 0.0
     p = a * b
     return _next(p, -_INF), _next(p, _INF)
-
-
-def mul_s(alo, ahi, blo, bhi):
-    l1, h1 = prod_s(alo, blo)
-    l2, h2 = prod_s(alo, bhi)
-    l3, h3 = prod_s(ahi, blo)
-    l4, h4 = prod_s(ahi, bhi)
-    return min(l1, l2, l3, l4), max(h1, h2, h3, h4)
 
 
 def quot_s(a, b):

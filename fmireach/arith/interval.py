@@ -280,11 +280,11 @@ class Interval:
     def __mul__(self, other):
         """Return Z such that ``{a * b} ⊆ Z``."""
         if self.lo.ndim == 0 and (b := _scalar_ends(other)) is not None:
-            return _from_floats(*_k.mul_s(float(self.lo), float(self.hi), *b))
+            return _from_floats(*_k.imul(float(self.lo), float(self.hi), *b))
         o = _coerce(other)
         if o is None:
             return NotImplemented
-        return Interval._raw(*_k.mul(self.lo, self.hi, o.lo, o.hi))
+        return Interval._raw(*_k.imul(self.lo, self.hi, o.lo, o.hi))
 
     __rmul__ = __mul__
 

@@ -21,6 +21,8 @@ import numbers
 import numpy as np
 
 from fmireach.arith import poly, tm_functions
+from fmireach.arith._interval_kernels import imul
+from fmireach.arith.basis import basis
 from fmireach.arith.interval import Interval
 from fmireach.arith.rounding import MAX, gamma_up, mul_up, two_sum, up
 from fmireach.errors import DomainError
@@ -57,19 +59,6 @@ def _hi_sum(a: float, b: float) -> float:
 
 def _r_add(alo, ahi, blo, bhi):
     return _lo_sum(alo, blo), _hi_sum(ahi, bhi)
-
-
-def _r_mul(alo, ahi, blo, bhi):
-    """Return bounds of [alo, ahi] * [blo, bhi]; a zero end times an infinite one counts as 0."""
-    lo, hi = _INF, -_INF
-    for a in (alo, ahi):
-        for b in (blo, bhi):
-            if a == 0 or b == 0:
-                lo, hi = min(lo, 0.0), max(hi, 0.0)
-                continue
-            p = a * b
-            lo, hi = min(lo, _dn(p)), max(hi, _upf(p))
-    return lo, hi
 
 
 def _err_sum(a: float, b: float) -> float:
@@ -118,7 +107,7 @@ class TaylorModel:
     __array_ufunc__ = None  # numpy scalars defer to our reflected operators
 
     def __init__(self, coeffs, remainder, nvars: int, order: int):
-        table = poly.monomial_table(int(nvars), int(order))
+        table = basis(int(nvars), int(order))
         c = np.array(coeffs, dtype=np.float64)
         if c.shape != (table.size,):
             raise ValueError(f"TaylorModel in {nvars} variables of order {order} needs {table.size} "
@@ -135,7 +124,7 @@ class TaylorModel:
             c, rlo, rhi = np.zeros(table.size), -_INF, _INF
         self.coeffs = c
         self.nvars = table.nvars
-        self.order = table.degree
+        self.order = table.order
         self._rlo = float(rlo)
         self._rhi = float(rhi)
         self._table = table
@@ -151,7 +140,7 @@ class TaylorModel:
     def constant(cls, value, nvars: int, order: int) -> TaylorModel:
         """Return the constant ``value`` (a float exactly; an Interval as midpoint plus remainder)."""
         lo, hi = _scalar(value)
-        table = poly.monomial_table(int(nvars), int(order))
+        table = basis(int(nvars), int(order))
         c = np.zeros(table.size)
         iv = Interval(lo, hi)
         mid = float(iv.mid())
@@ -165,7 +154,7 @@ class TaylorModel:
         """Return the domain variable x_i (exact)."""
         if not 0 <= i < nvars or order < 1:
             raise ValueError(f"variable x_{i} needs 0 <= i < nvars = {nvars} and order >= 1 (got {order})")
-        table = poly.monomial_table(int(nvars), int(order))
+        table = basis(int(nvars), int(order))
         c = np.zeros(table.size)
         c[1 + i] = 1.0
         out = object.__new__(cls)
@@ -248,7 +237,7 @@ class TaylorModel:
 
     def with_order(self, order: int) -> TaylorModel:
         """Return the model as one of order ``order``: truncated into the remainder, or zero-padded (exact)."""
-        table = poly.monomial_table(self.nvars, int(order))
+        table = basis(self.nvars, int(order))
         if order >= self.order:
             c = np.zeros(table.size)
             c[:self.coeffs.size] = self.coeffs
@@ -336,10 +325,10 @@ class TaylorModel:
         mid = lo if lo == hi else float(Interval(lo, hi).mid())
         c, err = self._scaled(mid)
         # (p + R) * S = p*mid + p*(S - mid) + R*S
-        r = _r_add(*_r_mul(self._rlo, self._rhi, lo, hi), *_sym(err))
+        r = _r_add(*imul(self._rlo, self._rhi, lo, hi), *_sym(err))
         if lo != hi:
             plo, phi = poly.range_bound(self.coeffs, self._table)
-            r = _r_add(*r, *_r_mul(float(plo), float(phi), _dn(lo - mid), _upf(hi - mid)))
+            r = _r_add(*r, *imul(float(plo), float(phi), _dn(lo - mid), _upf(hi - mid)))
         return self._new(c, *r)
 
     __rmul__ = __mul__
@@ -364,9 +353,9 @@ class TaylorModel:
         c, err, tlo, thi, (plo, phi), (qlo, qhi) = poly.mul(self.coeffs, other.coeffs, self._table)
         # (p + R)(q + S) = pq + p S + q R + R S
         r = _r_add(float(tlo), float(thi), *_sym(float(err)))
-        r = _r_add(*r, *_r_mul(float(plo), float(phi), other._rlo, other._rhi))
-        r = _r_add(*r, *_r_mul(float(qlo), float(qhi), self._rlo, self._rhi))
-        r = _r_add(*r, *_r_mul(self._rlo, self._rhi, other._rlo, other._rhi))
+        r = _r_add(*r, *imul(float(plo), float(phi), other._rlo, other._rhi))
+        r = _r_add(*r, *imul(float(qlo), float(qhi), self._rlo, self._rhi))
+        r = _r_add(*r, *imul(self._rlo, self._rhi, other._rlo, other._rhi))
         return self._new(c, *r)
 
     def square(self) -> TaylorModel:
@@ -551,7 +540,7 @@ class TaylorModel:
         e = self._table.exponents
         if np.any(self.coeffs[e[:, i] > 0] != 0):
             raise ValueError(f"drop_variable: x_{i} still appears in the polynomial; substitute it first")
-        table = poly.monomial_table(self.nvars - 1, self.order)
+        table = basis(self.nvars - 1, self.order)
         keep = e[:, i] == 0
         c = np.zeros(table.size)
         c[table.index(np.delete(e[keep], i, axis=1))] = self.coeffs[keep]
@@ -564,7 +553,7 @@ class TaylorModel:
                 (idx.size and (idx.min() < 0 or idx.max() >= nvars_new)):
             raise ValueError(f"embed: index_map must give {self.nvars} distinct positions in "
                              f"0..{nvars_new - 1}, got {list(index_map)}")
-        table = poly.monomial_table(int(nvars_new), self.order)
+        table = basis(int(nvars_new), self.order)
         e = np.zeros((self._table.size, nvars_new), dtype=np.int64)
         e[:, idx] = self._table.exponents
         c = np.zeros(table.size)

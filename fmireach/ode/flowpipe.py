@@ -9,7 +9,7 @@ import numpy as np
 
 from fmireach.arith.rounding import abs_sum_up, add_up, down, mul_down, mul_up, sub_down, two_sum, up
 from fmireach.errors import InputError
-from fmireach.ode import tmarray as tm
+from fmireach.arith import tmarray as tm
 
 
 @dataclass(frozen=True)
@@ -17,7 +17,7 @@ class TMVector:
     """A vector of Taylor models over the same domain variables ``[-1, 1]^nvars``.
 
     ``coeffs`` has shape ``(m, ncoef)`` in the graded layout of
-    ``fmireach.ode.tmarray.basis(nvars, order)``; ``lo``, ``hi`` (shape
+    ``fmireach.arith.basis.basis(nvars, order)``; ``lo``, ``hi`` (shape
     ``(m,)``) are the remainder intervals. Component ``i`` stands for every
     function ``g`` with ``g(xi) - p_i(xi)`` in ``[lo[i], hi[i]]`` on the box.
     """
@@ -95,7 +95,6 @@ class TMVector:
         nvars, order = models[0].nvars, models[0].order
         if any(m.nvars != nvars or m.order != order for m in models):
             raise InputError("from_taylor_models: the Taylor models differ in nvars or order; embed them first")
-        _check_layout(nvars, order)
         lo = np.array([float(m.remainder.lo) for m in models])
         hi = np.array([float(m.remainder.hi) for m in models])
         return cls(np.array([m.coeffs for m in models], dtype=np.float64), lo, hi, nvars, order)
@@ -105,7 +104,6 @@ class TMVector:
         from fmireach.arith import TaylorModel
 
         x = self.project()
-        _check_layout(x.nvars, x.order)
         return [TaylorModel(x.coeffs[i], (float(x.lo[i]), float(x.hi[i])), x.nvars, x.order)
                 for i in range(x.coeffs.shape[0])]
 
@@ -130,19 +128,9 @@ def _fold_index(nvars: int, order: int, extra: int) -> np.ndarray:
 
     Cached, so the array is read-only.
     """
-    from fmireach.arith import poly
-
-    _check_layout(nvars + extra, order)
-    index = poly.monomial_table(nvars + extra, order).index(tm.basis(nvars, order, extra).exponents)
+    index = tm.basis(nvars + extra, order).index(tm.basis(nvars, order, extra).exponents)
     index.flags.writeable = False
     return index
-
-
-def _check_layout(nvars: int, order: int) -> None:
-    from fmireach.arith import poly
-
-    if not np.array_equal(poly.monomial_table(nvars, order).exponents, tm.basis(nvars, order).exponents):
-        raise AssertionError("the monomial layouts of fmireach.arith.poly and fmireach.ode.tmarray differ")
 
 
 @dataclass(frozen=True)

@@ -49,7 +49,7 @@ from fmireach.arith.rounding import (abs_sum_up, add_down, add_up, down, gamma_u
                                      two_sum, up)
 from fmireach.errors import DomainError, ExpressionError, InputError, ValidationError
 from fmireach.expr import Expr, compile, parse
-from fmireach.ode import tmarray as tm
+from fmireach.arith import tmarray as tm
 from fmireach.ode.flowpipe import Flowpipe, Segment, TMVector
 from fmireach.ode.jet import Plan, run_jet
 from fmireach.ode.options import IntegratorOptions

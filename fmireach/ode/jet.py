@@ -35,7 +35,7 @@ import numpy as np
 
 from fmireach.arith import Interval
 from fmireach.errors import DomainError, ExpressionError
-from fmireach.ode import tmarray as tm
+from fmireach.arith import tmarray as tm
 
 #: Op kinds of a plan; ``value`` is an interval ``(lo, hi)`` for const, scale and shift.
 PLAN_KINDS = ("const", "add", "sub", "mul", "div", "neg", "scale", "shift",

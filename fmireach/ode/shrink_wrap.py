@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 from fmireach.arith.rounding import ETA, add_up, down, gamma_up, mul_down, mul_up, sub_down, sub_up, sum_up, up
-from fmireach.ode import tmarray as tm
+from fmireach.arith import tmarray as tm
 
 _TRIES = 6
 
@@ -38,7 +38,7 @@ def _abs_matmul_up(p, q):
 
 def _derivative_bounds(b: tm.Basis, c, grow: float, linear: bool):
     """Return upper bounds of ``|d p_i / d xi_j|`` over ``(1 + grow)[-1, 1]^n`` (nonlinear part only unless ``linear``)."""
-    deg = b.degree
+    deg = b.degrees
     keep = deg >= (1 if linear else 2)
     scale = up(np.power(up(1.0 + grow), np.maximum(deg - 1, 0)) * up(1.0 + 4.0 * gamma_up(b.order + 1)))
     w = np.abs(c[:, keep])[:, None, :] * (scale[keep] * b.exponents[keep].T)[None, :, :]

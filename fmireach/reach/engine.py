@@ -59,7 +59,7 @@ from fmireach.errors import DomainError, FMUError, ValidationError
 from fmireach.expr import RIGOROUS, compile
 from fmireach.ode import IntegratorOptions, TMVector, VectorField, integrate
 from fmireach.nn import PropagationOptions, propagate_pieces
-from fmireach.ode import tmarray as tm
+from fmireach.arith import tmarray as tm
 from fmireach.reach.problem import Problem
 from fmireach.reach.segments import REFINE_BUDGET, check as check_segment
 from fmireach.reach.spec import HOLDS, UNKNOWN, VIOLATED, SegmentCheck, Spec, SpecResult

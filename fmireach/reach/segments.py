@@ -38,7 +38,7 @@ import numpy as np
 from fmireach.arith import TaylorModel
 from fmireach.arith.rounding import add_down, add_up, down, mul_down, mul_up, up
 from fmireach.ode import TMVector
-from fmireach.ode import tmarray as tm
+from fmireach.arith import tmarray as tm
 from fmireach.reach.spec import HOLDS, UNKNOWN, VIOLATED, SegmentCheck, Spec, value_bounds
 
 #: Piece evaluations the bisection may spend on one undecided segment (each costs one Taylor-model

@@ -12,7 +12,7 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from fmireach.arith import poly
+from fmireach.arith.basis import basis
 from fmireach.arith.rounding import two_sum
 from fmireach.arith.taylor_model import TaylorModel
 from fmireach.errors import DomainError
@@ -69,7 +69,7 @@ def to_taylor_model(z: Zonotope, order: int, q: int | None = None) -> list[Taylo
     s = z.structured(q)
     if order < 1 and np.any(s.tracked != 0.0):
         raise ValueError(f"to_taylor_model: order {order} cannot hold the linear terms; use order >= 1")
-    size = poly.monomial_table(q, order).size
+    size = basis(q, order).size
     models = []
     for j in range(s.dim):
         coeffs = np.zeros(size)

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from fmireach.arith import poly
+from fmireach.arith.basis import basis
 from fmireach.arith.interval import Interval
 from fmireach.arith.taylor_model import TaylorModel
 
@@ -24,9 +25,9 @@ TARGET_MS = {"product": 1.0, "sin": 10.0}
 def dense_models(seed: int = 0):
     """Return two dense Taylor models (3,003 terms each) with small remainders."""
     rng = np.random.default_rng(seed)
-    size = poly.monomial_table(NVARS, ORDER).size
+    size = basis(NVARS, ORDER).size
     # coefficients shrinking with the degree, as in the flowpipe of a small initial set
-    decay = 0.05 ** poly.monomial_table(NVARS, ORDER).degrees
+    decay = 0.05 ** basis(NVARS, ORDER).degrees
     a = TaylorModel(rng.uniform(-1, 1, size) * decay, Interval(-1e-9, 1e-9), NVARS, ORDER)
     b = TaylorModel(rng.uniform(-1, 1, size) * decay, Interval(-1e-9, 1e-9), NVARS, ORDER)
     return a, b

@@ -1,4 +1,4 @@
-"""Tests of fmireach.arith.poly: monomial tables exactly, every bound against exact rational values."""
+"""Tests of fmireach.arith.basis and fmireach.arith.poly: monomial tables exactly, every bound against exact rationals."""
 
 from fractions import Fraction
 from itertools import product
@@ -10,6 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fmireach.arith import poly
+from fmireach.arith._interval_kernels import imul
+from fmireach.arith.basis import basis
 from fmireach.arith.rounding import U
 
 SHAPES = [(1, 0), (1, 5), (2, 3), (3, 4), (4, 2), (6, 8)]
@@ -29,7 +31,7 @@ unit = st.one_of(st.floats(-1.0, 1.0), st.sampled_from([-1.0, 0.0, 1.0, 2.0**-40
 def polys(draw, max_nvars=3, max_order=4):
     n = draw(st.integers(1, max_nvars))
     d = draw(st.integers(0, max_order))
-    table = poly.monomial_table(n, d)
+    table = basis(n, d)
     c = np.array(draw(st.lists(coef, min_size=table.size, max_size=table.size)))
     return table, c
 
@@ -57,7 +59,7 @@ def inside(lo, hi, value: Fraction) -> bool:
 
 @pytest.mark.parametrize("n,d", SHAPES)
 def test_table_is_graded_and_indexed(n, d):
-    t = poly.monomial_table(n, d)
+    t = basis(n, d)
     assert t.size == comb(n + d, d)
     e = t.exponents
     assert not e[0].any()
@@ -74,22 +76,27 @@ def test_table_is_graded_and_indexed(n, d):
 
 @pytest.mark.parametrize("n,d", [(1, 4), (2, 3), (3, 4)])
 def test_product_table_lists_every_pair_once(n, d):
-    t = poly.monomial_table(n, d)
-    pt = t.product
+    t = basis(n, d)
+    left, right, row = t.pairs
     expected = {(i, j) for i, j in product(range(t.size), repeat=2) if t.degrees[i] + t.degrees[j] <= d}
     seen = set()
-    assert (np.diff(pt.row) >= 0).all()
-    for i, j, k in zip(pt.left.tolist(), pt.right.tolist(), pt.row.tolist()):
+    last = {}
+    for i, j, k in zip(left.tolist(), right.tolist(), row.tolist()):
         assert (t.exponents[i] + t.exponents[j] == t.exponents[k]).all()
+        assert last.get(k, -1) < i  # each target's pairs in increasing left factor: the order bincount adds them
+        last[k] = i
         seen.add((i, j))
-    assert seen == expected and len(pt.left) == len(expected)
+    assert seen == expected and len(left) == len(expected)
     deg = np.add.outer(np.arange(d + 1), np.arange(d + 1))
-    assert (pt.dropped == (deg > d)).all()
+    assert (t.dropped.astype(bool) == (deg > d)).all()
+    mult = np.bincount(row, minlength=t.size)
+    for p, q in zip(*np.nonzero(deg <= d)):
+        assert t.multiplicity[p, q] == max(mult[t.degrees == p + q])
 
 
 @pytest.mark.parametrize("n,d", [(2, 3), (3, 4)])
 def test_shift_tables(n, d):
-    t = poly.monomial_table(n, d)
+    t = basis(n, d)
     for v in range(n):
         unit_v = np.eye(n, dtype=int)[v]
         for k, (r, lo, w) in enumerate(zip(t.raised(v), t.lowered(v), t.without(v))):
@@ -108,9 +115,9 @@ def test_shift_tables(n, d):
 
 
 def test_bad_table_shape():
-    with pytest.raises(ValueError, match="nvars >= 0"):
-        poly.monomial_table(-1, 2)
-    t = poly.monomial_table(2, 2)
+    with pytest.raises(ValueError, match="nvars, order, extra >= 0"):
+        basis(-1, 2)
+    t = basis(2, 2)
     with pytest.raises(ValueError, match="summing to at most 2"):
         t.index([[2, 1]])
     with pytest.raises(ValueError):
@@ -121,7 +128,7 @@ def test_bad_table_shape():
 
 
 def test_even_powers_are_non_negative():
-    t = poly.monomial_table(1, 4)
+    t = basis(1, 4)
     assert poly.range_bound(np.array([0.0, 0.0, 1.0, 0.0, 0.0]), t) == (0.0, 1.0)
     assert poly.range_bound(np.array([0.0, 0.0, 0.0, 0.0, -2.0]), t) == (-2.0, 0.0)
     lo, hi = poly.homogeneous_bounds(np.array([3.0, 0.0, 1.0, 0.0, 0.0]), t)
@@ -138,7 +145,7 @@ def test_range_and_homogeneous_bounds_enclose(tc, data):
     lo, hi = poly.range_bound(c, table)
     assert inside(lo, hi, exact_value(c, table, x))
     hlo, hhi = poly.homogeneous_bounds(c, table)
-    for k in range(table.degree + 1):
+    for k in range(table.order + 1):
         part = np.where(table.degrees == k, c, 0.0)
         assert inside(hlo[k], hhi[k], exact_value(part, table, x))
 
@@ -172,7 +179,7 @@ def test_point_bounds_enclose(tc, data):
 
 
 def test_point_bounds_are_tight():
-    table = poly.monomial_table(6, 8)
+    table = basis(6, 8)
     c = np.random.default_rng(2).uniform(-1, 1, table.size)
     x = np.random.default_rng(3).uniform(-1, 1, (5, 6))
     lo, hi = poly.point_bounds(c, table, x)
@@ -205,9 +212,9 @@ def test_sum_bounds_catastrophic_cancellation():
 
 
 def test_imul_zero_times_infinity_is_zero():
-    lo, hi = poly.imul(np.array(0.0), np.array(0.0), np.array(-np.inf), np.array(np.inf))
+    lo, hi = imul(np.array(0.0), np.array(0.0), np.array(-np.inf), np.array(np.inf))
     assert (float(lo), float(hi)) == (0.0, 0.0)
-    lo, hi = poly.imul(np.array(0.0), np.array(2.0), np.array(-np.inf), np.array(1.0))
+    lo, hi = imul(np.array(0.0), np.array(2.0), np.array(-np.inf), np.array(1.0))
     assert float(lo) == -np.inf and 2.0 <= float(hi) <= np.nextafter(2.0, 3.0)
 
 
@@ -246,22 +253,22 @@ def test_mul_encloses_the_exact_product(data):
 @pytest.mark.parametrize("n,d", [(2, 3), (4, 2), (5, 3)])
 def test_mul_coefficients_are_the_recursive_sums_in_table_order(n, d):
     # the error bound assumes recursive summation from +0; the coefficients must be exactly those sums
-    table = poly.monomial_table(n, d)
-    pt = table.product
+    table = basis(n, d)
+    left, right, row = table.pairs
     rng = np.random.default_rng(n * 10 + d)
     for _ in range(20):
         a = rng.standard_normal(table.size) * 10.0 ** rng.integers(-20, 20, table.size)
         b = rng.standard_normal(table.size) * 10.0 ** rng.integers(-20, 20, table.size)
         a[rng.random(table.size) < 0.2] = -0.0
         expected = [0.0] * table.size
-        for i, j, k in zip(pt.left.tolist(), pt.right.tolist(), pt.row.tolist()):
+        for i, j, k in zip(left.tolist(), right.tolist(), row.tolist()):
             expected[k] = expected[k] + float(a[i]) * float(b[j])
         c = poly.mul(a, b, table)[0]
         assert np.array_equal(c.view(np.int64), np.array(expected).view(np.int64))
 
 
 def test_mul_error_is_tiny_for_ordinary_coefficients():
-    table = poly.monomial_table(3, 4)
+    table = basis(3, 4)
     rng = np.random.default_rng(1)
     a, b = rng.uniform(-1, 1, table.size), rng.uniform(-1, 1, table.size)
     _, err, _, _, _, _ = poly.mul(a, b, table)
@@ -271,7 +278,7 @@ def test_mul_error_is_tiny_for_ordinary_coefficients():
 
 def test_range_of_the_paper_polynomial_is_tight():
     # p1 = 0.6 x1^2 - 0.5 x1 + 0.4 x2 + 1.7: min at x1 = 5/12, x2 = -1 is 1.7 - 0.25/2.4 - 0.4
-    t = poly.monomial_table(2, 2)
+    t = basis(2, 2)
     c = np.array([1.7, -0.5, 0.4, 0.6, 0.0, 0.0])
     lo, hi = poly.range_bound(c, t)
     true_min = exact_value(c, t, [Fraction(5, 12), -1])
@@ -282,7 +289,7 @@ def test_range_of_the_paper_polynomial_is_tight():
 @settings(max_examples=200, deadline=None)
 @given(coef, coef, st.fractions(-1, 1))
 def test_quadratic_terms_enclose_their_vertex(a, b, t):
-    table = poly.monomial_table(1, 2)
+    table = basis(1, 2)
     c = np.array([0.0, a, b])
     with np.errstate(over="ignore", invalid="ignore"):
         lo, hi = poly.range_bound(c, table)

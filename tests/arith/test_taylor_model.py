@@ -17,6 +17,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from fmireach.arith import poly
+from fmireach.arith.basis import basis
 from fmireach.arith.interval import Interval
 from fmireach.arith.taylor_model import TaylorModel, compose
 from fmireach.errors import DomainError
@@ -43,7 +44,7 @@ def shapes(draw):
 @st.composite
 def tms(draw, shape, coefficients=coef, rem=1.0):
     n, d = shape
-    size = poly.monomial_table(n, d).size
+    size = basis(n, d).size
     c = draw(st.lists(coefficients, min_size=size, max_size=size))
     a, b = sorted(draw(st.lists(st.floats(-rem, rem), min_size=2, max_size=2)))
     return TaylorModel(c, Interval(a, b), n, d)

@@ -73,7 +73,7 @@ def _exact_value(coeffs, exponents, point):
 def test_unfold_is_exact_and_fold_encloses_every_point(order):
     from fractions import Fraction
 
-    from fmireach.ode import tmarray as tm
+    from fmireach.arith import tmarray as tm
 
     rng = np.random.default_rng(order)
     q, e, rows = 2, 3, 4

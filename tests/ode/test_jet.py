@@ -8,7 +8,7 @@ import pytest
 
 from fmireach.errors import ExpressionError
 from fmireach.expr import compile, parse
-from fmireach.ode import tmarray as tm
+from fmireach.arith import tmarray as tm
 from fmireach.ode.jet import Plan, _series, enclose, run_jet
 
 mpmath.mp.dps = 50

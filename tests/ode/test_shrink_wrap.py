@@ -6,7 +6,7 @@ import mpmath
 import numpy as np
 import pytest
 
-from fmireach.ode import tmarray as tm
+from fmireach.arith import tmarray as tm
 from fmireach.ode.integrator import _frame
 from fmireach.ode.shrink_wrap import block_rows, shrink_wrap
 

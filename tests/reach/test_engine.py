@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from fmireach.ode import TMVector
-from fmireach.ode import tmarray as tm
+from fmireach.arith import tmarray as tm
 from fmireach.reach import executor as ex
 from fmireach.reach.cells import Cell, bisect, grid, split_dimension
 from fmireach.reach.engine import CellResult

@@ -17,7 +17,7 @@ import numpy as np
 
 from fmireach.expr import parse_condition
 from fmireach.ode import TMVector
-from fmireach.ode import tmarray as tm
+from fmireach.arith import tmarray as tm
 from fmireach.ode.flowpipe import Segment
 from fmireach.reach import segments
 from fmireach.reach.spec import HOLDS, UNKNOWN, VIOLATED, Spec

@@ -10,6 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fmireach.arith import poly
+from fmireach.arith.basis import basis
 from fmireach.arith.taylor_model import TaylorModel
 from fmireach.errors import DomainError
 from fmireach.sets import StructuredZonotope, Zonotope, to_taylor_model, to_zonotope
@@ -27,7 +28,7 @@ def _paper_models():
 
 
 def _exact_value(tm: TaylorModel, x) -> Fraction:
-    table = poly.monomial_table(tm.nvars, tm.order)
+    table = basis(tm.nvars, tm.order)
     total = Fraction(0)
     for c, exps in zip(tm.coeffs, table.exponents):
         term = Fraction(float(c))
@@ -96,7 +97,7 @@ def test_paper_example_zonotope_to_taylor_model_and_back():
     st.integers(0, 2**32 - 1),
 )
 def test_to_zonotope_contains_the_models_range(q, order, coeff_pool, rem_pool, seed):
-    size = poly.monomial_table(q, order).size
+    size = basis(q, order).size
     models = []
     for j in range(3):
         coeffs = np.array(coeff_pool[j * 40 : j * 40 + size])
@@ -158,7 +159,7 @@ def test_conversion_errors_say_what_to_fix():
 def test_rows_converted_together_equal_rows_converted_alone():
     rng = np.random.default_rng(5)
     q, order = 3, 3
-    size = poly.monomial_table(q, order).size
+    size = basis(q, order).size
     models = []
     for scale in (1.0, 1e-300, 1e300, 0.0):
         coeffs = rng.standard_normal(size) * scale

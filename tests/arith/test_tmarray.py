@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from fmireach.errors import DomainError
-from fmireach.ode import tmarray as tm
+from fmireach.arith import tmarray as tm
 from fmireach.ode.jet import tm_function
 
 mpmath.mp.dps = 50

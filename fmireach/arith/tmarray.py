@@ -24,103 +24,22 @@ then degree 2 in lexicographic order of the variable multiset, and so on
 
 from __future__ import annotations
 
-import itertools
 import math
 from functools import lru_cache
 
 import numpy as np
 
+from fmireach.arith._interval_kernels import imul
+from fmireach.arith.basis import Basis, basis
 from fmireach.arith.rounding import (ETA, U, abs_sum_up, add_down, add_up, down, gamma_up, mul_up, sub_down, sub_up,
                                      two_sum, up)
 from fmireach.errors import ValidationError
 
-
-class Basis:
-    """The monomials of total degree at most ``order`` in ``nvars`` variables, then those of ``extra`` more.
-
-    The ``extra`` variables (remainder coordinates, see ``fmireach.ode.integrator``)
-    weigh ``order - 1`` (``order`` when ``order < 3``): the basis holds each of
-    them alone and, from order 3, times one plain variable; any other product
-    with them is dropped into the remainder. Monomials are grouped by weighted
-    degree only through ``degree``; the first ``plain`` of them are exactly
-    those of ``basis(nvars, order)``, then come ``rho_j``, then ``rho_j x_i``.
-    """
-
-    def __init__(self, nvars: int, order: int, extra: int = 0):
-        self.nvars, self.order, self.extra = nvars, order, extra
-        width = nvars + extra
-        rows, degree = [], []
-        for d in range(order + 1):
-            for combo in itertools.combinations_with_replacement(range(nvars), d):
-                e = [0] * width
-                for v in combo:
-                    e[v] += 1
-                rows.append(e)
-                degree.append(d)
-                if nvars == 0:
-                    break
-        self.plain = len(rows)
-        weight = order - 1 if order >= 3 else order
-        for v in range(extra):
-            e = [0] * width
-            e[nvars + v] = 1
-            rows.append(e)
-            degree.append(weight)
-        if weight < order:
-            for v in range(extra):
-                for i in range(nvars):
-                    e = [0] * width
-                    e[nvars + v] = 1
-                    e[i] = 1
-                    rows.append(e)
-                    degree.append(order)
-        self.exponents = np.array(rows, dtype=np.int64).reshape(len(rows), width)
-        self.ncoef = len(rows)
-        self.degree = np.array(degree, dtype=np.int64)
-        #: ``groups[i, d]``: whether monomial ``i`` has weighted degree ``d``.
-        self.groups = (self.degree[:, None] == np.arange(order + 1)[None, :]).astype(np.float64)
-        index = {tuple(e): i for i, e in enumerate(rows)}
-        keep = (self.degree[:, None] + self.degree[None, :]) <= order
-        self.pair_i, self.pair_j = (a.astype(np.int64) for a in np.nonzero(keep))
-        sums = self.exponents[self.pair_i] + self.exponents[self.pair_j]
-        self.pair_k = np.array([index[tuple(s)] for s in sums.tolist()], dtype=np.int64)
-        self.npairs = len(self.pair_i)
-        d = np.arange(order + 1)
-        #: ``dropped[d, e]``: whether a product of degrees ``d`` and ``e`` falls outside the basis.
-        self.dropped = ((d[:, None] + d[None, :]) > order).astype(np.float64)
-        self._gammas: dict[int, float] = {}
-
-    def conv_gamma(self, m: int) -> float:
-        """Return ``2 gamma_N`` for the longest rounding chain ``N`` in a ``conv`` of ``m`` products.
-
-        A kept coefficient is a sum over at most ``m * ncoef`` products of two
-        roundings each, summed over the ``m`` terms and then the at most
-        ``ncoef`` pairs per target (any order: Higham's bound holds for every
-        summation order); the norms, degree-group sums and remainder terms are
-        shorter chains over ``ncoef``, ``(order + 1)**2`` and ``m`` terms.
-        """
-        g = self._gammas.get(m)
-        if g is None:
-            n = m + self.ncoef + (self.order + 1) ** 2 + 32
-            g = self._gammas[m] = float(up(2.0 * gamma_up(n)))
-        return g
-
-
-@lru_cache(maxsize=64)
-def basis(nvars: int, order: int, extra: int = 0) -> Basis:
-    """Return the (cached) basis of ``nvars`` variables up to total degree ``order``, plus ``extra`` linear ones."""
-    return Basis(nvars, order, extra)
+__all__ = ["Basis", "basis", "imul", "isum", "constant", "affine", "bound", "add", "sub", "neg", "scale", "div_int",
+           "conv", "mul", "restrict", "check_finite"]
 
 
 # ------------------------------------------------------------ interval kernels
-
-
-def imul(al, ah, bl, bh):
-    """Return ``(lo, hi)`` enclosing the product of the intervals ``[al, ah]`` and ``[bl, bh]``."""
-    p = (al * bl, al * bh, ah * bl, ah * bh)
-    lo = down(np.minimum(np.minimum(p[0], p[1]), np.minimum(p[2], p[3])))
-    hi = up(np.maximum(np.maximum(p[0], p[1]), np.maximum(p[2], p[3])))
-    return lo, hi
 
 
 def isum(lo, hi, axis=0):
@@ -258,8 +177,9 @@ def conv(b: Basis, a, al, ah, bb, bl, bh, w):
     """
     m = a.shape[0]
     wa = a * w[:, None]
-    s = np.add.reduce(wa.take(b.pair_i, axis=1) * bb.take(b.pair_j, axis=1), axis=0)
-    c = np.bincount(b.pair_k, weights=s, minlength=b.ncoef)
+    pi, pj, pk = b.pairs
+    s = np.add.reduce(wa.take(pi, axis=1) * bb.take(pj, axis=1), axis=0)
+    c = np.bincount(pk, weights=s, minlength=b.ncoef)
     # Everything below is plain float arithmetic on short chains of non-negative
     # terms or on signed sums whose magnitude is bounded by ``mag``; one relative
     # margin gamma_N (N = the longest chain) covers all of its rounding at once.
@@ -287,10 +207,23 @@ def conv(b: Basis, a, al, ah, bb, bl, bh, w):
     radius = np.dot(aw, abs_a0 * rb + sa * (np.abs(mb) + rb) + np.abs(ma) * (sb + rb) + ra * (np.abs(cb) + sb + rb))
     rem_b = np.abs(bl) + np.abs(bh)
     mag = float(np.dot(aw, (na + np.abs(al) + np.abs(ah)) * (nb + 2.0 * rem_b) + na * rem_b))
-    g = b.conv_gamma(m)
+    g = _conv_gamma(b, m)
     # coefficient rounding <= gamma * total; dropped terms <= dropped; all computed values within gamma
-    err = dropped + g * (2.0 * total + 2.0 * dropped + 4.0 * mag) + (4 * m * b.npairs + 64) * ETA
+    err = dropped + g * (2.0 * total + 2.0 * dropped + 4.0 * mag) + (4 * m * len(pi) + 64) * ETA
     return c, float(down(centre - radius - err)), float(up(centre + radius + err))
+
+
+@lru_cache(maxsize=256)
+def _conv_gamma(b: Basis, m: int) -> float:
+    """Return ``2 gamma_N`` for the longest rounding chain ``N`` in a ``conv`` of ``m`` products.
+
+    A kept coefficient is a sum over at most ``m * ncoef`` products of two
+    roundings each, summed over the ``m`` terms and then the at most
+    ``ncoef`` pairs per target (any order: Higham's bound holds for every
+    summation order); the norms, degree-group sums and remainder terms are
+    shorter chains over ``ncoef``, ``(order + 1)**2`` and ``m`` terms.
+    """
+    return float(up(2.0 * gamma_up(m + b.ncoef + (b.order + 1) ** 2 + 32)))
 
 
 def mul(b: Basis, c1, l1, h1, c2, l2, h2):
