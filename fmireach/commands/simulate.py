@@ -17,7 +17,8 @@ import numpy as np
 from fmireach.commands.arguments import add_rerun_argument
 from fmireach.errors import InputError
 from fmireach.fmu.simulate import Simulator
-from fmireach.reach.falsify import FalsificationOptions, check, closed_loop, initial_points, load, replay
+from fmireach.reach.falsify import FalsificationOptions, check, closed_loop, initial_points, replay
+from fmireach.reach.solution import load_problem
 
 EXIT_NONE, EXIT_VIOLATED = 0, 1
 
@@ -40,7 +41,7 @@ def run(args) -> int:
     """Simulate, print a summary, write ``--out``; return the exit code."""
     if args.samples is not None and args.samples < 0:
         raise InputError(f"--samples {args.samples}: expected a number >= 0")
-    problem, _ = load(args.problem)
+    problem = load_problem(args.problem)
     samples = problem.analysis.samples if args.samples is None else args.samples
     seed = problem.analysis.seed if args.seed is None else args.seed
     options = FalsificationOptions(samples=samples, seed=seed)

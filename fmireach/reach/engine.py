@@ -148,7 +148,8 @@ class Plant:
                                          min_step=min(a.min_step, a.max_step or self.period),
                                          max_steps=MAX_STEPS_PER_PERIOD, keep_coordinates=True)
         if c is not None:
-            self.network = load_network(c.onnx, cached=True)
+            # the network the loader read and checked, else (a worker process) read here
+            self.network = problem.network if problem.network is not None else load_network(c.onnx, cached=True)
             self.network.check_inputs(len(c.inputs))
             self.pre = compile(list(c.inputs), self.states)
             self.post = compile(list(c.outputs.values()), [f"y[{j}]" for j in range(self.network.n_outputs)])

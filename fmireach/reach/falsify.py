@@ -25,8 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fmireach.fmu.simulate import ClosedLoop, OnnxController, Simulator, Trajectories
-from fmireach.reach.problem import Problem, load_checked
+from fmireach.fmu.simulate import ClosedLoop, Simulator, Trajectories
+from fmireach.reach.problem import Problem
 
 #: Objective value of trajectories that could not be integrated to the end.
 _PENALTY = 1e300
@@ -80,18 +80,6 @@ class Falsification:
     robustness: np.ndarray
     evaluations: int
     witness: Witness | None
-
-
-def load(path) -> tuple[Problem, object]:
-    """Return the problem at ``path`` loaded against its FMU's model description and network, and that description.
-
-    The network passes the checks of ``fmireach.nn.load`` (finite weights,
-    supported nodes), as for ``verify``, and loads in onnxruntime, which simulates it.
-    """
-    problem, info = load_checked(path)
-    if problem.controller is not None:
-        OnnxController(problem.controller.onnx)
-    return problem, info
 
 
 def closed_loop(problem: Problem) -> ClosedLoop:

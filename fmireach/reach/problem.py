@@ -16,6 +16,7 @@ their start values. The Problem then speaks of states (and ``y[j]``) only.
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import math
 import re
@@ -96,6 +97,14 @@ class Problem:
     steps: int | None
     analysis: AnalysisOptions
     expect: str | None = None
+    #: The network ``fmireach.load_problem`` read and checked, kept for the run (the engine's Plant uses it);
+    #: not part of the problem's value: never compared, hashed or pickled (a worker process reads its own).
+    network: Any = field(default=None, compare=False, repr=False)
+
+    def __getstate__(self) -> dict:
+        state = dict(self.__dict__)
+        state["network"] = None
+        return state
 
     @property
     def states(self) -> tuple[str, ...]:
@@ -306,10 +315,11 @@ def load_checked(path) -> tuple[Problem, Any]:
 
     def describe(fmu: Path, onnx: Path | None):
         read["info"] = read_model_description(fmu)
-        return read["info"], (load_network(onnx, cached=True) if onnx is not None else None)
+        read["network"] = load_network(onnx, cached=True) if onnx is not None else None
+        return read["info"], read["network"]
 
     problem = _load(Path(path), describe)
-    return problem, read["info"]
+    return dataclasses.replace(problem, network=read.get("network")), read["info"]
 
 
 def _load(path: Path, describe: Callable[[Path, Path | None], tuple[Any, Any]]) -> Problem:

@@ -11,7 +11,8 @@ import pytest
 from fmireach.cli import main
 from fmireach.expr import evaluate
 from fmireach.fmu.simulate import Simulator
-from fmireach.reach.falsify import FalsificationOptions, check, closed_loop, falsify, initial_points, load, replay
+from fmireach.reach.falsify import FalsificationOptions, check, closed_loop, falsify, initial_points, replay
+from fmireach.reach.solution import load_problem
 
 REPO = Path(__file__).parents[2]
 EXAMPLES = REPO / "examples"
@@ -38,7 +39,7 @@ def assert_replays(problem, witness):
 @pytest.mark.parametrize("name", ["single_pendulum/problem_2021-2023.toml", "double_pendulum/problem_more-robust.toml",
                                   "airplane/problem.toml"])
 def test_known_violations_are_found_and_replay(name):
-    problem, _ = load(EXAMPLES / name)
+    problem = load_problem(EXAMPLES / name)
     assert problem.expect == "violated"
     result = falsify(problem, FalsificationOptions(samples=5, budget=0))
     assert result.witness is not None
@@ -48,7 +49,7 @@ def test_known_violations_are_found_and_replay(name):
 @pytest.mark.parametrize("name", ["airplane/problem.toml", "airplane/problem_discrete.toml",
                                   "double_pendulum/problem_more-robust-2020-2023.toml"])
 def test_runs_stop_at_a_violation_that_the_full_run_shows_too(name):
-    problem, _ = load(EXAMPLES / name)
+    problem = load_problem(EXAMPLES / name)
     result = falsify(problem, FalsificationOptions(samples=5, budget=0))
     periods = result.trajectories.t.shape[0]
     assert periods < problem.steps and result.witness is not None and result.witness.time <= result.trajectories.t[-1, -1]
@@ -63,7 +64,7 @@ def test_runs_stop_at_a_violation_that_the_full_run_shows_too(name):
 
 
 def test_optimisation_finds_what_sampling_missed():
-    problem, _ = load(EXAMPLES / "single_pendulum/problem_2021-2023.toml")
+    problem = load_problem(EXAMPLES / "single_pendulum/problem_2021-2023.toml")
     sampled = falsify(problem, FalsificationOptions(samples=4, max_corners=0, budget=0, seed=1))
     assert sampled.witness is None and np.all(sampled.robustness > 0)
     result = falsify(problem, FalsificationOptions(samples=4, max_corners=0, budget=400, seed=1))
@@ -72,14 +73,14 @@ def test_optimisation_finds_what_sampling_missed():
 
 
 def test_holding_example_has_no_witness():
-    problem, _ = load(EXAMPLES / "tora_heterogeneous/problem.toml")
+    problem = load_problem(EXAMPLES / "tora_heterogeneous/problem.toml")
     result = falsify(problem, FalsificationOptions(samples=10, budget=20))
     assert result.witness is None and np.all(result.satisfied) and np.all(result.robustness > 0)
     assert result.evaluations >= 16 + 10
 
 
 def test_initial_points_corners_then_random_inside():
-    problem, _ = load(EXAMPLES / "unicycle/problem.toml")
+    problem = load_problem(EXAMPLES / "unicycle/problem.toml")
     x0, inputs = initial_points(problem, 7, seed=5, steps=problem.steps)
     lo = np.array([b[0] for b in problem.initial.values()])
     hi = np.array([b[1] for b in problem.initial.values()])
@@ -94,7 +95,7 @@ def test_initial_points_corners_then_random_inside():
 
 
 def test_replay_of_a_satisfying_point_is_no_witness():
-    problem, _ = load(EXAMPLES / "single_pendulum/problem_2021-2023.toml")
+    problem = load_problem(EXAMPLES / "single_pendulum/problem_2021-2023.toml")
     assert replay(problem, np.array([1.0, 0.0]), {}) is None
 
 
@@ -139,7 +140,7 @@ def test_eventually_never_met_fails_at_the_window_end(tmp_path):
     text = text[:start] + spec + text[end:]
     (tmp_path / "problem.toml").write_text(text.replace("../../fmus/TORA.fmu", str(REPO / "fmus/TORA.fmu")))
     shutil.copy(EXAMPLES / "tora_heterogeneous/controller_relu_tanh.onnx", tmp_path)
-    problem, _ = load(tmp_path / "problem.toml")
+    problem = load_problem(tmp_path / "problem.toml")
     result = falsify(problem, FalsificationOptions(samples=0, budget=0))
     assert result.witness is not None and result.witness.time == 4.0 and result.witness.robustness < 0
     json.dumps(result.witness.to_json(), allow_nan=False)
@@ -151,7 +152,7 @@ def test_bench_falsification_time():
 
     for name in ("single_pendulum/problem_2021-2023.toml", "double_pendulum/problem_more-robust.toml",
                  "double_pendulum/problem_less-robust-2020-2023.toml", "airplane/problem.toml"):
-        problem, _ = load(EXAMPLES / name)
+        problem = load_problem(EXAMPLES / name)
         times = []
         for _ in range(3):
             start = time.perf_counter()

@@ -16,12 +16,12 @@ import onnx
 import pytest
 from onnx import TensorProto, helper, numpy_helper
 
+import fmireach
 from fmireach.cli import main
 from fmireach.errors import FmireachError, ProblemFileError
 from fmireach.expr import parse, var
 from fmireach.expr.names import is_name
 from fmireach.fmu import read_model_description
-from fmireach.reach import falsify
 from fmireach.reach.problem import load_checked, load_problem
 
 REPO = Path(__file__).parents[2]
@@ -90,8 +90,8 @@ def test_dotted_component_names_of_a_dymola_fmu(tmp_path):
     assert problem.inputs == {"w": (0.0, 0.0), "phi": (-0.1, 0.1)}
     # resistor.R is the FMU's parameter, substituted exactly
     assert problem.specs[0].conditions[0].expr is parse("11 - inductor.i")
-    # the loader of simulate reads the same problem
-    assert falsify.load(problem.path)[0] == problem
+    # the one loader of the API, verify and simulate reads the same problem
+    assert fmireach.load_problem(problem.path) == problem
 
 
 @pytest.mark.parametrize("initial", [
