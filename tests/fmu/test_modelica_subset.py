@@ -1,0 +1,230 @@
+"""docs/modelica.md as tests: every accepted example exports to an FMU that fmpy validates, whose equations
+are extracted and pass the cross-check and whose binary gives the closed-form derivatives; every refused
+example gives exactly the message the page shows."""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import extract as unzip
+from fmpy.validation import validate_fmu
+from lxml import etree
+
+from fmireach.errors import InputError
+from fmireach.fmu import archive, export, modelica, read_model_description
+from fmireach.fmu.extract import cross_check, extract
+from fmireach.fmu.extract.crosscheck import _Binary
+
+DOC = Path(__file__).parents[2] / "docs" / "modelica.md"
+_BLOCK = re.compile(r"<!-- (example|refused): (\w+) -->\n```modelica\n(.*?)```\n(?:```text\n(.*?)\n```)?", re.DOTALL)
+
+
+def _examples() -> dict[str, dict[str, tuple[str, str | None]]]:
+    """Return the page's examples: kind (example, refused) -> name -> (Modelica text, message or None)."""
+    found: dict[str, dict[str, tuple[str, str | None]]] = {"example": {}, "refused": {}}
+    for kind, name, text, message in _BLOCK.findall(DOC.read_text(encoding="utf-8")):
+        assert name not in found[kind], f"docs/modelica.md: example {name!r} twice"
+        found[kind][name] = (text, message or None)
+    return found
+
+
+EXAMPLES = _examples()
+
+
+def _model(name: str) -> modelica.Model:
+    return modelica.parse(EXAMPLES["example"][name][0], f"{name}.mo")
+
+
+def _variables(fmu: Path) -> dict[str, etree._Element]:
+    root = etree.fromstring(archive.read_member(fmu, "modelDescription.xml"))
+    return {v.get("name"): v for v in root.iter("ScalarVariable", "Float64")}
+
+
+def _binary(fmu: Path, tmp_path: Path, parameters: dict[str, float] | None = None) -> _Binary:
+    info = read_model_description(fmu)
+    return _Binary(Path(unzip(str(fmu), str(tmp_path / f"{fmu.stem}.d"))), info, parameters or {})
+
+
+def _derivatives(binary: _Binary, t: float, state: list[float], inputs: dict[str, float]) -> list[float]:
+    return list(binary.derivatives(t, np.array(state), inputs))
+
+
+def _points(n: int, seed: int, dims: int) -> np.ndarray:
+    return np.random.default_rng(seed).uniform(-2.0, 2.0, (n, dims))
+
+
+# closed forms, in the C code's own order of operations, so the binary's doubles equal them exactly
+
+
+def _basic(fmu, tmp_path):
+    binary = _binary(fmu, tmp_path)
+    try:
+        for x, v, u in _points(30, 1, 3):
+            assert _derivatives(binary, 0.0, [x, v], {"u": u}) == [v, -(2.0 * x) - 0.3 * v + u]
+    finally:
+        binary.close()
+
+
+def _time(fmu, tmp_path):
+    binary = _binary(fmu, tmp_path)
+    try:
+        for t, (x,) in zip((0.0, 0.75, 2.5, 40.0), _points(4, 2, 1)):
+            assert _derivatives(binary, t, [x], {}) == [-x + math.sin(t)]
+    finally:
+        binary.close()
+
+
+def _decay(fmu, tmp_path):
+    binary = _binary(fmu, tmp_path)
+    try:
+        for (x,) in _points(10, 3, 1):
+            assert _derivatives(binary, 0.0, [x], {}) == [-x]
+    finally:
+        binary.close()
+
+
+def _annotations(fmu, tmp_path):
+    model = modelica.read(fmu.with_suffix(".mo"))
+    assert model.description == "annotations are read and ignored"
+    assert [d.description for d in model.declarations] == ["rate", None]
+    binary = _binary(fmu, tmp_path)
+    try:
+        for (x,) in _points(10, 4, 1):
+            assert _derivatives(binary, 0.0, [x], {}) == [-(1.5 * x)]
+    finally:
+        binary.close()
+
+
+def _constants(fmu, tmp_path):
+    # constants are no variables of the FMU: their values stand in the equations
+    assert set(_variables(fmu)) == {"time", "h", "der(h)", "v", "der(v)"}
+    binary = _binary(fmu, tmp_path)
+    try:
+        for h, v in _points(10, 5, 2):
+            assert _derivatives(binary, 0.0, [h, v], {}) == [v, -9.81]
+    finally:
+        binary.close()
+
+
+def _attributes(fmu, tmp_path):
+    variables = _variables(fmu)
+    ranges = {}
+    for name in ("k", "u", "x"):
+        element = variables[name]
+        real = element.find("Real") if element.find("Real") is not None else element
+        ranges[name] = (real.get("min"), real.get("max"), real.get("unit"))
+    assert ranges == {"k": ("0.0", "10.0", "1/s"), "u": ("-1.0", "1.0", "m/s"), "x": ("-100.0", "100.0", "m")}
+    binary = _binary(fmu, tmp_path)
+    try:
+        for x, u in _points(10, 6, 2):
+            assert _derivatives(binary, 0.0, [x], {"u": u}) == [-(0.5 * x) + u]
+    finally:
+        binary.close()
+
+
+def _si_types(fmu, tmp_path):
+    assert [d.kind for d in _model("si_types").declarations] == ["parameter", "parameter", "state", "state"]
+    binary = _binary(fmu, tmp_path)
+    try:
+        for x, v in _points(10, 7, 2):
+            assert _derivatives(binary, 0.0, [x, v], {}) == [v, -(8.0 / 2.0) * x]
+    finally:
+        binary.close()
+
+
+def _bound_parameters(fmu, tmp_path):
+    variables = _variables(fmu)
+    for name in ("J", "mgl"):
+        assert (variables[name].get("causality"), variables[name].get("variability"),
+                variables[name].get("initial")) == ("calculatedParameter", "fixed", "calculated")
+    # setting m recomputes J and mgl in the binary
+    for m in (0.5, 2.0):
+        binary = _binary(fmu, tmp_path / str(m), {"m": m})
+        try:
+            for theta, omega, tau in _points(20, 8, 3):
+                mgl, inertia = m * 9.81 * 0.5, m * 0.5**2
+                assert _derivatives(binary, 0.0, [theta, omega], {"tau": tau}) == [
+                    omega, (tau - mgl * math.sin(theta)) / inertia]
+        finally:
+            binary.close()
+    # the extracted equations read m, and the gate holds with m set
+    ode = extract(fmu, {"m": 2.0})
+    assert set(ode.parameters) == {"m", "l"} and "m" in ode.derivatives["omega"].variables()
+    assert cross_check(fmu, ode).passed
+
+
+def _linear_der(fmu, tmp_path):
+    binary = _binary(fmu, tmp_path)
+    try:
+        for w, x, v, tau in _points(30, 9, 4):
+            assert _derivatives(binary, 0.0, [w, x, v], {"tau": tau}) == [(tau - 0.05 * w) / 0.2, v,
+                                                                          -(3.0 * x) / 1.5]
+    finally:
+        binary.close()
+
+
+def _bindings(fmu, tmp_path):
+    model = _model("bindings")
+    assert [(eq.target, eq.rhs) for eq in model.algebraic] == [
+        ("y", modelica.Binary("*", modelica.Number(2.0, "2"), modelica.Name("x"))),
+        ("e", modelica.Binary("^", modelica.Name("x"), modelica.Number(2.0, "2")))]
+    binary = _binary(fmu, tmp_path)
+    try:
+        for (x,) in _points(10, 10, 1):
+            assert _derivatives(binary, 0.0, [x], {}) == [-(0.7 * x) + 0.1 * x**2]
+    finally:
+        binary.close()
+
+
+CLOSED_FORMS = {
+    "basic": _basic,
+    "time": _time,
+    "within": _decay,
+    "annotations": _annotations,
+    "constants": _constants,
+    "attributes": _attributes,
+    "si_types": _si_types,
+    "bound_parameters": _bound_parameters,
+    "linear_der": _linear_der,
+    "bindings": _bindings,
+}
+
+REFUSED = ("if_expression", "if_equation", "relation", "nonsmooth", "when", "reinit", "pre", "discrete",
+           "algorithm", "assignment", "initial_equation", "connect", "component", "extends", "array", "for",
+           "integer", "boolean", "function", "package", "dotted_name", "two_ders", "nonlinear_der", "implicit",
+           "parameter_cycle", "parameter_reads_state", "start_reads_parameter")
+
+
+def test_the_page_shows_exactly_the_tested_examples():
+    assert list(EXAMPLES["example"]) == list(CLOSED_FORMS)
+    assert list(EXAMPLES["refused"]) == list(REFUSED)
+    assert all(message is None for _, message in EXAMPLES["example"].values())
+    assert all(message is not None for _, message in EXAMPLES["refused"].values())
+
+
+@pytest.mark.parametrize("version", ["2", "3"])
+@pytest.mark.parametrize("name", list(CLOSED_FORMS))
+def test_accepted_example_exports_validates_extracts_and_computes_its_closed_form(tmp_path, name, version):
+    text = EXAMPLES["example"][name][0]
+    model_name = re.search(r"^model (\w+)", text, re.MULTILINE).group(1)
+    source = tmp_path / f"{model_name}.mo"
+    source.write_text(text, encoding="utf-8")
+    fmu = export.export_file(source, tmp_path / f"{model_name}.fmu", version)
+    assert validate_fmu(str(fmu)) == []
+    ode = extract(fmu)
+    result = cross_check(fmu, ode)
+    assert result.passed
+    CLOSED_FORMS[name](fmu, tmp_path)
+
+
+@pytest.mark.parametrize("name", REFUSED)
+def test_refused_example_gives_the_message_shown(name):
+    text, message = EXAMPLES["refused"][name]
+    source = message.split(":", 1)[0]
+    with pytest.raises(InputError) as info:
+        modelica.parse(text, source)
+    assert str(info.value) == message
