@@ -73,7 +73,8 @@ def test_analysis_defaults_are_those_of_the_options():
         f = fields[key]
         value = f.default_factory() if f.default is dataclasses.MISSING else f.default
         if default.startswith("`"):
-            assert ast.literal_eval(default.strip("`")) == value, key
+            text = {"true": "True", "false": "False"}.get(default.strip("`"), default.strip("`"))  # TOML booleans
+            assert ast.literal_eval(text) == value, key
         else:  # a default described in words is one the loader leaves to the plant (None)
             assert value is None, key
 

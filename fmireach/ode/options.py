@@ -6,6 +6,10 @@ from dataclasses import dataclass
 
 from fmireach.errors import InputError
 
+#: The ranges of the orders, shared with the problem file's ``[analysis]`` keys that set them.
+ORDER_T_RANGE = (1, 30)
+ORDER_Q_RANGE = (1, 20)
+
 
 @dataclass(frozen=True)
 class IntegratorOptions:
@@ -61,8 +65,10 @@ class IntegratorOptions:
 
     def __post_init__(self):
         checks = (
-            ("order_t", isinstance(self.order_t, int) and 1 <= self.order_t <= 30, "an integer in 1..30"),
-            ("order_q", isinstance(self.order_q, int) and 1 <= self.order_q <= 20, "an integer in 1..20"),
+            ("order_t", isinstance(self.order_t, int) and ORDER_T_RANGE[0] <= self.order_t <= ORDER_T_RANGE[1],
+             "an integer in {}..{}".format(*ORDER_T_RANGE)),
+            ("order_q", isinstance(self.order_q, int) and ORDER_Q_RANGE[0] <= self.order_q <= ORDER_Q_RANGE[1],
+             "an integer in {}..{}".format(*ORDER_Q_RANGE)),
             ("abs_tol", self.abs_tol > 0, "a positive number"),
             ("fixed_step", self.fixed_step is None or self.fixed_step > 0, "a positive number or None"),
             ("max_step", self.max_step > 0, "a positive number"),

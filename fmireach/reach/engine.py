@@ -147,6 +147,7 @@ class Plant:
                                          max_step=a.max_step or self.period,
                                          min_step=min(a.min_step, a.max_step or self.period),
                                          max_steps=MAX_STEPS_PER_PERIOD, keep_coordinates=True)
+        self.propagation = PropagationOptions(tighten=a.network_tighten, max_generators=a.network_max_generators)
         if c is not None:
             # the network the loader read and checked, else (a worker process) read here
             self.network = problem.network if problem.network is not None else load_network(c.onnx, cached=True)
@@ -170,7 +171,7 @@ class Plant:
         net_in = [_as_tm(v, q, order) for v in self.pre.evaluate(tms, RIGOROUS)]
         z = to_zonotope(net_in)
         # bounded piecewise over the cell (analysis.network_pieces), joined into one enclosure over all q columns
-        out = propagate_pieces(self.network, z, q, self.problem.analysis.network_pieces, PropagationOptions())
+        out = propagate_pieces(self.network, z, q, self.problem.analysis.network_pieces, self.propagation)
         y = to_taylor_model(out, order)
         u = [_as_tm(v, q, order) for v in self.post.evaluate(y, RIGOROUS)]
         return TMVector.from_taylor_models(u).fold(x.extra)

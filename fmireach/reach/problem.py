@@ -27,6 +27,7 @@ from typing import Any, Callable, Mapping
 
 from fmireach.errors import ExpressionError, ProblemFileError
 from fmireach.expr import Expr, names as name_tokens, parse, parse_condition, var
+from fmireach.ode.options import ORDER_Q_RANGE, ORDER_T_RANGE
 from fmireach.reach.spec import KINDS, Spec
 
 #: Largest problem file read (bytes): a problem file is a page, not a data set.
@@ -47,6 +48,52 @@ class Controller:
 
 
 @dataclass(frozen=True)
+class Key:
+    """One optional ``[analysis]`` key: its type, default, range and meaning, and the option it sets.
+
+    ``kind`` is "integer", "number" (a finite float, > 0 when ``lo`` is 0 and
+    ``open_lo``) or "boolean"; ``lo``/``hi`` bound it (None: unbounded);
+    ``sets`` names the integrator option (``IntegratorOptions``) or network
+    propagation option (``PropagationOptions``) it maps onto, one to one.
+    """
+
+    kind: str
+    default: Any
+    lo: float | None
+    hi: float | None
+    doc: str
+    sets: str | None = None
+    open_lo: bool = False
+
+
+#: The optional keys of ``[analysis]`` besides ``steps``/``horizon`` and ``split``: one table that the loader
+#: checks against, that ``AnalysisOptions`` takes its defaults from and that docs/reference.md documents.
+KEYS: dict[str, Key] = {
+    "taylor_order": Key("integer", 8, *ORDER_T_RANGE, "order of the Taylor expansion in time", "order_t"),
+    "space_order": Key("integer", 2, *ORDER_Q_RANGE, "order of the Taylor models in the initial-set variables",
+                       "order_q"),
+    "abs_tol": Key("number", 1e-10, 0, None, "target size of the last Taylor term of a step, which sets the "
+                   "adaptive step size", "abs_tol", open_lo=True),
+    "max_step": Key("number", None, 0, None, "largest integration step in seconds (default: the control period, "
+                    "the horizon without a controller)", "max_step", open_lo=True),
+    "min_step": Key("number", 1e-9, 0, None, "smallest integration step in seconds (at most `max_step`); a step "
+                    "that cannot be validated at this size ends the cell as unknown", "min_step", open_lo=True),
+    "max_cells": Key("integer", 1, 1, 10**6, "budget of cells: unknown cells are bisected while the budget allows "
+                     "(`--max-cells` overrides; never fewer than the `split` grid)"),
+    "network_pieces": Key("integer", 1, 1, 4096, "pieces of a cell over which the network is bounded in each "
+                          "period, joined into one enclosure"),
+    "network_tighten": Key("boolean", True, None, None, "bound the pre-activations after the first activation by "
+                           "back-substitution (CROWN) besides the zonotope's bounds", "tighten"),
+    "network_max_generators": Key("integer", None, 1, None, "box the smallest generators of the network's "
+                                  "zonotope beyond this many after each activation (default: keep them all)",
+                                  "max_generators"),
+    "samples": Key("integer", 100, 0, 10**7, "falsification simulations from random initial points after the "
+                   "corners of the initial box"),
+    "seed": Key("integer", 0, 0, 2**63 - 1, "seed of the random points"),
+}
+
+
+@dataclass(frozen=True)
 class AnalysisOptions:
     """Algorithm settings the file asks for; defaults follow ClosedLoopReachability.jl's TMJets setup.
 
@@ -59,20 +106,26 @@ class AnalysisOptions:
     - ``max_cells`` (1): budget of cells for automatic refinement of unknown cells;
     - ``network_pieces`` (1): pieces of a cell over which the controller network is bounded in each
       period, joined into one enclosure (``fmireach.nn.pieces``; 1: the whole cell at once);
+    - ``network_tighten`` (True), ``network_max_generators`` (None): the network propagation's
+      ``PropagationOptions.tighten`` and ``max_generators``;
     - ``samples`` (100): falsification simulations (corners first, then random points);
     - ``seed`` (0): seed of the random points.
+
+    The defaults and ranges are those of ``KEYS``.
     """
 
-    taylor_order: int = 8
-    space_order: int = 2
-    abs_tol: float = 1e-10
-    max_step: float | None = None
-    min_step: float = 1e-9
+    taylor_order: int = KEYS["taylor_order"].default
+    space_order: int = KEYS["space_order"].default
+    abs_tol: float = KEYS["abs_tol"].default
+    max_step: float | None = KEYS["max_step"].default
+    min_step: float = KEYS["min_step"].default
     split: dict[str, int] = field(default_factory=dict)
-    max_cells: int = 1
-    network_pieces: int = 1
-    samples: int = 100
-    seed: int = 0
+    max_cells: int = KEYS["max_cells"].default
+    network_pieces: int = KEYS["network_pieces"].default
+    network_tighten: bool = KEYS["network_tighten"].default
+    network_max_generators: int | None = KEYS["network_max_generators"].default
+    samples: int = KEYS["samples"].default
+    seed: int = KEYS["seed"].default
 
 
 @dataclass(frozen=True)
@@ -116,8 +169,7 @@ _TOP = ("name", "plant", "controller", "inputs", "initial", "spec", "analysis", 
 _PLANT = ("fmu", "parameters")
 _CONTROLLER = ("onnx", "period", "inputs", "outputs")
 _SPEC = ("kind", "during", "time", "where", "name")
-_ANALYSIS = ("steps", "horizon", "taylor_order", "space_order", "abs_tol", "max_step", "min_step",
-             "split", "max_cells", "network_pieces", "samples", "seed")
+_ANALYSIS = ("steps", "horizon", "split", *KEYS)
 
 
 class _Reader:
@@ -523,21 +575,21 @@ def _horizon(r: _Reader, a: dict, controller: Controller | None) -> tuple[float,
 
 def _analysis(r: _Reader, a: dict, states, initial: dict) -> AnalysisOptions:
     kw: dict[str, Any] = {}
-    if "taylor_order" in a:
-        kw["taylor_order"] = r.integer(a["taylor_order"], "analysis.taylor_order", 1, 30)
-    if "space_order" in a:
-        kw["space_order"] = r.integer(a["space_order"], "analysis.space_order", 1, 30)
-    for k in ("abs_tol", "max_step", "min_step"):
-        if k in a:
-            kw[k] = r.number(a[k], f"analysis.{k}", positive=True)
-    if "max_cells" in a:
-        kw["max_cells"] = r.integer(a["max_cells"], "analysis.max_cells", 1, 10**6)
-    if "network_pieces" in a:
-        kw["network_pieces"] = r.integer(a["network_pieces"], "analysis.network_pieces", 1, 4096)
-    if "samples" in a:
-        kw["samples"] = r.integer(a["samples"], "analysis.samples", 0, 10**7)
-    if "seed" in a:
-        kw["seed"] = r.integer(a["seed"], "analysis.seed", 0, 2**63 - 1)
+    for k, spec in KEYS.items():
+        if k not in a:
+            continue
+        key = f"analysis.{k}"
+        if spec.kind == "integer":
+            kw[k] = r.integer(a[k], key, spec.lo, spec.hi)
+        elif spec.kind == "boolean":
+            if not isinstance(a[k], bool):
+                raise r.error(key, f"expected true or false, got {_kind(a[k])}")
+            kw[k] = a[k]
+        else:
+            kw[k] = r.number(a[k], key, positive=True)
+    if "min_step" in kw and "max_step" in kw and kw["min_step"] > kw["max_step"]:
+        raise r.error("analysis.min_step", f"{kw['min_step']:g} s is above max_step = {kw['max_step']:g} s; "
+                      "expected min_step <= max_step")
     known = states if states is not None else (initial or None)
     split = {k: r.integer(v, f"analysis.split.{k}", 1, 10**4)
              for k, v in r.names(a.get("split", {}), "analysis.split", known, "state").items()}

@@ -129,7 +129,8 @@ def reach(problem: Problem, options: ReachOptions = ReachOptions(),
     settings = {"taylor_order": a.taylor_order, "space_order": a.space_order, "abs_tol": a.abs_tol,
                 "max_step": plant.options.max_step, "min_step": plant.options.min_step,
                 "split": dict(a.split), "max_cells": max(max_cells, grid_cells),
-                "network_pieces": a.network_pieces, "samples": a.samples,
+                "network_pieces": a.network_pieces, "network_tighten": a.network_tighten,
+                "network_max_generators": a.network_max_generators, "samples": a.samples,
                 "seed": a.seed, "jobs": options.jobs, "scheduler": options.scheduler,
                 "falsify": options.falsify, "cell_timeout": options.cell_timeout, "timeout": options.timeout}
     solution = Solution(problem, UNKNOWN, "", None, problem.states, plant.controls, settings=settings)
