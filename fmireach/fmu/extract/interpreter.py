@@ -148,6 +148,8 @@ class Interpreter:
         #: Names whose builtin is used even where the sources define the function: a runtime's
         #: helpers (OpenModelica's checked division) whose meaning the layout states exactly.
         self.overrides: set[str] = set()
+        #: Functions an adapter calls as the importer does (``fmi2ExitInitializationMode``): never error reports.
+        self.entry_points: set[str] = set()
         self.parameters = dict(parameters or {})
         self.side_conditions: list[tuple[SymCond, str]] = []
         self.budget = budget
@@ -320,7 +322,7 @@ class Interpreter:
 
     def call(self, name: str, args: list, node: c_ast.Node | None = None, unit: int | None = None) -> object:
         """Return the result of calling function ``name`` (a static one of ``unit``) on ``args`` (inlined)."""
-        if name not in self.builtins and ERROR_CALL.search(name):
+        if name not in self.builtins and name not in self.entry_points and ERROR_CALL.search(name):
             said = next((a.value for a in args if isinstance(a, Text)), "")
             raise self.refuse(f"the model reports an error on this path ({name}{': ' + said if said else ''}; "
                               "parameters or inputs out of range?)", node)
