@@ -670,10 +670,10 @@ class _Parser:
         if token.kind == "name" and token.text == "der":
             self.next()
             self.expect("(", "'(' after der")
+            if self.peek().kind not in ("name", "quoted") or not self.at(")", ahead=1):
+                raise self.error(self.peek(), "der() of an expression is not in the subset: der() takes one "
+                                              "variable, der(x)")
             target = self.identifier("a variable name in der(...)")
-            if not self.at(")"):
-                raise self.error(target, "der() of an expression is not in the subset: der() takes one variable, "
-                                         "der(x)")
             self.next()
             if target.text == TIME:
                 raise self.error(target, "'time' is the independent variable (der(time) = 1); it cannot have an "
@@ -928,6 +928,8 @@ def parse(text: str, source: str = "<model>") -> Model:
     constants = checker.constants
     equations = []
     for token, left, right in written:
+        if isinstance(left, Name) and left.name in constants:
+            raise checker.error(token, f"constant {left.name!r} cannot have an equation")
         equation = _solve(token, _substitute(left, constants), _substitute(right, constants), source)
         equations.append((token, equation))
     for raw in raws:
@@ -949,8 +951,6 @@ def parse(text: str, source: str = "<model>") -> Model:
         place = f"{source}:{token.line}:{token.col}"
         target = by_name.get(equation.target)
         if target is None:
-            if equation.target in checker.raws:  # a constant
-                raise InputError(f"{place}: constant {equation.target!r} cannot have an equation")
             raise InputError(f"{place}: unknown variable {equation.target!r}; declare it as 'Real {equation.target};'")
         for used in sorted(names(equation.rhs) - {TIME}):
             if used not in by_name:

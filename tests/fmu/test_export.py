@@ -365,3 +365,64 @@ def test_computed_variables_cannot_be_set(exported, tmp_path):
                 fmu.setReal([info.variable(name).value_reference], [1.0])
     finally:
         fmu.freeInstance()
+
+
+BOUND = """\
+model Bound
+  parameter Real m(min = 0) = 0.5;
+  parameter Real l = 2.0;
+  parameter Real J = m*l^2;
+  parameter Real Jl = J*l;
+  Real w(start = 1.0);
+equation
+  J*der(w) = -Jl*w;
+end Bound;
+"""
+
+
+@pytest.mark.parametrize("version", ["2", "3"])
+def test_calculated_parameters_in_the_model_description(tmp_path, version):
+    model = modelica.parse(BOUND, "Bound.mo")
+    fmu = export.export(model, tmp_path / "Bound.fmu", version)
+    assert validate_fmu(str(fmu)) == []
+    root = etree.fromstring(archive.read_member(fmu, "modelDescription.xml"))
+    variables = list(root.iter("ScalarVariable" if version == "2" else "Float64"))
+    by_name = {v.get("name"): v for v in variables}
+    for name in ("J", "Jl"):
+        v = by_name[name]
+        assert (v.get("causality"), v.get("variability"), v.get("initial")) == ("calculatedParameter", "fixed",
+                                                                                "calculated")
+        assert "start" not in (v.find("Real").attrib if version == "2" else v.attrib)
+    assert (by_name["m"].find("Real") if version == "2" else by_name["m"]).get("min") == "0.0"
+    if version == "2":
+        initial = [variables[int(u.get("index")) - 1].get("name") for u in root.find("ModelStructure/InitialUnknowns")]
+    else:
+        vr = {v.get("valueReference"): v.get("name") for v in variables}
+        initial = [vr[u.get("valueReference")] for u in root.iter("InitialUnknown")]
+    assert initial == ["J", "Jl", "der(w)"]
+
+
+def test_calculated_parameters_follow_the_parameters_they_read(tmp_path):
+    fmu = export.export(modelica.parse(BOUND, "Bound.mo"), tmp_path / "Bound.fmu")
+    info = read_model_description(fmu)
+    vr = {v.name: v.value_reference for v in info.variables}
+    instance = FMU2Model(guid=info.guid, unzipDirectory=str(archive.extract(fmu, tmp_path / "x")),
+                         modelIdentifier="Bound", instanceName="bound")
+    instance.instantiate()
+    try:
+        assert instance.getReal([vr["J"], vr["Jl"]]) == [0.5 * 2.0**2, 0.5 * 2.0**2 * 2.0]
+        instance.setReal([vr["m"]], [3.0])
+        assert instance.getReal([vr["J"], vr["Jl"]]) == [3.0 * 2.0**2, 3.0 * 2.0**2 * 2.0]
+        instance.setReal([vr["l"]], [0.25])
+        assert instance.getReal([vr["J"], vr["Jl"]]) == [3.0 * 0.25**2, 3.0 * 0.25**2 * 0.25]
+        with pytest.raises(FMICallException):
+            instance.setReal([vr["J"]], [1.0])
+    finally:
+        instance.freeInstance()
+
+
+def test_the_instantiation_token_follows_min_and_max():
+    plain = modelica.parse("model M Real x; equation der(x) = -x; end M;")
+    bounded = modelica.parse("model M Real x(max = 1); equation der(x) = -x; end M;")
+    assert export.generate_sources(plain)["model.c"] == export.generate_sources(bounded)["model.c"]
+    assert export.instantiation_token(plain) != export.instantiation_token(bounded)

@@ -211,3 +211,160 @@ def test_strings_keep_unicode_and_unescape():
     model = modelica.parse('model M "caf\u00e9 \\"q\\"" Real x "a\\nb\\\\c"; equation der(x) = x; end M;')
     assert model.description == 'caf\u00e9 "q"'
     assert model.declarations[0].description == "a\nb\\c"
+
+
+# The subset of docs/modelica.md: details the page's examples do not pin down -------------------------
+
+
+def _solved(equation: str, declarations: str = "parameter Real a = 2; parameter Real c = 3; input Real u;"):
+    return modelica.parse(f"model M {declarations} Real x; equation {equation}; end M;").derivatives["x"]
+
+
+@pytest.mark.parametrize(
+    ("equation", "tree"),
+    [
+        ("der(x) = u", Name("u")),
+        ("a*der(x) = u - c*x", Binary("/", Binary("-", Name("u"), Binary("*", Name("c"), Name("x"))), Name("a"))),
+        ("a*der(x) + c*x = 0", Binary("/", Binary("-", Number(0.0, "0"), Binary("*", Name("c"), Name("x"))),
+                                      Name("a"))),
+        ("-der(x) = x", Neg(Name("x"))),
+        ("u = der(x)*a", Binary("/", Name("u"), Name("a"))),
+        ("c - der(x) = u", Neg(Binary("-", Name("u"), Name("c")))),
+        ("(der(x)) = x", Name("x")),
+    ],
+)
+def test_an_equation_linear_in_one_der_is_solved_for_it(equation, tree):
+    assert _solved(equation) == tree
+
+
+def _rational(expr, env):
+    """Return the exact value of an expression without ^ or calls, names from ``env``."""
+    if isinstance(expr, Number):
+        return Fraction(expr.text)
+    if isinstance(expr, Name):
+        return env[expr.name]
+    if isinstance(expr, Neg):
+        return -_rational(expr.arg, env)
+    return _OPERATORS[expr.op](_rational(expr.left, env), _rational(expr.right, env))
+
+
+_SIDES = st.recursive(st.sampled_from(["1", "2", "3", "a", "c", "u", "x"]),
+                      lambda children: st.tuples(st.sampled_from("+-*"), children, children).map(
+                          lambda t: f"({t[1]} {t[0]} {t[2]})"), max_leaves=5)
+
+
+def _side(text: str):
+    """Return the tree of an expression over a, c, u, x and D (der(x) written as D)."""
+    return modelica.parse(f"model M parameter Real a = 2; parameter Real c = 3; input Real u; Real D; Real x; "
+                          f"equation der(x) = {text.replace('der(x)', 'D')}; D = 0; end M;").derivatives["x"]
+
+
+@settings(max_examples=200, deadline=None)
+@given(_SIDES, _SIDES, _SIDES, st.sampled_from(["{a}*der(x) + {b} = {c}", "{c} = {b} - der(x)*{a}",
+                                                "der(x)/{a} - {b} = {c}", "-({a}*der(x)) = {c} + {b}"]),
+       st.fractions(-5, 5, max_denominator=10), st.fractions(-5, 5, max_denominator=10))
+def test_the_solved_der_satisfies_the_equation_exactly(a, b, c, form, x, u):
+    # the solution, evaluated in exact rationals, makes the written equation hold exactly
+    env = {"a": Fraction(2), "c": Fraction(3), "u": u, "x": x}
+    assume(_rational(_side(a), env) != 0)
+    equation = form.format(a=a, b=b, c=c)
+    env["D"] = _rational(_solved(equation), env)
+    left, right = equation.split(" = ")
+    assert _rational(_side(left), env) == _rational(_side(right), env)
+
+
+def test_declarations_share_a_line_and_sections_group_them():
+    model = modelica.parse('within; model M "a" + " b" public Real x(start = 1) "x", v "v"; protected Real a = 2*x; '
+                           "equation der(x) = v; der(v) = -a; end M;")
+    assert model.description == "a b"
+    assert [(d.name, d.kind, d.start, d.description) for d in model.declarations] == [
+        ("x", "state", 1.0, "x"), ("v", "state", 0.0, "v"), ("a", "local", None, None)]
+
+
+def test_annotations_nest_and_hold_any_token():
+    model = modelica.parse(
+        'model M Real x annotation(Placement(transformation(extent = {{-10, -10}, [10; 10]}), a.b <> 1, c := 2)); '
+        'equation der(x) = -x "doc" annotation(x = "(unbalanced in a string"); '
+        'annotation(Documentation(info = "<html>)</html>"), experiment(StopTime = 1)); end M;')
+    assert model.derivatives == {"x": Neg(Name("x"))}
+    assert "expected ')' in the annotation, found '}'" in _error("model M Real x annotation(a(}); equation end M;")
+
+
+def test_calculated_parameters_are_sorted_and_computed_from_the_others():
+    model = modelica.parse("model M parameter Real b = 2*a; parameter Real a = c + 1; parameter Real c(min = 0) = 1; "
+                           "constant Real k = 3; Real x; equation der(x) = -b*k*x; end M;")
+    assert [(d.name, d.kind, d.start, d.minimum) for d in model.declarations if d.name != "x"] == [
+        ("b", "calculatedParameter", None, None), ("a", "calculatedParameter", None, None),
+        ("c", "parameter", 1.0, 0.0)]
+    assert [eq.target for eq in model.bound] == ["a", "b"]
+    # constants are replaced by their values, the calculated parameters follow c
+    assert model.derivatives["x"] == Neg(Binary("*", Binary("*", Name("b"), Number(3.0, "3")), Name("x")))
+    assert model.rhs({"x": 1.0}, {"c": 4.0}) == {"x": -30.0}
+
+
+def test_constants_and_attributes_are_computed_from_constants():
+    model = modelica.parse("model M constant Real h = w/2; constant Real w = 3; Real x(start = -h, min = -w, max = w*2);"
+                           " equation der(x) = h*x; end M;")
+    (x,) = model.declarations
+    assert (x.start, x.minimum, x.maximum) == (-1.5, -3.0, 6.0)
+    assert model.derivatives["x"] == Binary("*", Number(1.5, "1.5"), Name("x"))
+
+
+def test_si_type_names_are_real_through_their_imports():
+    text = ("model M import Modelica.Units.SI; import U = Modelica.SIunits; import Modelica.Units.SI.Length; "
+            "SI.Angle a(start = 1); U.Time t2 = 1; Length l(start = 2); Modelica.SIunits.Mass m(start = 3); "
+            "equation der(a) = -a; der(l) = -l; der(m) = -m; end M;")
+    assert [d.kind for d in modelica.parse(text).declarations] == ["state", "local", "state", "state"]
+    assert "type 'SI.Angle'" in _error("model M SI.Angle a; equation der(a) = 1; end M;")
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("model M Real x(start = 2, min = 3); equation der(x) = x; end M;", "outside its [min, max] = [3.0, inf]"),
+        ("model M Real x(min = 3, max = 1); equation der(x) = x; end M;", "min = 3.0 > max = 1.0"),
+        ("model M Real x(start = 1, start = 2); equation der(x) = x; end M;", "attribute start is given twice"),
+        ("model M Real x(start = 1/0); equation der(x) = x; end M;", "start of 'x' cannot be computed"),
+        ("model M Real x(unit = 1); equation der(x) = x; end M;", "expected a string for unit"),
+        ("model M Real x(fixed = 1); equation der(x) = x; end M;", "expected true or false for fixed"),
+        ("model M parameter Real p(fixed = false) = 1; Real x; equation der(x) = p; end M;", "fixed = false"),
+        ("model M constant Real k; Real x; equation der(x) = k; end M;", "constant 'k' needs a value"),
+        ("model M constant Real k = j; constant Real j = k; Real x; equation der(x) = k; end M;",
+         "constant values form a cycle"),
+        ("model M constant Real k = 1; Real x; equation der(x) = x; k = 2; end M;", "constant 'k' cannot have"),
+        ("model M parameter Real p = 1; Real x; equation der(x) = p; p = 2; end M;", "cannot have an equation"),
+        ("model M parameter Real p = 2*q; parameter Real q = 1; Real x; equation der(x) = p; p = 2; end M;",
+         "parameter 'p' cannot have an equation"),
+        ("model M input Real u = 1; Real x; equation der(x) = u; end M;", "input 'u' cannot have a binding"),
+        ("model M parameter input Real u = 1; Real x; equation der(x) = u; end M;", "cannot also be an input"),
+        ("model M parameter Real p = 2*zz; Real x; equation der(x) = p; end M;", "unknown variable 'zz'"),
+        ("model M Real x; Real y = der(x); equation der(x) = 1; end M;", "the binding of 'y' reads der()"),
+        ("model M Real x; equation der(x) = 2*der(x); end M;", "der(x) and der(x) in one equation"),
+        ("model M Real x; equation der(x)*der(x) = 1; end M;", "der(x) and der(x) in one equation"),
+        ("model M Real x; equation x = 1/der(x); end M;", "der() in a divisor"),
+        ("model M Real x; equation der(2*x) = 1; end M;", "der() of an expression"),
+        ("model M Real x; equation der(x) = atan2(x, 1); end M;", "unknown function 'atan2'"),
+        ("model M Real x; equation der(x) = sin(x, 1); end M;", "sin() takes one argument"),
+        ("model M Real 'x'; equation der('x') = 1; end M;", "quoted names ('x')"),
+        ("model M import Modelica.Units.SI.*; Real x; equation der(x) = 1; end M;", "unqualified imports"),
+        ("model M Real x; equation der(x) = {1, 2}; end M;", "arrays are not in the subset"),
+        ("model M Real x; equation der(x) = x .* x; end M;", "arrays are not in the subset"),
+        ("model M Real x; equation der(x) = true; end M;", "relations and Boolean expressions"),
+        ("model M Real x; equation der(x) = x and x; end M;", "relations and Boolean expressions"),
+        ("model M Real x; equation der(x) = noEvent(x); end M;", "unknown function 'noEvent'"),
+        ("model M Real x; equation der(x) = sample(0, 1); end M;", "sample() is not in the subset"),
+        ("model M Real x; equation der(x) = -x; assert(x > 0, \"x\"); end M;", "assert() is not in the subset"),
+        ("model M = N(k = 2);", "short class definitions"),
+        ("model M model N end N; end M;", "nested classes"),
+        ("model M Real x; equation der(x) = x; end M; model N end N;", "expected end of file after the model"),
+        ("model M Real x annotation(a(); equation der(x) = x; end M;", "the annotation is not closed"),
+        ("model M replaceable Real x; equation der(x) = x; end M;", "'replaceable' is not in the subset"),
+        ("model M flow Real i; end M;", "flow and stream variables"),
+        ("model M String s; end M;", "String variables are not in the subset"),
+        ("record R Real x; end R;", "'record' classes are not in the subset"),
+        ("model M Real x; equation der(x) = \"a\"; end M;", "strings are not values"),
+    ],
+)
+def test_subset_errors(text, expected):
+    message = _error(text)
+    assert message.startswith("bad.mo:") and expected in message and "\n" not in message
