@@ -35,7 +35,8 @@ def run(args) -> int:
     last = pipe.segments[-1] if pipe.segments else None
     final_lo, final_hi = (pipe.final.bounds() if pipe.final is not None else ([], []))
     n = len(pipe.states)
-    print(f"{name}: status {pipe.status}, {len(pipe.segments)} steps, {elapsed:.3f} s")
+    steps = len(pipe.segments)
+    print(f"{name}: status {pipe.status}, {steps} step{'s' if steps != 1 else ''}, {elapsed:.3f} s")
     if pipe.reason:
         print(f"reason: {pipe.reason}")
     t_final = last.t[1] if last else 0.0

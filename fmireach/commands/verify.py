@@ -124,7 +124,8 @@ def _verify_one(args, path: Path, batch_mode: bool = False):
         from fmireach.record import write_recording
 
         write_recording(args.rerun, problem=problem, report=data, trajectories=solution.simulations)
-    print(f"{problem.name}: {solution.verdict} ({len(solution.cells)} cells, {solution.elapsed_s:.2f} s)")
+    cells = len(solution.cells)
+    print(f"{problem.name}: {solution.verdict} ({cells} cell{'s' if cells != 1 else ''}, {solution.elapsed_s:.2f} s)")
     print(f"  {solution.reason}")
     if solution.interrupted:
         written = f"; partial report written to {args.report}" if args.report is not None else ""

@@ -165,7 +165,7 @@ def summary_table(results) -> str:
         if r.outcome not in _PASSED:
             lines.append(f"    {r.reason}")
     counts = {o: sum(r.outcome == o for r in results) for o in SEVERITY}
-    lines.append(f"{len(results)} problems: " + ", ".join(f"{n} {o}" for o, n in counts.items() if n)
+    lines.append(f"{len(results)} problem{'s' if len(results) != 1 else ''}: " + ", ".join(f"{n} {o}" for o, n in counts.items() if n)
                  + f"; exit code {outcome_exit_code(results)}")
     return "\n".join(lines)
 

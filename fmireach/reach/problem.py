@@ -291,10 +291,18 @@ class _Reader:
             found = tuple(sorted({self.aliases[a] for a in name_tokens.matches(name, self.aliases)
                                   if self.aliases[a] in known}))
         if not found:
-            article = "an" if what[0] in "aeiou" else "a"
+            wanted = f"{_article(what)} {what}"
             other = name_tokens.matches(name, self.kinds)
-            role = f" (it is {self.kinds[other[0]]})" if len(other) == 1 else ""
-            raise self.error(key, f"{name!r} is not {article} {what}{role}; {name_tokens.hint(name, known)}")
+            if len(other) == 1:
+                # a variable of the FMU in the wrong table: say what it is, and where such a variable is set
+                kind = self.kinds[other[0]]
+                home = _HOME.get(kind) if not key.startswith("analysis.") else None
+                short = wanted.removesuffix(" of the FMU")
+                if home is not None:
+                    raise self.error(key, f"{name!r} is {_of_the_fmu(kind)}, not {short}: {home}")
+                raise self.error(key, f"{name!r} is {_of_the_fmu(kind)}, not {short}; "
+                                 f"{name_tokens.hint(name, known)}")
+            raise self.error(key, f"{name!r} is not {wanted}; {name_tokens.hint(name, known)}")
         if len(found) > 1:
             raise self.error(key, name_tokens.ambiguous(name, found))
         return found[0]
@@ -303,7 +311,7 @@ class _Reader:
         """Return what the FMU's variables outside ``names`` are, for the messages of expressions over ``names``."""
         if names is None:
             return {}
-        return {n: f"{kind} of the FMU, not {expected}" for n, kind in self.kinds.items() if n not in names}
+        return {n: f"{_of_the_fmu(kind)}, not {expected}" for n, kind in self.kinds.items() if n not in names}
 
     def expression(self, value, key: str, names, others=None) -> Expr:
         if isinstance(value, (int, float)) and not isinstance(value, bool):
@@ -312,6 +320,22 @@ class _Reader:
             return parse(self.string(value, key), names, others)
         except ExpressionError as exc:
             raise self.error(key, str(exc)) from None
+
+
+#: Where a problem file sets a variable of each kind, for a name written in another table.
+_HOME = {"a state": "give its range in [initial]", "a parameter": "set it in [plant].parameters",
+         "an input": "give its value or range in [inputs], or drive it by [controller].outputs"}
+
+
+def _article(noun: str) -> str:
+    """Return "an" before a noun that starts with a vowel sound here (an input, an output), else "a"."""
+    return "an" if noun[0] in "aeiou" else "a"
+
+
+def _of_the_fmu(kind: str) -> str:
+    """Return ``kind`` ("a state", "a parameter without a real start value") said of the FMU's variable."""
+    noun, without, rest = kind.partition(" without ")
+    return f"{noun} of the FMU{without}{rest}"
 
 
 def _kind(value) -> str:
@@ -508,8 +532,9 @@ def _controller(r: _Reader, c: dict, onnx: Path, expr_names, fmu_inputs, network
     if not isinstance(c["inputs"], list) or not c["inputs"]:
         raise r.error("controller.inputs", f"expected a non-empty array of expressions, got {_kind(c['inputs'])}")
     if network is not None and len(c["inputs"]) != network.n_inputs:
-        raise r.error("controller.inputs", f"{len(c['inputs'])} expressions for a network with "
-                      f"{network.n_inputs} inputs; expected one expression per network input")
+        given, wanted = len(c["inputs"]), network.n_inputs
+        raise r.error("controller.inputs", f"{given} expression{'s' if given != 1 else ''} for a network with "
+                      f"{wanted} input{'s' if wanted != 1 else ''}; expected one expression per network input")
     others = r.others(expr_names)
     inputs = tuple(_substitute(r.expression(v, f"controller.inputs[{i}]", expr_names, others), values)
                    for i, v in enumerate(c["inputs"]))

@@ -190,7 +190,8 @@ def _conclude(solution: Solution) -> None:
     when = "" if first.time is None else f" at t = {first.time:g}"
     halted = f"{solution.halted}; " if solution.halted else ""
     solution.verdict, solution.time = UNKNOWN, first.time
-    solution.reason = (f"{halted}{len(open_)} of {len(results)} cells not proved; cell {i}{refuted}{when}: "
+    cells = f"{len(results)} cell{'s' if len(results) != 1 else ''}"
+    solution.reason = (f"{halted}{len(open_)} of {cells} not proved; cell {i}{refuted}{when}: "
                        f"{first.reason}")
 
 

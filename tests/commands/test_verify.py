@@ -36,7 +36,8 @@ def _variant(tmp_path: Path, source: Path, old: str, new: str) -> Path:
 def test_holds_exit_0_and_the_report_has_every_segment(tmp_path, capsys):
     out = tmp_path / "r.json"
     assert cli.main(["verify", str(TORA_H), "--jobs", "1", "--report", str(out)]) == 0
-    assert "holds" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert "holds (1 cell, " in printed and "of 1 cell:" in printed
     r = json.loads(out.read_text())
     assert KEYS <= set(r) and r["verdict"] == "holds" and r["witness"] is None
     assert r["states"] == ["x1", "x2", "x3", "x4"] and r["controls"] == ["u"] and r["cells"] == 1

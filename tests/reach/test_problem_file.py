@@ -232,7 +232,7 @@ CASES = [
     (_put("0.1", "controller", "period"), "controller.period", "expected a number", False),
     (_put([], "controller", "inputs"), "controller.inputs", "expected a non-empty array", False),
     (_put(["x_lead"], "controller", "inputs"), "controller.inputs",
-     "1 expressions for a network with 5 inputs", True),
+     "1 expression for a network with 5 inputs", True),
     (_put(["30", "x_lead ^ 2", "v_ego", "x_lead", "v_lead"], "controller", "inputs"), "controller.inputs[1]",
      "'^' is not a power here; use '**'", False),
     (_put(["30", "1.4", "v_eg", "x_lead", "v_lead"], "controller", "inputs"), "controller.inputs[2]",

@@ -143,9 +143,14 @@ def test_a_name_the_fmu_does_not_list_is_one_error_with_the_closest_names(tmp_pa
 
 @pytest.mark.parametrize("edit, message", [
     (("inductor.i = [0, 1]", "resistor.R = [0, 1]"),
-     "initial.resistor.R: 'resistor.R' is not a state of the FMU (it is a parameter); expected one of inductor.i"),
+     "initial.resistor.R: 'resistor.R' is a parameter of the FMU, not a state: set it in [plant].parameters"),
     (("inductor.L = 0.002", "inductor.i = 0.002"),
-     "plant.parameters.inductor.i: 'inductor.i' is not a parameter of the FMU (it is a state); did you mean"),
+     "plant.parameters.inductor.i: 'inductor.i' is a state of the FMU, not a parameter: give its range in [initial]"),
+    (("phi = [-0.1, 0.1]", "inductor.L = [-0.1, 0.1]"),
+     "inputs.inductor.L: 'inductor.L' is a parameter of the FMU, not an input: set it in [plant].parameters"),
+    (("inductor.i = [0, 1]", "w = [0, 1]"),
+     "initial.w: 'w' is an input of the FMU, not a state: give its value or range in [inputs], "
+     "or drive it by [controller].outputs"),
     (('where = "inductor.i', 'where = "I'),
      "spec[0].where: condition 'I <= 10 + resistor.R' at column 1: 'I' is an output of the FMU, "
      "not a state or parameter; "),
