@@ -23,7 +23,10 @@ Every value of ``calculateValues`` is one plain C assignment ``M(v) = expr;``
 whose expression is fully parenthesised, reads ``M(name)`` accesses (and
 ``comp->time``, the instance's time, for the model's ``time``), writes
 literals with ``%.17g`` (round-trip exact) and calls ``<math.h>`` functions
-(``^`` becomes ``pow``). Co-simulation integrates with classic RK4 at a fixed
+(``^`` becomes ``pow``). Calculated parameters (FMI ``causality="calculatedParameter"``,
+``initial="calculated"``) are assigned the same way in ``calculateParameters``, which
+``setStartValues`` and the setter of every parameter call, so they follow the parameters they
+read. Co-simulation integrates with classic RK4 at a fixed
 internal step of at most ``solver_step`` (see ``templates/cosimulation.c``).
 """
 

@@ -45,7 +45,7 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 from fmireach.errors import InputError
@@ -277,7 +277,7 @@ class Model:
     declarations: tuple[Declaration, ...]
     algebraic: tuple[Equation, ...]
     derivatives: dict[str, Expr]
-    bound: tuple[Equation, ...] = field(default=())
+    bound: tuple[Equation, ...] = ()
 
     def of_kind(self, kind: str) -> tuple[Declaration, ...]:
         """Return the declarations of one kind, in source order."""

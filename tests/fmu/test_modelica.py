@@ -170,6 +170,53 @@ def test_algebraic_cycle_is_refused():
     assert "algebraic loop a -> a" in _error("model M Real x; Real a; equation der(x) = a; a = a*x; end M;")
 
 
+# errors of the subset of docs/modelica.md beyond its refused examples
+_SUBSET_ERRORS = [
+    ("model M Real x(start = 2, min = 3); equation der(x) = x; end M;", "outside its [min, max] = [3.0, inf]"),
+    ("model M Real x(min = 3, max = 1); equation der(x) = x; end M;", "min = 3.0 > max = 1.0"),
+    ("model M Real x(start = 1, start = 2); equation der(x) = x; end M;", "attribute start is given twice"),
+    ("model M Real x(start = 1/0); equation der(x) = x; end M;", "start of 'x' cannot be computed"),
+    ("model M Real x(unit = 1); equation der(x) = x; end M;", "expected a string for unit"),
+    ("model M Real x(fixed = 1); equation der(x) = x; end M;", "expected true or false for fixed"),
+    ("model M parameter Real p(fixed = false) = 1; Real x; equation der(x) = p; end M;", "fixed = false"),
+    ("model M constant Real k; Real x; equation der(x) = k; end M;", "constant 'k' needs a value"),
+    ("model M constant Real k = j; constant Real j = k; Real x; equation der(x) = k; end M;",
+     "constant values form a cycle"),
+    ("model M constant Real k = 1; Real x; equation der(x) = x; k = 2; end M;", "constant 'k' cannot have"),
+    ("model M parameter Real p = 1; Real x; equation der(x) = p; p = 2; end M;", "cannot have an equation"),
+    ("model M parameter Real p = 2*q; parameter Real q = 1; Real x; equation der(x) = p; p = 2; end M;",
+     "parameter 'p' cannot have an equation"),
+    ("model M input Real u = 1; Real x; equation der(x) = u; end M;", "input 'u' cannot have a binding"),
+    ("model M parameter input Real u = 1; Real x; equation der(x) = u; end M;", "cannot also be an input"),
+    ("model M parameter Real p = 2*zz; Real x; equation der(x) = p; end M;", "unknown variable 'zz'"),
+    ("model M Real x; Real y = der(x); equation der(x) = 1; end M;", "the binding of 'y' reads der()"),
+    ("model M Real x; equation der(x) = 2*der(x); end M;", "der(x) and der(x) in one equation"),
+    ("model M Real x; equation der(x)*der(x) = 1; end M;", "der(x) and der(x) in one equation"),
+    ("model M Real x; equation x = 1/der(x); end M;", "der() in a divisor"),
+    ("model M Real x; equation der(2*x) = 1; end M;", "der() of an expression"),
+    ("model M Real x; equation der(x) = atan2(x, 1); end M;", "unknown function 'atan2'"),
+    ("model M Real x; equation der(x) = sin(x, 1); end M;", "sin() takes one argument"),
+    ("model M Real 'x'; equation der('x') = 1; end M;", "quoted names ('x')"),
+    ("model M import Modelica.Units.SI.*; Real x; equation der(x) = 1; end M;", "unqualified imports"),
+    ("model M Real x; equation der(x) = {1, 2}; end M;", "arrays are not in the subset"),
+    ("model M Real x; equation der(x) = x .* x; end M;", "arrays are not in the subset"),
+    ("model M Real x; equation der(x) = true; end M;", "relations and Boolean expressions"),
+    ("model M Real x; equation der(x) = x and x; end M;", "relations and Boolean expressions"),
+    ("model M Real x; equation der(x) = noEvent(x); end M;", "unknown function 'noEvent'"),
+    ("model M Real x; equation der(x) = sample(0, 1); end M;", "sample() is not in the subset"),
+    ("model M Real x; equation der(x) = -x; assert(x > 0, \"x\"); end M;", "assert() is not in the subset"),
+    ("model M = N(k = 2);", "short class definitions"),
+    ("model M model N end N; end M;", "nested classes"),
+    ("model M Real x; equation der(x) = x; end M; model N end N;", "expected end of file after the model"),
+    ("model M Real x annotation(a(); equation der(x) = x; end M;", "the annotation is not closed"),
+    ("model M replaceable Real x; equation der(x) = x; end M;", "'replaceable' is not in the subset"),
+    ("model M flow Real i; end M;", "flow and stream variables"),
+    ("model M String s; end M;", "String variables are not in the subset"),
+    ("record R Real x; end R;", "'record' classes are not in the subset"),
+    ("model M Real x; equation der(x) = \"a\"; end M;", "strings are not values"),
+]
+
+
 @pytest.mark.parametrize(
     ("text", "expected"),
     [
@@ -191,11 +238,11 @@ def test_algebraic_cycle_is_refused():
         ("model M Real x; equation der(x) = sin; end M;", "'sin' is a function"),
         ("model M Real x; equation der(x) = 1e999*x; end M;", "out of the double range"),
         ("model M Real x(start = -1e400); equation der(x) = x; end M;", "out of the double range"),
-    ],
+    ] + _SUBSET_ERRORS,
 )
 def test_errors(text, expected):
     message = _error(text)
-    assert message.startswith("bad.mo:") and expected in message
+    assert message.startswith("bad.mo:") and expected in message and "\n" not in message
 
 
 def test_read_names_the_file(tmp_path: Path):
@@ -302,6 +349,11 @@ def test_calculated_parameters_are_sorted_and_computed_from_the_others():
     assert model.rhs({"x": 1.0}, {"c": 4.0}) == {"x": -30.0}
 
 
+def test_a_parameter_without_binding_takes_its_start():
+    model = modelica.parse("model M parameter Real p(start = 2.5); Real x; equation der(x) = -p*x; end M;")
+    assert [(d.kind, d.start) for d in model.of_kind("parameter")] == [("parameter", 2.5)]
+
+
 def test_constants_and_attributes_are_computed_from_constants():
     model = modelica.parse("model M constant Real h = w/2; constant Real w = 3; Real x(start = -h, min = -w, max = w*2);"
                            " equation der(x) = h*x; end M;")
@@ -316,55 +368,3 @@ def test_si_type_names_are_real_through_their_imports():
             "equation der(a) = -a; der(l) = -l; der(m) = -m; end M;")
     assert [d.kind for d in modelica.parse(text).declarations] == ["state", "local", "state", "state"]
     assert "type 'SI.Angle'" in _error("model M SI.Angle a; equation der(a) = 1; end M;")
-
-
-@pytest.mark.parametrize(
-    ("text", "expected"),
-    [
-        ("model M Real x(start = 2, min = 3); equation der(x) = x; end M;", "outside its [min, max] = [3.0, inf]"),
-        ("model M Real x(min = 3, max = 1); equation der(x) = x; end M;", "min = 3.0 > max = 1.0"),
-        ("model M Real x(start = 1, start = 2); equation der(x) = x; end M;", "attribute start is given twice"),
-        ("model M Real x(start = 1/0); equation der(x) = x; end M;", "start of 'x' cannot be computed"),
-        ("model M Real x(unit = 1); equation der(x) = x; end M;", "expected a string for unit"),
-        ("model M Real x(fixed = 1); equation der(x) = x; end M;", "expected true or false for fixed"),
-        ("model M parameter Real p(fixed = false) = 1; Real x; equation der(x) = p; end M;", "fixed = false"),
-        ("model M constant Real k; Real x; equation der(x) = k; end M;", "constant 'k' needs a value"),
-        ("model M constant Real k = j; constant Real j = k; Real x; equation der(x) = k; end M;",
-         "constant values form a cycle"),
-        ("model M constant Real k = 1; Real x; equation der(x) = x; k = 2; end M;", "constant 'k' cannot have"),
-        ("model M parameter Real p = 1; Real x; equation der(x) = p; p = 2; end M;", "cannot have an equation"),
-        ("model M parameter Real p = 2*q; parameter Real q = 1; Real x; equation der(x) = p; p = 2; end M;",
-         "parameter 'p' cannot have an equation"),
-        ("model M input Real u = 1; Real x; equation der(x) = u; end M;", "input 'u' cannot have a binding"),
-        ("model M parameter input Real u = 1; Real x; equation der(x) = u; end M;", "cannot also be an input"),
-        ("model M parameter Real p = 2*zz; Real x; equation der(x) = p; end M;", "unknown variable 'zz'"),
-        ("model M Real x; Real y = der(x); equation der(x) = 1; end M;", "the binding of 'y' reads der()"),
-        ("model M Real x; equation der(x) = 2*der(x); end M;", "der(x) and der(x) in one equation"),
-        ("model M Real x; equation der(x)*der(x) = 1; end M;", "der(x) and der(x) in one equation"),
-        ("model M Real x; equation x = 1/der(x); end M;", "der() in a divisor"),
-        ("model M Real x; equation der(2*x) = 1; end M;", "der() of an expression"),
-        ("model M Real x; equation der(x) = atan2(x, 1); end M;", "unknown function 'atan2'"),
-        ("model M Real x; equation der(x) = sin(x, 1); end M;", "sin() takes one argument"),
-        ("model M Real 'x'; equation der('x') = 1; end M;", "quoted names ('x')"),
-        ("model M import Modelica.Units.SI.*; Real x; equation der(x) = 1; end M;", "unqualified imports"),
-        ("model M Real x; equation der(x) = {1, 2}; end M;", "arrays are not in the subset"),
-        ("model M Real x; equation der(x) = x .* x; end M;", "arrays are not in the subset"),
-        ("model M Real x; equation der(x) = true; end M;", "relations and Boolean expressions"),
-        ("model M Real x; equation der(x) = x and x; end M;", "relations and Boolean expressions"),
-        ("model M Real x; equation der(x) = noEvent(x); end M;", "unknown function 'noEvent'"),
-        ("model M Real x; equation der(x) = sample(0, 1); end M;", "sample() is not in the subset"),
-        ("model M Real x; equation der(x) = -x; assert(x > 0, \"x\"); end M;", "assert() is not in the subset"),
-        ("model M = N(k = 2);", "short class definitions"),
-        ("model M model N end N; end M;", "nested classes"),
-        ("model M Real x; equation der(x) = x; end M; model N end N;", "expected end of file after the model"),
-        ("model M Real x annotation(a(); equation der(x) = x; end M;", "the annotation is not closed"),
-        ("model M replaceable Real x; equation der(x) = x; end M;", "'replaceable' is not in the subset"),
-        ("model M flow Real i; end M;", "flow and stream variables"),
-        ("model M String s; end M;", "String variables are not in the subset"),
-        ("record R Real x; end R;", "'record' classes are not in the subset"),
-        ("model M Real x; equation der(x) = \"a\"; end M;", "strings are not values"),
-    ],
-)
-def test_subset_errors(text, expected):
-    message = _error(text)
-    assert message.startswith("bad.mo:") and expected in message and "\n" not in message
