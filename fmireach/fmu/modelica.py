@@ -116,16 +116,17 @@ _OUTSIDE = {
     "Boolean": "Boolean variables are not in the subset: it has Real variables only",
     "String": "String variables are not in the subset: it has Real variables only",
 }
-for _word in ("block", "class", "record", "connector", "operator", "partial", "encapsulated", "expandable"):
-    _OUTSIDE[_word] = f"'{_word}' classes are not in the subset: write one 'model Name ... end Name;' per file"
-for _word in ("final", "each", "inner", "outer", "redeclare", "replaceable"):
-    _OUTSIDE[_word] = f"'{_word}' is not in the subset: remove it, or {_FLATTEN}"
+_OUTSIDE.update({word: f"'{word}' classes are not in the subset: write one 'model Name ... end Name;' per file"
+                 for word in ("block", "class", "record", "connector", "operator", "partial", "encapsulated",
+                              "expandable")})
+_OUTSIDE.update({word: f"'{word}' is not in the subset: remove it, or {_FLATTEN}"
+                 for word in ("final", "each", "inner", "outer", "redeclare", "replaceable")})
 _OUTSIDE_FUNCTIONS = {name: f"{name}() is not in the subset: {_EVENTS}"
                       for name in ("pre", "edge", "change", "sample", "initial", "terminal", "reinit")}
-for _name in ("abs", "sign", "min", "max", "floor", "ceil", "integer", "mod", "rem", "div"):
-    _OUTSIDE_FUNCTIONS[_name] = f"{_name}() is not in the subset yet: non-smooth functions need {_ENCLOSURES}"
-for _name in ("assert", "terminate"):
-    _OUTSIDE_FUNCTIONS[_name] = f"{_name}() is not in the subset: remove it (a specification states what must hold)"
+_OUTSIDE_FUNCTIONS.update({name: f"{name}() is not in the subset yet: non-smooth functions need {_ENCLOSURES}"
+                           for name in ("abs", "sign", "min", "max", "floor", "ceil", "integer", "mod", "rem", "div")})
+_OUTSIDE_FUNCTIONS.update({name: f"{name}() is not in the subset: remove it (a specification states what must hold)"
+                           for name in ("assert", "terminate")})
 _RELATION = (f"relations and Boolean expressions are not in the subset yet: they serve branches (if-expressions), "
              f"which need {_ENCLOSURES}")
 
@@ -765,6 +766,7 @@ class _Checker:
         expr = _substitute(expr, constants)
         if _ders(expr):
             raise self.error(token, f"{what} reads der(): it must be a number or an expression of constants")
+        self._check_known(token, expr, what)
         read = sorted(names(expr))
         if read:
             raise self.error(token, f"{what} reads {read[0]!r}, {self._kind_of(read[0])}: it must be a number or an expression of "

@@ -176,6 +176,7 @@ _SUBSET_ERRORS = [
     ("model M Real x(min = 3, max = 1); equation der(x) = x; end M;", "min = 3.0 > max = 1.0"),
     ("model M Real x(start = 1, start = 2); equation der(x) = x; end M;", "attribute start is given twice"),
     ("model M Real x(start = 1/0); equation der(x) = x; end M;", "start of 'x' cannot be computed"),
+    ("model M Real x(start = zz); equation der(x) = x; end M;", "unknown variable 'zz' in start of 'x'"),
     ("model M Real x(unit = 1); equation der(x) = x; end M;", "expected a string for unit"),
     ("model M Real x(fixed = 1); equation der(x) = x; end M;", "expected true or false for fixed"),
     ("model M parameter Real p(fixed = false) = 1; Real x; equation der(x) = p; end M;", "fixed = false"),
