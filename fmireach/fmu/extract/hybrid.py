@@ -118,9 +118,26 @@ class Transition:
 
 
 @dataclass(frozen=True)
+class RefusedCrossing:
+    """A crossing whose event update could not be extracted: analyses that may reach it must stop with ``reason``.
+
+    Whether a crossing happens depends on the flow (the Reference FMUs' ball
+    resets h to a tiny positive value, so z = h never rises through 0), so a
+    crossing that cannot be extracted is recorded here rather than refusing
+    the model: the automaton is exact on every other crossing.
+    """
+
+    source: int
+    indicator: int
+    direction: int
+    reason: str
+
+
+@dataclass(frozen=True)
 class ExtractedHybrid:
     """Return value of ``extract_hybrid``: the modes, the transitions between them and the initial mode.
 
+    ``refusals`` lists the crossings whose update could not be extracted;
     ``discrete`` names the discrete variables (the cells that differ between
     modes, spelt as the C code reaches them: ``comp->isPositive[0]``);
     ``initial_conditions`` are the conditions ``(op, g)`` on the start values
@@ -140,6 +157,7 @@ class ExtractedHybrid:
     modes: tuple[Mode, ...]
     initial: int
     transitions: tuple[Transition, ...]
+    refusals: tuple["RefusedCrossing", ...] = ()
     initial_conditions: tuple[tuple[str, Expr], ...] = ()
     initial_origins: tuple[str, ...] = ()
     side_conditions: tuple[str, ...] = ()
@@ -187,35 +205,39 @@ def _affine(e: Expr, parameters: dict[str, float]) -> tuple[dict[str, Fraction],
     return None
 
 
-def crossing(op: str, g: Expr, z: Expr, direction: int, symbols: set[str], parameters: dict[str, float]
-             ) -> bool | str | None:
-    """Return the truth of ``g op 0`` at a crossing of ``z`` in ``direction``: a bool, "split", or None.
+#: What ``crossing`` returns for a condition the crossing does not read: the update splits on it.
+SPLIT = "split"
 
-    None means the crossing does not decide the condition although it reads
-    the indicator's variables (see the module docstring). Exact: the affine
-    forms are computed with the parameters' values as exact rationals.
+
+def crossing(op: str, g: Expr, z: Expr, direction: int, symbols: set[str], parameters: dict[str, float]
+             ) -> bool | str:
+    """Return the truth of ``g op 0`` at a crossing of ``z`` in ``direction``, ``SPLIT``, or why it is undecided.
+
+    Exact: the affine forms are computed with the parameters' values as
+    exact rationals (see the module docstring for the rules).
     """
-    read = g.variables() & symbols
     crossed = z.variables() & symbols
-    if not read & crossed:
-        return "split"
+    if not g.variables() & symbols & crossed:
+        return SPLIT
     zs, gs = _affine(z, parameters), _affine(g, parameters)
     if zs is None or gs is None:
-        return None
+        return "the condition or the indicator is not affine in the indicator's variables"
     (a, a0), (b, b0) = zs, gs
-    pivot = next((n for n in sorted(a) if a[n] != 0), None)
-    if pivot is None:
-        return None
-    # on the surface z = zeta, the pivot is (zeta - a0 - sum a_j x_j) / a_pivot: g = c + k zeta + sum w_j x_j
+    if not a:
+        return "the indicator does not vary with its variables"
+    pivot = min(a)
+    # on the surface z = zeta the pivot is (zeta - a0 - sum a_j x_j) / a_pivot, so g = c + k zeta + sum w_j x_j
     k = b.get(pivot, Fraction(0)) / a[pivot]
     c = b0 - k * a0
     others = (set(a) | set(b)) - {pivot}
     if any(b.get(n, Fraction(0)) - k * a.get(n, Fraction(0)) != 0 for n in others):
-        return "split" if k == 0 else None
+        return SPLIT if k == 0 else "on the crossing's surface it still depends on other values"
     if c != 0:
         return COMPARE[op](c, 0)
     on, past = COMPARE[op](0, 0), COMPARE[op](k * direction, 0)
-    return on if on == past else None
+    if on == past:
+        return on
+    return f"{str(on).lower()} on the surface {z.to_string()} = 0, {str(past).lower()} just past it"
 
 
 class _Snapshot:
@@ -482,17 +504,24 @@ class _Explorer:
         snapshot, key = self._settle(comp)
         modes: list[tuple[_Snapshot, dict]] = [(snapshot, key)]
         equations = []
-        transitions: list[Transition] = []
+        transitions: list = []
+        refusals: list[RefusedCrossing] = []
         queue = deque([0])
         while queue:
             index = queue.popleft()
             snapshot, key = modes[index]
+            self._index = index
             derivatives, indicators = self._mode_equations(comp, snapshot, index)
             equations.append((derivatives, indicators))
             for i, z in enumerate(indicators):
                 for direction in (FALLING, RISING):
-                    for guard, origins, post, (target_snapshot, target_key), count in self._crossings(
-                            comp, snapshot, i, z, direction):
+                    try:
+                        paths = list(self._crossings(comp, snapshot, i, z, direction))
+                    except FMUError as exc:
+                        refusals.append(RefusedCrossing(source=index, indicator=i, direction=direction,
+                                                        reason=str(exc)))
+                        continue
+                    for guard, origins, post, (target_snapshot, target_key), count in paths:
                         target = next((j for j, (_, k) in enumerate(modes) if k == target_key), None)
                         if target is None:
                             if len(modes) >= MAX_MODES:
@@ -502,10 +531,18 @@ class _Explorer:
                             modes.append((target_snapshot, target_key))
                             queue.append(target)
                         transitions.append((index, i, direction, guard, origins, post, target, count))
-        return self._automaton(modes, equations, transitions)
+        return self._automaton(modes, equations, transitions, tuple(refusals))
 
     def _crossings(self, comp: Ptr, snapshot: _Snapshot, i: int, z: Expr, direction: int):
         """Yield (guard, origins, post-event states, target mode, iterations) for each path of the update."""
+        side = "falling" if direction == FALLING else "rising"
+        try:
+            yield from self._paths(comp, snapshot, i, z, direction)
+        except FMUError as exc:
+            raise FMUError(f"{side} crossing of event indicator {i} ({z.to_string()} = 0) in mode "
+                           f"{self._index}: {exc}") from None
+
+    def _paths(self, comp: Ptr, snapshot: _Snapshot, i: int, z: Expr, direction: int):
         from fmireach.fmu.extract.preprocess import where
 
         pending = [[]]
@@ -514,8 +551,8 @@ class _Explorer:
             prefix = pending.pop()
             paths += 1
             if paths > MAX_PATHS:
-                raise FMUError(f"the event update at a crossing of indicator {i} ({z.to_string()}) branches into "
-                               f"more than {MAX_PATHS} paths on values the crossing does not decide")
+                raise FMUError(f"the event update branches into more than {MAX_PATHS} paths on values the "
+                               "crossing does not decide")
             decisions: list[bool] = []
             guard: list[tuple[SymCond, str]] = []
 
@@ -524,13 +561,11 @@ class _Explorer:
                     return None
                 op, g = cond.normalised()
                 verdict = crossing(op, g, z, direction, self.symbols, self.parameters)
-                if verdict is None:
-                    side = "falling" if direction == FALLING else "rising"
-                    raise self.interp.refuse(
-                        f"the event update branches on {cond.to_string()}, which the {side} crossing of event "
-                        f"indicator {i} ({z.to_string()} = 0) does not decide", node)
-                if verdict != "split":
+                if isinstance(verdict, bool):
                     return verdict
+                if verdict != SPLIT:
+                    raise self.interp.refuse(f"the event update branches on {cond.to_string()}, which the "
+                                             f"crossing does not decide ({verdict})", node)
                 k = len(decisions)
                 taken = prefix[k] if k < len(prefix) else True
                 if k >= len(prefix):
@@ -555,7 +590,7 @@ class _Explorer:
             yield (tuple(c.normalised() for c, _ in guard), tuple(w for _, w in guard), resets,
                    self._settle(comp), count)
 
-    def _automaton(self, modes, equations, transitions) -> ExtractedHybrid:
+    def _automaton(self, modes, equations, transitions, refusals) -> ExtractedHybrid:
         keys = [k for _, k in modes]
         names = sorted({n for k in keys for n in k}, key=str)
         discrete = tuple(n for n in names if len({_identity(k.get(n)) for k in keys}) > 1)
@@ -580,7 +615,7 @@ class _Explorer:
         return ExtractedHybrid(
             path=str(self.path), fmi_version=info.fmi_version, generation_tool=info.generation_tool, layout=NAME,
             states=self.states, inputs=self.inputs, parameters=self.parameters, discrete=discrete,
-            modes=built_modes, initial=0, transitions=tuple(built),
+            modes=built_modes, initial=0, transitions=tuple(built), refusals=refusals,
             initial_conditions=tuple(c.normalised() for c, _ in self.initial_conditions),
             initial_origins=tuple(w for _, w in self.initial_conditions),
             side_conditions=tuple(c.to_string() for c, _ in conditions),
