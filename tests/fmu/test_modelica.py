@@ -1,6 +1,7 @@
 """The Modelica-subset parser: structure, precedence (checked exactly with Fractions), errors with file:line:col."""
 
 import operator
+import re
 from fractions import Fraction
 from pathlib import Path
 
@@ -9,7 +10,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from fmireach.errors import InputError
-from fmireach.fmu import modelica
+from fmireach.fmu import export, modelica
 from fmireach.fmu.modelica import Binary, Call, Name, Neg, Number
 
 EXAMPLE = """\
@@ -369,3 +370,35 @@ def test_si_type_names_are_real_through_their_imports():
             "equation der(a) = -a; der(l) = -l; der(m) = -m; end M;")
     assert [d.kind for d in modelica.parse(text).declarations] == ["state", "local", "state", "state"]
     assert "type 'SI.Angle'" in _error("model M SI.Angle a; equation der(a) = 1; end M;")
+
+
+_DOC_MODELS = re.findall(r"```modelica\n(.*?)```", (Path(__file__).parents[2] / "docs" / "modelica.md").read_text(),
+                         re.DOTALL)
+_VOCABULARY = ["(", ")", "{", "}", "[", "]", "=", ";", ",", ".", "der", "x", "time", "parameter", "constant", "input",
+               "output", "Real", "SI.Length", "annotation", '"s"', "1", "-", "*", "/", "^", "if", "end", "equation",
+               "import", "start", "min", "'q'", "protected", "within", ":=", "<", "and", "true", "1e999", "sin", "abs",
+               "fixed", "false", "StateSelect.prefer"]
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.sampled_from(_DOC_MODELS), st.lists(st.tuples(st.sampled_from(["delete", "insert", "replace"]),
+                                                        st.floats(0, 1, exclude_max=True),
+                                                        st.sampled_from(_VOCABULARY)), min_size=1, max_size=2))
+def test_a_mangled_model_parses_or_gets_an_input_error(text, edits):
+    # every model the page shows, with tokens deleted, inserted or replaced: accepted (and exported), or
+    # refused with an InputError, never another exception
+    tokens = [t.text for t in modelica._Parser(text, "m.mo").tokens[:-1]]
+    for edit, where, word in edits:
+        i = int(where * len(tokens))
+        if edit == "delete":
+            del tokens[i]
+        elif edit == "insert":
+            tokens.insert(i, word)
+        else:
+            tokens[i] = word
+    try:
+        model = modelica.parse(" ".join(tokens), "m.mo")
+    except InputError:
+        return
+    export.generate_sources(model)
+    export.model_description(model, "3")
