@@ -426,3 +426,9 @@ def test_the_instantiation_token_follows_min_and_max():
     bounded = modelica.parse("model M Real x(max = 1); equation der(x) = -x; end M;")
     assert export.generate_sources(plain)["model.c"] == export.generate_sources(bounded)["model.c"]
     assert export.instantiation_token(plain) != export.instantiation_token(bounded)
+
+
+@pytest.mark.parametrize("version", ["2", "3"])
+def test_calculated_parameters_simulate_in_me_and_cs(tmp_path, version):
+    model = modelica.parse(BOUND, "Bound.mo")
+    _check_me_and_cs(export.export(model, tmp_path / "Bound.fmu", version), model, {}, 1.0)
