@@ -27,6 +27,8 @@ from fmireach.errors import SoundnessAlarm
 RTOL = 1e-6
 #: Absolute part of that slack.
 ATOL = 1e-9
+#: Sample-segment comparisons held in memory at once (a block of sample times is this many values).
+_PAIRS = 4_000_000
 
 
 def check_containment(report_or_segments: Mapping | Sequence[Mapping], trajectories, states: Sequence[str],
@@ -58,21 +60,30 @@ def check_containment(report_or_segments: Mapping | Sequence[Mapping], trajector
     x = np.asarray(trajectories.samples(), dtype=np.float64)[:, :, columns]  # (m, S, n)
     start, end = _promised(report, cells, t0, t1, x[:, 0, :])
     covering = (t0[None, :] <= times[:, None]) & (times[:, None] <= t1[None, :])  # (S, G)
-    checked = 0
-    for s, t in enumerate(times):
-        active = (start <= t) & (t <= end) & np.all(np.isfinite(x[:, s]), axis=1)
-        if not np.any(active):
-            continue
-        points = x[active, s]  # (a, n)
+    # every (sample time, covering segment) pair at once, in blocks of sample times that bound the memory
+    m, n = x.shape[0], x.shape[2]
+    pairs = np.cumsum(covering.sum(axis=1))
+    checked, first = 0, 0
+    while first < times.size:
+        done = pairs[first - 1] if first else 0
+        last = max(first + 1, int(np.searchsorted(pairs, done + _PAIRS // max(1, m * n), side="right")))
+        block = slice(first, min(last, times.size))
+        t = times[block]
+        active = (start[:, None] <= t) & (t <= end[:, None]) & np.all(np.isfinite(x[:, block]), axis=2)  # (m, b)
+        rows, segs = np.nonzero(covering[block])
+        points = x[:, block][:, rows]  # (m, P, n)
         slack = atol + rtol * np.abs(points)
-        idx = np.flatnonzero(covering[s])
-        inside = np.all((points[:, None, :] >= lo[idx] - slack[:, None, :])
-                        & (points[:, None, :] <= hi[idx] + slack[:, None, :]), axis=2)
-        ok = np.any(inside, axis=1)
-        checked += points.shape[0]
-        if not np.all(ok):
-            j = int(np.flatnonzero(active)[np.argmin(ok)])
-            raise SoundnessAlarm(_message(j, float(t), x[j, s], states, idx, cells, t0, t1, lo, hi))
+        inside = np.all((points >= lo[segs] - slack) & (points <= hi[segs] + slack), axis=2)  # (m, P)
+        ok = np.zeros((t.size, m), dtype=bool)
+        np.logical_or.at(ok, rows, inside.T)
+        bad = active & ~ok.T
+        checked += int(active.sum())
+        if bad.any():
+            s = first + int(np.flatnonzero(bad.any(axis=0))[0])  # the first time, then the first simulation
+            j = int(np.flatnonzero(bad[:, s - first])[0])
+            idx = np.flatnonzero(covering[s])
+            raise SoundnessAlarm(_message(j, float(times[s]), x[j, s], states, idx, cells, t0, t1, lo, hi))
+        first = block.stop
     return checked
 
 

@@ -138,3 +138,55 @@ def test_engine_report_contains_fmu_simulations():
     run = falsify(problem, FalsificationOptions(samples=200, seed=1, budget=0))
     checked = check_containment(doc, run.trajectories, doc["states"])
     assert checked == run.trajectories.count * run.trajectories.times().size
+
+
+class _Samples:
+    """A test double of ``Trajectories``: given sample times and states (m, S, n)."""
+
+    def __init__(self, times, x):
+        self.states, self._times, self._x = STATES, np.asarray(times), np.asarray(x)
+
+    def times(self):
+        return self._times
+
+    def samples(self):
+        return self._x
+
+
+def _one_at_a_time(segments, samples):
+    """Return (samples checked, first (time index, simulation) outside) by the definition, one sample at a time."""
+    checked = 0
+    for s, t in enumerate(samples.times()):
+        for j in range(samples.samples().shape[0]):
+            p = samples.samples()[j, s]
+            if not np.all(np.isfinite(p)):
+                continue
+            checked += 1
+            slack = 1e-9 + 1e-6 * np.abs(p)
+            if not any(g["t"][0] <= t <= g["t"][1] and np.all(p >= np.array(g["lo"]) - slack)
+                       and np.all(p <= np.array(g["hi"]) + slack) for g in segments):
+                return checked, (s, j)
+    return checked, None
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_the_check_in_blocks_finds_what_one_sample_at_a_time_finds(seed, monkeypatch):
+    import fmireach.reach.containment as containment
+
+    rng = np.random.default_rng(seed)
+    edges = np.sort(rng.uniform(0, 1, 6))
+    segments = [{"cell": 0, "t": [0.0 if i == 0 else float(edges[i - 1]), float(edges[i]) if i < 5 else 1.0],
+                 "lo": rng.uniform(-1.0, -0.5, 2).tolist(), "hi": rng.uniform(0.5, 1.0, 2).tolist()} for i in range(6)]
+    times = np.linspace(0.0, 1.0, 41)
+    x = rng.uniform(-0.5, 0.5, (5, times.size, 2))
+    x[rng.random(x.shape[:2]) < 0.05] = np.nan  # stopped simulations are skipped
+    if seed % 2:  # one sample outside, somewhere after the start
+        x[rng.integers(0, 5), rng.integers(10, times.size), rng.integers(0, 2)] = 1.5
+    samples = _Samples(times, x)
+    monkeypatch.setattr(containment, "_PAIRS", 2 * 2 * (1 + seed % 4))  # blocks of a few sample times
+    checked, outside = _one_at_a_time(segments, samples)
+    if outside is None:
+        assert check_containment(segments, samples, STATES) == checked
+    else:
+        with pytest.raises(SoundnessAlarm, match=re.escape(f"simulation {outside[1]} at t = {float(times[outside[0]])!r}:")):
+            check_containment(segments, samples, STATES)
