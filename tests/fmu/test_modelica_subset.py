@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 import re
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -44,9 +45,15 @@ def _variables(fmu: Path) -> dict[str, etree._Element]:
     return {v.get("name"): v for v in root.iter("ScalarVariable", "Float64")}
 
 
-def _binary(fmu: Path, tmp_path: Path, parameters: dict[str, float] | None = None) -> _Binary:
+@contextmanager
+def _binary(fmu: Path, tmp_path: Path, parameters: dict[str, float] | None = None):
+    """Yield the FMU's binary in continuous-time mode, with ``parameters`` set."""
     info = read_model_description(fmu)
-    return _Binary(Path(unzip(str(fmu), str(tmp_path / f"{fmu.stem}.d"))), info, parameters or {})
+    binary = _Binary(Path(unzip(str(fmu), str(tmp_path / f"{fmu.stem}.d"))), info, parameters or {})
+    try:
+        yield binary
+    finally:
+        binary.close()
 
 
 def _derivatives(binary: _Binary, t: float, state: list[float], inputs: dict[str, float]) -> list[float]:
@@ -61,53 +68,38 @@ def _points(n: int, seed: int, dims: int) -> np.ndarray:
 
 
 def _basic(fmu, tmp_path):
-    binary = _binary(fmu, tmp_path)
-    try:
+    with _binary(fmu, tmp_path) as binary:
         for x, v, u in _points(30, 1, 3):
             assert _derivatives(binary, 0.0, [x, v], {"u": u}) == [v, -(2.0 * x) - 0.3 * v + u]
-    finally:
-        binary.close()
 
 
 def _time(fmu, tmp_path):
-    binary = _binary(fmu, tmp_path)
-    try:
+    with _binary(fmu, tmp_path) as binary:
         for t, (x,) in zip((0.0, 0.75, 2.5, 40.0), _points(4, 2, 1)):
             assert _derivatives(binary, t, [x], {}) == [-x + math.sin(t)]
-    finally:
-        binary.close()
 
 
 def _decay(fmu, tmp_path):
-    binary = _binary(fmu, tmp_path)
-    try:
+    with _binary(fmu, tmp_path) as binary:
         for (x,) in _points(10, 3, 1):
             assert _derivatives(binary, 0.0, [x], {}) == [-x]
-    finally:
-        binary.close()
 
 
 def _annotations(fmu, tmp_path):
     model = modelica.read(fmu.with_suffix(".mo"))
     assert model.description == "annotations are read and ignored"
     assert [d.description for d in model.declarations] == ["rate", None]
-    binary = _binary(fmu, tmp_path)
-    try:
+    with _binary(fmu, tmp_path) as binary:
         for (x,) in _points(10, 4, 1):
             assert _derivatives(binary, 0.0, [x], {}) == [-(1.5 * x)]
-    finally:
-        binary.close()
 
 
 def _constants(fmu, tmp_path):
     # constants are no variables of the FMU: their values stand in the equations
     assert set(_variables(fmu)) == {"time", "h", "der(h)", "v", "der(v)"}
-    binary = _binary(fmu, tmp_path)
-    try:
+    with _binary(fmu, tmp_path) as binary:
         for h, v in _points(10, 5, 2):
             assert _derivatives(binary, 0.0, [h, v], {}) == [v, -9.81]
-    finally:
-        binary.close()
 
 
 def _attributes(fmu, tmp_path):
@@ -118,22 +110,16 @@ def _attributes(fmu, tmp_path):
         real = element.find("Real") if element.find("Real") is not None else element
         ranges[name] = (real.get("min"), real.get("max"), real.get("unit"))
     assert ranges == {"k": ("0.0", "10.0", "1/s"), "u": ("-1.0", "1.0", "m/s"), "x": ("-100.0", "100.0", "m")}
-    binary = _binary(fmu, tmp_path)
-    try:
+    with _binary(fmu, tmp_path) as binary:
         for x, u in _points(10, 6, 2):
             assert _derivatives(binary, 0.0, [x], {"u": u}) == [-(0.5 * x) + u]
-    finally:
-        binary.close()
 
 
 def _si_types(fmu, tmp_path):
     assert [d.kind for d in _model("si_types").declarations] == ["parameter", "parameter", "state", "state"]
-    binary = _binary(fmu, tmp_path)
-    try:
+    with _binary(fmu, tmp_path) as binary:
         for x, v in _points(10, 7, 2):
             assert _derivatives(binary, 0.0, [x, v], {}) == [v, -(8.0 / 2.0) * x]
-    finally:
-        binary.close()
 
 
 def _bound_parameters(fmu, tmp_path):
@@ -143,14 +129,11 @@ def _bound_parameters(fmu, tmp_path):
                 variables[name].get("initial")) == ("calculatedParameter", "fixed", "calculated")
     # setting m recomputes J and mgl in the binary
     for m in (0.5, 2.0):
-        binary = _binary(fmu, tmp_path / str(m), {"m": m})
-        try:
+        with _binary(fmu, tmp_path / str(m), {"m": m}) as binary:
             for theta, omega, tau in _points(20, 8, 3):
                 mgl, inertia = m * 9.81 * 0.5, m * 0.5**2
                 assert _derivatives(binary, 0.0, [theta, omega], {"tau": tau}) == [
                     omega, (tau - mgl * math.sin(theta)) / inertia]
-        finally:
-            binary.close()
     # the extracted equations read m, and the gate holds with m set
     ode = extract(fmu, {"m": 2.0})
     assert set(ode.parameters) == {"m", "l"} and "m" in ode.derivatives["omega"].variables()
@@ -158,13 +141,10 @@ def _bound_parameters(fmu, tmp_path):
 
 
 def _linear_der(fmu, tmp_path):
-    binary = _binary(fmu, tmp_path)
-    try:
+    with _binary(fmu, tmp_path) as binary:
         for w, x, v, tau in _points(30, 9, 4):
             assert _derivatives(binary, 0.0, [w, x, v], {"tau": tau}) == [(tau - 0.05 * w) / 0.2, v,
                                                                           -(3.0 * x) / 1.5]
-    finally:
-        binary.close()
 
 
 def _bindings(fmu, tmp_path):
@@ -172,12 +152,9 @@ def _bindings(fmu, tmp_path):
     assert [(eq.target, eq.rhs) for eq in model.algebraic] == [
         ("y", modelica.Binary("*", modelica.Number(2.0, "2"), modelica.Name("x"))),
         ("e", modelica.Binary("^", modelica.Name("x"), modelica.Number(2.0, "2")))]
-    binary = _binary(fmu, tmp_path)
-    try:
+    with _binary(fmu, tmp_path) as binary:
         for (x,) in _points(10, 10, 1):
             assert _derivatives(binary, 0.0, [x], {}) == [-(0.7 * x) + 0.1 * x**2]
-    finally:
-        binary.close()
 
 
 CLOSED_FORMS = {
