@@ -8,13 +8,14 @@ docs/modelica.md has an example of every construct)::
       import SI = Modelica.Units.SI;
       constant Real g = 9.81 "doc";
       parameter Real m(min = 0) = 1.0 "doc";
+      parameter SI.Length l = 0.5;
       parameter Real J = m*l^2;      // bound: computed from other parameters
       input Real u(start = 0.0, min = -1, max = 1);
       output Real y;
       SI.Length x(start = 0.5, unit = "m", fixed = true) "doc";
       Real a;                        // algebraic (a local variable)
     equation
-      J*der(x) = -m*x + u;           // linear in one der(): solved for der(x)
+      J*der(x) = -m*g*x + u;         // linear in one der(): solved for der(x)
       a = x^2 "doc";
       y = 2*a;
       annotation(experiment(StopTime = 1));
