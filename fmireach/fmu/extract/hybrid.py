@@ -43,6 +43,7 @@ calls of ``fmi2NewDiscreteStates``.
 from __future__ import annotations
 
 import importlib
+import re
 import tempfile
 from collections import deque
 from dataclasses import dataclass
@@ -281,10 +282,10 @@ def _event_interpreter(interpreter_class):
 class _Driver:
     """Calls the FMU's FMI 2 functions in the interpreter as an importer does, on symbolic values."""
 
-    def __init__(self, interp, info, symbols: set[str]):
+    def __init__(self, interp, info):
         from fmireach.fmu.extract import reference
 
-        self.interp, self.info, self.symbols = interp, info, symbols
+        self.interp, self.info = interp, info
         self.program = interp.program
         missing = [f for f in FMI2_FUNCTIONS if f not in self.program.functions]
         if missing:
@@ -394,7 +395,7 @@ class _Explorer:
     def __init__(self, path: Path, interp, info, values: dict[str, float]):
         self.path, self.interp, self.info, self.parameters = path, interp, info, values
         self.states = tuple(info.states)
-        self.driver = _Driver(interp, info, set())
+        self.driver = _Driver(interp, info)
         self.inputs = self.driver.inputs()
         self.symbols = set(self.states) | set(self.inputs) | {"time"}
         self.allowed = self.symbols | set(values)
@@ -499,8 +500,7 @@ class _Explorer:
         interp, driver = self.interp, self.driver
         interp.decider = self._initialisation
         comp = driver.instantiate([p for p in self.parameters])
-        iterations = driver.event_iteration(comp)
-        del iterations
+        driver.event_iteration(comp)
         snapshot, key = self._settle(comp)
         modes: list[tuple[_Snapshot, dict]] = [(snapshot, key)]
         equations = []
@@ -644,25 +644,41 @@ def _spell(base: str, path: tuple, pointer: bool = False) -> str:
     return text
 
 
-def _refuse_layout(layout, info) -> None:
+_TIME_RELATION = re.compile(r"\b(?:Less|Greater)(?:Eq)?ZC\(\s*data->localData\[0\]->timeValue\b")
+_ANY_RELATION = re.compile(r"\b(?:Less|Greater)(?:Eq)?ZC\(")
+
+
+def _zero_crossings(info, texts: dict[str, str]) -> str:
+    """Return what OpenModelica's ``<model>_function_ZeroCrossings`` compares, for the refusal."""
+    for text in texts.values():
+        start = text.find(f"{info.model_identifier}_function_ZeroCrossings(DATA")
+        if start < 0:
+            continue
+        body = text[start:text.find("\n}\n", start)]
+        total, timed = len(_ANY_RELATION.findall(body)), len(_TIME_RELATION.findall(body))
+        if total:
+            return f"; {timed} of its {total} zero-crossing relation(s) compare time (time events)"
+    return ""
+
+
+def _refuse_layout(layout, info, texts: dict[str, str]) -> None:
     """Refuse the layouts whose event handling lives outside the sources the extraction interprets."""
+    states = "" if info.states else "; the model has no continuous states either"
     if layout.NAME == "openmodelica":
-        raise FMUError("OpenModelica layout: the event update (fmi2NewDiscreteStates) runs the simulation "
-                       "runtime's event iteration (handleEvents, updateDiscreteSystem over the relations and pre "
-                       f"values in data->simulationInfo), which is not part of the model's sources that are "
-                       f"interpreted; its {info.event_indicator_count} event indicator(s) and when-clauses cannot "
-                       "be extracted as an automaton")
+        raise FMUError("OpenModelica layout: the event update is the simulation runtime's (fmi2NewDiscreteStates "
+                       "in fmu2_model_interface.c runs the event iteration over the relations and pre values of "
+                       "data->simulationInfo), which is not interpreted, so its "
+                       f"{info.event_indicator_count} event indicator(s) and when-clauses cannot be extracted as "
+                       f"an automaton{_zero_crossings(info, texts)}{states}")
     if layout.NAME == "dymola":
         raise FMUError("Dymola layout: events are handled inside dsblock_did's event iteration, which hybrid "
-                       "extraction does not drive")
+                       f"extraction does not drive{states}")
 
 
 def extract_hybrid(path: str | Path, parameters: dict[str, float] | None = None) -> ExtractedHybrid:
     """Return the hybrid automaton of the source-code FMU at ``path``; FMUError (exit 2) naming the cause."""
     path = Path(path)
     info = read_model_description(path)
-    if not info.states:
-        raise FMUError(f"{path}: the model has no continuous states")
     if not info.fmi_version.startswith("2"):
         raise FMUError(f"{path}: hybrid extraction drives FMI 2 model exchange; this FMU is FMI {info.fmi_version}")
     values = _parameter_values(path, info, parameters)
@@ -678,7 +694,9 @@ def extract_hybrid(path: str | Path, parameters: dict[str, float] | None = None)
         layout = next((m for m in layouts if m.detect(texts)), None)
         try:
             if layout is not None:
-                _refuse_layout(layout, info)
+                _refuse_layout(layout, info, texts)
+            if not info.states:
+                raise FMUError("the model has no continuous states")
             if not any("fmi2NewDiscreteStates" in text for text in texts.values()):
                 _refuse_wrapper(path, root, texts)
             from fmireach.fmu.extract.reference import translation_units
