@@ -68,6 +68,8 @@ def test_crossing_with_a_hysteresis_offset():
     z = h + const(Fraction(1e-14))
     assert crossing(">", h, z, FALLING, {"h", "v"}, {}) is False
     assert crossing(">", h, h - const(Fraction(1e-14)), RISING, {"h", "v"}, {}) is True
+    # crossed upwards, h = -1e-14 on the surface but h > 0 from 1e-14 past it: not decided
+    assert crossing(">", h, z, RISING, {"h", "v"}, {}) == "false on the surface h + 1e-14 = 0, true from 1e-14 past it"
 
 
 # -- the corpus's FMU SDK ball ---------------------------------------------------------------------
@@ -102,7 +104,14 @@ def test_fmusdk_ball_automaton():
     # rising again through h - 1e-14 = 0: pos(0) := 1, states unchanged, back to the initial mode
     up = _transitions(ball, bounce.target, RISING)
     assert [(t.guard, t.resets, t.target) for t in up] == [((), {}, ball.initial)]
-    assert len(ball.modes) == 4 and ball.refusals == ()
+    assert len(ball.modes) == 4
+    # the crossings in the direction the ball does not take in a mode (rising through h + 1e-14 = 0 in a mode
+    # entered above it): h > 0 there turns 1e-14 past the surface
+    assert [(r.source, r.direction) for r in ball.refusals] == [(0, RISING), (1, FALLING), (2, FALLING), (3, RISING)]
+    assert ball.refusals[0].reason == (
+        "rising crossing of event indicator 0 (h + 1e-14 = 0) in mode 0: the event update branches on h > 0, which "
+        "the crossing does not decide (false on the surface h + 1e-14 = 0, true from 1e-14 past it) at "
+        "bouncingBall.c:102")
 
 
 @corpus
@@ -112,9 +121,9 @@ def test_fmusdk_ball_through_the_gate():
     result = cross_check_hybrid(path, ball)
     assert result.max_rel_err == 0.0 and not result.compiled
     assert result.modes == 4 and result.unreached == ()
-    # every transition is checked but the four whose guard v = -e v (so v = 0) and v >= 1e-3 nothing meets
-    assert result.transitions == len(ball.transitions) - 4
-    assert len(result.unsampled) == 4 and all("== 0 and v - 0.001 >= 0" in u for u in result.unsampled)
+    # every transition is checked but the two whose guard v = -e v (so v = 0) and v >= 1e-3 nothing meets
+    assert (len(ball.transitions), result.transitions) == (10, 8)
+    assert len(result.unsampled) == 2 and all("== 0 and v - 0.001 >= 0" in u for u in result.unsampled)
 
 
 @corpus

@@ -23,14 +23,21 @@ update is run on symbolic pre-event values. Its branches are decided as
 follows (``crossing`` below):
 
 - a comparison over parameters alone: decided at their values, as always;
-- one whose sign on the crossing's surface ``z = 0`` is fixed and stays so
-  just past it, on the side the importer locates the event (``h <= 0`` at
-  ``z = h``): decided;
+- one whose truth on the crossing's surface ``z = 0`` stays the same on the
+  whole side past it where the importer locates the event (``h <= 0`` at a
+  falling ``z = h``; ``h > 0`` at a falling ``z = h + 1e-14``): decided;
 - one that reads none of the indicator's variables (``v < 1e-3`` at ``z = h``):
   the update splits into two transitions guarded by the condition and its
   negation, at most ``MAX_PATHS`` per crossing;
 - anything else (``h < 0`` at ``z = h``: false on the surface, true just past
-  it) is refused naming the condition and its file:line.
+  it; ``h > 0`` at a rising ``z = h + 1e-14``: false on the surface, true from
+  1e-14 past it) is refused naming the condition and its file:line.
+
+A refusal concerns one crossing of one mode (``RefusedCrossing``): whether the
+flow ever crosses there is not the extraction's to say (the FMU SDK ball never
+rises through its indicator in the mode it falls in), so the rest of the
+automaton is kept, and an analysis that may reach the crossing stops with the
+reason.
 
 During the initialisation the states and inputs are symbolic too, and a
 branch on them is decided at their start values; the condition that held is
@@ -234,7 +241,12 @@ def crossing(op: str, g: Expr, z: Expr, direction: int, symbols: set[str], param
     if any(b.get(n, Fraction(0)) - k * a.get(n, Fraction(0)) != 0 for n in others):
         return SPLIT if k == 0 else "on the crossing's surface it still depends on other values"
     if c != 0:
-        return COMPARE[op](c, 0)
+        # beyond the surface g moves by k per unit of z: decided if it never reaches its boundary on that side
+        on = COMPARE[op](c, 0)
+        if k * direction == 0 or (k * direction > 0) == (c > 0):
+            return on
+        return (f"{str(on).lower()} on the surface {z.to_string()} = 0, {str(not on).lower()} from "
+                f"{float(abs(c / k))!r} past it")
     on, past = COMPARE[op](0, 0), COMPARE[op](k * direction, 0)
     if on == past:
         return on
