@@ -7,7 +7,10 @@ headers, pycparser, one interpreter, one thin adapter per code layout:
 region=None, points=100) -> CrossCheckResult`` compares the extracted
 right-hand side with the binary's derivatives (and directional derivatives
 where provided) and raises ``FMUError`` on a mismatch. An extracted ODE is only
-used after it matched.
+used after it matched. A model with events gives its hybrid automaton through
+``extract_hybrid(path, parameters=None) -> ExtractedHybrid`` (modes, event
+indicators, the event update as guarded resets; ``hybrid``), checked against
+the binary by ``cross_check_hybrid`` (``hybrid_crosscheck``).
 
 What the extracted equations mean: the real-number function the C code
 denotes (literals exact, arithmetic exact), valid where every side condition
@@ -18,6 +21,9 @@ conditions over that set. What ties these reals to the binary is the gate.
 """
 
 from fmireach.fmu.extract.crosscheck import CrossCheckResult, cross_check
+from fmireach.fmu.extract.hybrid import ExtractedHybrid, extract_hybrid
+from fmireach.fmu.extract.hybrid_crosscheck import HybridCrossCheckResult, cross_check_hybrid
 from fmireach.fmu.extract.ode import ExtractedODE, extract
 
-__all__ = ["CrossCheckResult", "ExtractedODE", "cross_check", "extract"]
+__all__ = ["CrossCheckResult", "ExtractedHybrid", "ExtractedODE", "HybridCrossCheckResult", "cross_check",
+           "cross_check_hybrid", "extract", "extract_hybrid"]
