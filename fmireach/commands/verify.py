@@ -127,6 +127,8 @@ def _verify_one(args, path: Path, batch_mode: bool = False):
     cells = len(solution.cells)
     print(f"{problem.name}: {solution.verdict} ({cells} cell{'s' if cells != 1 else ''}, {solution.elapsed_s:.2f} s)")
     print(f"  {solution.reason}")
+    if solution.explanation is not None and solution.explanation["suggestions"]:
+        print(f"  try: {solution.explanation['suggestions'][0]['text']}")
     if solution.interrupted:
         written = f"; partial report written to {args.report}" if args.report is not None else ""
         raise KeyboardInterrupt(f"interrupted{written}")

@@ -60,6 +60,7 @@ from fmireach.expr import RIGOROUS, compile
 from fmireach.ode import IntegratorOptions, TMVector, VectorField, integrate
 from fmireach.nn import PropagationOptions, propagate_pieces
 from fmireach.arith import tmarray as tm
+from fmireach.reach import reasons
 from fmireach.reach.problem import Problem
 from fmireach.reach.segments import REFINE_BUDGET, check as check_segment
 from fmireach.reach.spec import HOLDS, UNKNOWN, VIOLATED, SegmentCheck, Spec, SpecResult
@@ -99,6 +100,8 @@ class CellResult:
     sensitivity: tuple[float, ...] = ()
     elapsed_s: float = 0.0
     stopped: bool = False
+    #: Why an unknown cell is undecided and what to try (``fmireach.reach.reasons.explain``), None otherwise.
+    explanation: dict | None = None
 
 
 class Plant:
@@ -165,16 +168,20 @@ class Plant:
         periods' remainders, disturbances) feeds back with its sign instead of
         being boxed.
         """
-        w = x.unfold()
-        q, order = w.nvars, w.order
-        tms = [TaylorModel(w.coeffs[i], (float(w.lo[i]), float(w.hi[i])), q, order) for i in range(len(self.states))]
-        net_in = [_as_tm(v, q, order) for v in self.pre.evaluate(tms, RIGOROUS)]
-        z = to_zonotope(net_in)
+        z, q, order = self._network_input(x)
         # bounded piecewise over the cell (analysis.network_pieces), joined into one enclosure over all q columns
         out = propagate_pieces(self.network, z, q, self.problem.analysis.network_pieces, self.propagation)
         y = to_taylor_model(out, order)
         u = [_as_tm(v, q, order) for v in self.post.evaluate(y, RIGOROUS)]
         return TMVector.from_taylor_models(u).fold(x.extra)
+
+    def _network_input(self, x: TMVector):
+        """Return the network's input zonotope over ``x``'s variables (remainder coordinates included), with the
+        number of those variables and the Taylor models' order: returns Z such that pre(X) ⊆ Z."""
+        w = x.unfold()
+        q, order = w.nvars, w.order
+        tms = [TaylorModel(w.coeffs[i], (float(w.lo[i]), float(w.hi[i])), q, order) for i in range(len(self.states))]
+        return to_zonotope([_as_tm(v, q, order) for v in self.pre.evaluate(tms, RIGOROUS)]), q, order
 
     def reach_cell(self, lo: Sequence[float], hi: Sequence[float],
                    check: Callable[[], None] | None = None) -> CellResult:
@@ -192,6 +199,7 @@ class Plant:
         # the time, when integrated, starts at 0 exactly: a point, so no domain variable
         x = TMVector.from_box(lo + (0.0,) * (n - shown), hi + (0.0,) * (n - shown), self.options.order_q)
         checks: list[list[SegmentCheck]] = [[] for _ in self.problem.specs]
+        held: list = [None] * len(self.problem.specs)  # per spec: (check, segment, period's states) to explain
         segments, controls = [], []
         status, when, reason = None, None, ""
         width = np.array(hi) - np.array(lo)
@@ -214,12 +222,14 @@ class Plant:
                 break
             for s in pipe.segments:
                 segments.append((s.t[0], s.t[1], s.lo[:shown].tolist(), s.hi[:shown].tolist()))
-                for spec, found in zip(self.problem.specs, checks):
+                for i, (spec, found) in enumerate(zip(self.problem.specs, checks)):
                     # once a spec cannot hold on the cell, its later segments are recorded without bisection
                     lost = spec.kind != "eventually" and any(c.status in (UNKNOWN, VIOLATED) for c in found)
                     c = check_segment(spec, s, self.integrated, budget=0 if lost else REFINE_BUDGET)
                     if c is not None:
                         found.append(c)
+                        if c.status == UNKNOWN and (held[i] is None or spec.undecided([held[i][0], c]) is c):
+                            held[i] = (c, s, x)
             if pipe.status != "ok":
                 status, when, reason = UNKNOWN, pipe.segments[-1].t[1] if pipe.segments else t0, \
                     f"period {k}: {pipe.reason}"
@@ -229,18 +239,38 @@ class Plant:
             x = TMVector(f.coeffs[:n].copy(), f.lo[:n].copy(), f.hi[:n].copy(), f.nvars, f.order, f.extra)
             if _decided(self.problem.specs, checks, t1):
                 break
-        results = [_result(spec, found) for spec, found in zip(self.problem.specs, checks)]
+        results = [_result(i, spec, found) for i, (spec, found) in enumerate(zip(self.problem.specs, checks))]
+        explanation = None
         if self.problem.specs:
-            verdict, vtime, vreason = _combine(results)
+            verdict, vtime, vreason, which = _combine(results)
             if verdict == UNKNOWN and status is not None:
                 vtime, vreason = when, reason
+            elif verdict == UNKNOWN and held[which] is not None and \
+                    held[which][0] is self.problem.specs[which].undecided(checks[which]):
+                explanation = self._explain(which, *held[which], width)
         elif status is None:
             verdict, vtime, vreason = HOLDS, None, "no specification: the flowpipe covers the horizon"
         else:
             verdict, vtime, vreason = status, when, reason
         sens = self._split_scores(last, width) if verdict != HOLDS else _sensitivity(x, width)
         return CellResult(lo, hi, verdict, vtime, vreason, segments, controls,
-                          [(r.status, r.time, r.reason) for r in results], sens, time.perf_counter() - start)
+                          [(r.status, r.time, r.reason) for r in results], sens, time.perf_counter() - start,
+                          explanation=explanation)
+
+    def _explain(self, index: int, c: SegmentCheck, seg, x: TMVector, width: np.ndarray) -> dict:
+        """Return the explanation of spec ``index`` undecided on ``c`` (segment ``seg`` of the period from ``x``)."""
+        spec = self.problem.specs[index]
+        wide = [self.states[j] for j in np.flatnonzero(width > 0)]
+        try:
+            shares = reasons.breakdown(spec, c, seg, self.integrated, wide)
+        except (DomainError, ValidationError, ZeroDivisionError):
+            shares = None
+        try:
+            boxed = reasons.relaxation_share(self.network, self._network_input(x)[0]) if self.controls else None
+        except (DomainError, ValidationError, ZeroDivisionError):
+            boxed = None
+        cells = math.prod(self.problem.analysis.split.values()) if self.problem.analysis.split else 1
+        return reasons.explain(spec, index, c, shares, boxed, self.problem.analysis, cells)
 
     def _split_scores(self, x: TMVector, width: np.ndarray) -> tuple[float, ...]:
         """Return, per state of the cell, how much bisecting the cell along it would narrow the controls.
@@ -376,24 +406,26 @@ def _decided(specs: Sequence[Spec], checks: list[list[SegmentCheck]], t: float) 
                for spec, found in zip(specs, checks))
 
 
-def _result(spec: Spec, found: list[SegmentCheck]) -> SpecResult:
-    """Return the spec's result on the cell; a cell stopped early names its first undecided segment, not the gap."""
-    r = spec.check_flowpipe(found)
+def _result(index: int, spec: Spec, found: list[SegmentCheck]) -> SpecResult:
+    """Return the result of spec ``index`` on the cell; a cell stopped early names its first undecided segment,
+    not the gap."""
+    r = spec.check_flowpipe(found, index)
     if r.status == UNKNOWN and spec.kind != "eventually":
         first = spec.undecided(found)
         if first is not None:
-            return SpecResult(UNKNOWN, max(first.t[0], spec.window[0]), spec.undecided_reason(first))
+            return SpecResult(UNKNOWN, max(first.t[0], spec.window[0]), spec.undecided_reason(first, index))
     return r
 
 
-def _combine(results: Sequence[SpecResult]) -> tuple[str, float | None, str]:
-    """Return the conjunction of spec results: violated if any is, holds if all do, else unknown."""
+def _combine(results: Sequence[SpecResult]) -> tuple[str, float | None, str, int | None]:
+    """Return the conjunction of spec results: violated if any is, holds if all do, else unknown; with the
+    time, the reason and the index of the spec that decided it (the earliest; None when all hold)."""
     for status in (VIOLATED, UNKNOWN):
-        hit = [r for r in results if r.status == status]
+        hit = [i for i, r in enumerate(results) if r.status == status]
         if hit:
-            first = min(hit, key=lambda r: math.inf if r.time is None else r.time)
-            return status, first.time, first.reason
-    return HOLDS, None, "every specification proved"
+            first = min(hit, key=lambda i: (math.inf if results[i].time is None else results[i].time, i))
+            return status, results[first].time, results[first].reason, first
+    return HOLDS, None, "every specification proved", None
 
 
 def _sensitivity(x: TMVector, width: np.ndarray) -> tuple[float, ...]:

@@ -657,4 +657,4 @@ def _spec(r: _Reader, s, key: str, expr_names, values, horizon: float) -> Spec:
         raise r.error(f"{key}.where", str(exc)) from None
     conditions = tuple(type(q)(_substitute(q.expr, values), q.strict) for q in cond.inequalities)
     text = r.string(s["name"], f"{key}.name") + ": " + cond.text if "name" in s else cond.text
-    return Spec(kind, window, conditions, text)
+    return Spec(kind, window, conditions, text, r.string(s["name"], f"{key}.name") if "name" in s else "")

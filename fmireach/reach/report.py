@@ -27,6 +27,7 @@ def to_json(solution: Solution) -> dict:
         "segments": solution.segments,
         "control_sets": solution.control_sets,
         "witness": None if witness is None else witness.to_json(),
+        "explanation": solution.explanation,
         "settings": dict(solution.settings),
     }
 

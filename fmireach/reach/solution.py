@@ -79,6 +79,8 @@ class Solution:
     halted: str | None = None
     #: Simulated samples found inside the tube by the containment check (0 when nothing was simulated or analysed).
     contained_samples: int = 0
+    #: Why an unknown verdict is undecided and what to try (``fmireach.reach.reasons.for_run``), else None.
+    explanation: dict | None = None
 
     @property
     def interrupted(self) -> bool:
@@ -193,6 +195,11 @@ def _conclude(solution: Solution) -> None:
     cells = f"{len(results)} cell{'s' if len(results) != 1 else ''}"
     solution.reason = (f"{halted}{len(open_)} of {cells} not proved; cell {i}{refuted}{when}: "
                        f"{first.reason}")
+    if first.status == UNKNOWN and not solution.halted:
+        from fmireach.reach.reasons import for_run
+
+        split = solution.problem.analysis.split
+        solution.explanation = for_run(solution.cells, i, int(np.prod(list(split.values()) or [1])), solution.states)
 
 
 def _falsify(solution: Solution, samples: int, seed: int, budget: int, deadline: float | None = None) -> None:

@@ -28,6 +28,7 @@ import numpy as np
 
 from fmireach.errors import DomainError
 from fmireach.expr import RIGOROUS, Inequality, Program, compile
+from fmireach.expr.printer import format_constant
 
 KINDS: tuple[str, ...] = ("always", "eventually", "never", "at")
 HOLDS, VIOLATED, UNKNOWN = "holds", "violated", "unknown"
@@ -72,6 +73,8 @@ class Spec:
     window: tuple[float, float]
     conditions: tuple[Inequality, ...]
     text: str = ""
+    #: The problem file's ``name`` of the spec ("" when it has none): how reasons name it.
+    name: str = ""
     _program: Program = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
@@ -197,8 +200,10 @@ class Spec:
         status = {"never": {HOLDS: VIOLATED, VIOLATED: HOLDS}.get(truth, UNKNOWN)}.get(self.kind, truth)
         return SegmentCheck(status, (s0, s1), tuple(b))
 
-    def check_flowpipe(self, checks: Iterable[SegmentCheck]) -> SpecResult:
+    def check_flowpipe(self, checks: Iterable[SegmentCheck], index: int | None = None) -> SpecResult:
         """Return the spec's status over a flowpipe from its segments' checks (in any order).
+
+        ``index`` (the spec's place in the problem) names the spec in an undecided reason.
 
         On a window of one time ``[t, t]`` every kind is decided as ``at`` is:
         each segment covering ``t`` encloses every trajectory there, so one
@@ -221,7 +226,7 @@ class Spec:
             return SpecResult(UNKNOWN, gap, f"the flowpipe does not cover t = {gap:g} of the window")
         open_ = self.undecided(relevant)
         if open_ is not None:
-            return SpecResult(UNKNOWN, max(open_.t[0], t0), self.undecided_reason(open_))
+            return SpecResult(UNKNOWN, max(open_.t[0], t0), self.undecided_reason(open_, index))
         if self.kind == "eventually":
             return SpecResult(VIOLATED, t1, "no reachable state meets the condition in the window")
         return SpecResult(HOLDS, None, "proved on every segment of the window")
@@ -240,9 +245,33 @@ class Spec:
             return max(open_, key=lambda c: min((lo for lo, _ in c.bounds), default=-math.inf))
         return open_[0]
 
-    def undecided_reason(self, c: SegmentCheck) -> str:
-        """Return the reason text of the undecided check ``c``: its times within the window."""
-        return f"undecided on {self.span(c.t)}: the enclosure meets the boundary"
+    def undecided_reason(self, c: SegmentCheck, index: int | None = None) -> str:
+        """Return the reason text of the undecided check ``c``: its times within the window, the spec (when
+        ``index`` is given: its name, else ``spec[index]`` and its text) and its margin."""
+        m = self.margin(c, index if index is not None else 0)
+        which = "" if index is None else f" for {m['spec']!r}" if self.name else f" for spec[{index}] ({m['text']})"
+        lo, hi = m["enclosure"]
+        return (f"undecided on {self.span(c.t)}{which}: the enclosure of {m['condition']} there is "
+                f"[{lo:.4g}, {hi:.4g}] (width {m['width']:.3g}); it must be {m['relation']} 0")
+
+    def worst(self, bounds: Sequence[tuple[float, float]]) -> int:
+        """Return the conjunct nearest to deciding the spec the way it must go (for ``never``: to false)."""
+        if self.kind == "never":
+            return min(range(len(bounds)), key=lambda i: bounds[i][1])
+        return min(range(len(bounds)), key=lambda i: bounds[i][0])
+
+    def margin(self, c: SegmentCheck, index: int) -> dict:
+        """Return the margin of the undecided check ``c``: spec, times, worst conjunct, its enclosure, the bound
+        0 it must respect (``relation``), the enclosure's width and how far it crosses the bound."""
+        k = self.worst(c.bounds)
+        q = self.conditions[k]
+        lo, hi = c.bounds[k]
+        never = self.kind == "never"
+        relation = ("<=" if q.strict else "<") if never else (">" if q.strict else ">=")
+        a, b = max(c.t[0], self.window[0]), min(c.t[1], self.window[1])
+        return {"spec": self.name or f"spec[{index}]", "text": self.describe(), "time": [a, b],
+                "condition": _difference(q.expr), "relation": relation, "bound": 0.0, "enclosure": [lo, hi],
+                "width": hi - lo, "crossing": hi if never else -lo}
 
     def span(self, t: tuple[float, float]) -> str:
         """Return the part of the time interval ``t`` inside the window, as text: ``[a, b]`` or ``t = a``."""
@@ -259,6 +288,13 @@ def value_bounds(r) -> tuple[float, float]:
     if isinstance(r, float):
         return (r, r)
     return (float(r.lo), float(r.hi))
+
+
+def _difference(g) -> str:
+    """Return the text of a conjunct ``g`` (``a - b``), a negative constant subtracted written as added."""
+    if g.kind == "sub" and g.args[1].kind == "const" and g.args[1].value < 0:
+        return f"{g.args[0].to_string()} + {format_constant(-g.args[1].value)}"
+    return g.to_string()
 
 
 def _interpolate(times: np.ndarray, v: np.ndarray, at: np.ndarray) -> np.ndarray:

@@ -1,0 +1,200 @@
+"""Explanations of undecided specs: where, by how much, what made the enclosure wide, what to try.
+
+An unknown verdict says more than where it stopped. For the segment that keeps
+a spec from a verdict (``Spec.undecided``) the explanation (the report's
+``explanation``, docs/reference.md#json-report) holds:
+
+- the spec (its ``name``, else ``spec[i]`` and its text), the times (inside the
+  window), the conjunct whose enclosure meets the boundary, that enclosure, the
+  bound it must respect, its width and how far it crosses;
+- what made it wide, measured on the conjunct's Taylor model over those times
+  with the integrator's remainder coordinates as variables of their own: the
+  initial set (terms in the cell's domain variables only, per state), the
+  remainders (terms in the remainder coordinates, which carry earlier periods'
+  relaxation, disturbance and truncation errors, plus the interval remainder);
+  the remainders are put down to the network relaxation when most of the width
+  of the network's output zonotope in that period lies in the generators its
+  activations' relaxation added, else to the integration;
+- suggestions among the problem's knobs, each with the value to try: splitting
+  the initial set along the state whose terms weigh most (``[analysis].split``)
+  or refinement (``--max-cells``), ``network_pieces``, ``space_order`` /
+  ``taylor_order``.
+
+The number of pieces comes from a model of how a split narrows the enclosure:
+the linear terms in the domain variables do not narrow in the union of the
+pieces (the worst corner stays in one of them), everything else is taken to
+shrink at least in proportion to the pieces' width (nonlinear terms and
+relaxations shrink faster). With ``s`` the slack of the linear part (how far
+its own extreme stays inside the bound) and ``a`` the rest of the enclosure's
+reach across, ``N = ceil(a / s)`` pieces along the state that carries that
+rest. A heuristic for the value to try, never a claim: only the new run decides.
+"""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+from typing import Sequence
+
+import numpy as np
+
+from fmireach.reach.segments import local_times, segment_models
+from fmireach.reach.spec import SegmentCheck, Spec
+
+#: Most pieces a split suggestion asks for along one state; beyond it the next knob is suggested instead.
+MAX_PIECES = 64
+#: Share of the network output's width in relaxation generators above which the remainders are the network's.
+BOXED = 0.5
+
+
+def breakdown(spec: Spec, check: SegmentCheck, seg, names: Sequence[str], wide: Sequence[str]) -> dict | None:
+    """Return the shares of the worst conjunct's width over the check's times: initial set (per state), remainders.
+
+    The conjunct is evaluated on the segment's Taylor models with the
+    remainder coordinates unfolded into variables of their own; None when it
+    leaves its domain or is no Taylor model there.
+    """
+    from fmireach.arith import TaylorModel
+
+    k = spec.worst(check.bounds)
+    unfolded = SimpleNamespace(jet=tuple(v.unfold() for v in seg.jet), lagrange_lo=seg.lagrange_lo,
+                               lagrange_hi=seg.lagrange_hi)
+    sl, sh = local_times(seg, *check.t)
+    x = segment_models(unfolded, len(names), sl, sh)
+    rows = [list(names).index(v) for v in spec.variables]
+    tms = {v: TaylorModel(x.coeffs[r], (float(x.lo[r]), float(x.hi[r])), x.nvars, x.order)
+           for v, r in zip(spec.variables, rows)}
+    g = spec.condition_values(tms)[k]
+    if not isinstance(g, TaylorModel) or not np.all(np.isfinite(g.coeffs)):
+        return None
+    q = len(wide)
+    e = g.exponents
+    size = np.abs(g.coeffs)
+    carried = np.any(e[:, q:] > 0, axis=1)
+    plain = ~carried & (np.sum(e, axis=1) > 0)
+    linear = plain & (np.sum(e, axis=1) == 1)
+    r = g.remainder
+    remainder = 0.5 * (float(r.hi) - float(r.lo))
+    per_state = {s: float(np.sum(size[plain & (e[:, v] > 0)])) for v, s in enumerate(wide)}
+    centre = g.constant_term + 0.5 * (float(r.lo) + float(r.hi))
+    return {"initial set": float(np.sum(size[plain])), "linear": float(np.sum(size[linear])),
+            "carried": float(np.sum(size[carried])), "remainder": remainder, "centre": centre,
+            "states": per_state}
+
+
+def relaxation_share(network, z) -> float:
+    """Return the largest share, over the network's outputs, of their zonotope's width in the generators the
+    relaxation of the activations adds (the columns after the input's own, ``Network.propagate``)."""
+    g = np.abs(network.propagate(z).generators)
+    total = np.sum(g, axis=1)
+    added = np.sum(g[:, z.generators.shape[1]:], axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        share = np.where(total > 0, added / total, 0.0)
+    return float(np.max(share)) if share.size else 0.0
+
+
+def explain(spec: Spec, index: int, check: SegmentCheck, shares: dict | None, boxed: float | None,
+            analysis, cells: int = 1) -> dict:
+    """Return the explanation of the undecided ``check`` of ``spec``: margin, dominant cause, suggestions.
+
+    ``shares`` is ``breakdown``'s result (None: not known), ``boxed`` the
+    network relaxation's share of that period (``relaxation_share``; None: no controller), ``analysis``
+    the problem's ``[analysis]`` settings and ``cells`` the cells of its grid.
+    """
+    m = spec.margin(check, index)
+    m["dominant"] = None
+    m["shares"] = None
+    m["suggestions"] = []
+    if shares is not None:
+        init = shares["initial set"]
+        rest = shares["carried"] + shares["remainder"]
+        total = init + rest
+        if total > 0:
+            m["shares"] = {"initial set": init / total, "remainders": rest / total,
+                           "states": {s: v / total for s, v in shares["states"].items()}}
+        if init >= rest:
+            m["dominant"] = "initial set"
+        else:
+            m["dominant"] = "network relaxation" if boxed is not None and boxed >= BOXED else "integration remainder"
+    m["suggestions"] = _suggestions(spec, m, shares, boxed, analysis, cells)
+    return m
+
+
+def _suggestions(spec: Spec, m: dict, shares: dict | None, boxed: float | None, analysis, cells: int) -> list[dict]:
+    """Return the knobs to try, best first, each with its value and one line of text.
+
+    A split first (it narrows every part of the enclosure but the linear one),
+    unless the network relaxation dominates (``network_pieces`` is cheaper and
+    aims at it); then refinement, the orders, ``network_pieces``.
+    """
+    out = []
+    split = _split(spec, shares, analysis)
+    if split is not None:
+        out.append(split)
+        pieces = math.prod(split["value"].values()) // math.prod(analysis.split.values() or [1])
+        out.append({"knob": "max_cells", "value": cells * pieces,
+                    "text": f"--max-cells {cells * pieces} (refine the unknown cells automatically instead)"})
+    orders = [{"knob": "space_order", "value": analysis.space_order + 1,
+               "text": f"space_order = {analysis.space_order + 1} in [analysis] "
+                       "(keep more of the Taylor models' dependence on the initial set)"},
+              {"knob": "taylor_order", "value": analysis.taylor_order + 2,
+               "text": f"taylor_order = {analysis.taylor_order + 2} in [analysis] (smaller integration remainders)"}]
+    out.extend(orders if m["dominant"] == "integration remainder" else orders[:1])
+    if boxed is not None:
+        network = {"knob": "network_pieces", "value": 2 * analysis.network_pieces,
+                   "text": f"network_pieces = {2 * analysis.network_pieces} in [analysis] "
+                           "(bound the network over more pieces of each cell)"}
+        out.insert(0 if m["dominant"] == "network relaxation" else len(out), network)
+    return out
+
+
+def _split(spec: Spec, shares: dict | None, analysis) -> dict | None:
+    """Return the split suggestion: pieces along the state whose terms weigh most (module docstring), or None
+    when the linear part alone crosses the bound (no split proves it) or the pieces would exceed MAX_PIECES."""
+    if shares is None or not shares["states"]:
+        return None
+    state = max(shares["states"], key=shares["states"].get)
+    sign = -1.0 if spec.kind == "never" else 1.0
+    slack = sign * shares["centre"] - shares["linear"]
+    rest = shares["initial set"] - shares["linear"] + shares["carried"] + shares["remainder"]
+    if shares["states"][state] <= 0 or slack <= 0:
+        return None
+    pieces = max(2, math.ceil(rest / slack))
+    if pieces > MAX_PIECES:
+        return None
+    value = dict(analysis.split)
+    value[state] = value.get(state, 1) * pieces
+    written = ", ".join(f"{s} = {n}" for s, n in value.items())
+    return {"knob": "split", "value": value,
+            "text": f"split = {{ {written} }} in [analysis] ({pieces} pieces along {state}, whose terms weigh most: "
+                    f"smaller cells shrink the nonlinear terms and remainders, {rest:.3g}, toward the linear "
+                    f"part's slack, {slack:.3g})"}
+
+
+def for_run(cells: Sequence, first: int, grid_cells: int, states: Sequence[str]) -> dict | None:
+    """Return the run's explanation: the first undecided cell's (``cells[first]``, (cell, result) pairs over
+    ``states``; None when it has none), with how
+    many cells ended unknown and their hull; when refinement ran (more cells than the grid's ``grid_cells``)
+    and ran out of cells, more cells for the unknown ones as the first suggestion."""
+    result = cells[first][1]
+    if result.explanation is None:
+        return None
+    e = dict(result.explanation)
+    open_ = [c for c, r in cells if r.status != "holds"]
+    lo = np.min([c.lo for c in open_], axis=0).tolist()
+    hi = np.max([c.hi for c in open_], axis=0).tolist()
+    e["cell"] = first
+    e["cells"] = {"unknown": len(open_), "total": len(cells), "lo": lo, "hi": hi}
+    rest = [s for s in e["suggestions"] if s["knob"] not in ("split", "max_cells")]
+    more = next((s for s in e["suggestions"] if s["knob"] == "max_cells"), None)
+    if len(cells) > grid_cells:
+        where = ", ".join(f"{s} in [{a:.4g}, {b:.4g}]" for s, a, b in zip(states, lo, hi) if b > a)
+        ran_out = f"refinement ran out of cells: {len(open_)} of {len(cells)} ended unknown ({where})"
+        if more is not None:
+            budget = len(cells) + len(open_) * (more["value"] // grid_cells - 1)
+            rest.insert(0, {"knob": "max_cells", "value": budget, "text": f"--max-cells {budget} ({ran_out})"})
+        elif rest:
+            rest[0] = dict(rest[0], text=f"{rest[0]['text']} ({ran_out}; smaller cells do not prove it)")
+        e["suggestions"] = rest
+    return e
+
