@@ -219,5 +219,5 @@ def test_update_that_loops(tmp_path):
     assert len(falling) == 1 and falling[0].reason == (
         "falling crossing of event indicator 0 (h = 0) in mode 0: the event iteration does not end: "
         f"fmi2NewDiscreteStates still asks for newDiscreteStatesNeeded after {MAX_EVENT_ITERATIONS} calls "
-        "(at fmi2Functions.c:146)")
+        "(at fmi2Functions.c:114)")
     assert not _transitions(ball, 0, FALLING)

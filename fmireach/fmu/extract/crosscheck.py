@@ -88,6 +88,17 @@ def default_region(ode: ExtractedODE, info, declared: dict[str, tuple[float, flo
     return region
 
 
+def sampling_box(path: Path, model, region: dict[str, tuple[float, float]] | None, points: int
+                 ) -> tuple[object, dict[str, tuple[float, float]]]:
+    """Return the model description and the sampling box (``default_region`` updated by ``region``) of a check."""
+    if points < MIN_POINTS:
+        raise FMUError(f"{path}: a cross-check needs at least {MIN_POINTS} points (got {points})")
+    info = read_model_description(path)
+    box = default_region(model, info, _declared_ranges(path))
+    box.update(region or {})
+    return info, box
+
+
 class _Binary:
     """An FMU binary in continuous-time mode, for FMI 2 and 3 alike."""
 
@@ -163,11 +174,7 @@ def cross_check(path: str | Path, ode: ExtractedODE, region: dict[str, tuple[flo
     cached (as ``cache_dir`` and ``enabled`` of ``fmireach.fmu.cache.extract_cached``).
     """
     path = Path(path)
-    if points < MIN_POINTS:
-        raise FMUError(f"{path}: a cross-check needs at least {MIN_POINTS} points (got {points})")
-    info = read_model_description(path)
-    box = default_region(ode, info, _declared_ranges(path))
-    box.update(region or {})
+    info, box = sampling_box(path, ode, region, points)
     rng = np.random.default_rng(seed)
     names = ode.states + ode.inputs
     lo = np.array([box[n][0] for n in names], dtype=np.float64)

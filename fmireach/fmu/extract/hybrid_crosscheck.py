@@ -31,9 +31,9 @@ import numpy as np
 
 from fmireach.errors import FMUError
 from fmireach.expr import evaluate
-from fmireach.fmu import archive, read_model_description
+from fmireach.fmu import archive
 from fmireach.fmu.build import provide_binary
-from fmireach.fmu.extract.crosscheck import MIN_POINTS, TOLERANCE, _declared_ranges, _point, default_region
+from fmireach.fmu.extract.crosscheck import TOLERANCE, _point, sampling_box
 from fmireach.fmu.extract.hybrid import FALLING, ExtractedHybrid, Transition, _affine
 from fmireach.fmu.extract.values import COMPARE
 
@@ -246,11 +246,7 @@ def cross_check_hybrid(path: str | Path, automaton: ExtractedHybrid, region: dic
                        cache_enabled: bool | None = None) -> HybridCrossCheckResult:
     """Return the comparison of ``automaton`` with the FMU binary; FMUError naming the worst point on mismatch."""
     path = Path(path)
-    if points < MIN_POINTS:
-        raise FMUError(f"{path}: a cross-check needs at least {MIN_POINTS} points (got {points})")
-    info = read_model_description(path)
-    box = default_region(automaton, info, _declared_ranges(path))
-    box.update(region or {})
+    info, box = sampling_box(path, automaton, region, points)
     time = box.pop("time", (0.0, 1.0))
     rng = np.random.default_rng(seed)
     paths = _paths(automaton)

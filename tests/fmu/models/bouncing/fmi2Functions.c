@@ -1,6 +1,7 @@
 /* The FMI 2.0 model-exchange layer of the test bouncing ball, shaped like the Reference FMUs' one:
    each function checks the state it is called in and leaves through one exit label;
-   fmi2NewDiscreteStates runs the model's eventUpdate and reports what it did. */
+   fmi2NewDiscreteStates runs the model's eventUpdate and reports what it did. The functions the
+   model does not offer are in fmi2Unsupported.c. */
 #include <stdlib.h>
 #include <string.h>
 #include "fmi2Functions.h"
@@ -104,39 +105,6 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
     END_FUNCTION();
 }
 
-/* No Integer, Boolean or String variables, no FMU state, no directional derivatives. */
-#define NOTHING_TO_GET_OR_SET(name, type) \
-    fmi2Status name(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, type value[]) { \
-        (void)c; (void)vr; (void)value; return nvr == 0 ? fmi2OK : fmi2Error; }
-NOTHING_TO_GET_OR_SET(fmi2GetInteger, fmi2Integer)
-NOTHING_TO_GET_OR_SET(fmi2SetInteger, const fmi2Integer)
-NOTHING_TO_GET_OR_SET(fmi2GetBoolean, fmi2Boolean)
-NOTHING_TO_GET_OR_SET(fmi2SetBoolean, const fmi2Boolean)
-NOTHING_TO_GET_OR_SET(fmi2GetString, fmi2String)
-NOTHING_TO_GET_OR_SET(fmi2SetString, const fmi2String)
-
-fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) { (void)c; (void)state; return fmi2Error; }
-fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) { (void)c; (void)state; return fmi2Error; }
-fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) { (void)c; (void)state; return fmi2Error; }
-fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size) {
-    (void)c; (void)state; (void)size;
-    return fmi2Error;
-}
-fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[], size_t size) {
-    (void)c; (void)state; (void)bytes; (void)size;
-    return fmi2Error;
-}
-fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size, fmi2FMUstate *state) {
-    (void)c; (void)bytes; (void)size; (void)state;
-    return fmi2Error;
-}
-fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference unknown[], size_t nu,
-                                        const fmi2ValueReference known[], size_t nk, const fmi2Real dk[],
-                                        fmi2Real du[]) {
-    (void)c; (void)unknown; (void)nu; (void)known; (void)nk; (void)dk; (void)du;
-    return fmi2Error;
-}
-
 fmi2Status fmi2EnterEventMode(fmi2Component c) {
     BEGIN_FUNCTION(EventMode | ContinuousTimeMode)
     comp->state = EventMode;
@@ -213,41 +181,4 @@ fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real nominals[
     (void)c;
     for (size_t i = 0; i < nx; i++) nominals[i] = 1;
     return fmi2OK;
-}
-
-/* Model exchange only. */
-fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                       const fmi2Integer order[], const fmi2Real value[]) {
-    (void)c; (void)vr; (void)nvr; (void)order; (void)value;
-    return fmi2Error;
-}
-fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                        const fmi2Integer order[], fmi2Real value[]) {
-    (void)c; (void)vr; (void)nvr; (void)order; (void)value;
-    return fmi2Error;
-}
-fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior) {
-    (void)c; (void)t; (void)h; (void)noSetPrior;
-    return fmi2Error;
-}
-fmi2Status fmi2CancelStep(fmi2Component c) { (void)c; return fmi2Error; }
-fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
-    (void)c; (void)s; (void)value;
-    return fmi2Error;
-}
-fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
-    (void)c; (void)s; (void)value;
-    return fmi2Error;
-}
-fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
-    (void)c; (void)s; (void)value;
-    return fmi2Error;
-}
-fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
-    (void)c; (void)s; (void)value;
-    return fmi2Error;
-}
-fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
-    (void)c; (void)s; (void)value;
-    return fmi2Error;
 }

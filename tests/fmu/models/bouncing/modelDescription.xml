@@ -4,6 +4,7 @@
   <ModelExchange modelIdentifier="BouncingBall">
     <SourceFiles>
       <File name="all.c"/>
+      <File name="fmi2Unsupported.c"/>
     </SourceFiles>
   </ModelExchange>
   <ModelVariables>
