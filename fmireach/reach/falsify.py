@@ -17,6 +17,7 @@ trajectory is the witness.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
 import itertools
@@ -174,14 +175,22 @@ def _violated_in_last_period(problem: Problem, trajectories: Trajectories) -> bo
     return False
 
 
-def falsify(problem: Problem, options: FalsificationOptions = FalsificationOptions()) -> Falsification:
+def falsify(problem: Problem, options: FalsificationOptions = FalsificationOptions(),
+            simulator: Simulator | None = None) -> Falsification:
     """Return the trajectories simulated and, if a violation was found and replayed, its witness.
 
     Corners run first and the random points only when no corner violates, so
     a violation at a corner (the usual case) costs the corners alone.
+    ``simulator`` (a ``Simulator`` of ``closed_loop(problem)`` at
+    ``options.points_per_period``, left open) runs the search, so that several
+    searches of one run share one FMU instance and one onnxruntime session; by
+    default one is opened and closed here. The replay is always a fresh one.
     """
     loop = closed_loop(problem)
-    with Simulator(loop, options.points_per_period) as simulator:
+    if simulator is not None and (simulator.loop != loop or simulator.points != options.points_per_period):
+        raise ValueError("falsify: the simulator given runs another loop or sample grid")
+    with (Simulator(loop, options.points_per_period) if simulator is None
+          else contextlib.nullcontext(simulator)) as simulator:
         x0, inputs = initial_points(problem, options.samples, options.seed, loop.steps, options.max_corners)
         corners = len(x0) - options.samples
         stop = functools.partial(_violated_in_last_period, problem)

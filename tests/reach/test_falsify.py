@@ -160,3 +160,27 @@ def test_bench_falsification_time():
             times.append(time.perf_counter() - start)
             assert result.witness is not None
         print(f"{name}: witness after {result.evaluations} simulations + replay, median {np.median(times):.2f} s")
+
+
+def test_the_searches_of_one_run_share_one_simulator(monkeypatch):
+    # a cell stopped at once leaves the proof open, so the run searches twice: corners and quick samples, then all
+    import dataclasses
+
+    import fmireach
+    from fmireach.fmu import simulate
+
+    opened = []
+
+    class Counted(simulate.Simulator):
+        def __init__(self, *args, **kwargs):
+            opened.append(args[0])
+            super().__init__(*args, **kwargs)
+
+    monkeypatch.setattr(simulate, "Simulator", Counted)
+    problem = load_problem(EXAMPLES / "tora_heterogeneous/problem.toml")
+    problem = dataclasses.replace(problem, analysis=dataclasses.replace(problem.analysis, samples=2))
+    solution = fmireach.reach(problem, fmireach.reach.ReachOptions(jobs=1, budget=0, cell_timeout=1e-6))
+    assert solution.verdict == "unknown" and solution.witness is None
+    assert len(opened) == 1 and solution.simulations.count == 18  # 16 corners and 2 samples, the second search's
+    with Counted(closed_loop(problem), 20) as simulator, pytest.raises(ValueError, match="another loop"):
+        falsify(problem, FalsificationOptions(points_per_period=10), simulator)
