@@ -178,7 +178,7 @@ class ExtractedHybrid:
         return len(self.modes[self.initial].indicators)
 
 
-def _affine(e: Expr, parameters: dict[str, float]) -> tuple[dict[str, Fraction], Fraction] | None:
+def affine_form(e: Expr, parameters: dict[str, float]) -> tuple[dict[str, Fraction], Fraction] | None:
     """Return ``(coefficients, constant)`` of ``e`` as an affine function (parameters at their values), else None."""
     if e.kind == "const":
         return {}, e.value
@@ -186,7 +186,7 @@ def _affine(e: Expr, parameters: dict[str, float]) -> tuple[dict[str, Fraction],
         if e.value in parameters:
             return {}, Fraction(parameters[e.value])
         return {e.value: Fraction(1)}, Fraction(0)
-    parts = [_affine(a, parameters) for a in e.args]
+    parts = [affine_form(a, parameters) for a in e.args]
     if any(p is None for p in parts):
         return None
     if e.kind == "neg":
@@ -227,7 +227,7 @@ def crossing(op: str, g: Expr, z: Expr, direction: int, symbols: set[str], param
     crossed = z.variables() & symbols
     if not g.variables() & symbols & crossed:
         return SPLIT
-    zs, gs = _affine(z, parameters), _affine(g, parameters)
+    zs, gs = affine_form(z, parameters), affine_form(g, parameters)
     if zs is None or gs is None:
         return "the condition or the indicator is not affine in the indicator's variables"
     (a, a0), (b, b0) = zs, gs
@@ -267,7 +267,10 @@ class _Snapshot:
 
 
 def _event_interpreter(interpreter_class):
-    """Return the interpreter class whose comparisons and branches ask ``decider`` first (None: as usual)."""
+    """Return the interpreter class whose comparisons and branches ask ``decider`` first (None: as usual).
+
+    Built when an extraction starts, so that importing this module does not load the C front end.
+    """
 
     class EventInterpreter(interpreter_class):
         decider = None
@@ -419,9 +422,8 @@ class _Explorer:
         """Return the spelling of every object the instance and the globals reach, by object."""
         interp = self.interp
         names = {comp.obj: "comp"}
-        for scope in [interp._globals, *interp._unit_statics]:
-            for name, obj in scope.items():
-                names.setdefault(obj, name)
+        for name, obj in interp.global_objects().items():
+            names.setdefault(obj, name)
         pending = deque(names)
         while pending:
             obj = pending.popleft()

@@ -34,7 +34,7 @@ from fmireach.expr import evaluate
 from fmireach.fmu import archive
 from fmireach.fmu.build import provide_binary
 from fmireach.fmu.extract.crosscheck import TOLERANCE, _point, sampling_box
-from fmireach.fmu.extract.hybrid import FALLING, ExtractedHybrid, Transition, _affine
+from fmireach.fmu.extract.hybrid import FALLING, ExtractedHybrid, Transition, affine_form
 from fmireach.fmu.extract.values import COMPARE
 
 #: Pre-event states each transition is checked at.
@@ -185,13 +185,13 @@ class _Check:
         """
         a = self.automaton
         z = a.modes[transition.source].indicators[transition.indicator]
-        affine = _affine(z, a.parameters)
+        affine = affine_form(z, a.parameters)
         if affine is None or not affine[0] or not set(affine[0]) <= set(self.names):
             return None
         pivot = min(affine[0])
         solve = []
         for op, g in transition.guard:
-            form = _affine(g, a.parameters) if op == "==" else None
+            form = affine_form(g, a.parameters) if op == "==" else None
             free = sorted(set(form[0]) & set(self.names) - {pivot} - {n for n, _ in solve}) if form else []
             if op == "==" and not free:
                 return None

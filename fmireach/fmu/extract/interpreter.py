@@ -177,6 +177,14 @@ class Interpreter:
                 defined.add(decl.name)
         self._unit = None
 
+    def global_objects(self) -> dict:
+        """Return the objects of the file-scope variables (external ones, then each unit's statics), by name."""
+        objects = dict(self._globals)
+        for statics in self._unit_statics:
+            for name, obj in statics.items():
+                objects.setdefault(name, obj)
+        return objects
+
     def define_global(self, name: str, zero: bool = False) -> None:
         """Give a global the sources only declare (``extern``, defined in a runtime library) a value.
 
