@@ -158,21 +158,25 @@ def _analyse(solution: Solution, options: ReachOptions, limits: ex.Limits, budge
     """Return nothing; falsify, run the cells, falsify again when needed, filling in ``solution``."""
     problem, a = solution.problem, solution.problem.analysis
     falsifiable = options.falsify and bool(problem.specs)
-    if falsifiable and a.samples > 0:
-        _falsify(solution, min(a.samples, QUICK_SAMPLES), a.seed, 0)
-        if solution.witness is not None:
-            return
-    jobs = options.jobs if options.jobs is not None else (os.cpu_count() or 1)
-    # no worker processes when there can only be one cell (the plant is already loaded here)
-    runner = ex.executor(min(jobs, budget) if jobs >= 1 else jobs, options.scheduler, limits)
+    search = _Search(solution)
     try:
-        solution.cells = refine(problem, lambda cells: runner.map([(problem, c.lo, c.hi) for c in cells]),
-                                budget, progress, halted=lambda: runner.halted is not None)
+        if falsifiable and a.samples > 0:
+            search(min(a.samples, QUICK_SAMPLES), a.seed, 0)
+            if solution.witness is not None:
+                return
+        jobs = options.jobs if options.jobs is not None else (os.cpu_count() or 1)
+        # no worker processes when there can only be one cell (the plant is already loaded here)
+        runner = ex.executor(min(jobs, budget) if jobs >= 1 else jobs, options.scheduler, limits)
+        try:
+            solution.cells = refine(problem, lambda cells: runner.map([(problem, c.lo, c.hi) for c in cells]),
+                                    budget, progress, halted=lambda: runner.halted is not None)
+        finally:
+            runner.close()
+        solution.halted = runner.halted
+        if solution.halted is None and falsifiable and not all(r.status == HOLDS for _, r in solution.cells):
+            search(a.samples, a.seed, options.budget, limits.deadline)
     finally:
-        runner.close()
-    solution.halted = runner.halted
-    if solution.halted is None and falsifiable and not all(r.status == HOLDS for _, r in solution.cells):
-        _falsify(solution, a.samples, a.seed, options.budget, limits.deadline)
+        search.close()
 
 
 def _conclude(solution: Solution) -> None:
@@ -202,19 +206,39 @@ def _conclude(solution: Solution) -> None:
         solution.explanation = for_run(solution.cells, i, int(np.prod(list(split.values()) or [1])), solution.states)
 
 
-def _falsify(solution: Solution, samples: int, seed: int, budget: int, deadline: float | None = None) -> None:
-    """Return nothing; set the solution's witness (a replayed violation, or None) and keep the simulations."""
-    from fmireach.reach.falsify import FalsificationOptions, falsify
+class _Search:
+    """The falsification searches of one run, sharing one ``Simulator`` (FMU instance, onnxruntime session).
 
-    t = time.perf_counter()
-    try:
-        found = falsify(solution.problem, FalsificationOptions(samples=samples, seed=seed, budget=budget,
-                                                               deadline=deadline))
-    finally:
-        solution.falsification_s += time.perf_counter() - t
-    solution.witness = found.witness
-    # the later, larger run repeats the corners and the quick samples: it replaces the first
-    solution.simulations = found.trajectories
+    The simulator is opened by the first search and closed by ``close``; each
+    witness is still replayed from scratch (``fmireach.reach.falsify.replay``).
+    """
+
+    def __init__(self, solution: Solution):
+        self.solution = solution
+        self.simulator = None
+
+    def __call__(self, samples: int, seed: int, budget: int, deadline: float | None = None) -> None:
+        """Return nothing; set the solution's witness (a replayed violation, or None) and keep the simulations."""
+        from fmireach.fmu.simulate import Simulator
+        from fmireach.reach.falsify import FalsificationOptions, closed_loop, falsify
+
+        s, t = self.solution, time.perf_counter()
+        options = FalsificationOptions(samples=samples, seed=seed, budget=budget, deadline=deadline)
+        try:
+            if self.simulator is None:
+                self.simulator = Simulator(closed_loop(s.problem), options.points_per_period)
+            found = falsify(s.problem, options, self.simulator)
+        finally:
+            s.falsification_s += time.perf_counter() - t
+        s.witness = found.witness
+        # the later, larger run repeats the corners and the quick samples: it replaces the first
+        s.simulations = found.trajectories
+
+    def close(self) -> None:
+        """Return nothing; free the simulator, if one was opened."""
+        if self.simulator is not None:
+            self.simulator.close()
+            self.simulator = None
 
 
 def _holds_reason(problem: Problem, cells: int) -> str:

@@ -176,7 +176,10 @@ def test_the_searches_of_one_run_share_one_simulator(monkeypatch):
             opened.append(args[0])
             super().__init__(*args, **kwargs)
 
+    from fmireach.reach import falsify as falsify_module
+
     monkeypatch.setattr(simulate, "Simulator", Counted)
+    monkeypatch.setattr(falsify_module, "Simulator", Counted)
     problem = load_problem(EXAMPLES / "tora_heterogeneous/problem.toml")
     problem = dataclasses.replace(problem, analysis=dataclasses.replace(problem.analysis, samples=2))
     solution = fmireach.reach(problem, fmireach.reach.ReachOptions(jobs=1, budget=0, cell_timeout=1e-6))
