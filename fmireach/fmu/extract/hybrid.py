@@ -179,7 +179,10 @@ class ExtractedHybrid:
 
 
 def affine_form(e: Expr, parameters: dict[str, float]) -> tuple[dict[str, Fraction], Fraction] | None:
-    """Return ``(coefficients, constant)`` of ``e`` as an affine function (parameters at their values), else None."""
+    """Return ``(coefficients, constant)`` of ``e`` as an affine function, else None.
+
+    Exact: parameters stand for their values, as exact rationals.
+    """
     if e.kind == "const":
         return {}, e.value
     if e.kind == "var":
