@@ -16,8 +16,7 @@ import numpy as np
 
 from fmireach.commands.arguments import add_rerun_argument
 from fmireach.errors import InputError
-from fmireach.fmu.simulate import Simulator
-from fmireach.reach.falsify import FalsificationOptions, check, closed_loop, initial_points, replay
+from fmireach.reach.falsify import FalsificationOptions, check, closed_loop, initial_points, open_simulator, replay
 from fmireach.reach.solution import load_problem
 
 EXIT_NONE, EXIT_VIOLATED = 0, 1
@@ -45,10 +44,9 @@ def run(args) -> int:
     samples = problem.analysis.samples if args.samples is None else args.samples
     seed = problem.analysis.seed if args.seed is None else args.seed
     options = FalsificationOptions(samples=samples, seed=seed)
-    loop = closed_loop(problem)
     started = time.perf_counter()
-    with Simulator(loop, options.points_per_period) as simulator:
-        x0, inputs = initial_points(problem, samples, seed, loop.steps, options.max_corners)
+    with open_simulator(problem, options.points_per_period) as simulator:
+        x0, inputs = initial_points(problem, samples, seed, simulator.loop.steps, options.max_corners)
         trajectories = simulator.run(x0, inputs)
         mode = simulator.mode
     elapsed = time.perf_counter() - started

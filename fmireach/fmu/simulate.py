@@ -207,12 +207,13 @@ class LoopController:
 class Simulator:
     """Runs a ``ClosedLoop`` many times; the FMU is loaded and instantiated once (use as a context manager)."""
 
-    def __init__(self, loop: ClosedLoop, points_per_period: int = 20):
+    def __init__(self, loop: ClosedLoop, points_per_period: int = 20, info=None):
+        """``info`` is ``loop.fmu``'s model description when the caller has read it already (else it is read here)."""
         if points_per_period < 1:
             raise ValueError("points_per_period must be >= 1")
         self.loop = loop
         self.points = points_per_period
-        self.info = read_model_description(loop.fmu)
+        self.info = info if info is not None else read_model_description(loop.fmu)
         self.states = self.info.states
         for name in loop.parameters:
             if name not in self.info.parameters:

@@ -91,6 +91,11 @@ def closed_loop(problem: Problem) -> ClosedLoop:
     return ClosedLoop(problem.fmu, c.period, problem.steps, c.onnx, c.inputs, dict(c.outputs), problem.parameters)
 
 
+def open_simulator(problem: Problem, points_per_period: int = 20) -> Simulator:
+    """Return a new ``Simulator`` of the problem's closed loop (with the model description the loader kept)."""
+    return Simulator(closed_loop(problem), points_per_period, problem.model_info)
+
+
 def initial_points(problem: Problem, samples: int, seed: int, steps: int,
                    max_corners: int = 256) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """Return initial states (m, n) and free inputs {name: (m, steps)}: corners first, then random points.
@@ -189,7 +194,7 @@ def falsify(problem: Problem, options: FalsificationOptions = FalsificationOptio
     loop = closed_loop(problem)
     if simulator is not None and (simulator.loop != loop or simulator.points != options.points_per_period):
         raise ValueError("falsify: the simulator given runs another loop or sample grid")
-    with (Simulator(loop, options.points_per_period) if simulator is None
+    with (open_simulator(problem, options.points_per_period) if simulator is None
           else contextlib.nullcontext(simulator)) as simulator:
         x0, inputs = initial_points(problem, options.samples, options.seed, loop.steps, options.max_corners)
         corners = len(x0) - options.samples
@@ -269,8 +274,8 @@ def _optimise(problem: Problem, simulator: Simulator, x0: np.ndarray, inputs: di
 def replay(problem: Problem, x0: np.ndarray, inputs: dict[str, np.ndarray],
            points_per_period: int = 20) -> Witness | None:
     """Return the witness of re-running one trajectory from scratch, or None if the replay does not violate."""
-    with Simulator(closed_loop(problem), points_per_period) as simulator:
-        trajectories = simulator.run(np.asarray(x0)[None, :], {u: np.asarray(v)[None] for u, v in inputs.items()})
+    with open_simulator(problem, points_per_period) as fresh:
+        trajectories = fresh.run(np.asarray(x0)[None, :], {u: np.asarray(v)[None] for u, v in inputs.items()})
     ok, rho, when, which = check(problem, trajectories)
     if ok[0]:
         return None

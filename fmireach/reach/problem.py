@@ -153,10 +153,12 @@ class Problem:
     #: The network ``fmireach.load_problem`` read and checked, kept for the run (the engine's Plant uses it);
     #: not part of the problem's value: never compared, hashed or pickled (a worker process reads its own).
     network: Any = field(default=None, compare=False, repr=False)
+    #: The FMU's model description the loader read (``fmireach.fmu.ModelInfo``), kept alike for the simulations.
+    model_info: Any = field(default=None, compare=False, repr=False)
 
     def __getstate__(self) -> dict:
         state = dict(self.__dict__)
-        state["network"] = None
+        state["network"] = state["model_info"] = None
         return state
 
     @property
@@ -395,7 +397,7 @@ def load_checked(path) -> tuple[Problem, Any]:
         return read["info"], read["network"]
 
     problem = _load(Path(path), describe)
-    return dataclasses.replace(problem, network=read.get("network")), read["info"]
+    return dataclasses.replace(problem, network=read.get("network"), model_info=read["info"]), read["info"]
 
 
 def _load(path: Path, describe: Callable[[Path, Path | None], tuple[Any, Any]]) -> Problem:

@@ -219,14 +219,13 @@ class _Search:
 
     def __call__(self, samples: int, seed: int, budget: int, deadline: float | None = None) -> None:
         """Return nothing; set the solution's witness (a replayed violation, or None) and keep the simulations."""
-        from fmireach.fmu.simulate import Simulator
-        from fmireach.reach.falsify import FalsificationOptions, closed_loop, falsify
+        from fmireach.reach.falsify import FalsificationOptions, falsify, open_simulator
 
         s, t = self.solution, time.perf_counter()
         options = FalsificationOptions(samples=samples, seed=seed, budget=budget, deadline=deadline)
         try:
             if self.simulator is None:
-                self.simulator = Simulator(closed_loop(s.problem), options.points_per_period)
+                self.simulator = open_simulator(s.problem, options.points_per_period)
             found = falsify(s.problem, options, self.simulator)
         finally:
             s.falsification_s += time.perf_counter() - t
