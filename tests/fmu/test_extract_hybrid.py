@@ -81,9 +81,11 @@ def test_fmusdk_ball_automaton():
     assert ball.parameters == {"g": 9.81, "e": 0.7}
     # pos(0) and der(v) (r[3], set to -g at initialisation and to 0 when the ball rests) are the discrete variables
     assert ball.discrete == ("comp->isPositive[0]", "comp->r[3]")
-    assert ball.initial_conditions == ((">", h),) and ball.initial_origins == ("bouncingBall.c:65",)
+    # initialisation decides pos(0) = h > 0 at the start values, where the indicator is positive too
+    assert ball.initial_conditions == ((">", h), (">", h + const(Fraction(1e-14))))
+    assert ball.initial_origins == ("bouncingBall.c:65", "event indicator 0 at the start values")
     start = ball.modes[ball.initial]
-    assert start.values == {"comp->isPositive[0]": const(1), "comp->r[3]": -g}
+    assert start.values == {"comp->isPositive[0]": const(1), "comp->r[3]": -g} and start.invariant == (">",)
     assert start.derivatives == {"h": v, "v": -g}
     assert start.indicators == (h + const(Fraction(1e-14)),)
     # the bounce: at h + 1e-14 = 0 falling, pos(0) := h > 0 is false, v := -e * prevV with prevV the pre-event v;
@@ -96,6 +98,8 @@ def test_fmusdk_ball_automaton():
     assert bounce.discrete == {"comp->isPositive[0]": const(0)} and bounce.iterations == 1
     after = ball.modes[bounce.target]
     assert after.derivatives == {"h": v, "v": -g} and after.indicators == (h + const(-Fraction(1e-14)),)
+    # after the bounce h = -1e-14, so the new indicator h - 1e-14 is negative: only its rising crossing is explored
+    assert after.invariant == ("<=",)
     # a bounce too small to be seen: v := 0 and gravity off (der(v) := 0)
     rest = [t for t in _transitions(ball, 0, FALLING) if _guard(t)[0][0] == "!=" and t.resets == {"v": const(0)}]
     assert len(rest) == 1 and _guard(rest[0])[1] == (">", "0.001 - -e * v")
@@ -104,14 +108,9 @@ def test_fmusdk_ball_automaton():
     # rising again through h - 1e-14 = 0: pos(0) := 1, states unchanged, back to the initial mode
     up = _transitions(ball, bounce.target, RISING)
     assert [(t.guard, t.resets, t.target) for t in up] == [((), {}, ball.initial)]
-    assert len(ball.modes) == 4
-    # the crossings in the direction the ball does not take in a mode (rising through h + 1e-14 = 0 in a mode
-    # entered above it): h > 0 there turns 1e-14 past the surface
-    assert [(r.source, r.direction) for r in ball.refusals] == [(0, RISING), (1, FALLING), (2, FALLING), (3, RISING)]
-    assert ball.refusals[0].reason == (
-        "rising crossing of event indicator 0 (h + 1e-14 = 0) in mode 0: the event update branches on h > 0, which "
-        "the crossing does not decide (false on the surface h + 1e-14 = 0, true from 1e-14 past it) at "
-        "bouncingBall.c:102")
+    # every mode is entered on one side of its indicator, so every crossing out of it is extracted
+    assert len(ball.modes) == 4 and ball.refusals == ()
+    assert sorted(m.invariant for m in ball.modes) == [("<=",), ("<=",), (">",), (">",)]
 
 
 @corpus
@@ -165,8 +164,10 @@ def test_reference_ball_automaton(tmp_path):
     assert ball.parameters == {"g": -9.81, "e": 0.7, "v_min": 0.1}
     # the parameter g is set to 0 when the ball rests: it is the discrete variable
     assert ball.discrete == ("comp->modelData->g",)
-    assert [m.values for m in ball.modes] == [{"comp->modelData->g": g}, {"comp->modelData->g": const(0)}]
-    assert [m.derivatives for m in ball.modes] == [{"h": v, "v": g}, {"h": v, "v": const(0)}]
+    # modes 0 and 1 are above the floor (z = h > 0), 2 and 3 below it; in 1 and 3 the ball rests (g = 0)
+    assert [m.values for m in ball.modes] == [{"comp->modelData->g": g}, {"comp->modelData->g": const(0)}] * 2
+    assert [m.derivatives for m in ball.modes] == [{"h": v, "v": g}, {"h": v, "v": const(0)}] * 2
+    assert [m.invariant for m in ball.modes] == [(">",), (">",), ("<=",), ("<=",)]
     assert all(m.indicators == (h,) for m in ball.modes)
     assert ball.initial_conditions == ((">", h),)
     # falling: h <= 0 holds on h = 0 and below; v < 0 and -v e < v_min split the update
@@ -179,13 +180,16 @@ def test_reference_ball_automaton(tmp_path):
     assert _guard(rest) == [(">", "-v"), (">", "v_min - -v * e")]
     assert rest.resets == {"h": tiny, "v": const(0)} and rest.discrete == {"comp->modelData->g": const(0)}
     assert rest.target == 1
-    assert _guard(still) == [(">=", "v")] and still.resets == {} and still.target == 0
+    # the ball reaches the floor with v >= 0 (only v = 0 falls onto it): nothing is reset, and it goes on below
+    assert _guard(still) == [(">=", "v")] and still.resets == {} and still.target == 2
     assert [t.origins for t in (bounce, rest, still)] == [("events.c:12", "events.c:15")] * 2 + [("events.c:12",)]
-    # rising through h = 0 cannot be extracted (h <= 0 is true on the surface, false just past it); the ball
-    # never rises through it, since the bounce leaves it at DBL_MIN: the crossing is recorded, the model kept
-    assert [(r.source, r.direction) for r in ball.refusals] == [(0, RISING), (1, RISING)]
+    # the bounce leaves the ball at DBL_MIN, above the floor: only falling crossings leave modes 0 and 1
+    assert [(t.source, t.direction) for t in ball.transitions] == [(0, FALLING)] * 3 + [(1, FALLING)] * 3
+    # below the floor, rising through h = 0 cannot be extracted (h <= 0 is true on the surface, false just
+    # past it): the crossing is recorded with its reason, the rest of the model kept
+    assert [(r.source, r.direction) for r in ball.refusals] == [(2, RISING), (3, RISING)]
     assert ball.refusals[0].reason == (
-        "rising crossing of event indicator 0 (h = 0) in mode 0: the event update branches on h <= 0, which the "
+        "rising crossing of event indicator 0 (h = 0) in mode 2: the event update branches on h <= 0, which the "
         "crossing does not decide (true on the surface h = 0, false just past it) at events.c:12")
 
 
@@ -194,7 +198,16 @@ def test_reference_ball_through_the_gate(tmp_path):
     ball = extract_hybrid(path)
     result = cross_check_hybrid(path, ball)
     assert result.max_rel_err == 0.0 and not result.compiled
-    assert (result.modes, result.transitions, result.unsampled, result.unreached) == (2, 6, (), ())
+    assert (result.modes, result.transitions, result.unsampled, result.unreached) == (4, 6, (), ())
+
+
+def test_gate_catches_a_wrong_invariant(tmp_path):
+    path = bouncing_ball(tmp_path)
+    ball = extract_hybrid(path)
+    modes = (dataclasses.replace(ball.modes[0], invariant=("<=",)),) + ball.modes[1:]
+    with pytest.raises(FMUError, match=r"hybrid cross-check failed: event indicator 0 is 2\.2250738585072014e-308 "
+                                       r"in the binary, outside the domain z <= 0 of mode 0"):
+        cross_check_hybrid(path, dataclasses.replace(ball, modes=modes))
 
 
 def test_reference_ball_compiled_from_its_sources(tmp_path):

@@ -71,6 +71,8 @@ MAX_MODES = 32
 MAX_PATHS = 16
 #: The directions of a crossing: z from > 0 to <= 0 (``FALLING``), from <= 0 to > 0 (``RISING``).
 FALLING, RISING = -1, 1
+#: The crossings out of an indicator's domain in a mode (both where the domain is not known).
+_DIRECTIONS = {">": (FALLING,), "<=": (RISING,), None: (FALLING, RISING)}
 #: Fields of the FMI event information that only report to the importer what an event did.
 EVENT_FLAGS = ("newDiscreteStatesNeeded", "terminateSimulation", "nominalsOfContinuousStatesChanged",
                "valuesOfContinuousStatesChanged")
@@ -90,13 +92,19 @@ class Mode:
     its value in this mode, an expression over parameters (None: a value left
     from before an event, refused wherever it is read); ``derivatives`` maps
     each state to dx/dt and ``indicators[i]`` is z_i, both over states,
-    inputs, parameters and time.
+    inputs, parameters and time. ``invariant[i]`` is the domain z_i keeps in
+    this mode until it crosses, as FMI divides them: ``">"`` (z_i > 0) or
+    ``"<="`` (z_i <= 0), decided at every entry into the mode (the start
+    values, the post-event states of each transition into it), None where an
+    entry does not decide it. Only the crossing out of that domain is
+    explored (both where it is None).
     """
 
     index: int
     values: dict[str, Expr | None]
     derivatives: dict[str, Expr]
     indicators: tuple[Expr, ...]
+    invariant: tuple[str | None, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -469,11 +477,42 @@ class _Explorer:
     def _mode_equations(self, comp: Ptr, snapshot: _Snapshot, index: int) -> tuple[dict, tuple]:
         snapshot.restore(self.interp.memory)
         dx = self.driver.values(comp, "fmi2GetDerivatives", len(self.states))
+        derivatives = {s: self._expression(f"der({s}) in mode {index}", v) for s, v in zip(self.states, dx)}
+        return derivatives, self._indicators(comp, snapshot, index)
+
+    def _indicators(self, comp: Ptr, snapshot: _Snapshot, index: int | str) -> tuple[Expr, ...]:
         snapshot.restore(self.interp.memory)
         z = self.driver.values(comp, "fmi2GetEventIndicators", self.driver.nz) if self.driver.nz else []
-        derivatives = {s: self._expression(f"der({s}) in mode {index}", v) for s, v in zip(self.states, dx)}
-        indicators = tuple(self._expression(f"event indicator {i} in mode {index}", v) for i, v in enumerate(z))
-        return derivatives, indicators
+        return tuple(self._expression(f"event indicator {i} in mode {index}", v) for i, v in enumerate(z))
+
+    def _start_domain(self, i: int, z: Expr) -> str | None:
+        """Return the domain of indicator ``i`` at the start values (kept as an initial condition), None if too close."""
+        from fmireach.fmu.extract.interpreter import DECISION_MARGIN, START_TIME
+
+        env = dict(self.parameters, time=START_TIME)
+        for name in self.states + self.inputs:
+            start = self.info.variable(name).start
+            env[name] = float(start) if isinstance(start, (int, float)) else 0.0
+        value = evaluate_float(z, env)
+        if not abs(value) > DECISION_MARGIN * max(1.0, abs(value)):
+            return None
+        domain = ">" if value > 0 else "<="
+        self._initially(SymCond(domain, z, const(0)), f"event indicator {i} at the start values")
+        return domain
+
+    def _entry_domains(self, comp: Ptr, target: _Snapshot, post: dict[str, Expr], z: Expr, direction: int
+                       ) -> tuple[str | None, ...]:
+        """Return the domains of the target mode's indicators after an event, as the crossing decides them."""
+        domains = []
+        for entry in self._indicators(comp, target, "after an event"):
+            g = entry.substitute(post) if post else entry
+            if g.variables() & self.symbols:
+                verdict = crossing(">", g, z, direction, self.symbols, self.parameters)
+            else:
+                form = affine_form(g, self.parameters)
+                verdict = form[1] > 0 if form is not None else None
+            domains.append({True: ">", False: "<="}.get(verdict) if isinstance(verdict, bool) else None)
+        return tuple(domains)
 
     def _expression(self, what: str, value: object) -> Expr:
         value = concrete(value)
@@ -506,10 +545,13 @@ class _Explorer:
             raise self.interp.refuse(f"the initialisation branches on {cond.to_string()}, too close to its "
                                      f"boundary at the start values to decide ({lhs!r} vs {rhs!r})", node)
         decided = bool(COMPARE[cond.op](lhs, rhs))
-        held = cond if decided else cond.negate()
-        if all(c.to_string() != held.to_string() for c, _ in self.initial_conditions):
-            self.initial_conditions.append((held, where(node)))
+        self._initially(cond if decided else cond.negate(), where(node))
         return decided
+
+    def _initially(self, cond: SymCond, origin: str) -> None:
+        """Keep ``cond`` as a condition on the start values (once per text)."""
+        if all(c.to_string() != cond.to_string() for c, _ in self.initial_conditions):
+            self.initial_conditions.append((cond, origin))
 
     # -- exploration -------------------------------------------------------------
 
@@ -519,19 +561,20 @@ class _Explorer:
         comp = driver.instantiate([p for p in self.parameters])
         driver.event_iteration(comp)
         snapshot, key = self._settle(comp)
-        modes: list[tuple[_Snapshot, dict]] = [(snapshot, key)]
+        domains = tuple(self._start_domain(i, z) for i, z in enumerate(self._indicators(comp, snapshot, 0)))
+        modes: list[tuple[_Snapshot, dict, tuple]] = [(snapshot, key, domains)]
         equations = []
         transitions: list = []
         refusals: list[RefusedCrossing] = []
         queue = deque([0])
         while queue:
             index = queue.popleft()
-            snapshot, key = modes[index]
+            snapshot, key, domains = modes[index]
             self._index = index
             derivatives, indicators = self._mode_equations(comp, snapshot, index)
             equations.append((derivatives, indicators))
             for i, z in enumerate(indicators):
-                for direction in (FALLING, RISING):
+                for direction in _DIRECTIONS[domains[i]]:
                     try:
                         paths = list(self._crossings(comp, snapshot, i, z, direction))
                     except FMUError as exc:
@@ -539,13 +582,15 @@ class _Explorer:
                                                         reason=str(exc)))
                         continue
                     for guard, origins, post, (target_snapshot, target_key), count in paths:
-                        target = next((j for j, (_, k) in enumerate(modes) if k == target_key), None)
+                        entry = self._entry_domains(comp, target_snapshot, post, z, direction)
+                        target = next((j for j, (_, k, d) in enumerate(modes) if k == target_key and d == entry),
+                                      None)
                         if target is None:
                             if len(modes) >= MAX_MODES:
                                 raise FMUError(f"more than {MAX_MODES} modes: the event update keeps changing "
                                                f"discrete values ({_changed(key, target_key)}) at each event")
                             target = len(modes)
-                            modes.append((target_snapshot, target_key))
+                            modes.append((target_snapshot, target_key, entry))
                             queue.append(target)
                         transitions.append((index, i, direction, guard, origins, post, target, count))
         return self._automaton(modes, equations, transitions, tuple(refusals))
@@ -608,7 +653,7 @@ class _Explorer:
                    self._settle(comp), count)
 
     def _automaton(self, modes, equations, transitions, refusals) -> ExtractedHybrid:
-        keys = [k for _, k in modes]
+        keys = [k for _, k, _ in modes]
         names = sorted({n for k in keys for n in k}, key=str)
         discrete = tuple(n for n in names if len({_identity(k.get(n)) for k in keys}) > 1)
 
@@ -619,8 +664,8 @@ class _Explorer:
             return v if isinstance(v, Expr) else None
 
         built_modes = tuple(Mode(index=j, values={n: value(k, n) for n in discrete},
-                                 derivatives=equations[j][0], indicators=equations[j][1])
-                            for j, k in enumerate(keys))
+                                 derivatives=equations[j][0], indicators=equations[j][1], invariant=d)
+                            for j, (_, k, d) in enumerate(modes))
         built = []
         for source, i, direction, guard, origins, resets, target, count in transitions:
             changed = {n: value(keys[target], n) for n in discrete

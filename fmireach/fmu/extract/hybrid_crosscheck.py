@@ -13,7 +13,8 @@ solved for z = 0 (exactly, z being affine in it), the other values sampled
 until the transition's guard holds; the binary, brought to the source mode,
 runs ``enterEventMode`` and ``newDiscreteStates`` until it needs no more, and
 its states afterwards are compared with the resets, its derivatives and
-indicators there with the target mode's. Errors are relative as in
+indicators there with the target mode's, and the indicators' signs with the
+target's invariant. Errors are relative as in
 ``cross_check`` (``TOLERANCE``). A transition whose guard no sample meets
 (one with an equality, say) is listed in ``unsampled``, not checked.
 """
@@ -156,8 +157,12 @@ class _Check:
                            f"gives {found!r} (relative error {err:.3g} > {TOLERANCE:g}) at {where}")
         self.max_err = max(self.max_err, err)
 
-    def mode(self, index: int, t: float, point: np.ndarray, label: str = "") -> None:
-        """Compare the binary's derivatives and indicators with mode ``index``'s at one point (already placed)."""
+    def mode(self, index: int, t: float, point: np.ndarray, label: str = "", entered: bool = False) -> None:
+        """Compare the binary's derivatives and indicators with mode ``index``'s at one point (already placed).
+
+        With ``entered`` (the point is where an event left the binary) the
+        indicators must also lie in the mode's invariant.
+        """
         mode = self.automaton.modes[index]
         env = self.env(t, point)
         n = len(self.automaton.states)
@@ -170,6 +175,10 @@ class _Check:
         for i, found in enumerate(z):
             self.compare(f"event indicator {i} in mode {index}", float(evaluate(mode.indicators[i], env)),
                          float(found), 1.0, where)
+            domain = mode.invariant[i] if entered and mode.invariant else None
+            if domain is not None and (found > 0) != (domain == ">"):
+                raise FMUError(f"{self.path}: hybrid cross-check failed: event indicator {i} is {float(found)!r} "
+                               f"in the binary, outside the domain z {domain} 0 of mode {index} at {where}")
 
     def split(self, point: np.ndarray) -> tuple[np.ndarray, dict[str, float]]:
         """Return the states and the inputs of a sampled point."""
@@ -225,7 +234,7 @@ class _Check:
             self.compare(f"{state} {what}", expected, float(found), 1.0, where)
         after = np.concatenate([post, point[n:]])
         self.binary.place(t, post, inputs)
-        self.mode(transition.target, t, after, label=f" ({what}, in mode {transition.target})")
+        self.mode(transition.target, t, after, label=f" ({what}, in mode {transition.target})", entered=True)
 
 
 def _paths(automaton: ExtractedHybrid) -> dict[int, list[Transition]]:
