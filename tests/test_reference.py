@@ -130,6 +130,7 @@ def test_every_key_of_a_real_report_is_documented():
 _ERRORS = {  # the key of each example error line -> the change of the example problem that causes it
     "analysis.max_cels": ("max_cells = 64", "max_cels = 64"),
     "initial.thetta": ("omega = [0.0, 0.2]", "omega = [0.0, 0.2]\nthetta = 1"),
+    "initial.g": ("omega = [0.0, 0.2]", "omega = [0.0, 0.2]\ng = 1"),
     "analysis": ("steps = 20", "steps = 20\nhorizon = 1.0"),
     "spec[0].where": ("0.0 <= theta and", "0.0 <= theta or"),
 }
