@@ -240,25 +240,28 @@ class Plant:
             if _decided(self.problem.specs, checks, t1):
                 break
         results = [_result(i, spec, found) for i, (spec, found) in enumerate(zip(self.problem.specs, checks))]
-        explanation = None
+        explained = None  # the spec whose undecided segment the explanation is about
         if self.problem.specs:
             verdict, vtime, vreason, which = _combine(results)
             if verdict == UNKNOWN and status is not None:
                 vtime, vreason = when, reason
             elif verdict == UNKNOWN and held[which] is not None and \
                     held[which][0] is self.problem.specs[which].undecided(checks[which]):
-                explanation = self._explain(which, *held[which], width)
+                explained = which
         elif status is None:
             verdict, vtime, vreason = HOLDS, None, "no specification: the flowpipe covers the horizon"
         else:
             verdict, vtime, vreason = status, when, reason
         sens = self._split_scores(last, width) if verdict != HOLDS else _sensitivity(x, width)
+        explanation = None if explained is None else self._explain(explained, *held[explained], width, sens)
         return CellResult(lo, hi, verdict, vtime, vreason, segments, controls,
                           [(r.status, r.time, r.reason) for r in results], sens, time.perf_counter() - start,
                           explanation=explanation)
 
-    def _explain(self, index: int, c: SegmentCheck, seg, x: TMVector, width: np.ndarray) -> dict:
-        """Return the explanation of spec ``index`` undecided on ``c`` (segment ``seg`` of the period from ``x``)."""
+    def _explain(self, index: int, c: SegmentCheck, seg, x: TMVector, width: np.ndarray,
+                 sensitivity: Sequence[float]) -> dict:
+        """Return the explanation of spec ``index`` undecided on ``c`` (segment ``seg`` of the period from ``x``;
+        ``sensitivity`` the cell's split scores, one per state)."""
         spec = self.problem.specs[index]
         wide = [self.states[j] for j in np.flatnonzero(width > 0)]
         try:
@@ -270,7 +273,8 @@ class Plant:
         except (DomainError, ValidationError, ZeroDivisionError):
             boxed = None
         cells = math.prod(self.problem.analysis.split.values()) if self.problem.analysis.split else 1
-        return reasons.explain(spec, index, c, shares, boxed, self.problem.analysis, cells)
+        scores = {s: float(v) for s, v in zip(self.states, sensitivity) if s in wide}
+        return reasons.explain(spec, index, c, shares, boxed, self.problem.analysis, cells, scores)
 
     def _split_scores(self, x: TMVector, width: np.ndarray) -> tuple[float, ...]:
         """Return, per state of the cell, how much bisecting the cell along it would narrow the controls.

@@ -16,8 +16,8 @@ a spec from a verdict (``Spec.undecided``) the explanation (the report's
   of the network's output zonotope in that period lies in the generators its
   activations' relaxation added, else to the integration;
 - suggestions among the problem's knobs, each with the value to try: splitting
-  the initial set along the state whose terms weigh most (``[analysis].split``)
-  or refinement (``--max-cells``), ``network_pieces``, ``space_order`` /
+  the initial set (``[analysis].split``) along the state the cell's split scores
+  name (the side refinement bisects first), or refinement (``--max-cells``), ``network_pieces``, ``space_order`` /
   ``taylor_order``.
 
 The number of pieces comes from a model of how a split narrows the enclosure:
@@ -26,8 +26,7 @@ pieces (the worst corner stays in one of them), everything else is taken to
 shrink at least in proportion to the pieces' width (nonlinear terms and
 relaxations shrink faster). With ``s`` the slack of the linear part (how far
 its own extreme stays inside the bound) and ``a`` the rest of the enclosure's
-reach across, ``N = ceil(a / s)`` pieces along the state that carries that
-rest. A heuristic for the value to try, never a claim: only the new run decides.
+reach across, ``N = ceil(a / s)`` pieces. A heuristic for the value to try, never a claim: only the new run decides.
 """
 
 from __future__ import annotations
@@ -39,7 +38,7 @@ from typing import Sequence
 import numpy as np
 
 from fmireach.reach.segments import local_times, segment_models
-from fmireach.reach.spec import SegmentCheck, Spec
+from fmireach.reach.spec import HOLDS, SegmentCheck, Spec
 
 #: Most pieces a split suggestion asks for along one state; beyond it the next knob is suggested instead.
 MAX_PIECES = 64
@@ -94,17 +93,18 @@ def relaxation_share(network, z) -> float:
 
 
 def explain(spec: Spec, index: int, check: SegmentCheck, shares: dict | None, boxed: float | None,
-            analysis, cells: int = 1) -> dict:
+            analysis, cells: int = 1, scores: dict | None = None) -> dict:
     """Return the explanation of the undecided ``check`` of ``spec``: margin, dominant cause, suggestions.
 
     ``shares`` is ``breakdown``'s result (None: not known), ``boxed`` the
     network relaxation's share of that period (``relaxation_share``; None: no controller), ``analysis``
-    the problem's ``[analysis]`` settings and ``cells`` the cells of its grid.
+    the problem's ``[analysis]`` settings, ``cells`` the cells of its grid and ``scores`` the cell's split
+    scores per state (``CellResult.sensitivity``: refinement bisects along the best; the split suggested is
+    along it too, or along the state whose terms weigh most in the conjunct when no score is positive).
     """
     m = spec.margin(check, index)
     m["dominant"] = None
     m["shares"] = None
-    m["suggestions"] = []
     if shares is not None:
         init = shares["initial set"]
         rest = shares["carried"] + shares["remainder"]
@@ -116,11 +116,12 @@ def explain(spec: Spec, index: int, check: SegmentCheck, shares: dict | None, bo
             m["dominant"] = "initial set"
         else:
             m["dominant"] = "network relaxation" if boxed is not None and boxed >= BOXED else "integration remainder"
-    m["suggestions"] = _suggestions(spec, m, shares, boxed, analysis, cells)
+    m["suggestions"] = _suggestions(spec, m, shares, boxed, analysis, cells, scores or {})
     return m
 
 
-def _suggestions(spec: Spec, m: dict, shares: dict | None, boxed: float | None, analysis, cells: int) -> list[dict]:
+def _suggestions(spec: Spec, m: dict, shares: dict | None, boxed: float | None, analysis, cells: int,
+                 scores: dict) -> list[dict]:
     """Return the knobs to try, best first, each with its value and one line of text.
 
     A split first (it narrows every part of the enclosure but the linear one),
@@ -128,7 +129,7 @@ def _suggestions(spec: Spec, m: dict, shares: dict | None, boxed: float | None, 
     aims at it); then refinement, the orders, ``network_pieces``.
     """
     out = []
-    split = _split(spec, shares, analysis)
+    split = _split(spec, shares, analysis, scores)
     if split is not None:
         out.append(split)
         pieces = math.prod(split["value"].values()) // math.prod(analysis.split.values() or [1])
@@ -148,12 +149,15 @@ def _suggestions(spec: Spec, m: dict, shares: dict | None, boxed: float | None, 
     return out
 
 
-def _split(spec: Spec, shares: dict | None, analysis) -> dict | None:
-    """Return the split suggestion: pieces along the state whose terms weigh most (module docstring), or None
-    when the linear part alone crosses the bound (no split proves it) or the pieces would exceed MAX_PIECES."""
+def _split(spec: Spec, shares: dict | None, analysis, scores: dict) -> dict | None:
+    """Return the split suggestion: pieces along the best-scored state (``explain``; their number: module
+    docstring), or None when the linear part alone crosses the bound (no split proves it) or the pieces would
+    exceed MAX_PIECES."""
     if shares is None or not shares["states"]:
         return None
-    state = max(shares["states"], key=shares["states"].get)
+    weights = scores if scores and max(scores.values()) > 0 and set(scores) == set(shares["states"]) \
+        else shares["states"]
+    state = max(weights, key=weights.get)
     sign = -1.0 if spec.kind == "never" else 1.0
     slack = sign * shares["centre"] - shares["linear"]
     rest = shares["initial set"] - shares["linear"] + shares["carried"] + shares["remainder"]
@@ -166,7 +170,7 @@ def _split(spec: Spec, shares: dict | None, analysis) -> dict | None:
     value[state] = value.get(state, 1) * pieces
     written = ", ".join(f"{s} = {n}" for s, n in value.items())
     return {"knob": "split", "value": value,
-            "text": f"split = {{ {written} }} in [analysis] ({pieces} pieces along {state}, whose terms weigh most: "
+            "text": f"split = {{ {written} }} in [analysis] ({pieces} pieces along {state}, where splitting narrows most: "
                     f"smaller cells shrink the nonlinear terms and remainders, {rest:.3g}, toward the linear "
                     f"part's slack, {slack:.3g})"}
 
@@ -180,7 +184,7 @@ def for_run(cells: Sequence, first: int, grid_cells: int, states: Sequence[str])
     if result.explanation is None:
         return None
     e = dict(result.explanation)
-    open_ = [c for c, r in cells if r.status != "holds"]
+    open_ = [c for c, r in cells if r.status != HOLDS]
     lo = np.min([c.lo for c in open_], axis=0).tolist()
     hi = np.max([c.hi for c in open_], axis=0).tolist()
     e["cell"] = first

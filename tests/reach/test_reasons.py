@@ -91,7 +91,7 @@ def test_an_unknown_verdict_names_the_spec_the_margin_and_a_suggestion_that_prov
     t0, t1, lo, hi, width = map(float, m.groups())
     assert 0 <= t0 < t1 <= 2 and lo < 0 < hi and width == pytest.approx(hi - lo, rel=1e-2)
     e = json.loads(report.read_text())["explanation"]
-    assert e["spec"] == "spec[0]" and e["time"][0] == t0 or abs(e["time"][0] - t0) < 1e-4
+    assert e["spec"] == "spec[0]" and e["time"][0] == pytest.approx(t0, rel=1e-5) and e["time"][1] <= 2
     assert e["enclosure"][0] < 0 < e["enclosure"][1] and e["crossing"] == -e["enclosure"][0]
     assert e["width"] == e["enclosure"][1] - e["enclosure"][0] and e["relation"] == ">=" and e["bound"] == 0
     assert e["dominant"] in ("initial set", "integration remainder") and e["cells"]["unknown"] == 1
@@ -152,3 +152,5 @@ def test_an_eventually_reason_points_inside_its_window(plant):
     assert s.verdict == UNKNOWN
     m = re.search(r"undecided on \[([\d.]+), ([\d.]+)\]", s.reason)
     assert m and 1 <= float(m.group(1)) < float(m.group(2)) <= 2 and 1 <= s.time <= 2
+    e = s.explanation
+    assert e["text"] == "eventually during [1, 2]: x <= -0.3" and 1 <= e["time"][0] < e["time"][1] <= 2
