@@ -22,7 +22,7 @@ from fmireach.errors import FMUError
 from fmireach.expr import const, var
 from fmireach.fmu.extract import extract
 from fmireach.fmu.extract.crosscheck import TOLERANCE
-from fmireach.fmu.extract.hybrid import FALLING, MAX_EVENT_ITERATIONS, RISING, crossing, extract_hybrid
+from fmireach.fmu.extract.hybrid import FALLING, MAX_EVENT_ITERATIONS, RISING, crossing, describe, extract_hybrid
 from fmireach.fmu.extract.hybrid_crosscheck import cross_check_hybrid
 from models.bouncing import bouncing_ball
 
@@ -199,6 +199,17 @@ def test_reference_ball_through_the_gate(tmp_path):
     result = cross_check_hybrid(path, ball)
     assert result.max_rel_err == 0.0 and not result.compiled
     assert (result.modes, result.transitions, result.unsampled, result.unreached) == (4, 6, (), ())
+
+
+def test_reference_ball_described(tmp_path):
+    lines = describe(extract_hybrid(bouncing_ball(tmp_path)))
+    assert lines[:3] == ["hybrid automaton: 4 mode(s), 1 event indicator(s), 6 transition(s), 2 crossing(s) not "
+                         "extracted", "discrete variables: comp->modelData->g", "initial mode: 0 (where h > 0)"]
+    assert lines[3:7] == ["mode 0: comp->modelData->g = g; invariant z0 > 0", "  der(h) = v", "  der(v) = g",
+                          "  z0 = h"]
+    assert ("  z0 falls to 0 where -v > 0 and -v * e - v_min >= 0: h := 2.2250738585072014e-308; v := -v * e "
+            "-> mode 0 (events.c:12, events.c:15)") in lines
+    assert any(line.startswith("  z0 rises above 0: not extracted (rising crossing") for line in lines)
 
 
 def test_gate_catches_a_wrong_invariant(tmp_path):

@@ -16,10 +16,13 @@ the states: the cells every later call can read (the instance and what it
 points to, the globals). Cells that hold a value computed from the states
 or inputs before the event (the FMU SDK's ``prevV``) are unknown in the new
 mode: a derivative, indicator or branch that reads one before writing it is
-refused by name. Modes are explored from the initial one: in each, the
-right-hand side and the indicators are read with states, inputs and time
-symbolic, and for each indicator and each direction of its crossing the event
-update is run on symbolic pre-event values. Its branches are decided as
+refused by name. A mode also carries the domain each indicator keeps in it
+(its invariant: z > 0 or z <= 0, decided at every entry into the mode), so
+modes that differ only there are distinct. Modes are explored from the
+initial one: in each, the right-hand side and the indicators are read with
+states, inputs and time symbolic, and for each indicator the event update of
+the crossing out of its domain (of both crossings where the domain is not
+known) is run on symbolic pre-event values. Its branches are decided as
 follows (``crossing`` below):
 
 - a comparison over parameters alone: decided at their values, as always;
@@ -34,10 +37,10 @@ follows (``crossing`` below):
   1e-14 past it) is refused naming the condition and its file:line.
 
 A refusal concerns one crossing of one mode (``RefusedCrossing``): whether the
-flow ever crosses there is not the extraction's to say (the FMU SDK ball never
-rises through its indicator in the mode it falls in), so the rest of the
-automaton is kept, and an analysis that may reach the crossing stops with the
-reason.
+flow ever crosses there is not the extraction's to say (the Reference ball,
+once below the floor, would rise through it only if thrown up from there), so
+the rest of the automaton is kept, and an analysis that may reach the crossing
+stops with the reason.
 
 During the initialisation the states and inputs are symbolic too, and a
 branch on them is decided at their start values; the condition that held is
@@ -137,10 +140,10 @@ class Transition:
 class RefusedCrossing:
     """A crossing whose event update could not be extracted: analyses that may reach it must stop with ``reason``.
 
-    Whether a crossing happens depends on the flow (the Reference FMUs' ball
-    resets h to a tiny positive value, so z = h never rises through 0), so a
-    crossing that cannot be extracted is recorded here rather than refusing
-    the model: the automaton is exact on every other crossing.
+    Whether a crossing happens depends on the flow, which the extraction does
+    not integrate, so a crossing that cannot be extracted is recorded here
+    rather than refusing the model: the automaton is exact on every other
+    crossing.
     """
 
     source: int
@@ -184,6 +187,40 @@ class ExtractedHybrid:
     def event_indicators(self) -> int:
         """Return the number of event indicators."""
         return len(self.modes[self.initial].indicators)
+
+
+def _condition(op: str, g: Expr) -> str:
+    return f"{g.to_string()} {op} 0"
+
+
+def describe(automaton: ExtractedHybrid) -> list[str]:
+    """Return the automaton as lines of text: modes with their equations, invariant and transitions out."""
+    a = automaton
+    lines = [f"hybrid automaton: {len(a.modes)} mode(s), {a.event_indicators} event indicator(s), "
+             f"{len(a.transitions)} transition(s), {len(a.refusals)} crossing(s) not extracted"]
+    if a.discrete:
+        lines.append(f"discrete variables: {', '.join(a.discrete)}")
+    where = " and ".join(_condition(op, g) for op, g in a.initial_conditions)
+    lines.append(f"initial mode: {a.initial}" + (f" (where {where})" if where else ""))
+    for mode in a.modes:
+        values = ", ".join(f"{n} = {v.to_string() if v is not None else 'unknown'}" for n, v in mode.values.items())
+        domains = ", ".join(f"z{i} {d} 0" for i, d in enumerate(mode.invariant) if d is not None)
+        lines.append(f"mode {mode.index}:" + (f" {values};" if values else "")
+                     + (f" invariant {domains}" if domains else ""))
+        lines += [f"  der({s}) = {e.to_string()}" for s, e in mode.derivatives.items()]
+        lines += [f"  z{i} = {z.to_string()}" for i, z in enumerate(mode.indicators)]
+        for t in (t for t in a.transitions if t.source == mode.index):
+            side = "falls to" if t.direction == FALLING else "rises above"
+            guard = " and ".join(_condition(op, g) for op, g in t.guard)
+            changes = [f"{s} := {e.to_string()}" for s, e in t.resets.items()]
+            changes += [f"{n} := {v.to_string() if v is not None else 'unknown'}" for n, v in t.discrete.items()]
+            lines.append(f"  z{t.indicator} {side} 0" + (f" where {guard}" if guard else "") + ": "
+                         + ("; ".join(changes) or "no change") + f" -> mode {t.target}"
+                         + (f" ({', '.join(t.origins)})" if t.origins else ""))
+        for r in (r for r in a.refusals if r.source == mode.index):
+            side = "falls to" if r.direction == FALLING else "rises above"
+            lines.append(f"  z{r.indicator} {side} 0: not extracted ({r.reason})")
+    return lines
 
 
 def affine_form(e: Expr, parameters: dict[str, float]) -> tuple[dict[str, Fraction], Fraction] | None:
@@ -486,7 +523,7 @@ class _Explorer:
         return tuple(self._expression(f"event indicator {i} in mode {index}", v) for i, v in enumerate(z))
 
     def _start_domain(self, i: int, z: Expr) -> str | None:
-        """Return the domain of indicator ``i`` at the start values (kept as an initial condition), None if too close."""
+        """Return the domain of indicator ``i`` at the start values (an initial condition); None if too close."""
         from fmireach.fmu.extract.interpreter import DECISION_MARGIN, START_TIME
 
         env = dict(self.parameters, time=START_TIME)
