@@ -524,13 +524,9 @@ class _Explorer:
 
     def _start_domain(self, i: int, z: Expr) -> str | None:
         """Return the domain of indicator ``i`` at the start values (an initial condition); None if too close."""
-        from fmireach.fmu.extract.interpreter import DECISION_MARGIN, START_TIME
+        from fmireach.fmu.extract.interpreter import DECISION_MARGIN
 
-        env = dict(self.parameters, time=START_TIME)
-        for name in self.states + self.inputs:
-            start = self.info.variable(name).start
-            env[name] = float(start) if isinstance(start, (int, float)) else 0.0
-        value = evaluate_float(z, env)
+        value = evaluate_float(z, self._start_values())
         if not abs(value) > DECISION_MARGIN * max(1.0, abs(value)):
             return None
         domain = ">" if value > 0 else "<="
@@ -570,13 +566,10 @@ class _Explorer:
         """Decide a branch of the initialisation on the states or inputs at their start values."""
         if not (cond.lhs.variables() | cond.rhs.variables()) & self.symbols:
             return None
-        from fmireach.fmu.extract.interpreter import DECISION_MARGIN, START_TIME
+        from fmireach.fmu.extract.interpreter import DECISION_MARGIN
         from fmireach.fmu.extract.preprocess import where
 
-        env = dict(self.parameters, time=START_TIME)
-        for name in self.states + self.inputs:
-            start = self.info.variable(name).start
-            env[name] = float(start) if isinstance(start, (int, float)) else 0.0
+        env = self._start_values()
         lhs, rhs = evaluate_float(cond.lhs, env), evaluate_float(cond.rhs, env)
         if not abs(lhs - rhs) > DECISION_MARGIN * max(1.0, abs(lhs), abs(rhs)) and lhs != rhs:
             raise self.interp.refuse(f"the initialisation branches on {cond.to_string()}, too close to its "
@@ -584,6 +577,16 @@ class _Explorer:
         decided = bool(COMPARE[cond.op](lhs, rhs))
         self._initially(cond if decided else cond.negate(), where(node))
         return decided
+
+    def _start_values(self) -> dict[str, float]:
+        """Return the parameters, the start values of states and inputs, and the start time."""
+        from fmireach.fmu.extract.interpreter import START_TIME
+
+        env = dict(self.parameters, time=START_TIME)
+        for name in self.states + self.inputs:
+            start = self.info.variable(name).start
+            env[name] = float(start) if isinstance(start, (int, float)) else 0.0
+        return env
 
     def _initially(self, cond: SymCond, origin: str) -> None:
         """Keep ``cond`` as a condition on the start values (once per text)."""
