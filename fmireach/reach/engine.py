@@ -55,7 +55,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from fmireach.arith import Interval, TaylorModel
-from fmireach.errors import DomainError, FMUError, ValidationError
+from fmireach.errors import DomainError, FmireachError, FMUError, ValidationError
 from fmireach.expr import RIGOROUS, compile
 from fmireach.ode import IntegratorOptions, TMVector, VectorField, integrate
 from fmireach.nn import PropagationOptions, propagate_pieces
@@ -264,13 +264,14 @@ class Plant:
         ``sensitivity`` the cell's split scores, one per state)."""
         spec = self.problem.specs[index]
         wide = [self.states[j] for j in np.flatnonzero(width > 0)]
+        # what cannot be measured is left out of the explanation: it never changes the cell's result
         try:
             shares = reasons.breakdown(spec, c, seg, self.integrated, wide)
-        except (DomainError, ValidationError, ZeroDivisionError):
+        except (FmireachError, ArithmeticError, ValueError):
             shares = None
         try:
             boxed = reasons.relaxation_share(self.network, self._network_input(x)[0]) if self.controls else None
-        except (DomainError, ValidationError, ZeroDivisionError):
+        except (FmireachError, ArithmeticError, ValueError):
             boxed = None
         cells = math.prod(self.problem.analysis.split.values()) if self.problem.analysis.split else 1
         scores = {s: float(v) for s, v in zip(self.states, sensitivity) if s in wide}

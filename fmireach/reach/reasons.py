@@ -38,7 +38,7 @@ from typing import Sequence
 import numpy as np
 
 from fmireach.reach.segments import local_times, segment_models
-from fmireach.reach.spec import HOLDS, SegmentCheck, Spec
+from fmireach.reach.spec import UNKNOWN, SegmentCheck, Spec
 
 #: Most pieces a split suggestion asks for along one state; beyond it the next knob is suggested instead.
 MAX_PIECES = 64
@@ -176,15 +176,20 @@ def _split(spec: Spec, shares: dict | None, analysis, scores: dict) -> dict | No
 
 
 def for_run(cells: Sequence, first: int, grid_cells: int, states: Sequence[str]) -> dict | None:
-    """Return the run's explanation: the first undecided cell's (``cells[first]``, (cell, result) pairs over
-    ``states``; None when it has none), with how
-    many cells ended unknown and their hull; when refinement ran (more cells than the grid's ``grid_cells``)
-    and ran out of cells, more cells for the unknown ones as the first suggestion."""
+    """Return the run's explanation: that of its first undecided cell, with the count and hull of the unknown cells.
+
+    ``cells`` are the run's (cell, result) pairs over ``states``, ``cells[first]``
+    the cell the verdict's reason names (None when it has no explanation) and
+    ``grid_cells`` the cells of ``[analysis].split``. When refinement ran (more
+    cells than the grid) and ran out of cells, the first suggestion says so and
+    asks for more cells for the unknown ones (or the next knob when the cell's
+    own estimate gives no split).
+    """
     result = cells[first][1]
     if result.explanation is None:
         return None
     e = dict(result.explanation)
-    open_ = [c for c, r in cells if r.status != HOLDS]
+    open_ = [c for c, r in cells if r.status == UNKNOWN]
     lo = np.min([c.lo for c in open_], axis=0).tolist()
     hi = np.max([c.hi for c in open_], axis=0).tolist()
     e["cell"] = first
