@@ -24,7 +24,7 @@ from fmireach.fmu.extract import extract
 from fmireach.fmu.extract.crosscheck import TOLERANCE
 from fmireach.fmu.extract.hybrid import FALLING, MAX_EVENT_ITERATIONS, RISING, crossing, describe, extract_hybrid
 from fmireach.fmu.extract.hybrid_crosscheck import cross_check_hybrid
-from models.bouncing import bouncing_ball
+from models.bouncing import GROUND_INPUT, bouncing_ball
 
 REPO = Path(__file__).resolve().parents[2]
 CORPUS = Path(os.environ.get("FMIREACH_FMUS_REAL", REPO.parent / "shared" / "fmus-real"))
@@ -210,6 +210,24 @@ def test_reference_ball_described(tmp_path):
     assert ("  z0 falls to 0 where -v > 0 and -v * e - v_min >= 0: h := 2.2250738585072014e-308; v := -v * e "
             "-> mode 0 (events.c:12, events.c:15)") in lines
     assert any(line.startswith("  z0 rises above 0: not extracted (rising crossing") for line in lines)
+
+
+def test_ball_over_a_ground_given_as_input(tmp_path):
+    path = bouncing_ball(tmp_path, "events_ground.c", replace=GROUND_INPUT)
+    ball = extract_hybrid(path)
+    ground = var("ground")
+    assert ball.inputs == ("ground",) and ball.initial_conditions == ((">", h - ground),)
+    start = ball.modes[0]
+    assert start.indicators == (h - ground,) and start.invariant == (">",)
+    # h <= ground is decided on the surface h - ground = 0; v < 0 splits; the bounce leaves the ball on the ground
+    bounce, touch = sorted(_transitions(ball, 0, FALLING), key=lambda t: len(t.resets), reverse=True)
+    assert _guard(bounce) == [(">", "-v")] and bounce.resets == {"h": ground, "v": -e * v}
+    assert _guard(touch) == [(">=", "v")] and touch.resets == {}
+    # on the ground z = 0, its domain z <= 0: rising from there is the crossing h <= ground does not decide
+    assert ball.modes[bounce.target].invariant == ("<=",)
+    assert [(r.source, r.direction) for r in ball.refusals] == [(bounce.target, RISING)]
+    result = cross_check_hybrid(path, ball)
+    assert result.max_rel_err == 0.0 and (result.modes, result.transitions, result.unsampled) == (2, 2, ())
 
 
 def test_gate_catches_a_wrong_invariant(tmp_path):

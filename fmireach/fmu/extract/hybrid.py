@@ -357,6 +357,7 @@ class _Driver:
         reference._environment(interp)
         self.callbacks = reference._callbacks(interp, "fmi2Instantiate")
         self.n, self.nz = len(info.states), info.event_indicator_count
+        self.inputs = tuple(n for n in info.inputs if info.variable(n).is_real)
         interp.entry_points.update(FMI2_FUNCTIONS)
 
     def fmi(self, name: str, *args) -> object:
@@ -393,13 +394,10 @@ class _Driver:
         self.fmi("fmi2SetupExperiment", comp, 0, Fraction(0), Fraction(0), 0, Fraction(0))
         self.set_reals(comp, parameters, [var(p) for p in parameters])
         self.fmi("fmi2EnterInitializationMode", comp)
-        self.set_reals(comp, list(self.info.states) + list(self.inputs()),
-                       [var(n) for n in list(self.info.states) + list(self.inputs())])
+        names = list(self.info.states) + list(self.inputs)
+        self.set_reals(comp, names, [var(n) for n in names])
         self.fmi("fmi2ExitInitializationMode", comp)
         return comp
-
-    def inputs(self) -> tuple[str, ...]:
-        return tuple(n for n in self.info.inputs if self.info.variable(n).is_real)
 
     def event_iteration(self, comp: Ptr) -> int:
         """Return the calls of ``fmi2NewDiscreteStates`` until ``newDiscreteStatesNeeded`` is false; refuse more."""
@@ -429,7 +427,7 @@ class _Driver:
         self.fmi("fmi2SetTime", comp, var("time"))
         self.fmi("fmi2SetContinuousStates", comp,
                  self.array("fmi2SetContinuousStates", 1, [var(s) for s in self.info.states]), self.n)
-        self.set_reals(comp, list(self.inputs()), [var(n) for n in self.inputs()])
+        self.set_reals(comp, list(self.inputs), [var(n) for n in self.inputs])
 
     def values(self, comp: Ptr, name: str, count: int) -> list:
         """Return the ``count`` reals an FMI getter (derivatives, indicators, states) writes."""
@@ -459,10 +457,12 @@ class _Explorer:
         self.path, self.interp, self.info, self.parameters = path, interp, info, values
         self.states = tuple(info.states)
         self.driver = _Driver(interp, info)
-        self.inputs = self.driver.inputs()
+        self.inputs = self.driver.inputs
         self.symbols = set(self.states) | set(self.inputs) | {"time"}
         self.allowed = self.symbols | set(values)
         self.initial_conditions: list[tuple[SymCond, str]] = []
+        #: The mode being explored, for the refusals' messages.
+        self._index = 0
 
     # -- modes ---------------------------------------------------------------
 
@@ -589,8 +589,8 @@ class _Explorer:
         return env
 
     def _initially(self, cond: SymCond, origin: str) -> None:
-        """Keep ``cond`` as a condition on the start values (once per text)."""
-        if all(c.to_string() != cond.to_string() for c, _ in self.initial_conditions):
+        """Keep ``cond`` as a condition on the start values (once per normalised form)."""
+        if all(c.normalised() != cond.normalised() for c, _ in self.initial_conditions):
             self.initial_conditions.append((cond, origin))
 
     # -- exploration -------------------------------------------------------------

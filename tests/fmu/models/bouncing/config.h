@@ -8,7 +8,7 @@
 #define NX 2
 #define NZ 1
 
-typedef enum { vr_time, vr_h, vr_der_h, vr_v, vr_der_v, vr_g, vr_e, vr_v_min } ValueReference;
+typedef enum { vr_time, vr_h, vr_der_h, vr_v, vr_der_v, vr_g, vr_e, vr_v_min, vr_ground } ValueReference;
 
 typedef struct {
     double h;
@@ -16,6 +16,7 @@ typedef struct {
     double g;
     double e;
     double v_min;
+    double ground; /* an input of the events_ground.c variant only */
 } ModelData;
 
 #endif /* config_h */

@@ -19,6 +19,7 @@ Status getFloat64(ModelInstance *comp, ValueReference vr, double *value) {
         case vr_g: *value = M(g); return OK;
         case vr_e: *value = M(e); return OK;
         case vr_v_min: *value = M(v_min); return OK;
+        case vr_ground: *value = M(ground); return OK;
         default: return Error;
     }
 }
@@ -30,6 +31,7 @@ Status setFloat64(ModelInstance *comp, ValueReference vr, double value) {
         case vr_g: M(g) = value; return OK;
         case vr_e: M(e) = value; return OK;
         case vr_v_min: M(v_min) = value; return OK;
+        case vr_ground: M(ground) = value; return OK;
         default: return Error;
     }
 }
