@@ -11,7 +11,7 @@ def __getattr__(name):
     import importlib
 
     if name == "load_problem":
-        return importlib.import_module("fmireach.reach.solution").load_problem
+        return importlib.import_module("fmireach.reach.problem").load_problem
     if name == "reach":
         # the subpackage is callable: fmireach.reach(problem, options) -> Solution
         return importlib.import_module("fmireach.reach")

@@ -70,7 +70,8 @@ def instances(root: Path, names: list[str]) -> list[Path]:
 
 def run(args) -> int:
     """Return 0 when every instance got its expected verdict, else 1, after printing the table."""
-    from fmireach.reach.solution import ReachOptions, load_problem, reach
+    from fmireach.reach.problem import load_problem
+    from fmireach.reach.solution import ReachOptions, reach
 
     root = args.examples or default_examples()
     rows, misses = [], 0

@@ -17,7 +17,7 @@ import numpy as np
 from fmireach.commands.arguments import add_rerun_argument
 from fmireach.errors import InputError
 from fmireach.reach.falsify import FalsificationOptions, check, closed_loop, initial_points, open_simulator, replay
-from fmireach.reach.solution import load_problem
+from fmireach.reach.problem import load_problem
 
 EXIT_NONE, EXIT_VIOLATED = 0, 1
 

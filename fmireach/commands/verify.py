@@ -106,7 +106,8 @@ def _verify(args) -> int:
 def _verify_one(args, path: Path, batch_mode: bool = False):
     """Return the batch result of one problem after printing its verdict and writing its outputs."""
     from fmireach.reach import batch, report
-    from fmireach.reach.solution import ReachOptions, load_problem, reach
+    from fmireach.reach.problem import load_problem
+    from fmireach.reach.solution import ReachOptions, reach
 
     problem = load_problem(path)
     options = ReachOptions(jobs=args.jobs, scheduler=args.scheduler, max_cells=args.max_cells, falsify=args.falsify,

@@ -1,12 +1,14 @@
 """Problem files (TOML): read, validate every key, return a frozen ``Problem``.
 
 The format is documented in docs/reference.md#problem-file. Every error is one ``ProblemFileError``
-reading ``FILE: key: what is wrong; what is expected``. ``load_checked`` reads the FMU's model
-description and the network as soon as the file has named them, before any name is read, and
-checks every name against them; ``load_problem`` checks against a ``model_info`` (``states``,
-``inputs``, ``parameters``) and a ``network`` (``n_inputs``, ``n_outputs``) given to it, or the
-file alone. A name written in the file (docs/reference.md#names: ``damper.w_rel``, ``x[2]``,
-``'damper.w_rel'``) becomes the model description's own name for that variable.
+reading ``FILE: key: what is wrong; what is expected``. ``load_problem`` (the API's
+``fmireach.load_problem``, the loader of every command) reads the FMU's model description and the
+network as soon as the file has named them, before any name is read, checks every name against
+them and keeps both on the Problem for the run; ``parse_problem``, which it calls, checks
+against a ``model_info`` (``states``, ``inputs``, ``parameters``) and a ``network``
+(``n_inputs``, ``n_outputs``) given to it, or the file alone. A name written in the file
+(docs/reference.md#names: ``damper.w_rel``, ``x[2]``, ``'damper.w_rel'``) becomes the model
+description's own name for that variable.
 
 Parameters (the FMU's values when ``model_info`` is given, overridden by
 ``[plant].parameters``) are substituted exactly into the controller inputs and
@@ -370,21 +372,22 @@ def _read_toml(path: Path) -> dict:
                                "expected a TOML problem file") from None
 
 
-def load_problem(path, *, model_info=None, network=None) -> Problem:
+def parse_problem(path, *, model_info=None, network=None) -> Problem:
     """Return the Problem of the TOML file ``path``, every key validated (ProblemFileError otherwise).
 
     Names are checked against ``model_info`` and ``network`` when they are given; without them
-    only their form is (``load_checked`` reads the FMU and the network the file names).
+    only their form is (``load_problem`` reads the FMU and the network the file names).
     """
     return _load(Path(path), lambda fmu, onnx: (model_info, network))
 
 
-def load_checked(path) -> tuple[Problem, Any]:
-    """Return the problem at ``path`` checked against its FMU's model description and network, and the description.
+def load_problem(path) -> Problem:
+    """Return the problem at ``path`` checked against its FMU's model description and network, both kept on it.
 
     Both are read once the file has named them (``plant.fmu``, ``controller.onnx``) and before
     any name is, so every name is checked against the FMU's own list. The network passes the
-    checks of ``fmireach.nn.load`` (finite weights, supported nodes).
+    checks of ``fmireach.nn.load`` (finite weights, supported nodes). The run uses what is read
+    here (``Problem.model_info``, ``Problem.network``) instead of reading it again.
     """
     from fmireach.fmu import read_model_description
     from fmireach.nn import load as load_network
@@ -397,7 +400,7 @@ def load_checked(path) -> tuple[Problem, Any]:
         return read["info"], read["network"]
 
     problem = _load(Path(path), describe)
-    return dataclasses.replace(problem, network=read.get("network"), model_info=read["info"]), read["info"]
+    return dataclasses.replace(problem, network=read.get("network"), model_info=read["info"])
 
 
 def _load(path: Path, describe: Callable[[Path, Path | None], tuple[Any, Any]]) -> Problem:

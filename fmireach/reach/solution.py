@@ -26,7 +26,7 @@ import numpy as np
 from fmireach.reach import executor as ex
 from fmireach.reach.cells import Cell, grid, refine
 from fmireach.reach.engine import CellResult
-from fmireach.reach.problem import Problem
+from fmireach.reach.problem import Problem, load_problem  # noqa: F401 (the loader, beside reach)
 from fmireach.reach.spec import HOLDS, UNKNOWN, VIOLATED
 
 
@@ -104,13 +104,6 @@ class Solution:
         """Return the interval hulls of the controls of every period of every cell: ``{"cell", "k", "lo", "hi"}``."""
         return [{"cell": i, "k": k, "lo": lo, "hi": hi}
                 for i, (_, r) in enumerate(self.cells) for k, lo, hi in r.controls]
-
-
-def load_problem(path) -> Problem:
-    """Return the problem at ``path`` checked against its FMU's model description and its network."""
-    from fmireach.reach.problem import load_checked
-
-    return load_checked(path)[0]
 
 
 def reach(problem: Problem, options: ReachOptions = ReachOptions(),

@@ -25,7 +25,7 @@ from hypothesis import strategies as st
 from fmireach.errors import ProblemFileError
 from fmireach.fmu import read_model_description
 from fmireach.nn import load as load_network
-from fmireach.reach.problem import load_problem
+from fmireach.reach.problem import parse_problem
 
 PROBLEMS = sorted(EXAMPLES.glob("*/problem*.toml"))
 pytestmark = pytest.mark.skipif(not PROBLEMS, reason="no example problem files")
@@ -139,7 +139,7 @@ def _load(path: Path, source: Path, text: str) -> None:
     info, network = _context(source)
     with guard(SUITE):
         try:
-            problem = load_problem(path, model_info=info, network=network)
+            problem = parse_problem(path, model_info=info, network=network)
         except Exception as exc:  # the property: only a clean ProblemFileError naming the file
             check_clean(exc, ProblemFileError, str(path))
             return
@@ -195,13 +195,13 @@ def test_unreadable_bytes_and_oversized_files_fail_cleanly(tmp_path):
         path.write_bytes(content)
         with guard(SUITE):
             with pytest.raises(ProblemFileError) as info:
-                load_problem(path)
+                parse_problem(path)
         check_clean(info.value, ProblemFileError, str(path))
     with pytest.raises(ProblemFileError) as info:
-        load_problem(tmp_path / "missing.toml")
+        parse_problem(tmp_path / "missing.toml")
     check_clean(info.value, ProblemFileError, "missing.toml")
     with pytest.raises(ProblemFileError) as info:
-        load_problem(tmp_path)
+        parse_problem(tmp_path)
     check_clean(info.value, ProblemFileError, str(tmp_path))
 
 
@@ -233,7 +233,7 @@ def test_named_mutations_name_the_key(tmp_path, key, value, fragment):
     path.write_text(toml_document(doc), encoding="utf-8")
     info, network = _context(source)
     with pytest.raises(ProblemFileError) as exc:
-        load_problem(path, model_info=info, network=network)
+        parse_problem(path, model_info=info, network=network)
     check_clean(exc.value, ProblemFileError, str(path), fragment)
 
 
@@ -251,7 +251,7 @@ def test_keys_with_control_characters_give_one_line(tmp_path, table, key):
     path.write_text(toml_document(doc), encoding="utf-8")
     info, network = _context(source)
     with pytest.raises(ProblemFileError) as exc:
-        load_problem(path, model_info=info, network=network)
+        parse_problem(path, model_info=info, network=network)
     check_clean(exc.value, ProblemFileError, str(path), repr(key.rsplit(".", 1)[-1])[1:-1])
 
 
@@ -268,7 +268,7 @@ def test_cli_simulate_exits_2_with_one_line(tmp_path, data):
     path.write_text(text, encoding="utf-8")
     info, network = _context(source)
     try:
-        load_problem(path, model_info=info, network=network)
+        parse_problem(path, model_info=info, network=network)
     except ProblemFileError:
         pass
     else:

@@ -11,7 +11,7 @@ from fmireach.errors import ProblemFileError
 from fmireach.nn import PropagationOptions
 from fmireach.ode import IntegratorOptions
 from fmireach.ode.options import ORDER_Q_RANGE, ORDER_T_RANGE
-from fmireach.reach.problem import KEYS, AnalysisOptions, _ANALYSIS, load_problem
+from fmireach.reach.problem import KEYS, AnalysisOptions, _ANALYSIS, load_problem, parse_problem
 
 ROOT = Path(__file__).parents[2]
 PROBLEM = """
@@ -71,12 +71,12 @@ def _write(tmp_path, extra: str) -> Path:
 ])
 def test_a_bad_value_names_the_file_and_the_key(tmp_path, extra, message):
     with pytest.raises(ProblemFileError) as info:
-        load_problem(_write(tmp_path, extra))
+        parse_problem(_write(tmp_path, extra))
     assert str(info.value).endswith(message)
 
 
 def test_the_network_propagation_is_set_from_the_file(tmp_path):
-    problem = load_problem(_write(tmp_path, "network_tighten = false\nnetwork_max_generators = 40"))
+    problem = parse_problem(_write(tmp_path, "network_tighten = false\nnetwork_max_generators = 40"))
     assert (problem.analysis.network_tighten, problem.analysis.network_max_generators) == (False, 40)
 
 
@@ -84,9 +84,8 @@ def test_the_plant_propagates_the_network_with_the_files_settings():
     import dataclasses
 
     from fmireach.reach.engine import Plant
-    from fmireach.reach.solution import load_problem as load_checked
 
-    problem = load_checked(ROOT / "examples" / "tora_heterogeneous" / "problem.toml")
+    problem = load_problem(ROOT / "examples" / "tora_heterogeneous" / "problem.toml")
     analysis = dataclasses.replace(problem.analysis, network_tighten=False, network_max_generators=12)
     plant = Plant(dataclasses.replace(problem, analysis=analysis))
     assert plant.propagation == PropagationOptions(tighten=False, max_generators=12)

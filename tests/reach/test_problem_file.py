@@ -15,7 +15,7 @@ from hypothesis import HealthCheck, event, given, settings, strategies as st
 
 from fmireach.errors import ProblemFileError
 from fmireach.expr import parse, var
-from fmireach.reach import load_problem
+from fmireach.reach.problem import parse_problem
 
 STATES = ("x_lead", "v_lead", "x_ego", "v_ego")
 START = {"x_lead": 100.0, "v_lead": 32.0, "x_ego": 10.0, "v_ego": 30.0}
@@ -98,7 +98,7 @@ def reference_example() -> str:
 
 def test_reference_example_loads_as_plain_data(folder):
     assert tomllib.loads(reference_example()) == base()  # the other tests vary this same example
-    p = load_problem(write(folder, reference_example()))
+    p = parse_problem(write(folder, reference_example()))
     assert p.name == "ACC" and p.path == (folder / "problem.toml").resolve()
     assert p.fmu == (folder / "ACC.fmu").resolve()
     assert p.parameters == {"mu": 0.0002}
@@ -121,7 +121,7 @@ def test_reference_example_loads_as_plain_data(folder):
 
 
 def test_names_checked_and_parameters_substituted_with_model_info(folder):
-    p = load_problem(write(folder, base()), model_info=model_info(), network=NETWORK)
+    p = parse_problem(write(folder, base()), model_info=model_info(), network=NETWORK)
     assert p.controller.inputs[1] is parse("1.4")
     assert p.specs[0].conditions[0].expr is parse("x_lead - x_ego - (10 + 1.4 * v_ego)")
     # unlisted states take their start values, listed ones keep their box
@@ -130,7 +130,7 @@ def test_names_checked_and_parameters_substituted_with_model_info(folder):
     # an override replaces the FMU's value where it is used
     doc = base()
     doc["spec"][0]["where"] = "x_lead >= mu * 1e6"
-    p = load_problem(write(folder, doc), model_info=model_info())
+    p = parse_problem(write(folder, doc), model_info=model_info())
     assert p.specs[0].conditions[0].expr is parse("x_lead - 0.0002 * 1e6")
 
 
@@ -144,18 +144,18 @@ def test_dotted_fmu_names_in_tables(folder):
         "spec": [{"kind": "always", "during": [0, 1], "where": "body.v <= 3"}],
         "analysis": {"steps": 2},
     }) + "[initial]\nbody.x = [0, 1]\n"
-    p = load_problem(write(folder, text), model_info=info, network=SimpleNamespace(n_inputs=1, n_outputs=1))
+    p = parse_problem(write(folder, text), model_info=info, network=SimpleNamespace(n_inputs=1, n_outputs=1))
     assert p.initial == {"body.x": (0.0, 1.0), "body.v": (0.0, 0.0)}
     assert p.controller.inputs == (var("body.x") * 2.0,)
     assert p.specs[0].conditions[0].expr is 3 - var("body.v")
     with pytest.raises(ProblemFileError, match=r"initial.body.y: 'body.y' is not a state of the FMU; did you mean"):
-        load_problem(write(folder, text.replace("body.x = [0, 1]", "body.y = [0, 1]")), model_info=info)
+        parse_problem(write(folder, text.replace("body.x = [0, 1]", "body.y = [0, 1]")), model_info=info)
 
 
 def test_overrides_are_substituted_without_model_info(folder):
     doc = base()
     doc["spec"][0]["where"] = "x_lead * mu >= T_gap"
-    p = load_problem(write(folder, doc))
+    p = parse_problem(write(folder, doc))
     assert p.specs[0].conditions[0].expr is parse("x_lead * 0.0002 - T_gap")
 
 
@@ -167,17 +167,17 @@ def test_open_loop_and_horizon_forms(folder):
     doc["spec"] = [{"kind": "at", "time": 2.5, "where": "x_lead <= 200"},
                    {"kind": "eventually", "during": [1, 2], "where": "v_ego > 0", "name": "moving"},
                    {"kind": "never", "during": [0, 2.5], "where": "x_lead < x_ego"}]
-    p = load_problem(write(folder, doc), model_info=model_info())
+    p = parse_problem(write(folder, doc), model_info=model_info())
     assert p.controller is None and p.steps is None and p.horizon == 2.5
     assert [s.kind for s in p.specs] == ["at", "eventually", "never"]
     assert p.specs[0].window == (2.5, 2.5) and p.specs[1].text == "moving: v_ego > 0"
     doc = base()
     doc["analysis"] = {"horizon": 0.3}
     doc["spec"][0]["during"] = [0, 0.3]
-    assert load_problem(write(folder, doc)).steps == 3
+    assert parse_problem(write(folder, doc)).steps == 3
     doc["name"] = None
     del doc["name"]
-    assert load_problem(write(folder, doc, "other.toml")).name == "other"
+    assert parse_problem(write(folder, doc, "other.toml")).name == "other"
 
 
 def test_paths_are_relative_to_the_problem_file(folder, monkeypatch):
@@ -187,7 +187,7 @@ def test_paths_are_relative_to_the_problem_file(folder, monkeypatch):
     doc["plant"]["fmu"] = "../../ACC.fmu"
     doc["controller"]["onnx"] = "../../controller.onnx"
     monkeypatch.chdir(sub.parent)
-    p = load_problem(write(sub, doc))
+    p = parse_problem(write(sub, doc))
     assert p.fmu == (folder / "ACC.fmu").resolve()
 
 
@@ -295,7 +295,7 @@ def test_each_invalid_key_has_its_message(folder, edit, key, fragment, informed)
     path = write(folder, doc)
     kwargs = {"model_info": MI, "network": NETWORK} if informed else {}
     with pytest.raises(ProblemFileError) as info:
-        load_problem(path, **kwargs)
+        parse_problem(path, **kwargs)
     message = str(info.value)
     assert message.startswith(f"{path}: {key}: "), message
     assert fragment in message, message
@@ -306,31 +306,31 @@ def test_open_loop_needs_horizon_and_steps_need_a_period(folder):
     del doc["controller"]
     path = write(folder, doc)
     with pytest.raises(ProblemFileError, match=r": analysis.steps: counts control periods but there is no"):
-        load_problem(path)
+        parse_problem(path)
     doc = base()
     doc["analysis"] = {"horizon": 0.25}
     with pytest.raises(ProblemFileError, match="analysis.horizon: 0.25 s is not a whole number of control periods"):
-        load_problem(write(folder, doc))
+        parse_problem(write(folder, doc))
 
 
 def test_missing_start_values_must_be_given(folder):
     info = model_info(start={"x_lead": 1.0, "v_lead": None, "x_ego": 0.0, "v_ego": 0.0})
     with pytest.raises(ProblemFileError, match=r"initial.v_lead: state 'v_lead' has no numeric start value"):
-        load_problem(write(folder, base()), model_info=info)
+        parse_problem(write(folder, base()), model_info=info)
 
 
 def test_unreadable_files(folder):
     with pytest.raises(ProblemFileError, match=r"missing.toml: cannot be read"):
-        load_problem(folder / "missing.toml")
+        parse_problem(folder / "missing.toml")
     with pytest.raises(ProblemFileError, match=r"bad.toml: TOML syntax: .*expected a TOML problem file"):
-        load_problem(write(folder, "name = \n", "bad.toml"))
+        parse_problem(write(folder, "name = \n", "bad.toml"))
     (folder / "bin.toml").write_bytes(b"\xff\xfe\x00")
     with pytest.raises(ProblemFileError, match="not UTF-8 text"):
-        load_problem(folder / "bin.toml")
+        parse_problem(folder / "bin.toml")
     with pytest.raises(ProblemFileError, match="too large"):
-        load_problem(write(folder, "# " + "x" * 1_000_001 + "\n", "big.toml"))
+        parse_problem(write(folder, "# " + "x" * 1_000_001 + "\n", "big.toml"))
     with pytest.raises(ProblemFileError, match="cannot be read"):
-        load_problem(folder)
+        parse_problem(folder)
 
 
 def _paths(d, prefix=()):
@@ -374,7 +374,7 @@ def test_fuzzed_problem_files_load_or_give_a_problem_file_error(folder, edits, i
     p = write(folder, doc)
     kwargs = {"model_info": MI, "network": NETWORK} if informed else {}
     try:
-        problem = load_problem(p, **kwargs)
+        problem = parse_problem(p, **kwargs)
     except ProblemFileError as exc:
         assert str(exc).startswith(f"{p}: "), str(exc)
         event("refused at " + str(exc)[len(str(p)) + 2:].split(":")[0].split("[")[0].split(".")[0])
@@ -406,13 +406,13 @@ def test_loads_against_a_real_fmu_and_network(tmp_path):
         "analysis": {"steps": 50},
         "expect": "holds",
     }
-    p = load_problem(write(tmp_path, doc), model_info=info, network=network)
+    p = parse_problem(write(tmp_path, doc), model_info=info, network=network)
     assert set(p.initial) == set(info.states) and p.expect == "holds"
     assert len(p.controller.inputs) == network.n_inputs
     doc["controller"]["outputs"] = {"a_ego": "y[1]"}
     with pytest.raises(ProblemFileError, match=r"controller.outputs.a_ego: .*unknown name 'y\[1\]'"):
-        load_problem(write(tmp_path, doc), model_info=info, network=network)
+        parse_problem(write(tmp_path, doc), model_info=info, network=network)
     doc["controller"]["outputs"] = {"a_ego": "y[0]"}
     doc["spec"][0]["where"] = "x_lead - x_ego >= mu"
-    p = load_problem(write(tmp_path, doc), model_info=info, network=network)
+    p = parse_problem(write(tmp_path, doc), model_info=info, network=network)
     assert p.specs[0].conditions[0].expr.variables() == {"x_lead", "x_ego"}

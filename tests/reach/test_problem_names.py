@@ -1,6 +1,6 @@
 """Problem files in the names of real FMUs: dotted, indexed, quoted and escaped names, each checked against the model description.
 
-The loader under test is ``load_checked``, the one ``verify`` and ``simulate`` use: it reads the
+The loader under test is ``load_problem``, the one ``verify`` and ``simulate`` use: it reads the
 FMU's model description itself. The FMUs are real exports (``FMIREACH_FMUS_REAL``), used in place;
 the tests skip when the corpus is absent.
 """
@@ -22,7 +22,7 @@ from fmireach.errors import FmireachError, ProblemFileError
 from fmireach.expr import parse, var
 from fmireach.expr.names import is_name
 from fmireach.fmu import read_model_description
-from fmireach.reach.problem import load_checked, load_problem
+from fmireach.reach.problem import load_problem, parse_problem
 
 REPO = Path(__file__).parents[2]
 FMUS_REAL = Path(os.environ.get("FMIREACH_FMUS_REAL", REPO.parent / "shared" / "fmus-real"))
@@ -81,7 +81,8 @@ steps = 10
 
 
 def test_dotted_component_names_of_a_dymola_fmu(tmp_path):
-    problem, info = load_checked(emachine_problem(tmp_path))
+    problem = load_problem(emachine_problem(tmp_path))
+    info = problem.model_info
     assert info.states == ("inductor.i",)
     assert problem.initial == {"inductor.i": (0.0, 1.0)}
     assert problem.parameters == {"inductor.L": 0.002}  # a dotted key of an inline table
@@ -90,8 +91,8 @@ def test_dotted_component_names_of_a_dymola_fmu(tmp_path):
     assert problem.inputs == {"w": (0.0, 0.0), "phi": (-0.1, 0.1)}
     # resistor.R is the FMU's parameter, substituted exactly
     assert problem.specs[0].conditions[0].expr is parse("11 - inductor.i")
-    # the one loader of the API, verify and simulate reads the same problem
-    assert fmireach.load_problem(problem.path) == problem
+    # the API, verify and simulate load with this one loader
+    assert fmireach.load_problem is load_problem and fmireach.reach.load_problem is load_problem
 
 
 @pytest.mark.parametrize("initial", [
@@ -102,13 +103,13 @@ def test_dotted_component_names_of_a_dymola_fmu(tmp_path):
     "\"'inductor.i'\" = [0, 1]",      # the quoted Modelica identifier of a flat model
 ])
 def test_every_toml_spelling_of_a_dotted_key_is_the_same_state(tmp_path, initial):
-    problem, _ = load_checked(emachine_problem(tmp_path, initial))
+    problem = load_problem(emachine_problem(tmp_path, initial))
     assert problem.initial == {"inductor.i": (0.0, 1.0)}
 
 
 def test_a_sub_table_is_joined_into_dotted_names(tmp_path):
     path = emachine_problem(tmp_path, "", table=("[analysis]", "[initial.inductor]\ni = [0, 1]\n[analysis]"))
-    assert load_checked(path)[0].initial == {"inductor.i": (0.0, 1.0)}
+    assert load_problem(path).initial == {"inductor.i": (0.0, 1.0)}
 
 
 @pytest.mark.parametrize("initial, message", [
@@ -120,7 +121,7 @@ def test_a_sub_table_is_joined_into_dotted_names(tmp_path):
 def test_one_state_written_twice_is_an_error(tmp_path, initial, message):
     path = emachine_problem(tmp_path, initial)
     with pytest.raises(ProblemFileError, match=re.escape(f"{path}: {message}")):
-        load_checked(path)
+        load_problem(path)
 
 
 @pytest.mark.parametrize("edit, key, name", [
@@ -135,7 +136,7 @@ def test_one_state_written_twice_is_an_error(tmp_path, initial, message):
 def test_a_name_the_fmu_does_not_list_is_one_error_with_the_closest_names(tmp_path, edit, key, name):
     path = emachine_problem(tmp_path, edit=edit)
     with pytest.raises(ProblemFileError) as info:
-        load_checked(path)
+        load_problem(path)
     message = str(info.value)
     assert message.startswith(f"{path}: {key}: ") and name in message, message
     assert "did you mean '" in message and "\n" not in message, message
@@ -158,7 +159,7 @@ def test_a_name_the_fmu_does_not_list_is_one_error_with_the_closest_names(tmp_pa
 def test_a_variable_of_the_fmu_in_the_wrong_place_is_named_for_what_it_is(tmp_path, edit, message):
     path = emachine_problem(tmp_path, edit=edit)
     with pytest.raises(ProblemFileError, match=re.escape(f"{path}: {message}")):
-        load_checked(path)
+        load_problem(path)
 
 
 def pendulum_problem(tmp_path: Path, initial: str, where: str) -> Path:
@@ -191,7 +192,8 @@ horizon = 1
 def test_array_elements_of_an_openmodelica_fmu(tmp_path):
     path = pendulum_problem(tmp_path, '"bodycylinder1.body.w_a[1]" = [0, 0.1]\nbodycylinder1.body."w_a[2]" = 0.2',
                             "bodycylinder1.body.w_a[1] + bodycylinder1.body.w_a[ 2 ] <= bodycylinder1.angles_start[2]")
-    problem, info = load_checked(path)
+    problem = load_problem(path)
+    info = problem.model_info
     assert set(problem.initial) == set(info.states)
     assert problem.initial["bodycylinder1.body.w_a[1]"] == (0.0, 0.1)
     assert problem.initial["bodycylinder1.body.w_a[2]"] == (0.2, 0.2)
@@ -203,7 +205,7 @@ def test_an_index_belongs_to_the_name(tmp_path):
     condition = "bodycylinder1.body.w_a[1] + bodycylinder1.body.w_a[ 2 ] <= bodycylinder1.angles_start[2]"
     path = pendulum_problem(tmp_path, '"bodycylinder1.body.w_a[1]" = [0, 0.1]', condition)
     text = path.read_text()
-    (q,) = load_checked(path)[0].specs[0].conditions
+    (q,) = load_problem(path).specs[0].conditions
     assert q.expr is parse("0.5 - (bodycylinder1.body.w_a[1] + bodycylinder1.body.w_a[2])")
     # an array written without its index is no variable; the message offers its elements
     condition = condition.replace("angles_start[2]", "body.w_a")
@@ -211,13 +213,13 @@ def test_an_index_belongs_to_the_name(tmp_path):
     with pytest.raises(ProblemFileError, match=re.escape(
             f"at column {condition.rindex('bodycylinder1') + 1}: unknown name 'bodycylinder1.body.w_a'; did you mean "
             "'bodycylinder1.body.w_a[1]', 'bodycylinder1.body.w_a[2]' or 'bodycylinder1.body.w_a[3]'?")) as info:
-        load_checked(path)
+        load_problem(path)
     assert str(info.value).startswith(f"{path}: spec[0].where: condition {condition[:77]!r}"[:-1])
     # the tail of a hierarchical name leads to the whole one
     path.write_text(text.replace('"bodycylinder1.body.w_a[1]" = [0, 0.1]', '"body.w_a[1]" = [0, 0.1]'))
     with pytest.raises(ProblemFileError, match=re.escape(
             "initial.body.w_a[1]: 'body.w_a[1]' is not a state of the FMU; did you mean 'bodycylinder1.body.w_a[1]'")):
-        load_checked(path)
+        load_problem(path)
 
 
 def test_quoted_modelica_identifiers_denote_the_fmu_variable(tmp_path):
@@ -225,7 +227,7 @@ def test_quoted_modelica_identifiers_denote_the_fmu_variable(tmp_path):
     path = pendulum_problem(tmp_path, "\"'bodycylinder1.body.w_a[1]'\" = [0, 0.1]",
                             "'bodycylinder1.body.w_a[1]' - 'bodycylinder1.body.w_a'[2] >= -1")
     path.write_text(path.read_text().replace('"t[1]" = 0', '"\'t[1]\'" = 0'))
-    problem, _ = load_checked(path)
+    problem = load_problem(path)
     assert problem.initial["bodycylinder1.body.w_a[1]"] == (0.0, 0.1)
     assert problem.inputs["t[1]"] == (0.0, 0.0)
     assert problem.specs[0].conditions[0].expr is parse("bodycylinder1.body.w_a[1] - bodycylinder1.body.w_a[2] - (-1)")
@@ -235,7 +237,7 @@ def test_escaped_openmodelica_names_are_plain_identifiers(tmp_path):
     # OpenModelica writes $STATESET1 as _D_STATESET1: an identifier like any other
     path = pendulum_problem(tmp_path, '_D_STATESET1 = { "x[1]" = [0, 0.1] }',
                             "_D_STATESET1.x[1] + 2 * _D_STATESET1.x[3] <= 1")
-    problem, _ = load_checked(path)
+    problem = load_problem(path)
     assert problem.initial["_D_STATESET1.x[1]"] == (0.0, 0.1)
     assert problem.specs[0].conditions[0].expr.variables() == {"_D_STATESET1.x[1]", "_D_STATESET1.x[3]"}
 
@@ -287,17 +289,17 @@ steps = 2
 """
     path = tmp_path / "problem.toml"
     path.write_text(text)
-    problem = load_problem(path, model_info=info, network=two_outputs)
+    problem = parse_problem(path, model_info=info, network=two_outputs)
     assert problem.controller.inputs == (var("y[1]"), var("x"))
     assert problem.controller.outputs == {"u": var("y[1]") - var("y[0]")}
     assert problem.specs[0].conditions[0].expr is 1 - var("y[1]")
     path.write_text(text.replace('u = "y[1] - y[0]"', 'u = "y[1] - x"'))
     with pytest.raises(ProblemFileError, match=r"controller.outputs.u: .* 'x' is a state of the FMU, not a network "
                                                  r"output; known names: y\[0\], y\[1\]$"):
-        load_problem(path, model_info=info, network=two_outputs)
+        parse_problem(path, model_info=info, network=two_outputs)
     path.write_text(text.replace('where = "y[1] <= 1"', 'where = "y[0] <= 1"'))
     with pytest.raises(ProblemFileError, match=r"spec\[0\].where: .* unknown name 'y\[0\]'; did you mean 'y\[1\]'\?$"):
-        load_problem(path, model_info=info, network=two_outputs)
+        parse_problem(path, model_info=info, network=two_outputs)
 
 
 DAMPER = """\
@@ -384,7 +386,7 @@ def test_a_missing_array_element_input_is_asked_for_as_a_quoted_key(tmp_path):
     with pytest.raises(ProblemFileError, match=re.escape(
             "inputs: FMU input 'f[2]' is neither driven by [controller].outputs nor listed; "
             'expected e.g. "f[2]" = 0.0 or "f[2]" = [lo, hi] in [inputs]')):
-        load_checked(path)
+        load_problem(path)
 
 
 DRIVER = FMUS_REAL / "OpenModelica1.18.0_VehProp.SimulationModel.Driver_2.fmu"  # add1.u2 shares integrator.y's vr
@@ -414,7 +416,7 @@ where = "add1.u2 <= 1"
 [analysis]
 steps = 10
 """)
-    problem, _ = load_checked(path)
+    problem = load_problem(path)
     assert problem.initial["integrator.y"] == (-0.1, 0.1)
     assert problem.inputs == {"v_is": (9.9, 10.1)}
     # integrator.k is a parameter (0.0): substituted; the alias is the state
@@ -422,4 +424,4 @@ steps = 10
     assert problem.specs[0].conditions[0].expr.variables() == {"integrator.y"}
     path.write_text(path.read_text().replace('add1.u2 = [-0.1, 0.1]', '"integrator.y" = [0, 1]\nadd1.u2 = [0, 1]'))
     with pytest.raises(ProblemFileError, match="'integrator.y' is given twice"):
-        load_checked(path)
+        load_problem(path)
