@@ -1,0 +1,78 @@
+"""The model that the Modelica-subset parser produces: declarations, equations, derivatives (plain data).
+
+``Model.rhs`` evaluates it with floats, for tests and cross-checks; the C the
+exporter writes from it is ``fmireach.fmu.export``'s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from fmireach.fmu.modelica.expr import TIME, Expr, evaluate
+
+
+@dataclass(frozen=True)
+class Declaration:
+    """One ``Real`` declaration; ``kind`` is parameter, calculatedParameter, input, output, state or local.
+
+    A calculatedParameter (a parameter bound to an expression of other
+    parameters) has no ``start``: its value is computed (``Model.bound``).
+    ``minimum``/``maximum`` are the declared ``min``/``max``, not enforced.
+    """
+
+    kind: str
+    name: str
+    start: float | None
+    unit: str | None
+    description: str | None
+    line: int
+    col: int = 0
+    minimum: float | None = None
+    maximum: float | None = None
+
+
+@dataclass(frozen=True)
+class Equation:
+    """``der(target) = rhs`` (``is_derivative``) or ``target = rhs``."""
+
+    target: str
+    rhs: Expr
+    is_derivative: bool
+    line: int
+
+
+@dataclass(frozen=True)
+class Model:
+    """A parsed and checked model: declarations in source order, equations ready to compute.
+
+    ``algebraic`` holds the algebraic equations in an order in which each only
+    reads parameters, inputs, states and variables computed before it;
+    ``derivatives`` maps each state (declaration order) to its right-hand side;
+    ``bound`` computes the calculated parameters from the others, in
+    dependency order. Constants are already replaced by their values.
+    """
+
+    name: str
+    description: str | None
+    declarations: tuple[Declaration, ...]
+    algebraic: tuple[Equation, ...]
+    derivatives: dict[str, Expr]
+    bound: tuple[Equation, ...] = ()
+
+    def of_kind(self, kind: str) -> tuple[Declaration, ...]:
+        """Return the declarations of one kind, in source order."""
+        return tuple(d for d in self.declarations if d.kind == kind)
+
+    @property
+    def states(self) -> tuple[str, ...]:
+        """Return the state names in declaration order."""
+        return tuple(d.name for d in self.of_kind("state"))
+
+    def rhs(self, state_values: dict[str, float], env: dict[str, float], time: float = 0.0) -> dict[str, float]:
+        """Return der(x) for every state at ``time``, floats (parameters and inputs in ``env``)."""
+        values = {TIME: time}
+        values.update(env)
+        values.update(state_values)
+        for equation in self.bound + self.algebraic:
+            values[equation.target] = evaluate(equation.rhs, values)
+        return {x: evaluate(e, values) for x, e in self.derivatives.items()}
