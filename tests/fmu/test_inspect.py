@@ -9,6 +9,7 @@ import pytest
 
 from fmireach.cli import main
 from fmireach.expr import parse
+from fmireach.fmu.export import export_file
 from fmireach.fmu.extract import extract
 from models.builders import two_mass
 from models.pendulum import pendulum
@@ -49,6 +50,38 @@ def test_human_output(fmu, capsys):
     assert "der(theta) = omega" in out
     assert "cross-check: passed at 120 points against the shipped binary" in out
     assert "parameters: g = 9.81" in out
+
+
+SPIN = """model Spin
+  parameter Real m = 2.0;
+  parameter Real l = 0.5;
+  parameter Real J = m*l^2;
+  input Real u;
+  output Real y;
+  Real x(start = 1.0);
+equation
+  J*der(x) = -x + u;
+  y = x;
+end Spin;
+"""
+
+
+def test_variable_columns_are_as_wide_as_their_widest_entry(tmp_path, capsys):
+    # a calculated parameter's causality, calculatedParameter (19 characters), is the widest there is
+    (tmp_path / "Spin.mo").write_text(SPIN)
+    fmu = export_file(tmp_path / "Spin.mo", tmp_path / "Spin.fmu")
+    assert main(["inspect", str(fmu)]) == 0
+    out = capsys.readouterr().out
+    assert out.split("variables:\n")[1].split("parameters:")[0].splitlines() == [
+        "  time   independent         continuous Real",
+        "  m      parameter           fixed      Real = 2.0",
+        "  l      parameter           fixed      Real = 0.5",
+        "  J      calculatedParameter fixed      Real",
+        "  u      input               continuous Real = 0.0",
+        "  y      output              continuous Real",
+        "  x      local               continuous Real = 1.0",
+        "  der(x) local               continuous Real",
+    ]
 
 
 def test_too_few_points_is_exit_2(fmu, capsys):
