@@ -447,11 +447,42 @@ class Dask(Executor):
         self.client.close()
 
 
-def executor(jobs: int | None = None, scheduler: str | None = None, limits: Limits | None = None) -> Executor:
-    """Return the executor asked for: Dask when ``scheduler`` is given, else ``jobs`` local processes (1: in-process)."""
+class Adaptive(Executor):
+    """Local worker processes for batches of cells, this process for a batch of one.
+
+    A worker costs a process start and the plant's loading, which the process
+    that loaded the problem has done already: one cell runs here (with the same
+    limits, checked inside the cell), several in ``jobs`` workers.
+    """
+
+    def __init__(self, jobs: int, limits: Limits | None = None):
+        super().__init__(limits)
+        self.here = InProcess(self.limits)
+        self.workers = LocalProcesses(jobs, self.limits)
+
+    def _map(self, tasks: list) -> list[CellResult]:
+        runner = self.here if len(tasks) == 1 else self.workers
+        results = runner.map(tasks)
+        self.halted = runner.halted
+        return results
+
+    def close(self) -> None:
+        """Return nothing; stop the workers, if any started."""
+        self.workers.close()
+
+
+def executor(jobs: int | None = None, scheduler: str | None = None, limits: Limits | None = None,
+             asked: bool = True) -> Executor:
+    """Return the executor asked for: Dask when ``scheduler`` is given, else ``jobs`` local processes (1: in-process).
+
+    ``asked=False`` (the number of jobs is a default, not the user's): a batch of one cell runs
+    in this process instead of starting a worker for it (``Adaptive``).
+    """
     if scheduler:
         return Dask(scheduler, limits=limits)
     jobs = jobs if jobs is not None else (os.cpu_count() or 1)
     if jobs < 1:
         raise InputError(f"--jobs {jobs}: expected a positive number of worker processes")
-    return InProcess(limits) if jobs == 1 else LocalProcesses(jobs, limits)
+    if jobs == 1:
+        return InProcess(limits)
+    return LocalProcesses(jobs, limits) if asked else Adaptive(jobs, limits)

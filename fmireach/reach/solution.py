@@ -38,7 +38,8 @@ QUICK_SAMPLES = 16
 class ReachOptions:
     """Settings of ``reach`` beyond the problem file's ``[analysis]``.
 
-    - ``jobs`` (None: the number of cores; 1: in this process): local worker processes;
+    - ``jobs`` (None: the number of cores, and a batch of one cell in this process; 1: in this process):
+      local worker processes;
     - ``scheduler`` (None): address ``tcp://HOST:PORT`` of a Dask scheduler, instead of local processes;
     - ``max_cells`` (None: the problem's ``max_cells``, at least its manual grid): refinement budget;
     - ``falsify`` (True): simulate before and after the proof; False proves only (never "violated");
@@ -158,8 +159,10 @@ def _analyse(solution: Solution, options: ReachOptions, limits: ex.Limits, budge
             if solution.witness is not None:
                 return
         jobs = options.jobs if options.jobs is not None else (os.cpu_count() or 1)
-        # no worker processes when there can only be one cell (the plant is already loaded here)
-        runner = ex.executor(min(jobs, budget) if jobs >= 1 else jobs, options.scheduler, limits)
+        # no worker processes when there can only be one cell, nor, unless asked, for a batch of one
+        # (the plant is already loaded here)
+        runner = ex.executor(min(jobs, budget) if jobs >= 1 else jobs, options.scheduler, limits,
+                             asked=options.jobs is not None)
         try:
             solution.cells = refine(problem, lambda cells: runner.map([(problem, c.lo, c.hi) for c in cells]),
                                     budget, progress, halted=lambda: runner.halted is not None)

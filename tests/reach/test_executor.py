@@ -88,3 +88,23 @@ def test_bad_executor_settings_are_input_errors():
     pytest.importorskip("distributed")
     with pytest.raises(InputError, match="--scheduler tcp://127.0.0.1:9"):
         ex.Dask("tcp://127.0.0.1:9", timeout=2)
+
+
+def test_a_single_cell_starts_no_worker_unless_jobs_are_asked_for(monkeypatch):
+    import fmireach
+
+    started = []
+    real = ex._Worker
+
+    def counted(context):
+        started.append(context)
+        return real(context)
+
+    monkeypatch.setattr(ex, "_Worker", counted)
+    problem = load_problem(ROOT / "examples" / "tora_heterogeneous" / "problem.toml")
+    solution = fmireach.reach(problem, ReachOptions(jobs=None, max_cells=4, falsify=False))
+    assert solution.verdict == "holds" and len(solution.cells) == 1 and started == []
+    for asked, kind in ((False, ex.Adaptive), (True, ex.LocalProcesses)):
+        runner = ex.executor(2, asked=asked)
+        assert isinstance(runner, kind)
+        runner.close()
