@@ -253,17 +253,24 @@ class Plant:
         else:
             verdict, vtime, vreason = status, when, reason
         sens = self._split_scores(last, width) if verdict != HOLDS else _sensitivity(x, width)
-        explanation = None if explained is None else self._explain(explained, *held[explained], width, sens)
+        wide = [self.states[j] for j in np.flatnonzero(width > 0)]
+        scores = {s: float(v) for s, v in zip(self.states, sens) if s in wide}
+        if explained is not None:
+            explanation = self._explain(explained, *held[explained], wide, scores)
+        elif verdict == UNKNOWN and status is not None:
+            # the flowpipe stopped: smaller cells are what keeps an enclosure from blowing up
+            explanation = reasons.stopped_flowpipe(reason, when, scores, self.problem.analysis,
+                                                   _grid_cells(self.problem))
+        else:
+            explanation = None
         return CellResult(lo, hi, verdict, vtime, vreason, segments, controls,
                           [(r.status, r.time, r.reason) for r in results], sens, time.perf_counter() - start,
                           explanation=explanation)
 
-    def _explain(self, index: int, c: SegmentCheck, seg, x: TMVector, width: np.ndarray,
-                 sensitivity: Sequence[float]) -> dict:
+    def _explain(self, index: int, c: SegmentCheck, seg, x: TMVector, wide: Sequence[str], scores: dict) -> dict:
         """Return the explanation of spec ``index`` undecided on ``c`` (segment ``seg`` of the period from ``x``;
-        ``sensitivity`` the cell's split scores, one per state)."""
+        ``wide`` the states the cell does not fix, ``scores`` their split scores)."""
         spec = self.problem.specs[index]
-        wide = [self.states[j] for j in np.flatnonzero(width > 0)]
         # what cannot be measured is left out of the explanation: it never changes the cell's result
         try:
             shares = reasons.breakdown(spec, c, seg, self.integrated, wide)
@@ -273,9 +280,7 @@ class Plant:
             boxed = reasons.relaxation_share(self.network, self._network_input(x)[0]) if self.controls else None
         except (FmireachError, ArithmeticError, ValueError):
             boxed = None
-        cells = math.prod(self.problem.analysis.split.values()) if self.problem.analysis.split else 1
-        scores = {s: float(v) for s, v in zip(self.states, sensitivity) if s in wide}
-        return reasons.explain(spec, index, c, shares, boxed, self.problem.analysis, cells, scores)
+        return reasons.explain(spec, index, c, shares, boxed, self.problem.analysis, _grid_cells(self.problem), scores)
 
     def _split_scores(self, x: TMVector, width: np.ndarray) -> tuple[float, ...]:
         """Return, per state of the cell, how much bisecting the cell along it would narrow the controls.
@@ -388,6 +393,11 @@ def _check_parameter_conditions(problem: Problem, ode) -> None:
                            "(a hybrid model); analyse up to that time")
         raise FMUError(f"{problem.fmu}: side condition {text} ({origin}) fails for the parameters; "
                        "the equations are not valid for them")
+
+
+def _grid_cells(problem: Problem) -> int:
+    """Return the number of cells of the problem's manual split (``[analysis].split``)."""
+    return math.prod(problem.analysis.split.values()) if problem.analysis.split else 1
 
 
 def _landings(specs: Sequence[Spec], t0: float, t1: float) -> list[float]:

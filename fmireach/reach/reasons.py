@@ -131,15 +131,8 @@ def _suggestions(spec: Spec, m: dict, shares: dict | None, boxed: float | None, 
     out = []
     split = _split(spec, shares, analysis, scores)
     if split is not None:
-        out.append(split)
-        pieces = math.prod(split["value"].values()) // math.prod(analysis.split.values() or [1])
-        out.append({"knob": "max_cells", "value": cells * pieces,
-                    "text": f"--max-cells {cells * pieces} (refine the unknown cells automatically instead)"})
-    orders = [{"knob": "space_order", "value": analysis.space_order + 1,
-               "text": f"space_order = {analysis.space_order + 1} in [analysis] "
-                       "(keep more of the Taylor models' dependence on the initial set)"},
-              {"knob": "taylor_order", "value": analysis.taylor_order + 2,
-               "text": f"taylor_order = {analysis.taylor_order + 2} in [analysis] (smaller integration remainders)"}]
+        out.extend([split[0], _more_cells(cells, split[1])])
+    orders = _orders(analysis)
     out.extend(orders if m["dominant"] == "integration remainder" else orders[:1])
     if boxed is not None:
         network = {"knob": "network_pieces", "value": 2 * analysis.network_pieces,
@@ -149,8 +142,8 @@ def _suggestions(spec: Spec, m: dict, shares: dict | None, boxed: float | None, 
     return out
 
 
-def _split(spec: Spec, shares: dict | None, analysis, scores: dict) -> dict | None:
-    """Return the split suggestion: pieces along the best-scored state (``explain``; their number: module
+def _split(spec: Spec, shares: dict | None, analysis, scores: dict) -> tuple[dict, int] | None:
+    """Return the split suggestion and its pieces along the best-scored state (``explain``; their number: module
     docstring), or None when the linear part alone crosses the bound (no split proves it) or the pieces would
     exceed MAX_PIECES."""
     if shares is None or not shares["states"]:
@@ -166,13 +159,48 @@ def _split(spec: Spec, shares: dict | None, analysis, scores: dict) -> dict | No
     pieces = max(2, math.ceil(rest / slack))
     if pieces > MAX_PIECES:
         return None
+    why = (f"{pieces} pieces along {state}, where splitting narrows most: smaller cells shrink the nonlinear "
+           f"terms and remainders, {rest:.3g}, toward the linear part's slack, {slack:.3g}")
+    return _split_knob(analysis, state, pieces, why), pieces
+
+
+def stopped_flowpipe(reason: str, when: float | None, scores: dict, analysis, cells: int = 1) -> dict:
+    """Return the explanation of a cell whose flowpipe stopped (a step that cannot be proved): ``reason`` at
+    ``when``, no spec or margin, and the knobs that keep an enclosure from blowing up: smaller cells along the
+    best-scored state (``scores``: ``explain``), then the space order."""
+    out = []
+    if scores and max(scores.values()) > 0:
+        state = max(scores, key=scores.get)
+        out = [_split_knob(analysis, state, 2, f"halve the cells along {state}, where splitting narrows most: "
+                                               "smaller cells keep the Taylor models from blowing up"),
+               _more_cells(cells, 2)]
+    t = [when, when] if when is not None else None
+    return {"spec": None, "text": reason, "time": t, "condition": None, "relation": None, "bound": None,
+            "enclosure": None, "width": None, "crossing": None, "dominant": "integration remainder",
+            "shares": None, "suggestions": out + _orders(analysis)}
+
+
+def _split_knob(analysis, state: str, pieces: int, why: str) -> dict:
+    """Return the suggestion of ``[analysis].split`` with ``pieces`` times the pieces along ``state``."""
     value = dict(analysis.split)
     value[state] = value.get(state, 1) * pieces
     written = ", ".join(f"{s} = {n}" for s, n in value.items())
-    return {"knob": "split", "value": value,
-            "text": f"split = {{ {written} }} in [analysis] ({pieces} pieces along {state}, where splitting narrows most: "
-                    f"smaller cells shrink the nonlinear terms and remainders, {rest:.3g}, toward the linear "
-                    f"part's slack, {slack:.3g})"}
+    return {"knob": "split", "value": value, "text": f"split = {{ {written} }} in [analysis] ({why})"}
+
+
+def _more_cells(cells: int, pieces: int) -> dict:
+    """Return the suggestion of refinement with ``pieces`` times the grid's ``cells``."""
+    return {"knob": "max_cells", "value": cells * pieces,
+            "text": f"--max-cells {cells * pieces} (refine the unknown cells automatically instead)"}
+
+
+def _orders(analysis) -> list[dict]:
+    """Return the order suggestions: one more space order, two more Taylor orders in time."""
+    return [{"knob": "space_order", "value": analysis.space_order + 1,
+             "text": f"space_order = {analysis.space_order + 1} in [analysis] "
+                     "(keep more of the Taylor models' dependence on the initial set)"},
+            {"knob": "taylor_order", "value": analysis.taylor_order + 2,
+             "text": f"taylor_order = {analysis.taylor_order + 2} in [analysis] (smaller integration remainders)"}]
 
 
 def for_run(cells: Sequence, first: int, grid_cells: int, states: Sequence[str]) -> dict | None:

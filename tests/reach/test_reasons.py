@@ -154,3 +154,20 @@ def test_an_eventually_reason_points_inside_its_window(plant):
     assert m and 1 <= float(m.group(1)) < float(m.group(2)) <= 2 and 1 <= s.time <= 2
     e = s.explanation
     assert e["text"] == "eventually during [1, 2]: x <= -0.3" and 1 <= e["time"][0] < e["time"][1] <= 2
+
+
+def test_a_flowpipe_that_stops_is_explained_with_smaller_cells_that_reach_further(plant):
+    # a stiff oscillator (mu = 5) from a wide box: no step can be proved after about 0.07 s
+    text = PROBLEM.replace('fmu = "VanDerPol.fmu"', 'fmu = "VanDerPol.fmu"\nparameters = { mu = 5 }')
+    text = text.replace("[0.7, 1.3]", "[0.0, 3.0]").replace("[-0.3, 0.3]", "[-3, 3]")
+    text = text.replace("during = [0, 2]", "during = [0, 0.1]").replace("steps = 20", "steps = 1\nmin_step = 0.001")
+    s = reach(load_problem(_problem(plant, "stiff.toml", text)), ReachOptions(jobs=1, falsify=False))
+    e = s.explanation
+    assert s.verdict == UNKNOWN and "no step of at least min_step = 0.001 could be validated" in e["text"]
+    assert e["spec"] is None and e["enclosure"] is None and e["time"] == [s.time, s.time]
+    first = e["suggestions"][0]
+    assert first["knob"] == "split" and list(first["value"].values()) == [2]
+    written = ", ".join(f"{k} = {v}" for k, v in first["value"].items())
+    halves = text.replace("steps = 1", f"steps = 1\nsplit = {{ {written} }}")
+    later = reach(load_problem(_problem(plant, "stiff_split.toml", halves)), ReachOptions(jobs=1, falsify=False))
+    assert later.verdict == UNKNOWN and later.time > s.time
