@@ -17,8 +17,9 @@ import numpy as np
 import pytest
 
 from fmireach import cli
+from fmireach.expr import parse_condition
 from fmireach.reach.solution import ReachOptions, load_problem, reach
-from fmireach.reach.spec import HOLDS, UNKNOWN, VIOLATED
+from fmireach.reach.spec import HOLDS, UNKNOWN, VIOLATED, Spec
 
 onnx = pytest.importorskip("onnx")
 
@@ -171,3 +172,61 @@ def test_a_flowpipe_that_stops_is_explained_with_smaller_cells_that_reach_furthe
     halves = text.replace("steps = 1", f"steps = 1\nsplit = {{ {written} }}")
     later = reach(load_problem(_problem(plant, "stiff_split.toml", halves)), ReachOptions(jobs=1, falsify=False))
     assert later.verdict == UNKNOWN and later.time > s.time
+
+
+def _network(directory: Path, name: str, relu: bool):
+    """Return a 2-2-1 float64 network: Gemm, Relu when asked, Gemm."""
+    from onnx import TensorProto, helper, numpy_helper
+
+    from fmireach.nn import load
+
+    nodes = [helper.make_node("Gemm", ["x", "W1", "b1"], ["h"])]
+    nodes += [helper.make_node("Relu", ["h"], ["r"]), helper.make_node("Gemm", ["r", "W2", "b2"], ["y"])] if relu \
+        else [helper.make_node("Gemm", ["h", "W2", "b2"], ["y"])]
+    weights = {"W1": np.array([[1.0, -1.0], [0.5, 1.0]]), "b1": np.zeros(2), "W2": np.array([[1.0], [2.0]]),
+               "b2": np.zeros(1)}
+    graph = helper.make_graph(nodes, name, [helper.make_tensor_value_info("x", TensorProto.DOUBLE, [1, 2])],
+                              [helper.make_tensor_value_info("y", TensorProto.DOUBLE, [1, 1])],
+                              [numpy_helper.from_array(v, k) for k, v in weights.items()])
+    path = directory / f"{name}.onnx"
+    onnx.save(helper.make_model(graph, opset_imports=[helper.make_opsetid("", 13)]), str(path))
+    return load(path)
+
+
+def test_the_network_relaxation_is_told_from_the_input_generators(tmp_path):
+    from fmireach.reach.reasons import relaxation_share
+    from fmireach.sets import Zonotope
+
+    z = Zonotope([0.3, 0.2], 0.1 * np.eye(2))
+    # an affine network adds only the bound of its own rounding
+    assert relaxation_share(_network(tmp_path, "affine", relu=False), z) < 1e-12
+    # h = (x + y / 2, y - x): the second ReLU is undecided on [-0.3, 0.1]; its DeepZ relaxation (slope 1/4,
+    # offset and new generator 3/80) reaches the output with weight 2: 0.075 of the output's 0.05 + 0.1 + 0.075
+    relu = _network(tmp_path, "relu", relu=True)
+    assert relaxation_share(relu, z) == pytest.approx(1 / 3, abs=1e-12)
+    # where both neurons are active the ReLU is exact again
+    assert relaxation_share(relu, Zonotope([10.0, 12.0], 0.1 * np.eye(2))) < 1e-12
+
+
+def test_the_dominant_cause_orders_the_suggestions():
+    from fmireach.reach.problem import AnalysisOptions
+    from fmireach.reach.reasons import explain
+
+    s = Spec("always", (0.0, 1.0), parse_condition("x >= 0").inequalities, "x >= 0")
+    check = s.check_segment((0.0, 1.0), hull={"x": (-0.1, 1.9)})
+    # centre 0.9, linear part 0.2 (slack 0.7), the rest 0.8: two pieces along x
+    shares = {"initial set": 0.3, "linear": 0.2, "carried": 0.4, "remainder": 0.3, "centre": 0.9,
+              "states": {"x": 0.25, "y": 0.05}}
+    a = AnalysisOptions()
+    e = explain(s, 0, check, shares, 0.9, a, 1, {"x": 0.0, "y": 0.0})
+    assert e["dominant"] == "network relaxation" and e["shares"]["remainders"] == pytest.approx(0.7)
+    assert [k["knob"] for k in e["suggestions"]] == ["network_pieces", "split", "max_cells", "space_order"]
+    assert e["suggestions"][0]["value"] == 2 * a.network_pieces and e["suggestions"][1]["value"] == {"x": 2}
+    e = explain(s, 0, check, shares, 0.1, a, 1, {"x": 0.0, "y": 0.3})
+    assert e["dominant"] == "integration remainder"
+    assert [k["knob"] for k in e["suggestions"]] == ["split", "max_cells", "space_order", "taylor_order",
+                                                     "network_pieces"]
+    assert e["suggestions"][0]["value"] == {"y": 2}  # the split scores name the side, as refinement bisects it
+    # the linear part alone crosses: no split is offered
+    e = explain(s, 0, check, dict(shares, centre=0.1), None, a)
+    assert [k["knob"] for k in e["suggestions"]] == ["space_order", "taylor_order"]
