@@ -42,6 +42,8 @@ from fmireach.reach.spec import UNKNOWN, SegmentCheck, Spec
 
 #: Most pieces a split suggestion asks for along one state; beyond it the next knob is suggested instead.
 MAX_PIECES = 64
+#: Most coefficients per Taylor model for which ``breakdown`` unfolds the remainder coordinates.
+MAX_UNFOLDED = 20000
 #: Share of the network output's width in relaxation generators above which the remainders are the network's.
 BOXED = 0.5
 
@@ -50,19 +52,29 @@ def breakdown(spec: Spec, check: SegmentCheck, seg, names: Sequence[str], wide: 
     """Return the shares of the worst conjunct's width over the check's times: initial set (per state), remainders.
 
     The conjunct is evaluated on the segment's Taylor models with the
-    remainder coordinates unfolded into variables of their own; None when it
-    leaves its domain or is no Taylor model there.
+    remainder coordinates unfolded into variables of their own (up to
+    ``MAX_UNFOLDED`` coefficients; beyond, bounded into the remainder); None
+    when it leaves its domain or is no Taylor model there.
     """
     from fmireach.arith import TaylorModel
 
+    from fmireach.ode import TMVector
+
     k = spec.worst(check.bounds)
-    unfolded = SimpleNamespace(jet=tuple(v.unfold() for v in seg.jet), lagrange_lo=seg.lagrange_lo,
-                               lagrange_hi=seg.lagrange_hi)
-    sl, sh = local_times(seg, *check.t)
-    x = segment_models(unfolded, len(names), sl, sh)
     rows = [list(names).index(v) for v in spec.variables]
-    tms = {v: TaylorModel(x.coeffs[r], (float(x.lo[r]), float(x.hi[r])), x.nvars, x.order)
-           for v, r in zip(spec.variables, rows)}
+    first = seg.jet[0]
+    # the spec's variables only; their remainder coordinates unfolded unless that makes the models too large
+    # (then they are bounded into the remainder, which takes their share)
+    wide_basis = math.comb(first.nvars + first.extra + first.order, first.order) <= MAX_UNFOLDED
+    jet = []
+    for v in seg.jet:
+        v = TMVector(v.coeffs[rows], v.lo[rows], v.hi[rows], v.nvars, v.order, v.extra)
+        jet.append(v.unfold() if wide_basis else v)
+    sl, sh = local_times(seg, *check.t)
+    x = segment_models(SimpleNamespace(jet=tuple(jet), lagrange_lo=seg.lagrange_lo[rows],
+                                       lagrange_hi=seg.lagrange_hi[rows]), len(rows), sl, sh)
+    tms = {v: TaylorModel(x.coeffs[i], (float(x.lo[i]), float(x.hi[i])), x.nvars, x.order)
+           for i, v in enumerate(spec.variables)}
     g = spec.condition_values(tms)[k]
     if not isinstance(g, TaylorModel) or not np.all(np.isfinite(g.coeffs)):
         return None
