@@ -277,10 +277,11 @@ class Plant:
         except (FmireachError, ArithmeticError, ValueError):
             shares = None
         try:
-            boxed = reasons.relaxation_share(self.network, self._network_input(x)[0]) if self.controls else None
+            relaxation = reasons.relaxation_share(self.network, self._network_input(x)[0]) if self.controls else None
         except (FmireachError, ArithmeticError, ValueError):
-            boxed = None
-        return reasons.explain(spec, index, c, shares, boxed, self.problem.analysis, _grid_cells(self.problem), scores)
+            relaxation = None
+        return reasons.explain(spec, index, c, shares, relaxation, self.problem.analysis, _grid_cells(self.problem),
+                               scores)
 
     def _split_scores(self, x: TMVector, width: np.ndarray) -> tuple[float, ...]:
         """Return, per state of the cell, how much bisecting the cell along it would narrow the controls.

@@ -37,6 +37,8 @@ from typing import Sequence
 
 import numpy as np
 
+from fmireach.arith import TaylorModel
+from fmireach.ode import TMVector
 from fmireach.reach.segments import local_times, segment_models
 from fmireach.reach.spec import UNKNOWN, SegmentCheck, Spec
 
@@ -45,7 +47,7 @@ MAX_PIECES = 64
 #: Most coefficients per Taylor model for which ``breakdown`` unfolds the remainder coordinates.
 MAX_UNFOLDED = 20000
 #: Share of the network output's width in relaxation generators above which the remainders are the network's.
-BOXED = 0.5
+RELAXED = 0.5
 
 
 def breakdown(spec: Spec, check: SegmentCheck, seg, names: Sequence[str], wide: Sequence[str]) -> dict | None:
@@ -56,20 +58,16 @@ def breakdown(spec: Spec, check: SegmentCheck, seg, names: Sequence[str], wide: 
     ``MAX_UNFOLDED`` coefficients; beyond, bounded into the remainder); None
     when it leaves its domain or is no Taylor model there.
     """
-    from fmireach.arith import TaylorModel
-
-    from fmireach.ode import TMVector
-
     k = spec.worst(check.bounds)
     rows = [list(names).index(v) for v in spec.variables]
     first = seg.jet[0]
     # the spec's variables only; their remainder coordinates unfolded unless that makes the models too large
     # (then they are bounded into the remainder, which takes their share)
-    wide_basis = math.comb(first.nvars + first.extra + first.order, first.order) <= MAX_UNFOLDED
+    unfold = math.comb(first.nvars + first.extra + first.order, first.order) <= MAX_UNFOLDED
     jet = []
     for v in seg.jet:
         v = TMVector(v.coeffs[rows], v.lo[rows], v.hi[rows], v.nvars, v.order, v.extra)
-        jet.append(v.unfold() if wide_basis else v)
+        jet.append(v.unfold() if unfold else v)
     sl, sh = local_times(seg, *check.t)
     x = segment_models(SimpleNamespace(jet=tuple(jet), lagrange_lo=seg.lagrange_lo[rows],
                                        lagrange_hi=seg.lagrange_hi[rows]), len(rows), sl, sh)
@@ -104,11 +102,11 @@ def relaxation_share(network, z) -> float:
     return float(np.max(share)) if share.size else 0.0
 
 
-def explain(spec: Spec, index: int, check: SegmentCheck, shares: dict | None, boxed: float | None,
+def explain(spec: Spec, index: int, check: SegmentCheck, shares: dict | None, relaxation: float | None,
             analysis, cells: int = 1, scores: dict | None = None) -> dict:
     """Return the explanation of the undecided ``check`` of ``spec``: margin, dominant cause, suggestions.
 
-    ``shares`` is ``breakdown``'s result (None: not known), ``boxed`` the
+    ``shares`` is ``breakdown``'s result (None: not known), ``relaxation`` the
     network relaxation's share of that period (``relaxation_share``; None: no controller), ``analysis``
     the problem's ``[analysis]`` settings, ``cells`` the cells of its grid and ``scores`` the cell's split
     scores per state (``CellResult.sensitivity``: refinement bisects along the best; the split suggested is
@@ -127,12 +125,13 @@ def explain(spec: Spec, index: int, check: SegmentCheck, shares: dict | None, bo
         if init >= rest:
             m["dominant"] = "initial set"
         else:
-            m["dominant"] = "network relaxation" if boxed is not None and boxed >= BOXED else "integration remainder"
-    m["suggestions"] = _suggestions(spec, m, shares, boxed, analysis, cells, scores or {})
+            network = relaxation is not None and relaxation >= RELAXED
+            m["dominant"] = "network relaxation" if network else "integration remainder"
+    m["suggestions"] = _suggestions(spec, m, shares, relaxation, analysis, cells, scores or {})
     return m
 
 
-def _suggestions(spec: Spec, m: dict, shares: dict | None, boxed: float | None, analysis, cells: int,
+def _suggestions(spec: Spec, m: dict, shares: dict | None, relaxation: float | None, analysis, cells: int,
                  scores: dict) -> list[dict]:
     """Return the knobs to try, best first, each with its value and one line of text.
 
@@ -146,7 +145,7 @@ def _suggestions(spec: Spec, m: dict, shares: dict | None, boxed: float | None, 
         out.extend([split[0], _more_cells(cells, split[1])])
     orders = _orders(analysis)
     out.extend(orders if m["dominant"] == "integration remainder" else orders[:1])
-    if boxed is not None:
+    if relaxation is not None:
         network = {"knob": "network_pieces", "value": 2 * analysis.network_pieces,
                    "text": f"network_pieces = {2 * analysis.network_pieces} in [analysis] "
                            "(bound the network over more pieces of each cell)"}
