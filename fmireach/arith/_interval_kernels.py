@@ -69,15 +69,20 @@ def two_sum_err(a, b, s):
     return (a - (s - bb)) + (b - bb)
 
 
-@quiet
-def add(alo, ahi, blo, bhi):
-    """Return bounds of ``[alo, ahi] + [blo, bhi]``; sums that are exact stay exact."""
+def add_ends(alo, ahi, blo, bhi):
+    """Return bounds of ``[alo, ahi] + [blo, bhi]``; sums that are exact stay exact.
+
+    Numpy's floating-point warnings as the caller has set them (``add`` silences them).
+    """
     slo = alo + blo
     shi = ahi + bhi
     elo = two_sum_err(alo, blo, slo)
     ehi = two_sum_err(ahi, bhi, shi)
     # A NaN error term (infinite sum) fails both comparisons and steps outwards.
     return np.where(elo >= 0, slo, down(slo)), np.where(ehi <= 0, shi, up(shi))
+
+
+add = quiet(add_ends)
 
 
 def prod_bounds(a, b):
