@@ -26,8 +26,9 @@ literals with ``%.17g`` (round-trip exact) and calls ``<math.h>`` functions
 (``^`` becomes ``pow``). Calculated parameters (FMI ``causality="calculatedParameter"``,
 ``initial="calculated"``) are assigned the same way in ``calculateParameters``, which
 ``setStartValues`` and the setter of every parameter call, so they follow the parameters they
-read. Co-simulation integrates with classic RK4 at a fixed
-internal step of at most ``solver_step`` (see ``templates/cosimulation.c``).
+read; their ``InitialUnknown`` lists those parameters as ``dependencies``. Co-simulation
+integrates with classic RK4 at a fixed internal step of at most ``solver_step`` (see
+``templates/cosimulation.c``).
 """
 
 from __future__ import annotations
@@ -298,16 +299,30 @@ def _model_structure(structure: etree._Element, model: Model, layout: _Layout, f
     derivatives = [f"der({x})" for x in model.states]
     calculated = [d.name for d in model.of_kind("calculatedParameter")]
     initial = sorted(outputs + derivatives + calculated, key=layout.vr.__getitem__)
+    # a calculated parameter's InitialUnknown names the parameters it is computed from (through other calculated
+    # ones too), so that whoever would set it learns which to set instead
+    sources: dict[str, set[str]] = {}
+    for equation in model.bound:
+        sources[equation.target] = set().union(*(sources.get(n, {n}) for n in modelica.names(equation.rhs)))
+    key, offset = ("index", 1) if fmi_version == "2" else ("valueReference", 0)
+
+    def unknown(parent: etree._Element, tag: str, name: str) -> None:
+        attributes = {key: str(layout.vr[name] + offset)}
+        if name in sources:
+            attributes["dependencies"] = " ".join(str(layout.vr[p] + offset)
+                                                  for p in sorted(sources[name], key=layout.vr.__getitem__))
+        etree.SubElement(parent, tag, **attributes)
+
     if fmi_version == "2":
         for tag, names in (("Outputs", outputs), ("Derivatives", derivatives), ("InitialUnknowns", initial)):
             if names:
                 group = etree.SubElement(structure, tag)
                 for name in names:
-                    etree.SubElement(group, "Unknown", index=str(layout.vr[name] + 1))
+                    unknown(group, "Unknown", name)
         return
     for tag, names in (("Output", outputs), ("ContinuousStateDerivative", derivatives), ("InitialUnknown", initial)):
         for name in names:
-            etree.SubElement(structure, tag, valueReference=str(layout.vr[name]))
+            unknown(structure, tag, name)
 
 
 def build_description(model: Model) -> bytes:

@@ -49,6 +49,8 @@ class ModelInfo:
     state to the name of its derivative variable. ``source_files`` are relative
     to the archive's ``sources/`` folder; ``defines`` and ``include_dirs`` are
     those of the build description (FMI 3) and empty for FMI 2.
+    ``calculated_parameters`` maps each calculated parameter to the variables
+    that its InitialUnknown says it depends on, None where it does not say.
     """
 
     path: str
@@ -71,6 +73,7 @@ class ModelInfo:
     has_co_simulation: bool
     platforms: tuple[str, ...]
     provides_directional_derivative: bool
+    calculated_parameters: dict[str, tuple[str, ...] | None] = field(default_factory=dict)
     _by_name: dict[str, Variable] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -239,4 +242,24 @@ def read_model_description(path: str | Path) -> ModelInfo:
         has_co_simulation=md.coSimulation is not None,
         platforms=_platforms(archive.member_names(path)),
         provides_directional_derivative=any(i.providesDirectionalDerivative for i in interfaces),
+        calculated_parameters=_calculated_parameters(variables, md),
     )
+
+
+def _calculated_parameters(variables: tuple[Variable, ...], md: object) -> dict[str, tuple[str, ...] | None]:
+    """Return each calculated parameter with the dependencies of its InitialUnknown (None where none are listed)."""
+    listed = {u.variable.name: u.dependencies for u in md.initialUnknowns}
+    return {v.name: None if listed.get(v.name) is None else tuple(d.name for d in listed[v.name])
+            for v in variables if v.causality == "calculatedParameter"}
+
+
+def calculated_parameter_problem(info: ModelInfo, name: str) -> str:
+    """Return what is wrong with setting the calculated parameter ``name``, and which parameters to set instead."""
+    sources = [p for p in info.calculated_parameters.get(name) or () if p in info.parameters]
+    if sources:
+        noun, pronoun = ("parameter", "it") if len(sources) == 1 else ("parameters", "them")
+        return (f"{name!r} is a calculated parameter of the FMU, computed from the {noun} {', '.join(sources)}: "
+                f"set {pronoun} instead")
+    return (f"{name!r} is a calculated parameter of the FMU, computed from other parameters (its model description "
+            f"does not name them): set the parameters it is computed from instead; the FMU's parameters: "
+            f"{', '.join(sorted(info.parameters)) or 'none'}")

@@ -185,6 +185,8 @@ class _Reader:
         self.kinds: dict[str, str] = {}
         #: Alias -> the state, input or parameter whose value it shares (same type and value reference).
         self.aliases: dict[str, str] = {}
+        #: Calculated parameter -> what to say where [plant].parameters sets it (the parameters to set instead).
+        self.calculated: dict[str, str] = {}
 
     def error(self, key: str, message: str) -> ProblemFileError:
         # a key is any TOML string, newlines included: quote it unless it prints as one line
@@ -300,6 +302,8 @@ class _Reader:
             if len(other) == 1:
                 # a variable of the FMU in the wrong table: say what it is, and where such a variable is set
                 kind = self.kinds[other[0]]
+                if other[0] in self.calculated and key.startswith("plant.parameters."):
+                    raise self.error(key, self.calculated[other[0]])
                 home = _HOME.get(kind) if not key.startswith("analysis.") else None
                 short = wanted.removesuffix(" of the FMU")
                 if home is not None:
@@ -431,8 +435,12 @@ def _load(path: Path, describe: Callable[[Path, Path | None], tuple[Any, Any]]) 
     fmu_inputs = None if model_info is None else tuple(model_info.inputs)
     fmu_parameters = None if model_info is None else dict(model_info.parameters)
     if model_info is not None:
+        from fmireach.fmu.model_description import calculated_parameter_problem
+
         r.kinds = _kinds(model_info)
         r.aliases = _aliases(model_info)
+        r.calculated = {n: calculated_parameter_problem(model_info, n)
+                        for n in getattr(model_info, "calculated_parameters", {})}
     parameters = {k: r.number(v, f"plant.parameters.{k}") for k, v in
                   r.names(plant.get("parameters", {}), "plant.parameters", fmu_parameters,
                           "parameter of the FMU").items()}

@@ -421,6 +421,24 @@ def test_calculated_parameters_follow_the_parameters_they_read(tmp_path):
         instance.freeInstance()
 
 
+@pytest.mark.parametrize("version", ["2", "3"])
+def test_a_calculated_parameter_names_the_parameters_it_is_computed_from(tmp_path, version):
+    # Jl = J*l reads the calculated J: its dependencies are the parameters J is computed from, and l
+    fmu = export.export(modelica.parse(BOUND, "Bound.mo"), tmp_path / "Bound.fmu", version)
+    assert validate_fmu(str(fmu)) == []
+    root = etree.fromstring(archive.read_member(fmu, "modelDescription.xml"))
+    variables = list(root.iter("ScalarVariable" if version == "2" else "Float64"))
+    if version == "2":
+        unknowns, name = root.find("ModelStructure/InitialUnknowns"), lambda i: variables[int(i) - 1].get("name")
+    else:
+        by_reference = {v.get("valueReference"): v.get("name") for v in variables}
+        unknowns, name = root.iter("InitialUnknown"), by_reference.__getitem__
+    dependencies = [None if u.get("dependencies") is None else [name(i) for i in u.get("dependencies").split()]
+                    for u in unknowns]
+    assert dependencies == [["m", "l"], ["m", "l"], None]  # J, Jl, der(w)
+    assert read_model_description(fmu).calculated_parameters == {"J": ("m", "l"), "Jl": ("m", "l")}
+
+
 def test_the_instantiation_token_follows_min_and_max():
     plain = modelica.parse("model M Real x; equation der(x) = -x; end M;")
     bounded = modelica.parse("model M Real x(max = 1); equation der(x) = -x; end M;")

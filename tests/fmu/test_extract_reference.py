@@ -7,6 +7,8 @@ and state, which only the FMU's own instantiate sets.
 
 from __future__ import annotations
 
+import re
+import zipfile
 from pathlib import Path
 
 import mpmath
@@ -16,7 +18,7 @@ from hypothesis import strategies as st
 
 from fmireach.errors import FMUError
 from fmireach.expr import Expr, parse
-from fmireach.fmu import read_model_description
+from fmireach.fmu import export, modelica, read_model_description
 from fmireach.fmu.extract import cross_check, extract, reference
 from models.fmubuild import build_fmu
 from models.mpeval import mp_eval
@@ -106,6 +108,44 @@ def test_parameter_override_and_unknown_parameter(fmu):
     assert cross_check(fmu, ode).passed
     with pytest.raises(FMUError, match="'mass' is not a real parameter"):
         extract(fmu, parameters={"mass": 1.0})
+
+
+SPIN = """\
+model Spin
+  parameter Real m = 2.0;
+  parameter Real l = 0.5;
+  parameter Real J = m*l^2;
+  Real w(start = 1.0);
+equation
+  J*der(w) = -w;
+end Spin;
+"""
+
+
+def _without_dependencies(fmu: Path, dest: Path) -> Path:
+    """Copy ``fmu`` with the dependencies of its InitialUnknowns left out (as a tool that does not list them)."""
+    with zipfile.ZipFile(fmu) as source, zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED) as out:
+        for member in source.infolist():
+            data = source.read(member)
+            if member.filename == "modelDescription.xml":
+                data = re.sub(rb' dependencies="[^"]*"', b"", data)
+            out.writestr(member, data)
+    return dest
+
+
+@pytest.mark.parametrize("version", ["2", "3"])
+def test_a_calculated_parameter_is_refused_naming_the_parameters_to_set(tmp_path, version):
+    fmu = export.export(modelica.parse(SPIN, "Spin.mo"), tmp_path / "Spin.fmu", version)
+    with pytest.raises(FMUError) as told:
+        extract(fmu, parameters={"J": 1.0})
+    assert str(told.value) == (f"{fmu}: 'J' is a calculated parameter of the FMU, computed from the parameters "
+                               "m, l: set them instead")
+    silent = _without_dependencies(fmu, tmp_path / "Silent.fmu")
+    with pytest.raises(FMUError) as told:
+        extract(silent, parameters={"J": 1.0})
+    assert str(told.value) == (f"{silent}: 'J' is a calculated parameter of the FMU, computed from other "
+                               "parameters (its model description does not name them): set the parameters it is "
+                               "computed from instead; the FMU's parameters: l, m")
 
 
 def test_parameter_only_branch_taking_the_error_path_is_refused(fmu):

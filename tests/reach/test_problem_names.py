@@ -21,7 +21,7 @@ from fmireach.cli import main
 from fmireach.errors import FmireachError, ProblemFileError
 from fmireach.expr import parse, var
 from fmireach.expr.names import is_name
-from fmireach.fmu import read_model_description
+from fmireach.fmu import export, modelica, read_model_description
 from fmireach.reach.problem import load_problem, parse_problem
 
 REPO = Path(__file__).parents[2]
@@ -425,3 +425,42 @@ steps = 10
     path.write_text(path.read_text().replace('add1.u2 = [-0.1, 0.1]', '"integrator.y" = [0, 1]\nadd1.u2 = [0, 1]'))
     with pytest.raises(ProblemFileError, match="'integrator.y' is given twice"):
         load_problem(path)
+
+
+CALCULATED = """\
+model Spin
+  parameter Real m = 2.0;
+  parameter Real l = 0.5;
+  parameter Real J = m*l^2;
+  parameter Real K = 2*l;
+  input Real u;
+  Real w(start = 1.0);
+equation
+  J*der(w) = -K*w + u;
+end Spin;
+"""
+
+
+@pytest.mark.parametrize("name, message", [
+    ("J", "'J' is a calculated parameter of the FMU, computed from the parameters m, l: set them instead"),
+    ("K", "'K' is a calculated parameter of the FMU, computed from the parameter l: set it instead"),
+])
+def test_a_calculated_parameter_in_plant_parameters_names_the_parameters_to_set(tmp_path, name, message):
+    export.export(modelica.parse(CALCULATED, "Spin.mo"), tmp_path / "Spin.fmu")
+    path = tmp_path / "problem.toml"
+    path.write_text(f"""\
+[plant]
+fmu = "Spin.fmu"
+parameters = {{ {name} = 1.0 }}
+[inputs]
+u = 0.0
+[initial]
+w = [0.9, 1.0]
+[[spec]]
+kind = "always"
+during = [0.0, 1.0]
+where = "w <= 2"
+""")
+    with pytest.raises(ProblemFileError) as told:
+        load_problem(path)
+    assert str(told.value) == f"{path}: plant.parameters.{name}: {message}"

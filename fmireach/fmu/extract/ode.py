@@ -21,6 +21,7 @@ from fmireach.errors import FMUError
 from fmireach.expr import Expr, const
 from fmireach.fmu import archive, read_model_description
 from fmireach.fmu.extract.values import Opaque
+from fmireach.fmu.model_description import calculated_parameter_problem
 
 #: Names of the layout adapters (modules of this package), tried in this order on the sources' text.
 LAYOUTS = ("openmodelica", "dymola", "reference")
@@ -130,6 +131,8 @@ def _refuse_wrapper(path: Path, root: Path, texts: dict[str, str]) -> None:
 def _parameter_values(path: Path, info, parameters: dict[str, float] | None) -> dict[str, float]:
     values = dict(info.parameters)
     for name, value in (parameters or {}).items():
+        if name in info.calculated_parameters:
+            raise FMUError(f"{path}: {calculated_parameter_problem(info, name)}")
         if name not in values:
             raise FMUError(f"{path}: parameter {name!r} is not a real parameter of the FMU; "
                            f"known: {', '.join(sorted(values)) or 'none'}")
