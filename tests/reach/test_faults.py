@@ -32,7 +32,7 @@ TORA_H = ROOT / "examples" / "tora_heterogeneous" / "problem.toml"
 PENDULUM = ROOT / "examples" / "single_pendulum" / "problem_2021-2023.toml"
 #: The keys of every report (docs/reference.md#json-report), partial or not.
 KEYS = {"fmireach_version", "problem", "verdict", "reason", "time", "elapsed_s", "states", "controls", "cells",
-        "cell_boxes", "segments", "control_sets", "witness", "settings"}
+        "cell_boxes", "segments", "control_sets", "witness", "explanation", "settings"}
 
 
 def _copy(tmp_path: Path, source: Path, *replacements: tuple[str, str]) -> Path:
