@@ -251,8 +251,11 @@ class Spec:
         m = self.margin(c, index if index is not None else 0)
         which = "" if index is None else f" for {m['spec']!r}" if self.name else f" for spec[{index}] ({m['text']})"
         lo, hi = m["enclosure"]
+        crossing, width = m["crossing"], m["width"]
+        across = f" and reaches {crossing:.4g} across it ({crossing / width:.1%} of the width)" \
+            if math.isfinite(width) and width > 0 else ""
         return (f"undecided on {self.span(c.t)}{which}: the enclosure of {m['condition']} there is "
-                f"[{lo:.4g}, {hi:.4g}] (width {m['width']:.3g}); it must be {m['relation']} 0")
+                f"[{lo:.4g}, {hi:.4g}] (width {width:.3g}); it must be {m['relation']} 0{across}")
 
     def worst(self, bounds: Sequence[tuple[float, float]]) -> int:
         """Return the conjunct nearest to deciding the spec the way it must go (for ``never``: to false)."""

@@ -87,10 +87,12 @@ def test_an_unknown_verdict_names_the_spec_the_margin_and_a_suggestion_that_prov
     reason, suggestion = out[1].strip(), out[2].strip()
     assert "for spec[0] (always during [0, 2]: x >= -0.5)" in reason
     m = re.search(r"undecided on \[([\d.]+), ([\d.]+)\] .*: the enclosure of x \+ 0\.5 there is "
-                  r"\[(-[\d.e-]+), ([\d.e-]+)\] \(width ([\d.e-]+)\); it must be >= 0$", reason)
+                  r"\[(-[\d.e-]+), ([\d.e-]+)\] \(width ([\d.e-]+)\); it must be >= 0 and reaches ([\d.e-]+) "
+                  r"across it \(([\d.]+)% of the width\)$", reason)
     assert m, reason
-    t0, t1, lo, hi, width = map(float, m.groups())
+    t0, t1, lo, hi, width, crossing, percent = map(float, m.groups())
     assert 0 <= t0 < t1 <= 2 and lo < 0 < hi and width == pytest.approx(hi - lo, rel=1e-2)
+    assert crossing == pytest.approx(-lo, rel=1e-3) and percent == pytest.approx(100 * crossing / width, abs=0.1)
     e = json.loads(report.read_text())["explanation"]
     assert e["spec"] == "spec[0]" and e["time"][0] == pytest.approx(t0, rel=1e-5) and e["time"][1] <= 2
     assert e["enclosure"][0] < 0 < e["enclosure"][1] and e["crossing"] == -e["enclosure"][0]

@@ -199,15 +199,18 @@ def test_reasons_name_times_inside_the_window():
     r = e.check_flowpipe(checks)
     # the undecided segment nearest to meeting the condition, and only its part inside the window
     assert r.status == UNKNOWN and r.time == 3.5
-    assert r.reason == "undecided on [3.5, 5]: the enclosure of x there is [-0.5, 2] (width 2.5); it must be >= 0"
+    assert r.reason == ("undecided on [3.5, 5]: the enclosure of x there is [-0.5, 2] (width 2.5); it must be >= 0"
+                        " and reaches 0.5 across it (20.0% of the width)")
     r = e.check_flowpipe(checks[:1] + [e.check_segment((2.0, 5.0), hull={"x": (-2, -1)})])
     assert r.status == UNKNOWN
-    assert r.reason == "undecided on t = 2: the enclosure of x there is [-1, 1] (width 2); it must be >= 0"
+    assert r.reason == ("undecided on t = 2: the enclosure of x there is [-1, 1] (width 2); it must be >= 0"
+                        " and reaches 1 across it (50.0% of the width)")
     s = spec("always", (2.0, 5.0), "x >= 0")
     r = s.check_flowpipe([s.check_segment((1.9539, 2.5), hull={"x": (-1, 1)}),
                           s.check_segment((2.5, 5), hull={"x": (1, 2)})])
     assert r.time == 2.0
-    assert r.reason == "undecided on [2, 2.5]: the enclosure of x there is [-1, 1] (width 2); it must be >= 0"
+    assert r.reason == ("undecided on [2, 2.5]: the enclosure of x there is [-1, 1] (width 2); it must be >= 0"
+                        " and reaches 1 across it (50.0% of the width)")
 
 
 def test_an_undecided_reason_gives_the_margin_of_the_conjunct_nearest_to_a_decision():
@@ -219,7 +222,8 @@ def test_an_undecided_reason_gives_the_margin_of_the_conjunct_nearest_to_a_decis
         ("x + 0.5", ">=", [-0.5, 1.5], 2.0, 0.5)
     assert m["spec"] == "spec[2]" and m["time"] == [0.0, 1.0]
     assert s.undecided_reason(c, 2) == ("undecided on [0, 1] for spec[2] (always during [0, 1]: x >= -0.5 and y > 1): "
-                                        "the enclosure of x + 0.5 there is [-0.5, 1.5] (width 2); it must be >= 0")
+                                        "the enclosure of x + 0.5 there is [-0.5, 1.5] (width 2); it must be >= 0 "
+                                        "and reaches 0.5 across it (25.0% of the width)")
     # never: a conjunct must be false everywhere; the one with the least upper end is nearest
     n = Spec("never", (0.0, 1.0), s.conditions, s.text, name="calm")
     m = n.margin(n.check_segment((0.0, 1.0), hull={"x": (-1.0, 1.0), "y": (0.75, 2.0)}), 0)
