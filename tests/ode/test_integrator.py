@@ -151,9 +151,9 @@ def test_landing_on_requested_times():
 def _plant(folder):
     """Return the equations extracted from the example's FMU, its initial box, parameters and period."""
     from fmireach.fmu.extract import extract
-    from fmireach.reach.falsify import load
+    from fmireach.reach.problem import load_problem
 
-    problem, _ = load(Path(__file__).parents[2] / "examples" / folder / "problem.toml")
+    problem = load_problem(Path(__file__).parents[2] / "examples" / folder / "problem.toml")
     ode = extract(problem.fmu)
     controls = {u: 0.25 for u in problem.controller.outputs}
     params = {**ode.parameters, **controls}

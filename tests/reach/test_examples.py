@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from fmireach.expr import compile, parse
-from fmireach.reach.falsify import load
+from fmireach.fmu.simulate import OnnxController
+from fmireach.reach.problem import load_problem
 
 REPO = Path(__file__).parents[2]
 EXAMPLES = REPO / "examples"
@@ -32,7 +33,9 @@ def test_there_are_examples():
 
 @pytest.mark.parametrize("path", FILES, ids=lambda p: f"{p.parent.name}/{p.name}")
 def test_example_loads_with_model_description_and_network(path):
-    problem, info = load(path)
+    problem = load_problem(path)
+    info = problem.model_info
+    OnnxController(problem.controller.onnx)  # the network loads in onnxruntime too, which simulates it
     assert problem.expect in ("holds", "violated")
     assert problem.fmu.parent == (REPO / "fmus").resolve()
     assert problem.controller.onnx.parent == path.parent.resolve()
@@ -62,7 +65,8 @@ def test_every_instance_has_exactly_one_example(folder):
     instances = _instances(spec)
     matched = []
     for path in sorted((EXAMPLES / folder).glob("problem*.toml")):
-        problem, info = load(path)
+        problem = load_problem(path)
+        info = problem.model_info
         box = {f"x{i + 1}": problem.initial[s] for i, s in enumerate(info.states)}
         hits = [inst["name"] for inst in instances
                 if inst["network"] == problem.controller.onnx.name

@@ -19,7 +19,8 @@ from pathlib import Path
 import pytest
 from record_reports import report_from_simulations
 
-from fmireach.reach.falsify import FalsificationOptions, falsify, load
+from fmireach.reach.falsify import FalsificationOptions, falsify
+from fmireach.reach.problem import load_problem
 from fmireach.record import write_recording
 
 UNICYCLE = Path(__file__).parents[2] / "examples" / "unicycle" / "problem.toml"
@@ -27,7 +28,7 @@ UNICYCLE = Path(__file__).parents[2] / "examples" / "unicycle" / "problem.toml"
 
 def measure(report_path: Path | None = None, samples: int = 200) -> dict:
     """Return the recording's size and median write time for the unicycle, with ``samples`` simulations."""
-    problem, _ = load(UNICYCLE)
+    problem = load_problem(UNICYCLE)
     problem = dataclasses.replace(problem, analysis=dataclasses.replace(problem.analysis, split={"x": 3, "psi": 7}))
     trajectories = falsify(problem, FalsificationOptions(samples=samples, seed=0, budget=0)).trajectories
     if report_path is not None:

@@ -19,7 +19,8 @@ from record_reports import report_from_simulations
 from rerun.chunk import RrdReader
 
 from fmireach.expr import parse_condition
-from fmireach.reach.falsify import FalsificationOptions, falsify, load
+from fmireach.reach.falsify import FalsificationOptions, falsify
+from fmireach.reach.problem import load_problem
 from fmireach.reach.spec import Spec
 from fmireach.record import add_rerun_argument, glyphs, layout, write_recording, writer
 
@@ -82,7 +83,7 @@ def _measure(intervals):
 
 @pytest.fixture(scope="module")
 def acc():
-    problem, _ = load(ACC)
+    problem = load_problem(ACC)
     band = Spec("always", (0.0, 5.0), parse_condition("v_ego >= 20").inequalities, "v_ego >= 20")
     problem = dataclasses.replace(problem, specs=problem.specs + (band,),
                                   analysis=dataclasses.replace(problem.analysis, split={"x_lead": 2}))
