@@ -43,3 +43,25 @@ def test_a_reader_that_goes_away_stops_verify_quietly_after_its_report(tmp_path)
     err = p.stderr.read().decode()
     assert p.wait(timeout=120) == 141 and err == ""
     assert json.loads(report.read_text())["verdict"] == "violated"
+
+
+def test_version_and_help_import_no_command():
+    # the parser of a run holds the arguments of its own command only: --version and --help import none
+    code = ("import sys\nfrom fmireach.cli import main\ntry:\n    main(sys.argv[1:])\nexcept SystemExit:\n    pass\n"
+            "print(sorted(m for m in sys.modules if m.startswith('fmireach.') and m not in "
+            "('fmireach.cli', 'fmireach.commands', 'fmireach.errors', 'fmireach.version') "
+            "or m.split('.')[0] in ('numpy', 'fmpy', 'onnxruntime', 'onnx', 'scipy', 'rerun', 'lxml')))")
+    for argv in (["--version"], ["--help"]):
+        out = subprocess.run([sys.executable, "-c", code, *argv], capture_output=True, text=True, check=True)
+        assert out.stdout.strip().splitlines()[-1] == "[]", argv
+
+
+def test_every_command_has_its_arguments_and_help(capsys):
+    from fmireach.commands import COMMANDS
+
+    for name in COMMANDS:
+        try:
+            main([name, "--help"])
+        except SystemExit as exc:
+            assert exc.code == 0
+        assert capsys.readouterr().out.startswith(f"usage: fmireach {name} "), name
