@@ -109,9 +109,16 @@ def imul(alo, ahi, blo, bhi):
     series code); the results are the same floats.
     """
     if type(alo) is float and type(ahi) is float and type(blo) is float and type(bhi) is float:
+        if blo == bhi:
+            (l1, h1), (l2, h2) = prod_s(alo, blo), prod_s(ahi, blo)
+            return min(l1, l2), max(h1, h2)
         ends = (prod_s(alo, blo), prod_s(alo, bhi), prod_s(ahi, blo), prod_s(ahi, bhi))
         return min(e[0] for e in ends), max(e[1] for e in ends)
     with np.errstate(all="ignore"):
+        if blo is bhi:  # a thin factor (the same object): two end products
+            l1, h1 = prod_bounds(alo, blo)
+            l2, h2 = prod_bounds(ahi, blo)
+            return np.minimum(l1, l2), np.maximum(h1, h2)
         return corner_hull(prod_bounds, alo, ahi, blo, bhi)
 
 

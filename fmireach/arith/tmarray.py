@@ -105,17 +105,22 @@ def _product_error(c, cn, s):
     (one correctly rounded operation each: ``poly.rounding_bound``). Division
     by ``k`` counts as the product by ``1 / k`` here.
     """
-    n = c.shape[-1]
-    err = up(U * _abs_sum_up(cn) + n * ETA)
-    if c.ndim == 1:
+    if np.ndim(s) == 0:
+        s = float(s)
         if s == 0 or abs(math.frexp(s)[0]) == 0.5:
             nz = np.abs(cn[c != 0])
             if nz.size == 0 or float(nz.min()) >= 2.0**-1021:
-                return 0.0
-        return float(err)
-    nz = np.where(c != 0, np.abs(cn), np.inf)
-    exact = ((s == 0) | (np.abs(np.frexp(s)[0]) == 0.5)) & (np.min(nz, axis=-1) >= 2.0**-1021)
-    return np.where(exact, 0.0, err)
+                return 0.0 if c.ndim == 1 else np.zeros(c.shape[:-1])
+            exact = np.min(np.where(c != 0, np.abs(cn), np.inf), axis=-1) >= 2.0**-1021
+        else:
+            exact = False
+    else:
+        nz = np.where(c != 0, np.abs(cn), np.inf)
+        exact = ((s == 0) | (np.abs(np.frexp(s)[0]) == 0.5)) & (np.min(nz, axis=-1) >= 2.0**-1021)
+    err = up(U * _abs_sum_up(cn) + c.shape[-1] * ETA)
+    if c.ndim == 1:
+        return 0.0 if exact is True else float(err)
+    return err if exact is False else np.where(exact, 0.0, err)
 
 
 def _centre(lo, hi):
@@ -145,24 +150,21 @@ def _signed_sums(b: Basis, c):
 def _poly_range(b: Basis, c):
     """Return ``(lo, hi)`` per row: the polynomial's range over the box by the sign rule, rounded outwards.
 
-    ``c_0 - sum_d neg[d] <= p(x) <= c_0 + sum_d pos[d]`` (``_signed_sums``;
-    the sums are chains of at most ``ncoef + order`` additions of non-negative
-    terms), intersected with the 1-norm bound ``c_0 +- sum_k |c_k|`` (its sum
-    bounded by ``1 + 2.1 ncoef u``): never wider than that bound.
+    ``c_0 - sum_k neg_k <= p(x) <= c_0 + sum_k pos_k`` over the monomials
+    ``k >= 1`` (``pos_k``, ``neg_k``: the maximum and minus the minimum of
+    ``c_k x^k``, as in ``_signed_sums``). ``pos_k, neg_k <= |c_k|`` and
+    rounding is monotone, so with the factor of the 1-norm bound (``1 + 2.1
+    ncoef u`` covers a float sum of ``ncoef - 1`` non-negative terms) the
+    ends are never outside ``c_0 +- sum_k |c_k|`` rounded alike.
     """
-    _, pos, neg = _signed_sums(b, _without_constant(c))
-    f = _sum_factor(b.ncoef + b.order + 1)
+    r = c[..., 1:]
+    ar = np.abs(r)
+    even = b.even[1:]
+    f = 1.0 + 2.1 * b.ncoef * U
     c0 = c[..., 0]
-    norm = up(np.add.reduce(np.abs(c[..., 1:]), axis=-1) * (1.0 + 2.1 * b.ncoef * U))
-    lo = np.maximum(down(c0 - up(np.add.reduce(neg, axis=-1) * f)), down(c0 - norm))
-    hi = np.minimum(up(c0 + up(np.add.reduce(pos, axis=-1) * f)), up(c0 + norm))
+    lo = down(c0 - up(np.add.reduce(np.where(even, np.maximum(-r, 0.0), ar), axis=-1) * f))
+    hi = up(c0 + up(np.add.reduce(np.where(even, np.maximum(r, 0.0), ar), axis=-1) * f))
     return _floats(lo, hi)
-
-
-def _without_constant(c):
-    out = c.copy()
-    out[..., 0] = 0.0
-    return out
 
 
 # ------------------------------------------------------------ Taylor-model kernels
@@ -281,9 +283,10 @@ def scale(b: Basis, c, lo, hi, sl, sh):
         m = np.where(sl == sh, sl, _centre(sl, sh))
         cn = c * m[..., None]
     err = _product_error(c, cn, m)
-    rl, rh = _iadd(*_floats(*imul(lo, hi, sl, sh)), -err, err)
     wide = sl != sh
-    if np.any(wide):
+    wide_any = wide if type(wide) is bool else bool(np.any(wide))
+    rl, rh = _iadd(*_floats(*imul(lo, hi, sl, sh if wide_any else sl)), -err, err)
+    if wide_any:
         pl, ph = _poly_range(b, c)
         dl, dh = _floats(np.where(wide, down(sl - m), 0.0), np.where(wide, up(sh - m), 0.0))
         rl, rh = _iadd(rl, rh, *_floats(*imul(pl, ph, dl, dh)))
@@ -303,7 +306,10 @@ def div(c, lo, hi, k):
     if type(lo) is float and type(hi) is float:
         ql, qh = _k.div_s(lo, hi, k, k)
     else:
-        ql, qh = _k.div(lo, hi, k, k)
+        ql, qh = (lo / k, hi / k) if k > 0 else (hi / k, lo / k)
+        ql, qh = np.where(ql == 0, 0.0, down(ql)), np.where(qh == 0, 0.0, up(qh))
+        if type(err) is float and err == 0.0:
+            return cn, ql, qh
     return (cn, *_iadd(ql, qh, -err, err))
 
 
@@ -350,24 +356,35 @@ def conv(b: Basis, a, al, ah, bb, bl, bh, w):
     s = np.add.reduce(wa.take(pi, axis=1) * bb.take(pj, axis=1), axis=0)
     c = np.bincount(pk, weights=s, minlength=b.ncoef)
     aw = np.abs(w)
-    exact_w = bool(np.all(np.abs(np.frexp(w)[0]) == 0.5))
-    sums, pos, neg = _signed_sums(b, np.concatenate([a, bb]))
-    sa, sb = sums[:m], sums[m:]
-    est = float(np.dot(aw, np.add.reduce((sa @ b.conv_gamma(m, exact_w)) * sb, axis=1)))
-    # the polynomials' ranges by the sign rule, degree 0 exact
+    exact_w = bool((aw == 1.0).all())  # other powers of two count as a rounding: sound, a hair wider
+    signed = bool((w < 0).any())
     a0, b0 = a[:, 0], bb[:, 0]
-    pal = a0 - np.add.reduce(neg[:m, 1:], axis=1)
-    pah = a0 + np.add.reduce(pos[:m, 1:], axis=1)
-    pbl = b0 - np.add.reduce(neg[m:, 1:], axis=1)
-    pbh = b0 + np.add.reduce(pos[m:, 1:], axis=1)
+    if b.ncoef == 1:  # constants (interval arithmetic in centred form): the same terms, without the empty degrees
+        ma, mb = np.abs(a0), np.abs(b0)
+        est = float(np.dot(aw, ma * mb)) * float(b.conv_gamma(m, exact_w)[0, 0])
+        pal = pah = a0
+        pbl = pbh = b0
+    else:
+        sums, pos, neg = _signed_sums(b, np.concatenate([a, bb]))
+        sa, sb = sums[:m], sums[m:]
+        est = float(np.dot(aw, np.add.reduce((sa @ b.conv_gamma(m, exact_w)) * sb, axis=1)))
+        # the polynomials' ranges by the sign rule, degree 0 exact
+        pal = a0 - np.add.reduce(neg[:m, 1:], axis=1)
+        pah = a0 + np.add.reduce(pos[:m, 1:], axis=1)
+        pbl = b0 - np.add.reduce(neg[m:, 1:], axis=1)
+        pbh = b0 + np.add.reduce(pos[m:, 1:], axis=1)
+        ma = np.abs(a0) + np.add.reduce(sa[:, 1:], axis=1)
+        mb = np.abs(b0) + np.add.reduce(sb[:, 1:], axis=1)
     if d > 0 and b.ncoef > 1:
         mask = b.dropped[1:, 1:]
         xa, ya, xb, yb = neg[:m, 1:, None], pos[:m, 1:, None], neg[m:, None, 1:], pos[m:, None, 1:]
         top = np.add.reduce((np.maximum(xa * xb, ya * yb) * mask).reshape(m, -1), axis=1)
         bot = np.add.reduce((np.maximum(xa * yb, ya * xb) * mask).reshape(m, -1), axis=1)
-        up_w = w > 0
-        dl = -float(np.dot(aw, np.where(up_w, bot, top)))
-        dh = float(np.dot(aw, np.where(up_w, top, bot)))
+        if signed:
+            dl = -float(np.dot(aw, np.where(w > 0, bot, top)))
+            dh = float(np.dot(aw, np.where(w > 0, top, bot)))
+        else:
+            dl, dh = -float(np.dot(w, bot)), float(np.dot(w, top))
     else:
         dl = dh = 0.0
     # p_j S_j + R_j (q_j + S_j)
@@ -378,11 +395,10 @@ def conv(b: Basis, a, al, ah, bb, bl, bh, w):
         np.minimum(np.minimum(e2[0], e2[1]), np.minimum(e2[2], e2[3]))
     th = np.maximum(np.maximum(e1[0], e1[1]), np.maximum(e1[2], e1[3])) + \
         np.maximum(np.maximum(e2[0], e2[1]), np.maximum(e2[2], e2[3]))
-    lo_t = float(np.dot(w, np.where(w > 0, tl, th)))
-    hi_t = float(np.dot(w, np.where(w > 0, th, tl)))
+    if signed:
+        tl, th = np.where(w > 0, tl, th), np.where(w > 0, th, tl)
+    lo_t, hi_t = float(np.dot(w, tl)), float(np.dot(w, th))
     # magnitudes of every value computed above, for the rounding of the computation itself
-    ma = np.abs(a0) + np.add.reduce(sa[:, 1:], axis=1)
-    mb = np.abs(b0) + np.add.reduce(sb[:, 1:], axis=1)
     ra = np.maximum(np.abs(al), np.abs(ah))
     rb = np.maximum(np.abs(bl), np.abs(bh))
     mag = float(np.dot(aw, ma * rb + ra * (mb + rb))) + dh - dl
