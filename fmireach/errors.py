@@ -29,6 +29,10 @@ class FMUError(InputError):
     """An FMU that cannot be read, extracted or cross-checked."""
 
 
+class HybridModelError(FMUError):
+    """A model with events (event indicators, discrete-time variables) that continuous extraction refuses."""
+
+
 class ONNXError(InputError):
     """An ONNX file that cannot be loaded, or an unsupported operator or shape."""
 

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
 
-from fmireach.errors import FMUError
+from fmireach.errors import FMUError, HybridModelError
 from fmireach.expr import Expr, const
 from fmireach.fmu import archive, read_model_description
 from fmireach.fmu.extract.values import Opaque
@@ -150,13 +150,13 @@ def _refuse_hybrid(path: Path, info) -> None:
     start value, which the binary may leave at the next event.
     """
     if info.event_indicator_count > 0:
-        raise FMUError(f"{path}: hybrid model: {info.event_indicator_count} event indicator(s) (when-clauses "
-                       "or state events); only continuous ODEs can be verified")
+        raise HybridModelError(f"{path}: hybrid model: {info.event_indicator_count} event indicator(s) "
+                               "(when-clauses or state events); only continuous ODEs can be verified")
     discrete = next((v for v in info.variables if v.variability == "discrete"
                      and v.causality not in ("input", "parameter", "calculatedParameter")), None)
     if discrete is not None:
-        raise FMUError(f"{path}: hybrid model: {discrete.name!r} is a discrete-time variable (time events, "
-                       "sampled or when-equations); only continuous ODEs can be verified")
+        raise HybridModelError(f"{path}: hybrid model: {discrete.name!r} is a discrete-time variable "
+                               "(time events, sampled or when-equations); only continuous ODEs can be verified")
 
 
 def extract(path: str | Path, parameters: dict[str, float] | None = None) -> ExtractedODE:
