@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -167,6 +168,28 @@ def test_too_few_points_reach_the_hybrid_gate(ball, capsys):
     _, err = _refused(capsys, ["inspect", str(ball), "--points", "10"])
     assert err == (f"fmireach: {ball}: {REFUSAL}; nor can its hybrid automaton be shown: a cross-check needs at "
                    "least 100 points (got 10)")
+
+
+def _documented(table: str) -> dict[str, set[str]]:
+    """Return, for each row of a markdown table, its first cell's backticked names -> all the row's."""
+    rows = {}
+    for line in table.splitlines()[2:]:
+        first, rest = line.strip("|").split(" | ", 1)
+        for name in re.findall(r"`([^`]+)`", first):
+            rows[name] = set(re.findall(r"`([^`]+)`", rest))
+    return rows
+
+
+def test_the_reference_lists_every_key():
+    doc = (REPO / "docs" / "reference.md").read_text(encoding="utf-8")
+    section = doc.split("\n## fmireach inspect\n")[1].split("\n## ")[0]
+    report, hybrid = map(_documented, re.findall(r"((?:^\|.*\|\n)+)", section, re.M))
+    # the ODE's report has derivatives and cross_check where a hybrid model's has refusal and hybrid
+    assert set(report) == REPORT_KEYS | {"derivatives", "cross_check"}
+    assert set(hybrid) == HYBRID_KEYS
+    for key, fields in [("modes", MODE_KEYS), ("transitions", TRANSITION_KEYS), ("refusals", REFUSAL_KEYS),
+                        ("cross_check", GATE_KEYS)]:
+        assert fields <= hybrid[key], key
 
 
 # -- the corpus's FMU SDK ball -------------------------------------------------------------------------
