@@ -98,7 +98,7 @@ def _bounds(segments, key: str, missing: float, n: int) -> np.ndarray:
 def _promised(report: Mapping, cells: np.ndarray, t0: np.ndarray, t1: np.ndarray,
               x0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Return per trajectory the time interval over which the report promises to contain it."""
-    ids = np.unique(cells)
+    ids = set(cells.tolist())  # np.unique imports numpy.ma (its masked-array check), which no other step of a run needs
     first = {c: float(np.min(t0[cells == c])) for c in ids}
     last = {c: float(np.max(t1[cells == c])) for c in ids}
     m = x0.shape[0]
