@@ -18,7 +18,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
                  "closed-loop FMU + onnxruntime simulations from corners and random points of X0"),
     "inspect": ("fmireach.commands.inspect", "show an FMU's variables, extracted equations and cross-check result"),
     "export": ("fmireach.commands.export", "export a flat Modelica-subset model (.mo) as a source-code FMU"),
-    "bench": ("fmireach.commands.bench", "run the example benchmarks: verdicts, times, ratios to POLAR"),
+    "bench": ("fmireach.commands.bench",
+              "run the example benchmarks: verdicts, times, ratios to POLAR (--against: a peer table of times)"),
     "compare": ("fmireach.commands.compare", "compare two reports of one problem: verdict and tube widths"),
     "reach-ode": ("fmireach.commands.reach_ode", "validated Taylor-model reach tube of an ODE given as equations"),
 }
