@@ -123,6 +123,23 @@ class TaylorModel:
     # ---------------------------------------------------------------- constructors
 
     @classmethod
+    def rows(cls, b, c, lo, hi) -> list[TaylorModel]:
+        """Return one Taylor model per row of the batch ``(c, lo, hi)`` over the plain basis ``b``: exact.
+
+        The models are views: they share the batch's coefficient rows, which
+        no operation writes.
+        """
+        if b.extra or c.shape[-1] != b.size:
+            raise ValueError(f"rows: a batch of {c.shape[-1]} coefficients over {b!r}; project the remainder "
+                             "coordinates (or unfold them) first")
+        out = []
+        for i in range(c.shape[0]):
+            tm = object.__new__(cls)
+            tm._init(c[i], float(lo[i]), float(hi[i]), b)
+            out.append(tm)
+        return out
+
+    @classmethod
     def constant(cls, value, nvars: int, order: int) -> TaylorModel:
         """Return the constant ``value`` (a float exactly; an Interval as midpoint plus remainder)."""
         lo, hi = _scalar(value)

@@ -180,7 +180,8 @@ class Plant:
         number of those variables and the Taylor models' order: returns Z such that pre(X) ⊆ Z."""
         w = x.unfold()
         q, order = w.nvars, w.order
-        tms = [TaylorModel(w.coeffs[i], (float(w.lo[i]), float(w.hi[i])), q, order) for i in range(len(self.states))]
+        n = len(self.states)
+        tms = TaylorModel.rows(w.basis, w.coeffs[:n], w.lo[:n], w.hi[:n])
         return to_zonotope([_as_tm(v, q, order) for v in self.pre.evaluate(tms, RIGOROUS)]), q, order
 
     def reach_cell(self, lo: Sequence[float], hi: Sequence[float],

@@ -137,7 +137,7 @@ class _Pieces:
         else:
             c, lo, hi = tm.restrict(b, x.coeffs, x.lo, x.hi, p.lo, p.hi)
         names = self.spec.variables
-        tms = {v: TaylorModel(c[i], (float(lo[i]), float(hi[i])), x.nvars, x.order) for i, v in enumerate(names)}
+        tms = dict(zip(names, TaylorModel.rows(b, c, lo, hi)))
         values = self.spec.condition_values(tms)
         blo, bhi = tm.bound(b, c, lo, hi)
         interval = self.spec.condition_bounds({v: (float(blo[i]), float(bhi[i])) for i, v in enumerate(names)})

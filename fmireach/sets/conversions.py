@@ -12,6 +12,7 @@ from collections.abc import Iterable
 
 import numpy as np
 
+from fmireach.arith import poly
 from fmireach.arith.basis import basis
 from fmireach.arith.rounding import two_sum
 from fmireach.arith.taylor_model import TaylorModel
@@ -26,7 +27,7 @@ def to_zonotope(tms: TaylorModel | Iterable[TaylorModel]) -> StructuredZonotope:
     Row j: centre = constant term + midpoint of (range of the degree >= 2 part
     ⊕ remainder), M_j = the linear coefficients (exactly), D_jj = radius of
     that sum plus the centre's rounding error (TwoSum, so an exact centre adds
-    nothing).
+    nothing). ``rows_to_zonotope`` does the same on a batch.
     """
     models = [tms] if isinstance(tms, TaylorModel) else list(tms)
     if not models:
@@ -35,10 +36,28 @@ def to_zonotope(tms: TaylorModel | Iterable[TaylorModel]) -> StructuredZonotope:
     for j, tm in enumerate(models):
         if tm.nvars != q:
             raise ValueError(f"to_zonotope: model {j} has {tm.nvars} domain variables, model 0 has {q}")
+    orders = {tm.order for tm in models}
+    order = max(orders)
+    models = [tm if tm.order == order else tm.with_order(order) for tm in models]
+    c = np.array([tm.coeffs for tm in models]).reshape(len(models), -1)
+    lo = np.array([float(tm.remainder.lo) for tm in models])
+    hi = np.array([float(tm.remainder.hi) for tm in models])
+    return rows_to_zonotope(basis(q, order), c, lo, hi)
+
+
+def rows_to_zonotope(b, c, lo, hi) -> StructuredZonotope:
+    """Return ``to_zonotope`` of the batch of Taylor models ``(c, lo, hi)`` over the plain basis ``b``.
+
+    Returns Z such that {p_j(x) + R_j : x ∈ [-1,1]^q} ⊆ Z_j for every row j.
+    """
+    q = b.nvars
+    head = min(1 + q, b.size)
+    nonlinear = np.array(c, dtype=np.float64)
+    nonlinear[:, :head] = 0.0
     # one pass of elementwise float operations over all rows (the same operations, row by row, as a loop)
-    nonlinear = [tm.nonlinear_part().bound() for tm in models]
-    lo = add_tight_down(np.array([float(b.lo) for b in nonlinear]), np.array([float(tm.remainder.lo) for tm in models]))
-    hi = add_tight_up(np.array([float(b.hi) for b in nonlinear]), np.array([float(tm.remainder.hi) for tm in models]))
+    nlo, nhi = poly.range_bound(nonlinear, b)
+    lo = add_tight_down(np.asarray(nlo, dtype=np.float64), np.asarray(lo, dtype=np.float64))
+    hi = add_tight_up(np.asarray(nhi, dtype=np.float64), np.asarray(hi, dtype=np.float64))
     unbounded = ~(np.isfinite(lo) & np.isfinite(hi))
     if unbounded.any():
         j = int(np.argmax(unbounded))
@@ -48,8 +67,8 @@ def to_zonotope(tms: TaylorModel | Iterable[TaylorModel]) -> StructuredZonotope:
         )
     mid = 0.5 * lo + 0.5 * hi
     rad = np.maximum(sub_tight_up(hi, mid), sub_tight_up(mid, lo))
-    center, shift_err = two_sum(np.array([tm.constant_term for tm in models]), mid)
-    tracked = np.array([tm.linear_coefficients() for tm in models]).reshape(len(models), q)
+    center, shift_err = two_sum(np.array(c[:, 0], dtype=np.float64), mid)
+    tracked = np.zeros((c.shape[0], q)) if b.order < 1 else np.array(c[:, 1:1 + q], dtype=np.float64)
     radius = add_tight_up(rad, np.abs(shift_err))
     return StructuredZonotope(center, tracked, radius)
 

@@ -14,6 +14,7 @@ from fmireach.arith.basis import basis
 from fmireach.arith.taylor_model import TaylorModel
 from fmireach.errors import DomainError
 from fmireach.sets import StructuredZonotope, Zonotope, to_taylor_model, to_zonotope
+from fmireach.sets.conversions import rows_to_zonotope
 from sets_exact import floats, fr
 
 PAPER_CENTER = [2.0, 1.5]
@@ -173,3 +174,17 @@ def test_rows_converted_together_equal_rows_converted_alone():
         assert together.tracked[j].tobytes() == alone.tracked[0].tobytes()
     with pytest.raises(DomainError, match="Taylor model 1 has an unbounded"):
         to_zonotope([models[0], TaylorModel([0.0, 1.0, 0.0, 0.0], (0.0, np.inf), q, 1).with_order(order)])
+
+
+def test_a_batch_converts_as_its_rows_do_bit_for_bit():
+    b = basis(3, 2)
+    rng = np.random.default_rng(4)
+    c = rng.uniform(-1, 1, (4, b.size)) * 10.0 ** rng.integers(-8, 1, (4, b.size))
+    lo, hi = -rng.uniform(0, 1e-6, 4), rng.uniform(0, 1e-6, 4)
+    rows = TaylorModel.rows(b, c, lo, hi)
+    objects = [TaylorModel(c[i], (float(lo[i]), float(hi[i])), 3, 2) for i in range(4)]
+    for r, o in zip(rows, objects):
+        assert np.array_equal(r.coeffs, o.coeffs) and r.remainder == o.remainder
+    za, zb = rows_to_zonotope(b, c, lo, hi), to_zonotope(objects)
+    assert np.array_equal(za.center, zb.center) and np.array_equal(za.tracked, zb.tracked)
+    assert np.array_equal(za.box_radius, zb.box_radius)
