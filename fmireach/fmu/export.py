@@ -12,7 +12,8 @@ The FMU offers model exchange and co-simulation and carries:
   ``FIXED_SOLVER_STEP``, the ``ValueReference`` enum, the ``ModelData``
   struct) and ``model.c`` (``setStartValues``, ``calculateValues``,
   ``getFloat64``/``setFloat64`` by value reference, ``getContinuousStates``,
-  ``setContinuousStates``, ``getDerivatives``) are generated per model; the
+  ``setContinuousStates``, ``getDerivatives``, and the events: ``getEventIndicators``,
+  ``initializeEvents``, ``eventUpdate``) are generated per model; the
   framework ``model.h`` (instance, ``M(v)`` accessor), ``cosimulation.c`` and
   the FMI layer are package data (``templates/``);
 - a linux64 binary compiled from ``all.c`` with ``gcc -shared -fPIC -O2 -ffp-contract=off``
@@ -29,6 +30,21 @@ literals with ``%.17g`` (round-trip exact) and calls ``<math.h>`` functions
 read; their ``InitialUnknown`` lists those parameters as ``dependencies``. Co-simulation
 integrates with classic RK4 at a fixed internal step of at most ``solver_step`` (see
 ``templates/cosimulation.c``).
+
+Events, as a modelling tool writes them: each when-equation ``when a < b`` (``<=``) has
+the event indicator ``z = a - b`` (``b - a`` for ``>``, ``>=``), a local continuous
+variable ``_z1, _z2, ...`` of the model description (FMI 2 ``numberOfEventIndicators``,
+FMI 3 ``<EventIndicator>``), so the relation holds where z <= 0 and the when fires when z
+falls to 0, FMI's crossing from z > 0 to z <= 0. The relation's value is kept between
+events (``_c1, ...``, set at the end of the initialisation); ``eventUpdate``, which
+``fmi2NewDiscreteStates``/``fmi3UpdateDiscreteStates`` run, recomputes it, a relation
+that held keeping its value on z = 0 so that an event located on the surface counts from
+either side; where it becomes true, the new values of the reinitialised states and the
+assigned discrete variables are computed from the pre-event values and then stored, and
+``valuesOfContinuousStatesChanged`` says whether a state was reinitialised
+(``newDiscreteStatesNeeded`` is false: one pass). Discrete variables are locals of
+``variability="discrete"``. Co-simulation handles an event at the end of the internal step
+in which its relation changes, as the Reference FMUs do.
 """
 
 from __future__ import annotations
@@ -87,34 +103,47 @@ def c_expression(expr: Expr) -> str:
 
 
 class _Layout:
-    """Value references and C members of a model: time first, each state followed by its derivative."""
+    """Value references and C members of a model: time first, each state followed by its derivative, indicators last.
+
+    ``indicators`` names the event-indicator variables (``_z1``, ...), one
+    per when-equation, and ``relations`` the C members that keep each
+    when-condition's value between events (``_c1``, ..., no variables).
+    """
 
     def __init__(self, model: Model) -> None:
         if not model.states:
             raise InputError(f"model {model.name}: no der(x) equation; the exporter needs at least one state")
         # (FMI name, C member, declaration or None for time and derivatives)
         declared = {d.name for d in model.declarations}
-        clashes = sorted(f"der_{x}" for x in model.states if f"der_{x}" in declared)
+        self.indicators = [f"_z{i + 1}" for i in range(len(model.whens))]
+        self.relations = [f"_c{i + 1}" for i in range(len(model.whens))]
+        generated = [(f"der_{x}", "a derivative") for x in model.states]
+        generated += [(z, "an event indicator") for z in self.indicators]
+        generated += [(c, "a when-condition's value") for c in self.relations]
+        clashes = sorted((name, what) for name, what in generated if name in declared)
         if clashes:
-            raise InputError(f"model {model.name}: {clashes[0]!r} clashes with the C name of a derivative; rename it")
+            raise InputError(f"model {model.name}: {clashes[0][0]!r} clashes with the C name of {clashes[0][1]}; "
+                             "rename it")
         self.entries: list[tuple[str, str, modelica.Declaration | None]] = [("time", "time", None)]
         for d in model.declarations:
             self.entries.append((d.name, d.name, d))
             if d.kind == "state":
                 self.entries.append((f"der({d.name})", f"der_{d.name}", None))
+        self.entries += [(z, z, None) for z in self.indicators]
         self.vr = {name: i for i, (name, _, _) in enumerate(self.entries)}
         self.member = {name: member for name, member, _ in self.entries}
 
 
 def _config_h(model: Model, layout: _Layout, guid: str, solver_step: float) -> str:
     enum = ",\n".join(f"    vr_{member} = {i}" for i, (_, member, _) in enumerate(layout.entries))
-    members = "\n".join(f"    double {member};" for _, member, _ in layout.entries[1:])
+    members = "\n".join([f"    double {member};" for _, member, _ in layout.entries[1:]]
+                        + [f"    int {member};" for member in layout.relations])
     return (
         "#ifndef config_h\n#define config_h\n\n"
         f"#define MODEL_IDENTIFIER {model.name}\n"
         f'#define INSTANTIATION_TOKEN "{guid}"\n\n'
         "#define CO_SIMULATION\n#define MODEL_EXCHANGE\n\n"
-        f"#define NX {len(model.states)}\n#define NZ 0\n\n"
+        f"#define NX {len(model.states)}\n#define NZ {len(model.whens)}\n\n"
         "#define GET_FLOAT64\n#define SET_FLOAT64\n\n"
         f"#define FIXED_SOLVER_STEP {c_literal(solver_step)}\n\n"
         f"typedef enum {{\n{enum}\n}} ValueReference;\n\n"
@@ -127,7 +156,7 @@ def _model_c(model: Model, layout: _Layout) -> str:
     starts = "\n".join(
         f"    M({d.name}) = {c_literal(0.0 if d.start is None else d.start)};"
         for d in model.declarations
-        if d.kind in ("parameter", "input", "state")
+        if d.kind in ("parameter", "input", "state", "discrete")
     )
     # calculated parameters: computed from the others at the start and again whenever one of those is set
     bound, recompute = "", ""
@@ -138,6 +167,7 @@ def _model_c(model: Model, layout: _Layout) -> str:
         recompute = "\n            calculateParameters(comp);"
     values = [f"    M({eq.target}) = {c_expression(eq.rhs)};" for eq in model.algebraic]
     values += [f"    M(der_{x}) = {c_expression(rhs)};" for x, rhs in model.derivatives.items()]
+    values += [f"    M({z}) = {c_expression(when.indicator)};" for z, when in zip(layout.indicators, model.whens)]
     get_cases = "\n".join(
         f"        case vr_{member}:\n            *value = {'comp->time' if member == 'time' else f'M({member})'};\n"
         "            return OK;"
@@ -166,7 +196,53 @@ def _model_c(model: Model, layout: _Layout) -> str:
         "void setContinuousStates(ModelInstance *comp, const double x[], size_t nx) {\n"
         f"    (void)nx;\n{set_x}\n}}\n\n"
         "void getDerivatives(ModelInstance *comp, double dx[], size_t nx) {\n"
-        f"    (void)nx;\n    calculateValues(comp);\n{get_dx}\n}}\n"
+        f"    (void)nx;\n    calculateValues(comp);\n{get_dx}\n}}\n\n"
+        + _events_c(model, layout)
+    )
+
+
+def _events_c(model: Model, layout: _Layout) -> str:
+    """Return the event functions of ``model.c``: indicators, the relations' first values, the event update."""
+    if not model.whens:
+        return (
+            "void getEventIndicators(ModelInstance *comp, double z[], size_t nz) {\n"
+            "    (void)comp;\n    (void)z;\n    (void)nz;\n}\n\n"
+            "void initializeEvents(ModelInstance *comp) {\n    (void)comp;\n}\n\n"
+            "bool eventUpdate(ModelInstance *comp) {\n    (void)comp;\n    return false;\n}\n"
+        )
+    get_z = "\n".join(f"    z[{i}] = M({z});" for i, z in enumerate(layout.indicators))
+    first = "\n".join(f"    if (M({z}) <= 0.0) {{\n        M({c}) = 1;\n    }} else {{\n        M({c}) = 0;\n    }}"
+                      for z, c in zip(layout.indicators, layout.relations))
+    changed = [name for when in model.whens for name, _ in when.reinits + when.assignments]
+    update = [f"    double next_{name} = M({name});" for name in changed]
+    update += ["    bool reinitialised = false;", "    calculateValues(comp);"]
+    for when, z, c in zip(model.whens, layout.indicators, layout.relations):
+        body = [f"            next_{name} = {c_expression(e)};" for name, e in when.reinits + when.assignments]
+        if when.reinits:
+            body.append("            reinitialised = true;")
+        update += [
+            f"    /* the when-equation of line {when.line} */",
+            f"    if (M({c}) == 0) {{",
+            f"        if (M({z}) <= 0.0) {{",
+            f"            M({c}) = 1;",
+            *body,
+            "        }",
+            f"    }} else if (M({z}) >= 0.0) {{",
+            f"        M({c}) = 0;",
+            "    }",
+        ]
+    update += [f"    M({name}) = next_{name};" for name in changed]
+    return (
+        "void getEventIndicators(ModelInstance *comp, double z[], size_t nz) {\n"
+        f"    (void)nz;\n    calculateValues(comp);\n{get_z}\n}}\n\n"
+        "/* A when-condition's relation holds where its indicator is <= 0; the first values, at the end of the\n"
+        "   initialisation (a when fires only when its relation becomes true after it). */\n"
+        "void initializeEvents(ModelInstance *comp) {\n"
+        f"    calculateValues(comp);\n{first}\n}}\n\n"
+        "/* The relations at the event, a relation that held keeping its value on z = 0 (so that an event located\n"
+        "   on the surface counts from either side); a when whose relation becomes true computes its new values\n"
+        "   from the pre-event ones, stored once all are computed. Returns whether a state was reinitialised. */\n"
+        "bool eventUpdate(ModelInstance *comp) {\n" + "\n".join(update) + "\n    return reinitialised;\n}\n"
     )
 
 
@@ -234,7 +310,7 @@ def model_description(model: Model, fmi_version: str = "2") -> bytes:
     root.set("generationTool", f"fmireach {__version__}")
     root.set("variableNamingConvention", "flat")
     if fmi_version == "2":
-        root.set("numberOfEventIndicators", "0")
+        root.set("numberOfEventIndicators", str(len(model.whens)))
     for tag in ("ModelExchange", "CoSimulation"):
         interface = etree.SubElement(root, tag, modelIdentifier=model.name)
         if tag == "CoSimulation":
@@ -248,7 +324,7 @@ def model_description(model: Model, fmi_version: str = "2") -> bytes:
     etree.SubElement(root, "DefaultExperiment", startTime="0.0", stopTime="1.0")
     variables = etree.SubElement(root, "ModelVariables")
     for name, _, d in layout.entries:
-        attributes = _variable_attributes(name, d, layout)
+        attributes = _variable_attributes(name, d, layout, model)
         if fmi_version == "2":
             real = {k: attributes.pop(k) for k in ("start", "derivative", "unit", "min", "max") if k in attributes}
             if "derivative" in real:
@@ -263,11 +339,18 @@ def model_description(model: Model, fmi_version: str = "2") -> bytes:
     return etree.tostring(root, xml_declaration=True, encoding="UTF-8", pretty_print=True)
 
 
-def _variable_attributes(name: str, d: modelica.Declaration | None, layout: _Layout) -> dict[str, str]:
+def _variable_attributes(name: str, d: modelica.Declaration | None, layout: _Layout,
+                         model: Model) -> dict[str, str]:
     """Return the FMI attributes of one variable; ``derivative`` still names the state."""
     attributes = {"name": name, "valueReference": str(layout.vr[name])}
     if d is None and name == "time":
         attributes.update(causality="independent", variability="continuous")
+        return attributes
+    if name in layout.indicators:
+        when = model.whens[layout.indicators.index(name)]
+        attributes.update(description=f"event indicator of the when-equation on line {when.line}: its relation "
+                                      "holds where this is <= 0",
+                          causality="local", variability="continuous", initial="calculated")
         return attributes
     if d is None:
         attributes.update(causality="local", variability="continuous", initial="calculated")
@@ -284,6 +367,8 @@ def _variable_attributes(name: str, d: modelica.Declaration | None, layout: _Lay
         attributes.update(causality="input", variability="continuous", start=start)
     elif d.kind == "state":
         attributes.update(causality="local", variability="continuous", initial="exact", start=start)
+    elif d.kind == "discrete":
+        attributes.update(causality="local", variability="discrete", initial="exact", start=start)
     else:
         attributes.update(causality=d.kind, variability="continuous", initial="calculated")
     if d.unit:
@@ -320,7 +405,8 @@ def _model_structure(structure: etree._Element, model: Model, layout: _Layout, f
                 for name in names:
                     unknown(group, "Unknown", name)
         return
-    for tag, names in (("Output", outputs), ("ContinuousStateDerivative", derivatives), ("InitialUnknown", initial)):
+    for tag, names in (("Output", outputs), ("ContinuousStateDerivative", derivatives), ("InitialUnknown", initial),
+                       ("EventIndicator", layout.indicators)):
         for name in names:
             unknown(structure, tag, name)
 

@@ -1,6 +1,7 @@
 """docs/modelica.md as tests: every accepted example exports to an FMU that fmpy validates, whose equations
-are extracted and pass the cross-check and whose binary gives the closed-form derivatives; every refused
-example gives exactly the message the page shows."""
+(the hybrid automaton of a model with when-equations) are extracted and pass the cross-check and whose binary
+gives the closed-form derivatives (the closed-form event times); every refused example gives exactly the
+message the page shows."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import re
 from contextlib import contextmanager
 from pathlib import Path
 
+import fmpy
 import numpy as np
 import pytest
 from fmpy import extract as unzip
@@ -19,6 +21,8 @@ from fmireach.errors import InputError
 from fmireach.fmu import archive, export, modelica, read_model_description
 from fmireach.fmu.extract import cross_check, extract
 from fmireach.fmu.extract.crosscheck import _Binary
+from fmireach.fmu.extract.hybrid import extract_hybrid
+from fmireach.fmu.extract.hybrid_crosscheck import cross_check_hybrid
 
 DOC = Path(__file__).parents[2] / "docs" / "modelica.md"
 _BLOCK = re.compile(r"<!-- (example|refused): (\w+) -->\n```modelica\n(.*?)```\n(?:```text\n(.*?)\n```)?", re.DOTALL)
@@ -157,6 +161,35 @@ def _bindings(fmu, tmp_path):
             assert _derivatives(binary, 0.0, [x], {}) == [-(0.7 * x) + 0.1 * x**2]
 
 
+def _events(fmu: Path, names: list[str], stop_time: float) -> dict[str, np.ndarray]:
+    """Return fmpy's model-exchange simulation (CVode, its event location) of ``names``."""
+    return fmpy.simulate_fmu(str(fmu), fmi_type="ModelExchange", stop_time=stop_time, output=names,
+                             relative_tolerance=1e-10, output_interval=0.01)
+
+
+def _bouncing(fmu, tmp_path):
+    # the ball falls from 1 m for t1 = sqrt(2/g); bounce k leaves at v_k = e^k g t1 and lands 2 e^k t1 later
+    g, e = 9.81, 0.8
+    result = _events(fmu, ["h", "v"], 2.7)
+    t1 = math.sqrt(2 / g)
+    bounces = [t1 + sum(2 * t1 * e**j for j in range(1, k + 1)) for k in range(5)]
+    assert all(b < 2.7 for b in bounces)
+    for k, bounce in enumerate(bounces):
+        # right after the bounce the velocity is e^(k+1) g t1, less what gravity took since
+        after = np.searchsorted(result["time"], bounce + 1e-9)
+        velocity = e ** (k + 1) * g * t1 - g * (result["time"][after] - bounce)
+        assert abs(result["v"][after] - velocity) < 1e-6, k
+
+
+def _tank(fmu, tmp_path):
+    # h(t) = 5 - 4.5 exp(-0.2 t) reaches 2 at ln(1.5)/0.2; then the valve is closed: h = 2 exp(-0.2 (t - t1))
+    result = _events(fmu, ["h", "open"], 6.0)
+    closes = np.nonzero(np.diff(result["open"]))[0]
+    t1 = math.log(1.5) / 0.2
+    assert len(closes) == 1 and abs(result["time"][closes[0] + 1] - t1) < 1e-6
+    assert abs(result["h"][-1] - 2 * math.exp(-0.2 * (6.0 - t1))) < 1e-6
+
+
 CLOSED_FORMS = {
     "basic": _basic,
     "time": _time,
@@ -168,10 +201,12 @@ CLOSED_FORMS = {
     "bound_parameters": _bound_parameters,
     "linear_der": _linear_der,
     "bindings": _bindings,
+    "bouncing": _bouncing,
+    "tank": _tank,
 }
 
-REFUSED = ("if_expression", "if_equation", "relation", "nonsmooth", "when", "reinit", "pre", "discrete",
-           "algorithm", "assignment", "initial_equation", "connect", "component", "extends", "array", "for",
+REFUSED = ("if_expression", "if_equation", "relation", "nonsmooth", "elsewhen", "when_vector", "when_and",
+           "when_in_if", "sample", "initial", "terminal", "reinit", "pre", "algorithm", "assignment", "initial_equation", "connect", "component", "extends", "array", "for",
            "integer", "boolean", "function", "package", "dotted_name", "two_ders", "nonlinear_der", "implicit",
            "parameter_cycle", "parameter_reads_state", "start_reads_parameter")
 
@@ -192,9 +227,12 @@ def test_accepted_example_exports_validates_extracts_and_computes_its_closed_for
     source.write_text(text, encoding="utf-8")
     fmu = export.export_file(source, tmp_path / f"{model_name}.fmu", version)
     assert validate_fmu(str(fmu)) == []
-    ode = extract(fmu)
-    result = cross_check(fmu, ode)
-    assert result.passed
+    if modelica.read(source).whens:
+        if version == "2":  # the hybrid extraction drives FMI 2 model exchange
+            automaton = extract_hybrid(fmu)
+            assert cross_check_hybrid(fmu, automaton).max_rel_err == 0.0
+    else:
+        assert cross_check(fmu, extract(fmu)).passed
     CLOSED_FORMS[name](fmu, tmp_path)
 
 

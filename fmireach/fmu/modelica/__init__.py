@@ -14,10 +14,15 @@ docs/modelica.md has an example of every construct)::
       output Real y;
       SI.Length x(start = 0.5, unit = "m", fixed = true) "doc";
       Real a;                        // algebraic (a local variable)
+      discrete Real d(start = 0);    // changes at events only
     equation
       J*der(x) = -m*g*x + u;         // linear in one der(): solved for der(x)
       a = x^2 "doc";
       y = 2*a;
+      when x > 2 then                // an event: the relation becomes true
+        reinit(x, 0.5*pre(x));       // a state's new value, from pre-event values
+        d = pre(d) + 1;              // a discrete variable's new value
+      end when;
       annotation(experiment(StopTime = 1));
     end Name;
 
@@ -38,6 +43,11 @@ and ignored; so are ``displayUnit``, ``quantity``, ``nominal``, ``fixed`` and
 ``stateSelect``. Type names ``Modelica.Units.SI.X``, ``Modelica.SIunits.X``
 (and their imported short forms, ``SI.X``) are ``Real``.
 
+A when-equation's condition is one relation (``<``, ``<=``, ``>``, ``>=``) of
+expressions; its body ``reinit``s states and assigns discrete variables, each
+variable changed by one when-equation, reading ``pre(v)`` of states and
+discrete variables, states, parameters, inputs and time (``Model.whens``).
+
 Errors are ``InputError`` with ``file:line:col`` and what was expected; a
 Modelica construct outside the subset is named as such, in one message.
 
@@ -51,11 +61,11 @@ expression tree) and ``model`` (the ``Model`` it produces).
 
 from fmireach.fmu.modelica.check import parse, read
 from fmireach.fmu.modelica.expr import FUNCTIONS, TIME, Binary, Call, Expr, Name, Neg, Number, evaluate, names
-from fmireach.fmu.modelica.model import Declaration, Equation, Model
+from fmireach.fmu.modelica.model import RELATIONS, Declaration, Equation, Model, When
 from fmireach.fmu.modelica.parser import ATTRIBUTES, SI_PACKAGES
 from fmireach.fmu.modelica.parser import Parser as _Parser  # the tests of the lexer read its tokens
 
 __all__ = [
     "ATTRIBUTES", "FUNCTIONS", "SI_PACKAGES", "TIME", "Binary", "Call", "Declaration", "Equation", "Expr", "Model",
-    "Name", "Neg", "Number", "evaluate", "names", "parse", "read",
+    "Name", "Neg", "Number", "RELATIONS", "When", "evaluate", "names", "parse", "read",
 ]

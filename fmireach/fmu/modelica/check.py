@@ -3,7 +3,9 @@
 Constants are replaced by their values, parameters bound to other parameters
 become calculated ones, every equation is solved (``solve``) and checked
 against the declarations, algebraic equations and calculated parameters are
-put in dependency order, cycles refused; errors name file:line:col.
+put in dependency order, cycles refused; when-equations are checked against
+the declarations (``reinit`` of states, assignments of discrete variables,
+each once, bodies reading the pre-event values); errors name file:line:col.
 """
 
 from __future__ import annotations
@@ -13,10 +15,10 @@ from pathlib import Path
 
 from fmireach.errors import InputError
 from fmireach.fmu.modelica.expr import (TIME, Binary, Call, Der, Expr, Name, Neg, Number, der_states, evaluate, names,
-                                        substitute)
+                                        pre_names, substitute, without_pre)
 from fmireach.fmu.modelica.lexer import Token, error_at
-from fmireach.fmu.modelica.model import Declaration, Equation, Model
-from fmireach.fmu.modelica.parser import Parser, RawDeclaration
+from fmireach.fmu.modelica.model import Declaration, Equation, Model, When
+from fmireach.fmu.modelica.parser import Parser, RawDeclaration, RawWhen
 from fmireach.fmu.modelica.solve import solve
 
 
@@ -109,9 +111,11 @@ class _Checker:
                                      f"parameter Real {name} = ...;")
                 if raw.binding is not None:
                     kind, start = self._parameter(name, raw, bound)
-            elif raw.binding is not None and raw.prefix == "input":
-                raise self.error(raw.token, f"input {name!r} cannot have a binding; give its start value, "
-                                            f"input Real {name}(start = ...)")
+            elif raw.binding is not None and raw.prefix in ("input", "discrete"):
+                raise self.error(raw.token, f"{raw.prefix} {name!r} cannot have a binding; give its start value, "
+                                            f"{raw.prefix} Real {name}(start = ...)")
+            if raw.prefix == "discrete" and start is None:
+                start = 0.0
             if name in self.states and raw.prefix is None:
                 kind, start = "state", 0.0 if start is None else start
             minimum = values["min"].value if "min" in values else None
@@ -150,7 +154,7 @@ class _Checker:
 def parse(text: str, source: str = "<model>") -> Model:
     """Return the checked model of a Modelica-subset text; ``source`` names it in errors."""
     parser = Parser(text, source)
-    name, description, raws, written = parser.model()
+    name, description, raws, written, raw_whens = parser.model()
     checker = _Checker(source, raws)
     constants = checker.constants
     equations = []
@@ -183,6 +187,9 @@ def parse(text: str, source: str = "<model>") -> Model:
             if used not in by_name:
                 raise InputError(f"{place}: unknown variable {used!r} in the equation of {equation.target!r}; "
                                  f"declare it")
+        if target.kind == "discrete":
+            raise InputError(f"{place}: discrete {target.name!r} changes at events only: assign it inside a "
+                             f"when-equation (when h < 0 then {target.name} = ...; end when;)")
         if target.kind in ("parameter", "calculatedParameter", "input"):
             kind = "parameter" if target.kind == "calculatedParameter" else target.kind
             raise InputError(f"{place}: {kind} {target.name!r} cannot have an equation")
@@ -206,8 +213,91 @@ def parse(text: str, source: str = "<model>") -> Model:
     order = _sort(algebraic, where, source, "algebraic")
     parameters = _sort(bound, {n: checker.raws[n].token for n in bound}, source, "parameters")
     state_order = [d.name for d in declared if d.kind == "state"]
+    whens = _whens(raw_whens, by_name, constants, source)
     return Model(name, description, tuple(declared), tuple(order), {x: derivatives[x] for x in state_order},
-                 tuple(parameters))
+                 tuple(parameters), whens)
+
+
+def _whens(raws: list[RawWhen], by_name: dict[str, Declaration], constants: dict[str, Expr],
+           source: str) -> tuple[When, ...]:
+    """Return the checked when-equations: relations over known variables, reinits of states, discrete assignments."""
+    where: dict[str, int] = {}
+    whens = []
+
+    def place(token: Token) -> str:
+        return f"{source}:{token.line}:{token.col}"
+
+    def article(kind: str) -> str:
+        return f"{'an' if kind[0] in 'aeiou' else 'a'} {kind}"
+
+    def known(token: Token, expr: Expr, what: str) -> Expr:
+        expr = substitute(expr, constants)
+        if der_states(expr):
+            raise InputError(f"{place(token)}: {what} reads der(): a when-equation reads the variables themselves")
+        for used in sorted((names(expr) | pre_names(expr)) - {TIME}):
+            if used not in by_name:
+                raise InputError(f"{place(token)}: unknown variable {used!r} in {what}; declare it")
+        return expr
+
+    def body(token: Token, expr: Expr, what: str) -> Expr:
+        expr = known(token, expr, what)
+        for used in sorted(pre_names(expr)):
+            if by_name[used].kind not in ("state", "discrete"):
+                raise InputError(f"{place(token)}: pre({used}) in {what}: {used!r} is "
+                                 f"{article(by_name[used].kind)}, and pre() reads states and discrete variables")
+        for used in sorted(names(expr) - {TIME}):
+            kind = by_name[used].kind
+            if kind == "discrete":
+                raise InputError(f"{place(token)}: {what} reads discrete {used!r}: write pre({used}), its value "
+                                 "before the event")
+            if kind in ("output", "local"):
+                raise InputError(f"{place(token)}: {what} reads {kind} {used!r}: a when-equation reads states, "
+                                 "discrete variables (pre(d)), parameters, inputs and time; write its expression")
+        return without_pre(expr)
+
+    for raw in raws:
+        what = "the when-condition"
+        left, right = known(raw.token, raw.left, what), known(raw.token, raw.right, what)
+        read = (names(left) | names(right))
+        if all(n != TIME and by_name[n].kind in ("parameter", "calculatedParameter") for n in read):
+            raise InputError(f"{place(raw.token)}: {what} reads parameters only, so it never changes: a when-equation "
+                             "fires when its relation of states, inputs or time becomes true")
+        reinits, assignments = {}, {}
+        for token, target, value in raw.reinits:
+            declared = by_name.get(target)
+            if declared is None:
+                raise InputError(f"{place(token)}: unknown variable {target!r} in reinit(); declare it")
+            if declared.kind != "state":
+                raise InputError(f"{place(token)}: reinit({target}, ...): {target!r} is "
+                                 f"{article(declared.kind)}; reinit() takes a state (a variable with der({target}) "
+                                 "= ...)" + (f", a discrete variable is assigned: {target} = ...;"
+                                             if declared.kind == "discrete" else ""))
+            if target in where:
+                raise InputError(f"{place(token)}: {target!r} is reinitialised or assigned a second time (first on "
+                                 f"line {where[target]}): the subset changes each variable in one when-equation")
+            where[target] = token.line
+            reinits[target] = body(token, value, f"reinit({target}, ...)")
+        for token, target, value in raw.assignments:
+            declared = by_name.get(target)
+            if declared is None:
+                raise InputError(f"{place(token)}: unknown variable {target!r} in the when-equation; declare it "
+                                 f"(discrete Real {target}(start = 0);)")
+            if declared.kind != "discrete":
+                fix = f"reinit({target}, ...) changes a state" if declared.kind == "state" else \
+                    f"declare it discrete Real {target}"
+                raise InputError(f"{place(token)}: {target!r} is {article(declared.kind)}: a when-equation assigns "
+                                 f"discrete variables only; {fix}")
+            if target in where:
+                raise InputError(f"{place(token)}: {target!r} is reinitialised or assigned a second time (first on "
+                                 f"line {where[target]}): the subset changes each variable in one when-equation")
+            where[target] = token.line
+            assignments[target] = body(token, value, f"the assignment of {target!r}")
+        whens.append(When(raw.op, left, right, tuple(reinits.items()), tuple(assignments.items()), raw.token.line))
+    for d in by_name.values():
+        if d.kind == "discrete" and d.name not in where:
+            raise InputError(f"{source}:{d.line}:{d.col}: discrete {d.name!r} is never assigned: assign it in a "
+                             f"when-equation (when h < 0 then {d.name} = ...; end when;), or declare it a parameter")
+    return tuple(whens)
 
 
 _CYCLES = {

@@ -1,7 +1,9 @@
 """The expression tree of the Modelica subset: its nodes, the names they read, their float value.
 
 ``Expr`` is what a ``Model``'s equations hold; ``Der`` (``der(x)`` as written)
-only lives between the parser and the solving of equations for der().
+only lives between the parser and the solving of equations for der(), ``Pre``
+(``pre(v)`` in a when-equation) between the parser and the check, which reads
+it as ``v``'s value before the event.
 """
 
 from __future__ import annotations
@@ -62,6 +64,13 @@ class Der:
     state: str
 
 
+@dataclass(frozen=True)
+class Pre:
+    """``pre(name)`` as written in a when-equation; gone from every expression of a ``Model``."""
+
+    name: str
+
+
 Expr = Number | Name | Neg | Binary | Call
 
 
@@ -69,7 +78,7 @@ def names(expr: Expr) -> set[str]:
     """Return the variable names an expression reads."""
     if isinstance(expr, Name):
         return {expr.name}
-    if isinstance(expr, (Number, Der)):
+    if isinstance(expr, (Number, Der, Pre)):
         return set()
     if isinstance(expr, Binary):
         return names(expr.left) | names(expr.right)
@@ -102,7 +111,7 @@ def substitute(expr: Expr, values: dict[str, Expr]) -> Expr:
     """Return ``expr`` with every name of ``values`` replaced by its expression."""
     if isinstance(expr, Name):
         return values.get(expr.name, expr)
-    if isinstance(expr, (Number, Der)):
+    if isinstance(expr, (Number, Der, Pre)):
         return expr
     if isinstance(expr, Neg):
         return Neg(substitute(expr.arg, values))
@@ -115,8 +124,32 @@ def der_states(expr: Expr) -> list[str]:
     """Return the state of every ``der()`` in ``expr``, in reading order (a state twice if written twice)."""
     if isinstance(expr, Der):
         return [expr.state]
-    if isinstance(expr, (Number, Name)):
+    if isinstance(expr, (Number, Name, Pre)):
         return []
     if isinstance(expr, Binary):
         return der_states(expr.left) + der_states(expr.right)
     return der_states(expr.arg)
+
+
+def pre_names(expr: Expr) -> set[str]:
+    """Return the names read through ``pre()`` in ``expr``."""
+    if isinstance(expr, Pre):
+        return {expr.name}
+    if isinstance(expr, (Number, Name, Der)):
+        return set()
+    if isinstance(expr, Binary):
+        return pre_names(expr.left) | pre_names(expr.right)
+    return pre_names(expr.arg)
+
+
+def without_pre(expr: Expr) -> Expr:
+    """Return ``expr`` with every ``pre(v)`` read as ``v`` (in an event update every read is of the pre-event value)."""
+    if isinstance(expr, Pre):
+        return Name(expr.name)
+    if isinstance(expr, (Number, Name, Der)):
+        return expr
+    if isinstance(expr, Neg):
+        return Neg(without_pre(expr.arg))
+    if isinstance(expr, Binary):
+        return Binary(expr.op, without_pre(expr.left), without_pre(expr.right))
+    return Call(expr.func, without_pre(expr.arg))

@@ -8,12 +8,18 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from fmireach.fmu.modelica.expr import TIME, Expr, evaluate
+from fmireach.fmu.modelica.expr import TIME, Binary, Expr, Neg, Number, evaluate
+
+#: The relations a when-condition may be, each with the side its indicator is written from (``indicator``).
+RELATIONS = ("<", "<=", ">", ">=")
 
 
 @dataclass(frozen=True)
 class Declaration:
-    """One ``Real`` declaration; ``kind`` is parameter, calculatedParameter, input, output, state or local.
+    """One ``Real`` declaration; ``kind`` is parameter, calculatedParameter, input, output, state, discrete or local.
+
+    A discrete variable (``discrete Real d``) keeps its value between events;
+    when-equations assign it (``When.assignments``).
 
     A calculatedParameter (a parameter bound to an expression of other
     parameters) has no ``start``: its value is computed (``Model.bound``).
@@ -42,6 +48,38 @@ class Equation:
 
 
 @dataclass(frozen=True)
+class When:
+    """``when left op right then ... end when;``: what happens at the instant the relation becomes true.
+
+    ``reinits`` maps states to their new values and ``assignments`` discrete
+    variables to theirs, both expressions of the values before the event
+    (``pre(v)`` is read as ``v``: nothing changes before every new value is
+    computed). ``line`` is the line of ``when``.
+    """
+
+    op: str
+    left: Expr
+    right: Expr
+    reinits: tuple[tuple[str, Expr], ...]
+    assignments: tuple[tuple[str, Expr], ...]
+    line: int
+
+    @property
+    def indicator(self) -> Expr:
+        """Return z with the relation true exactly where z <= 0 (off the surface z = 0): left - right or right - left.
+
+        ``<`` and ``<=`` give ``left - right``, ``>`` and ``>=`` ``right - left``
+        (``left`` and ``-left`` against a literal 0):
+        the when fires when z falls to 0, FMI's crossing from z > 0 to z <= 0.
+        """
+        if self.right == Number(0.0, "0"):
+            return self.left if self.op in ("<", "<=") else Neg(self.left)
+        if self.op in ("<", "<="):
+            return Binary("-", self.left, self.right)
+        return Binary("-", self.right, self.left)
+
+
+@dataclass(frozen=True)
 class Model:
     """A parsed and checked model: declarations in source order, equations ready to compute.
 
@@ -49,7 +87,8 @@ class Model:
     reads parameters, inputs, states and variables computed before it;
     ``derivatives`` maps each state (declaration order) to its right-hand side;
     ``bound`` computes the calculated parameters from the others, in
-    dependency order. Constants are already replaced by their values.
+    dependency order; ``whens`` are the when-equations in source order (their
+    events). Constants are already replaced by their values.
     """
 
     name: str
@@ -58,6 +97,7 @@ class Model:
     algebraic: tuple[Equation, ...]
     derivatives: dict[str, Expr]
     bound: tuple[Equation, ...] = ()
+    whens: tuple[When, ...] = ()
 
     def of_kind(self, kind: str) -> tuple[Declaration, ...]:
         """Return the declarations of one kind, in source order."""

@@ -1,7 +1,7 @@
 """Recursive-descent parser of the Modelica subset: a model's declarations as written and its equations.
 
 It reads the grammar (declarations, imports, attributes, annotations,
-expressions) and refuses what is outside the subset in one message
+expressions, when-equations) and refuses what is outside the subset in one message
 (``refusals``); what the declarations mean is for ``check``.
 """
 
@@ -11,9 +11,12 @@ import math
 from dataclasses import dataclass
 
 from fmireach.errors import InputError
-from fmireach.fmu.modelica.expr import FUNCTIONS, TIME, Binary, Call, Der, Expr, Name, Neg, Number
+from fmireach.fmu.modelica.expr import FUNCTIONS, TIME, Binary, Call, Der, Expr, Name, Neg, Number, Pre
 from fmireach.fmu.modelica.lexer import KEYWORDS, Token, error_at, expected_at, string_value, tokenize
-from fmireach.fmu.modelica.refusals import ARRAYS, ENCLOSURES, FLATTEN, OUTSIDE, OUTSIDE_FUNCTIONS, RELATION
+from fmireach.fmu.modelica.model import RELATIONS
+from fmireach.fmu.modelica.refusals import (ARRAYS, DISCRETE_PREFIX, ENCLOSURES, FLATTEN, OUTSIDE, OUTSIDE_FUNCTIONS,
+                                            RELATION, WHEN_EQUALITY, WHEN_IN_IF, WHEN_NESTED, WHEN_ONE_RELATION,
+                                            WHEN_VECTOR)
 
 #: Packages whose type names stand for Real (``Modelica.Units.SI.Length``, ``Modelica.SIunits.Angle``).
 SI_PACKAGES = ("Modelica.Units.SI", "Modelica.SIunits")
@@ -32,13 +35,25 @@ _RESERVED = KEYWORDS | set(FUNCTIONS) | {
 
 @dataclass
 class RawDeclaration:
-    """A declaration as written: prefix (parameter, constant, input, output or None), attributes, binding."""
+    """A declaration as written: prefix (parameter, constant, input, output, discrete or None), attributes, binding."""
 
     prefix: str | None
     token: Token
     attributes: dict[str, tuple[Token, object]]
     binding: Expr | None
     description: str | None
+
+
+@dataclass
+class RawWhen:
+    """A when-equation as written: its relation, then ``reinit(x, e)`` and ``d = e`` in source order."""
+
+    token: Token
+    op: str
+    left: Expr
+    right: Expr
+    reinits: list[tuple[Token, str, Expr]]
+    assignments: list[tuple[Token, str, Expr]]
 
 
 class Parser:
@@ -49,6 +64,8 @@ class Parser:
         self.tokens = tokenize(text, source)
         self.pos = 0
         self.imports: dict[str, str] = {}
+        # inside a when-equation's body, where pre() may be read
+        self.in_when = False
 
     def fail(self, expected: str, token: Token | None = None) -> None:
         token = token or self.peek()
@@ -146,7 +163,7 @@ class Parser:
         return value
 
     # file ::= [within [NAME {. NAME}] ;] model NAME comment composition end NAME ;
-    def model(self) -> tuple[str, str | None, list[RawDeclaration], list[tuple[Token, Expr, Expr]]]:
+    def model(self) -> tuple[str, str | None, list[RawDeclaration], list[tuple[Token, Expr, Expr]], list[RawWhen]]:
         if self.accept("within"):
             if not self.at(";"):
                 self.dotted_name("a package name after 'within'")
@@ -160,6 +177,7 @@ class Parser:
         description = self.string_comment()
         declarations: list[RawDeclaration] = []
         equations: list[tuple[Token, Expr, Expr]] = []
+        whens: list[RawWhen] = []
         in_equations = False
         while not self.at("end"):
             token = self.peek()
@@ -173,6 +191,8 @@ class Parser:
                 in_equations = False
             elif self.at("initial") and self.at("equation", "algorithm", ahead=1):
                 self.refuse_outside(token)
+            elif in_equations and self.at("when"):
+                whens.append(self.when())
             elif in_equations:
                 equations.append(self.equation())
             else:
@@ -185,7 +205,7 @@ class Parser:
         if self.peek().kind != "eof":
             self.refuse_outside(self.peek())
             self.fail("end of file after the model")
-        return name.text, description, declarations, equations
+        return name.text, description, declarations, equations, whens
 
     def element(self) -> list[RawDeclaration]:
         """Return the declarations of one element (an import declares none)."""
@@ -197,7 +217,11 @@ class Parser:
         if first.kind == "name" and first.text == "model":
             raise self.error(first, "nested classes are not in the subset: one model per file")
         prefix = None
-        if self.accept("parameter") or self.accept("constant"):
+        if self.accept("discrete"):
+            prefix = "discrete"
+            if self.at("parameter", "constant", "input", "output"):
+                raise self.error(self.peek(), DISCRETE_PREFIX.format(self.peek().text))
+        elif self.accept("parameter") or self.accept("constant"):
             prefix = self.tokens[self.pos - 1].text
         if self.at("input", "output"):
             if prefix is not None:
@@ -293,6 +317,8 @@ class Parser:
     def equation(self) -> tuple[Token, Expr, Expr]:
         first = self.peek()
         if self.at("if"):
+            if self._if_holds_when():
+                raise self.error(first, WHEN_IN_IF)
             raise self.error(first, f"if-equations are not in the subset yet: their branches need {ENCLOSURES}")
         self.refuse_outside(first)
         if first.kind == "name" and self.at("(", ahead=1):
@@ -307,6 +333,73 @@ class Parser:
         self.expect(";", "an operator or ';' after the expression")
         return first, left, right
 
+    def _if_holds_when(self) -> bool:
+        """Return whether the if-equation starting here holds a when-equation before its ``end if``."""
+        depth = 0
+        for ahead in range(len(self.tokens) - self.pos):
+            token = self.peek(ahead)
+            if token.kind != "name":
+                continue
+            if token.text == "when" and not self.at("end", ahead=ahead - 1):
+                return True
+            if token.text == "if" and not self.at("end", ahead=ahead - 1):
+                depth += 1
+            elif token.text == "if":
+                depth -= 1
+                if depth == 0:
+                    return False
+        return False
+
+    # when ::= when relation then { reinit(NAME, expression) ; | NAME = expression ; } end when ;
+    def when(self) -> RawWhen:
+        first = self.next()
+        if self.at("{"):
+            raise self.error(self.peek(), WHEN_VECTOR)
+        left = self.arithmetic()
+        op = self.peek()
+        if op.kind == "symbol" and op.text in ("==", "<>"):
+            raise self.error(op, WHEN_EQUALITY)
+        if op.kind != "symbol" or op.text not in RELATIONS:
+            self.relation_or_array(op)
+            self.fail("a relation (<, <=, > or >=) in the when-condition")
+        self.next()
+        right = self.arithmetic()
+        if self.at("and", "or"):
+            raise self.error(self.peek(), WHEN_ONE_RELATION)
+        self.relation_or_array(self.peek())
+        self.expect("then", "'then' after the when-condition")
+        reinits: list[tuple[Token, str, Expr]] = []
+        assignments: list[tuple[Token, str, Expr]] = []
+        self.in_when = True
+        try:
+            while not self.at("end"):
+                token = self.peek()
+                if token.kind == "eof":
+                    self.fail("'end when'")
+                if self.at("when"):
+                    raise self.error(token, WHEN_NESTED)
+                self.refuse_outside(token)
+                if self.at("reinit") and self.at("(", ahead=1):
+                    self.next()
+                    self.next()
+                    target = self.identifier("a state in reinit(...)")
+                    self.expect(",", "',' after the state in reinit(")
+                    value = self.expression()
+                    self.expect(")", "')' closing reinit(")
+                    reinits.append((token, target.text, value))
+                else:
+                    target = self.identifier("reinit(x, ...) or a discrete variable 'd = ...' in the when-equation")
+                    self.expect("=", f"'=' after {target.text}")
+                    assignments.append((token, target.text, self.expression()))
+                self.comment()
+                self.expect(";", "an operator or ';' after the expression")
+        finally:
+            self.in_when = False
+        self.next()
+        self.expect("when", "'when' after 'end' (end when;)")
+        self.expect(";", "';' after 'end when'")
+        return RawWhen(first, op.text, left, right, reinits, assignments)
+
     def relation_or_array(self, token: Token) -> None:
         """Refuse a relation, a logical or an element-wise operator met after an arithmetic expression."""
         if token.kind == "symbol" and token.text in ("<", "<=", ">", ">=", "==", "<>"):
@@ -317,6 +410,12 @@ class Parser:
             raise self.error(token, ARRAYS)
 
     def expression(self) -> Expr:
+        result = self.arithmetic()
+        self.relation_or_array(self.peek())
+        return result
+
+    def arithmetic(self) -> Expr:
+        """Return ``[+|-] term {(+|-) term}``; what follows it is for the caller to check."""
         if self.at("if"):
             raise self.error(self.peek(), OUTSIDE["if"])
         if self.accept("-"):
@@ -327,7 +426,6 @@ class Parser:
         while self.peek().kind == "symbol" and self.peek().text in ("+", "-"):
             op = self.next().text
             result = Binary(op, result, self.term())
-        self.relation_or_array(self.peek())
         return result
 
     def term(self) -> Expr:
@@ -383,6 +481,10 @@ class Parser:
             if self.at("["):
                 raise self.error(self.peek(), ARRAYS)
             if self.accept("("):
+                if token.text == "pre" and self.in_when:
+                    target = self.identifier("a variable name in pre(...)")
+                    self.expect(")", "')' closing pre(: pre() takes one variable, pre(v)")
+                    return Pre(target.text)
                 self.refuse_outside(token, OUTSIDE_FUNCTIONS)
                 if token.text not in FUNCTIONS:
                     raise self.error(token, f"unknown function {token.text!r}; the subset has {', '.join(FUNCTIONS)}")
@@ -394,6 +496,8 @@ class Parser:
             if token.text in FUNCTIONS:
                 raise self.error(token, f"{token.text!r} is a function; call it as {token.text}(...)")
             return Name(token.text)
+        if self.at("(", ahead=1):
+            self.refuse_outside(token, OUTSIDE_FUNCTIONS)
         self.refuse_outside(token)
         self.fail("a number, a name, a function call or '('")
 

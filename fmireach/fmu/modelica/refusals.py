@@ -4,21 +4,20 @@ docs/modelica.md shows each one with its message.
 """
 
 ENCLOSURES = "set-valued enclosures, which the verifier does not compute yet"
-_EVENTS = "the verifier handles continuous plants only"
+WHEN_EXAMPLE = "when h < 0 then reinit(v, -0.8*pre(v)); end when;"
 FLATTEN = ("export a flattened model of Real variables, or the tool's own FMU (fmireach extracts OpenModelica's "
            "and Dymola's)")
 ARRAYS = "arrays are not in the subset: declare one Real per element (x1, x2, ...)"
 #: Messages by the word that opens the construct.
 OUTSIDE = {
     "if": f"if-expressions are not in the subset yet: their branches need {ENCLOSURES}",
-    "when": f"when-equations (events) are not in the subset: {_EVENTS}",
+    "elsewhen": "elsewhen is not in the subset: write one when-equation per condition",
     "algorithm": "algorithm sections are not in the subset: write the assignments as equations 'y = ...;'",
     "initial": "initial equations are not in the subset: give start values (Real x(start = 1.0))",
     "for": "for-loops are not in the subset: write one equation per element",
     "while": "while-loops are not in the subset: write the equations out",
     "connect": f"connect() / components of other classes are not in the subset: {FLATTEN}",
     "extends": f"extends is not in the subset: copy the base class's declarations and equations in, or {FLATTEN}",
-    "discrete": f"discrete variables are not in the subset: {_EVENTS}",
     "function": "functions are not in the subset: write the function's body into the equations",
     "package": "packages are not in the subset: one model per file ('within Package;' above it is accepted)",
     "type": "type definitions are not in the subset: declare Real variables with attributes (unit = \"m\")",
@@ -34,11 +33,32 @@ OUTSIDE.update({word: f"'{word}' classes are not in the subset: write one 'model
 OUTSIDE.update({word: f"'{word}' is not in the subset: remove it, or {FLATTEN}"
                 for word in ("final", "each", "inner", "outer", "redeclare", "replaceable")})
 #: Messages by the function called.
-OUTSIDE_FUNCTIONS = {name: f"{name}() is not in the subset: {_EVENTS}"
-                     for name in ("pre", "edge", "change", "sample", "initial", "terminal", "reinit")}
+OUTSIDE_FUNCTIONS = {
+    "pre": "pre() is read only inside a when-equation, in its reinit() and assignments: "
+           f"{WHEN_EXAMPLE}",
+    "reinit": f"reinit() is only allowed inside a when-equation: {WHEN_EXAMPLE}",
+    "sample": "sample() is not in the subset: sampled parts have no clocks here; a time event is a relation on "
+              "time (when time >= 1.5 then ...)",
+    "initial": "initial() is not in the subset: a when-equation fires at events after the start; give start "
+               "values (Real x(start = 1.0))",
+    "terminal": "terminal() is not in the subset: nothing the plant does happens at the end of a simulation",
+}
+OUTSIDE_FUNCTIONS.update({name: f"{name}() is not in the subset: a when-condition is one relation (when h < 0 then)"
+                          for name in ("edge", "change")})
 OUTSIDE_FUNCTIONS.update({name: f"{name}() is not in the subset yet: non-smooth functions need {ENCLOSURES}"
                           for name in ("abs", "sign", "min", "max", "floor", "ceil", "integer", "mod", "rem", "div")})
 OUTSIDE_FUNCTIONS.update({name: f"{name}() is not in the subset: remove it (a specification states what must hold)"
                           for name in ("assert", "terminate")})
 RELATION = (f"relations and Boolean expressions are not in the subset yet: they serve branches (if-expressions), "
             f"which need {ENCLOSURES}")
+#: The when-equations' own refusals.
+WHEN_VECTOR = ("a when-equation with a vector of conditions ({c1, c2}) is not in the subset: write one "
+               "when-equation per condition")
+WHEN_ONE_RELATION = ("a when-condition is one relation in the subset (when h < 0 then): and, or and not are not; "
+                     "write one when-equation per relation")
+WHEN_EQUALITY = "== and <> are not when-conditions in the subset: use <, <=, > or >= (when h <= 0 then)"
+WHEN_NESTED = "when-equations cannot be nested (Modelica forbids it): write them one after the other"
+WHEN_IN_IF = ("when-equations inside if-equations are not in the subset: write the when-equation on its own, "
+              "outside the if")
+DISCRETE_PREFIX = ("a discrete variable is a local of the model in the subset (discrete Real d(start = 0);): "
+                   "it cannot also be declared {}")

@@ -2,7 +2,9 @@
    fourth-order Runge-Kutta method with a fixed internal step: a communication
    step h is cut into n = ceil(h / FIXED_SOLVER_STEP - 1e-6) equal sub-steps
    (at least one), so that every sub-step is at most FIXED_SOLVER_STEP (up to
-   a relative 1e-6). Inputs are held constant over the communication step. */
+   a relative 1e-6). Inputs are held constant over the communication step.
+   An event is handled at the end of the sub-step in which its relation
+   changes (eventUpdate), as the Reference FMUs do. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -77,6 +79,7 @@ void doStep(ModelInstance *comp, double communicationStepSize) {
     for (k = 0; k < steps; k++) {
         doFixedStep(comp, h);
         comp->time = t0 + (double)(k + 1) * h;
+        eventUpdate(comp);
     }
     /* the end time is set exactly, not accumulated */
     comp->time = t0 + communicationStepSize;

@@ -1,6 +1,7 @@
 /* FMI 2.0 entry points (model exchange and co-simulation) over the model
-   functions of model.c and the instance of cosimulation.c. No events, no FMU
-   state, no directional derivatives. */
+   functions of model.c and the instance of cosimulation.c: the events of the
+   when-equations (getEventIndicators, eventUpdate in one pass); no time events,
+   no FMU state, no directional derivatives. */
 #include <stddef.h>
 #include <string.h>
 
@@ -72,6 +73,7 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     ModelInstance *comp = (ModelInstance *)c;
     calculateValues(comp);
+    initializeEvents(comp);
     comp->state = comp->type == CoSimulation ? StepMode : EventMode;
     return fmi2OK;
 }
@@ -207,11 +209,10 @@ fmi2Status fmi2EnterEventMode(fmi2Component c) {
 }
 
 fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo) {
-    (void)c;
+    eventInfo->valuesOfContinuousStatesChanged = eventUpdate((ModelInstance *)c) ? fmi2True : fmi2False;
     eventInfo->newDiscreteStatesNeeded = fmi2False;
     eventInfo->terminateSimulation = fmi2False;
     eventInfo->nominalsOfContinuousStatesChanged = fmi2False;
-    eventInfo->valuesOfContinuousStatesChanged = fmi2False;
     eventInfo->nextEventTimeDefined = fmi2False;
     eventInfo->nextEventTime = 0.0;
     return fmi2OK;
@@ -249,8 +250,9 @@ fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[], size_t nx
 }
 
 fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], size_t ni) {
-    (void)eventIndicators;
-    return ni == 0 ? fmi2OK : refuse(c, "fmi2GetEventIndicators: the model has no event indicators");
+    if (ni != NZ) return refuse(c, "fmi2GetEventIndicators: wrong number of event indicators");
+    getEventIndicators((ModelInstance *)c, eventIndicators, ni);
+    return fmi2OK;
 }
 
 fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx) {

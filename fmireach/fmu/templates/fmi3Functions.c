@@ -1,7 +1,8 @@
 /* FMI 3.0 entry points (model exchange and co-simulation) over the model
    functions of model.c and the instance of cosimulation.c. Only Float64
-   variables; no events, clocks, FMU state, directional or adjoint derivatives,
-   scheduled execution. */
+   variables; the events of the when-equations (getEventIndicators, eventUpdate
+   in one pass); no time events, clocks, FMU state, directional or adjoint
+   derivatives, scheduled execution. */
 #include <stddef.h>
 #include <string.h>
 
@@ -116,6 +117,7 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tolera
 fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
     ModelInstance *comp = (ModelInstance *)instance;
     calculateValues(comp);
+    initializeEvents(comp);
     comp->state = comp->type == CoSimulation ? StepMode : EventMode;
     return fmi3OK;
 }
@@ -414,11 +416,10 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discrete
                                     fmi3Boolean *terminateSimulation, fmi3Boolean *nominalsOfContinuousStatesChanged,
                                     fmi3Boolean *valuesOfContinuousStatesChanged, fmi3Boolean *nextEventTimeDefined,
                                     fmi3Float64 *nextEventTime) {
-    (void)instance;
+    *valuesOfContinuousStatesChanged = eventUpdate((ModelInstance *)instance) ? fmi3True : fmi3False;
     *discreteStatesNeedUpdate = fmi3False;
     *terminateSimulation = fmi3False;
     *nominalsOfContinuousStatesChanged = fmi3False;
-    *valuesOfContinuousStatesChanged = fmi3False;
     *nextEventTimeDefined = fmi3False;
     *nextEventTime = 0.0;
     return fmi3OK;
@@ -460,8 +461,9 @@ fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 
 }
 
 fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 eventIndicators[], size_t nEventIndicators) {
-    (void)eventIndicators;
-    return nEventIndicators == 0 ? fmi3OK : refuse(instance, "fmi3GetEventIndicators: no event indicators");
+    if (nEventIndicators != NZ) return refuse(instance, "fmi3GetEventIndicators: wrong number of event indicators");
+    getEventIndicators((ModelInstance *)instance, eventIndicators, nEventIndicators);
+    return fmi3OK;
 }
 
 fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 continuousStates[], size_t nContinuousStates) {

@@ -48,6 +48,9 @@ Status setFloat64(ModelInstance *comp, ValueReference vr, double value);
 void getContinuousStates(ModelInstance *comp, double x[], size_t nx);
 void setContinuousStates(ModelInstance *comp, const double x[], size_t nx);
 void getDerivatives(ModelInstance *comp, double dx[], size_t nx);
+void getEventIndicators(ModelInstance *comp, double z[], size_t nz);
+void initializeEvents(ModelInstance *comp);
+bool eventUpdate(ModelInstance *comp);
 
 /* cosimulation.c: the instance and the fixed-step integrator */
 ModelInstance *createModelInstance(const char *instanceName, InterfaceType type, bool loggingOn,
