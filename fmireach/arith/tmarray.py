@@ -143,7 +143,10 @@ def _signed_sums(b: Basis, c):
     ac = np.abs(c)
     pos = np.where(b.even, np.maximum(c, 0.0), ac)
     neg = np.where(b.even, np.maximum(-c, 0.0), ac)
-    g = np.concatenate([ac[None], pos[None], neg[None]]) @ b.groups
+    lead = c.shape[:-1]
+    g = np.concatenate([ac, pos, neg]).reshape(-1, b.ncoef) @ b.groups if c.ndim > 1 else \
+        np.stack([ac, pos, neg]) @ b.groups
+    g = g.reshape((3,) + lead + (b.order + 1,))
     return g[0], g[1], g[2]
 
 
@@ -376,10 +379,12 @@ def conv(b: Basis, a, al, ah, bb, bl, bh, w):
         ma = np.abs(a0) + np.add.reduce(sa[:, 1:], axis=1)
         mb = np.abs(b0) + np.add.reduce(sb[:, 1:], axis=1)
     if d > 0 and b.ncoef > 1:
-        mask = b.dropped[1:, 1:]
-        xa, ya, xb, yb = neg[:m, 1:, None], pos[:m, 1:, None], neg[m:, None, 1:], pos[m:, None, 1:]
-        top = np.add.reduce((np.maximum(xa * xb, ya * yb) * mask).reshape(m, -1), axis=1)
-        bot = np.add.reduce((np.maximum(xa * yb, ya * xb) * mask).reshape(m, -1), axis=1)
+        # x = neg, y = pos of each degree part >= 1: products [xa xb, xa yb; ya xb, ya yb] in one broadcast
+        ea = np.concatenate([neg[None, :m, 1:], pos[None, :m, 1:]])
+        eb = np.concatenate([neg[None, m:, 1:], pos[None, m:, 1:]])
+        prod = ea[:, None, :, :, None] * eb[None, :, :, None, :] * b.dropped[1:, 1:]
+        top = np.add.reduce(np.maximum(prod[0, 0], prod[1, 1]).reshape(m, -1), axis=1)
+        bot = np.add.reduce(np.maximum(prod[0, 1], prod[1, 0]).reshape(m, -1), axis=1)
         if signed:
             dl = -float(np.dot(aw, np.where(w > 0, bot, top)))
             dh = float(np.dot(aw, np.where(w > 0, top, bot)))
@@ -387,20 +392,17 @@ def conv(b: Basis, a, al, ah, bb, bl, bh, w):
             dl, dh = -float(np.dot(w, bot)), float(np.dot(w, top))
     else:
         dl = dh = 0.0
-    # p_j S_j + R_j (q_j + S_j)
-    ql, qh = pbl + bl, pbh + bh
-    e1 = (pal * bl, pal * bh, pah * bl, pah * bh)
-    e2 = (al * ql, al * qh, ah * ql, ah * qh)
-    tl = np.minimum(np.minimum(e1[0], e1[1]), np.minimum(e1[2], e1[3])) + \
-        np.minimum(np.minimum(e2[0], e2[1]), np.minimum(e2[2], e2[3]))
-    th = np.maximum(np.maximum(e1[0], e1[1]), np.maximum(e1[2], e1[3])) + \
-        np.maximum(np.maximum(e2[0], e2[1]), np.maximum(e2[2], e2[3]))
+    # p_j S_j + R_j (q_j + S_j): the four end products of each in one broadcast
+    x = np.concatenate([pal, pah, al, ah]).reshape(2, 2, 1, m)
+    y = np.concatenate([bl, bh, pbl + bl, pbh + bh]).reshape(2, 1, 2, m)
+    ends = (x * y).reshape(2, 4, m)
+    tl, th = np.add.reduce(ends.min(axis=1), axis=0), np.add.reduce(ends.max(axis=1), axis=0)
     if signed:
         tl, th = np.where(w > 0, tl, th), np.where(w > 0, th, tl)
     lo_t, hi_t = float(np.dot(w, tl)), float(np.dot(w, th))
     # magnitudes of every value computed above, for the rounding of the computation itself
-    ra = np.maximum(np.abs(al), np.abs(ah))
-    rb = np.maximum(np.abs(bl), np.abs(bh))
+    ra = np.abs(x[1, :, 0]).max(axis=0)
+    rb = np.abs(y[0, 0]).max(axis=0)
     mag = float(np.dot(aw, ma * rb + ra * (mb + rb))) + dh - dl
     g = _conv_gamma(b, m)
     err = est * (1.0 + g) + g * (4.0 * mag + 2.0 * est) + (4 * m * len(pi) + 64) * ETA
