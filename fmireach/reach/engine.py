@@ -61,7 +61,7 @@ from fmireach.ode import IntegratorOptions, TMVector, VectorField, integrate
 from fmireach.nn import PropagationOptions, propagate_pieces
 from fmireach.arith import tmarray as tm
 from fmireach.reach import reasons
-from fmireach.reach.problem import Problem
+from fmireach.reach.problem import WINDOW_ROUNDING, Problem
 from fmireach.reach.segments import REFINE_BUDGET, check as check_segment
 from fmireach.reach.spec import HOLDS, UNKNOWN, VIOLATED, SegmentCheck, Spec, SpecResult
 from fmireach.sets import to_taylor_model, to_zonotope
@@ -208,9 +208,11 @@ class Plant:
         for k in range(self.steps):
             last = x  # the states that started the last period run, for the choice of a split
             t0 = k * self.period
-            # the last period reaches the windows' ends too: steps * period may round just below a window's end
-            t1 = (k + 1) * self.period if k + 1 < self.steps else \
-                max([self.problem.horizon] + [s.window[1] for s in self.problem.specs])
+            # the last period reaches the windows' ends too where steps * period rounds just below one (the
+            # loader keeps windows within WINDOW_ROUNDING of the horizon); never further: the control is held
+            t1 = (k + 1) * self.period if k + 1 < self.steps else max(
+                [self.problem.horizon] + [s.window[1] for s in self.problem.specs
+                                          if s.window[1] <= self.problem.horizon * (1 + WINDOW_ROUNDING)])
             if check is not None:
                 check()
             try:

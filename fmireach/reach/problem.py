@@ -173,6 +173,9 @@ _TOP = ("name", "plant", "controller", "inputs", "initial", "spec", "analysis", 
 _PLANT = ("fmu", "parameters")
 _CONTROLLER = ("onnx", "period", "inputs", "outputs")
 _SPEC = ("kind", "during", "time", "where", "name")
+#: How far (relative) a spec window may end past the horizon: steps * period rounds, the windows are written
+#: in decimal; the last period is integrated to the window's end, no further.
+WINDOW_ROUNDING = 1e-12
 _ANALYSIS = ("steps", "horizon", "split", *KEYS)
 
 
@@ -658,7 +661,7 @@ def _spec(r: _Reader, s, key: str, expr_names, values, horizon: float) -> Spec:
         window = r.range(s["during"], f"{key}.during", allow_number=False)
         if window[0] < 0:
             raise r.error(f"{key}.during", "starts before t = 0; expected 0 <= t0 <= t1")
-    if window[1] > horizon * (1 + 1e-12):
+    if window[1] > horizon * (1 + WINDOW_ROUNDING):
         raise r.error(f"{key}.{'time' if kind == 'at' else 'during'}",
                       f"ends at {window[1]:g} s, after the analysis horizon {horizon:g} s; "
                       "expected a window inside the horizon")
