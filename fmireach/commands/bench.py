@@ -144,12 +144,13 @@ class PeerInstance:
 
 @dataclass(frozen=True)
 class PeerTable:
-    """Return value of ``read_peers``: the peer's name, where and when its figures were measured, its instances."""
+    """Return value of ``read_peers``: the peer's name, where, when and how its figures were measured, its instances."""
 
     peer: str
     source: str
     date: str
     instances: tuple[PeerInstance, ...]
+    how: str | None = None
 
 
 _PEER_KEYS = {"name": True, "source": True, "date": True, "how": False}
@@ -157,12 +158,14 @@ _INSTANCE_KEYS = {"problem": True, "label": True, "seconds": True, "verdict": Fa
 
 
 def _text(file: Path, where: str, key: str, value) -> str:
+    """Return ``value``, the string at ``where.key``; InputError naming file and key when it is none or empty."""
     if not isinstance(value, str) or not value.strip():
         raise InputError(f"{file}: {where}.{key}: expected a non-empty string, got {value!r}")
     return value
 
 
 def _keys(file: Path, where: str, table, allowed: dict[str, bool]) -> None:
+    """Return nothing; InputError naming file and key for an unknown or missing key (``allowed``: key -> required)."""
     if not isinstance(table, dict):
         raise InputError(f"{file}: {where}: expected a table, got {table!r}")
     for key in table:
@@ -219,17 +222,24 @@ def read_peers(path) -> PeerTable:
         verdict = row.get("verdict")
         instances.append(PeerInstance(problem, _text(file, where, "label", row["label"]), float(seconds),
                                       None if verdict is None else _text(file, where, "verdict", verdict)))
+    how = peer.get("how")
     return PeerTable(_text(file, "peer", "name", peer["name"]), _text(file, "peer", "source", peer["source"]),
-                     _text(file, "peer", "date", peer["date"]), tuple(instances))
+                     _text(file, "peer", "date", peer["date"]), tuple(instances),
+                     None if how is None else _text(file, "peer", "how", how))
 
 
 @dataclass(frozen=True)
 class Timing:
-    """Return value of ``time_instance``: the verdict, the median whole-process wall and analysis times (s)."""
+    """Return value of ``time_instance``: the verdict, the median whole-process wall, analysis and fixed times (s).
+
+    ``fixed_s`` is the median over the runs of wall minus analysis: start-up,
+    imports, reading the problem, writing the result.
+    """
 
     verdict: str
     wall_s: float
     analysis_s: float
+    fixed_s: float
     runs: int
     as_expected: bool
 
@@ -261,7 +271,8 @@ def _verify_once(problem: Path, jobs: int, env: dict[str, str], summary: Path) -
         result = json.loads(summary.read_text(encoding="utf-8"))["problems"][0]
     except (OSError, ValueError, KeyError, IndexError):
         last = (done.stderr.decode(errors="replace").strip().splitlines() or ["no output"])[-1]
-        raise InputError(f"bench: fmireach verify {problem} wrote no summary (exit {done.returncode}: {last})") from None
+        raise InputError(f"bench: fmireach verify {problem} wrote no summary "
+                         f"(exit {done.returncode}: {last})") from None
     finally:
         summary.unlink(missing_ok=True)
     return wall, result
@@ -282,12 +293,13 @@ def time_instance(problem: Path, runs: int, jobs: int = 1, env: dict[str, str] |
             verdicts.append(result["verdict"] or f"error: {result['reason']}")
             outcomes.add(result["outcome"])
     verdict = verdicts[0] if len(set(verdicts)) == 1 else " / ".join(sorted(set(verdicts)))
-    return Timing(verdict, statistics.median(walls), statistics.median(analyses), runs,
+    fixed = statistics.median(w - a for w, a in zip(walls, analyses))
+    return Timing(verdict, statistics.median(walls), statistics.median(analyses), fixed, runs,
                   outcomes <= {"expected", "holds"})
 
 
 #: The columns of ``bench --against``, in order.
-AGAINST_COLUMNS = ("instance", "problem", "verdict", "fmireach wall (s)", "analysis (s)", "peer verdict",
+AGAINST_COLUMNS = ("instance", "problem", "verdict", "fmireach wall (s)", "analysis (s)", "fixed (s)", "peer verdict",
                    "peer wall (s)", "ratio")
 
 
@@ -298,7 +310,8 @@ def against_row(instance: PeerInstance, timing: Timing, root: Path) -> str:
     except ValueError:
         problem = instance.problem
     cells = (instance.label, str(problem), timing.verdict, f"{timing.wall_s:.2f}", f"{timing.analysis_s:.2f}",
-             instance.verdict or "-", f"{instance.seconds:.2f}", f"{timing.wall_s / instance.seconds:.2f}")
+             f"{timing.fixed_s:.2f}", instance.verdict or "-", f"{instance.seconds:.2f}",
+             f"{timing.wall_s / instance.seconds:.2f}")
     return "| " + " | ".join(cells) + " |"
 
 
@@ -322,8 +335,9 @@ def run_against(args) -> int:
         misses += not timing.as_expected
         lines.append(against_row(instance, timing, root))
         print(lines[-1], flush=True)
+    how = f" ({table.how})" if table.how else ""
     note = (f"fmireach: median of {args.runs} whole processes each (bytecode cached, one warm-up); "
-            f"{table.peer}: {table.source}, {table.date}")
+            f"{table.peer}: {table.source}, {table.date}{how}")
     print(note, file=sys.stderr)
     if args.out is not None:
         _write_table(args.out, [*lines, "", note])

@@ -36,7 +36,7 @@ def _table(tmp_path: Path, text: str) -> Path:
 
 def test_shipped_table_reads_and_names_existing_problems():
     table = read_peers(EXAMPLES / "peers.toml")
-    assert table.peer == "POLAR" and table.date == "2026-12-18"
+    assert table.peer == "POLAR" and table.date == "2026-12-18" and "taskset" in table.how
     assert {i.label: i.seconds for i in table.instances}["Airplane"] == 0.17
     assert all(i.problem.is_file() for i in table.instances)
     assert len(table.instances) == 8
@@ -73,17 +73,18 @@ def test_missing_table_names_the_file(tmp_path):
 
 def test_row_has_every_column_and_the_ratio_of_whole_processes(tmp_path):
     instance = PeerInstance(tmp_path / "acc" / "problem.toml", "ACC", 0.5, None)
-    row = against_row(instance, Timing("holds", 0.75, 0.25, 5, True), tmp_path)
+    row = against_row(instance, Timing("holds", 0.75, 0.25, 0.5, 5, True), tmp_path)
     cells = [c.strip() for c in row.strip("|").split("|")]
     assert len(cells) == len(AGAINST_COLUMNS)
-    assert cells == ["ACC", "acc/problem.toml", "holds", "0.75", "0.25", "-", "0.50", "1.50"]
+    assert cells == ["ACC", "acc/problem.toml", "holds", "0.75", "0.25", "0.50", "-", "0.50", "1.50"]
 
 
 def test_runs_cache_bytecode_where_the_environment_forbids_writing_it(monkeypatch):
     monkeypatch.setenv("FMIREACH_CACHE_DIR", "/c")
     env = child_environment({"PYTHONDONTWRITEBYTECODE": "1"})
     assert "PYTHONDONTWRITEBYTECODE" not in env and env["PYTHONPYCACHEPREFIX"] == "/c/pycache"
-    assert child_environment({"PYTHONDONTWRITEBYTECODE": "1", "PYTHONPYCACHEPREFIX": "/p"})["PYTHONPYCACHEPREFIX"] == "/p"
+    kept = child_environment({"PYTHONDONTWRITEBYTECODE": "1", "PYTHONPYCACHEPREFIX": "/p"})
+    assert kept["PYTHONPYCACHEPREFIX"] == "/p"
     assert "PYTHONPYCACHEPREFIX" not in child_environment({})
 
 
@@ -97,7 +98,8 @@ def test_one_tiny_instance_one_run(tmp_path, capsys):
     assert lines[0] == "| " + " | ".join(c.replace("peer", "POLAR") for c in AGAINST_COLUMNS) + " |"
     cells = [c.strip() for c in lines[2].strip("|").split("|")]
     assert cells[:3] == ["P", str(problem), "violated"]
-    assert float(cells[3]) > float(cells[4]) > 0
-    assert float(cells[7]) == pytest.approx(float(cells[3]) / 0.5, abs=0.011)
+    wall, analysis, fixed = float(cells[3]), float(cells[4]), float(cells[5])
+    assert wall > analysis > 0 and fixed == pytest.approx(wall - analysis, abs=0.011)  # one run: no median shift
+    assert float(cells[8]) == pytest.approx(wall / 0.5, abs=0.011)
     assert "median of 1 whole processes" in lines[-1] and "POLAR: a test, 2026-12-18" in lines[-1]
     assert capsys.readouterr().out.splitlines()[1] == lines[2]
