@@ -93,7 +93,7 @@ def _abs_sum_up(x):
     f = _sum_factor(x.shape[-1])
     if s.ndim == 0:
         s = float(s)
-        return 0.0 if s == 0 else float(up(s * f))
+        return 0.0 if s == 0 else math.nextafter(s * f, math.inf)
     return np.where(s == 0, 0.0, up(s * f))
 
 
@@ -117,9 +117,9 @@ def _product_error(c, cn, s):
     else:
         nz = np.where(c != 0, np.abs(cn), np.inf)
         exact = ((s == 0) | (np.abs(np.frexp(s)[0]) == 0.5)) & (np.min(nz, axis=-1) >= 2.0**-1021)
-    err = up(U * _abs_sum_up(cn) + c.shape[-1] * ETA)
     if c.ndim == 1:
-        return 0.0 if exact is True else float(err)
+        return 0.0 if exact is True else math.nextafter(U * _abs_sum_up(cn) + c.shape[-1] * ETA, math.inf)
+    err = up(U * _abs_sum_up(cn) + c.shape[-1] * ETA)
     return err if exact is False else np.where(exact, 0.0, err)
 
 
@@ -164,6 +164,12 @@ def _poly_range(b: Basis, c):
     ar = np.abs(r)
     even = b.even[1:]
     f = 1.0 + 2.1 * b.ncoef * U
+    if c.ndim == 1:
+        c0 = float(c[0])
+        neg = float(np.add.reduce(np.where(even, np.maximum(-r, 0.0), ar)))
+        pos = float(np.add.reduce(np.where(even, np.maximum(r, 0.0), ar)))
+        nx = math.nextafter
+        return nx(c0 - nx(neg * f, math.inf), -math.inf), nx(c0 + nx(pos * f, math.inf), math.inf)
     c0 = c[..., 0]
     lo = down(c0 - up(np.add.reduce(np.where(even, np.maximum(-r, 0.0), ar), axis=-1) * f))
     hi = up(c0 + up(np.add.reduce(np.where(even, np.maximum(r, 0.0), ar), axis=-1) * f))
@@ -232,6 +238,11 @@ def add(c1, l1, h1, c2, l2, h2):
     ``u sum |c_k|``, and 0 where the sums are exact. Remainders add with
     TwoSum too (exact sums stay exact).
     """
+    if c1.shape == (1,):  # one constant (interval arithmetic in centred form): the same steps on floats
+        x, y = float(c1[0]), float(c2[0])
+        t = x + y
+        e = abs(_k.two_sum_err(x, y, t)) if math.isfinite(t) else math.nan
+        return (np.array([t]), *_iadd(*_iadd(*_floats(l1, h1), *_floats(l2, h2)), -e, e))
     c = c1 + c2
     bb = c - c1
     err = _abs_sum_up((c1 - (c - bb)) + (c2 - bb))  # NaN when c overflowed: the model then bounds nothing
@@ -278,6 +289,16 @@ def scale(b: Basis, c, lo, hi, sl, sh):
     """
     sl, sh = _floats(sl, sh)
     lo, hi = _floats(lo, hi)
+    if type(sl) is float and sl == sh and c.ndim == 1:  # one model times one float: the same steps on floats
+        if b.ncoef == 1:
+            x = float(c[0])
+            p = x * sl
+            exact = sl == 0 or x == 0 or (abs(math.frexp(sl)[0]) == 0.5 and abs(p) >= 2.0**-1021)
+            err = 0.0 if exact else math.nextafter(U * abs(p) + ETA, math.inf)
+            return (np.array([p]), *_k.add_s(*imul(lo, hi, sl, sl), -err, err))
+        cn = c * sl
+        err = _product_error(c, cn, sl)
+        return (cn, *_k.add_s(*imul(lo, hi, sl, sl), -err, err))
     if type(sl) is float:
         m = sl if sl == sh else float(_centre(sl, sh))
         cn = c * m
@@ -310,10 +331,8 @@ def div(c, lo, hi, k):
         ql, qh = _k.div_s(lo, hi, k, k)
     else:
         ql, qh = (lo / k, hi / k) if k > 0 else (hi / k, lo / k)
-        ql, qh = np.where(ql == 0, 0.0, down(ql)), np.where(qh == 0, 0.0, up(qh))
-        if type(err) is float and err == 0.0:
-            return cn, ql, qh
-    return (cn, *_iadd(ql, qh, -err, err))
+        return cn, down(down(ql) - err), up(up(qh) + err)
+    return (cn, *_k.add_s(ql, qh, -err, err))
 
 
 def div_int(c, lo, hi, k):
@@ -352,6 +371,9 @@ def conv(b: Basis, a, al, ah, bb, bl, bh, w):
     that one's, and at most the term-by-term analysis of ``pq + pS + qR + RS``
     up to the margin ``8 gamma_N`` of the remainder products' magnitudes.
     """
+    if b.ncoef == 1:
+        return _conv_constants(b, a[:, 0].tolist(), al.tolist(), ah.tolist(), bb[:, 0].tolist(), bl.tolist(),
+                               bh.tolist(), w.tolist())
     m = a.shape[0]
     d = b.order
     wa = a * w[:, None]
@@ -407,6 +429,34 @@ def conv(b: Basis, a, al, ah, bb, bl, bh, w):
     g = _conv_gamma(b, m)
     err = est * (1.0 + g) + g * (4.0 * mag + 2.0 * est) + (4 * m * len(pi) + 64) * ETA
     return c, float(down(lo_t + dl - err)), float(up(hi_t + dh + err))
+
+
+def _conv_constants(b: Basis, a0, al, ah, b0, bl, bh, w):
+    """Return ``conv`` over the constant basis (interval arithmetic in centred form) on Python floats.
+
+    The same terms as ``conv``: ``sum_j w_j a_j b_j``, the rounding ``E``, the
+    remainder products ``a_j S_j + R_j (b_j + S_j)`` and the margin.
+    """
+    m = len(w)
+    exact_w = all(abs(x) == 1.0 for x in w)
+    c = est = lo_t = hi_t = mag = 0.0
+    for j in range(m):
+        wj, x, y = w[j], a0[j], b0[j]
+        c += (x * wj) * y
+        ql, qh = y + bl[j], y + bh[j]
+        e1, e2 = (x * bl[j], x * bh[j]), (al[j] * ql, al[j] * qh, ah[j] * ql, ah[j] * qh)
+        tl, th = min(e1) + min(e2), max(e1) + max(e2)
+        if wj > 0:
+            lo_t, hi_t = lo_t + wj * tl, hi_t + wj * th
+        else:
+            lo_t, hi_t = lo_t + wj * th, hi_t + wj * tl
+        aw, rb = abs(wj), max(abs(bl[j]), abs(bh[j]))
+        est += aw * (abs(x) * abs(y))
+        mag += aw * (abs(x) * rb + max(abs(al[j]), abs(ah[j])) * (abs(y) + rb))
+    est *= float(b.conv_gamma(m, exact_w)[0, 0])
+    g = _conv_gamma(b, m)
+    err = est * (1.0 + g) + g * (4.0 * mag + 2.0 * est) + (4 * m + 64) * ETA
+    return np.array([c]), math.nextafter(lo_t - err, -math.inf), math.nextafter(hi_t + err, math.inf)
 
 
 @lru_cache(maxsize=256)
