@@ -13,6 +13,7 @@ Only the module of the command named on the line is imported
 from __future__ import annotations
 
 import argparse
+import atexit
 import importlib
 import os
 import sys
@@ -48,8 +49,18 @@ def _command(argv: list[str]) -> str | None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the command line and return its exit code."""
-    argv = sys.argv[1:] if argv is None else list(argv)
+    """Return the exit code of the command line ``argv``; with ``argv`` None, run ``sys.argv`` and end the process.
+
+    Ending the process is ``end_process``: the program ``fmireach`` (and
+    ``python -m fmireach.cli``) stops as soon as its command is done.
+    """
+    if argv is None:
+        end_process(_run(sys.argv[1:]))
+    return _run(list(argv))
+
+
+def _run(argv: list[str]) -> int:
+    """Return the exit code of the command line ``argv``."""
     parser = build_parser(_command(argv))
     args = parser.parse_args(argv)
     handler = getattr(args, "handler", None)
@@ -65,9 +76,43 @@ def main(argv: list[str] | None = None) -> int:
         print(f"fmireach: {exc or 'interrupted'}", file=sys.stderr)
         return EXIT_INTERRUPTED
     except BrokenPipeError:
-        # nothing more can reach the reader; point stdout at /dev/null so the interpreter's final flush is quiet
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        # nothing more can reach the reader; point stdout at /dev/null so the final flush is quiet
+        _quiet_stdout()
         return EXIT_BROKEN_PIPE
+
+
+def _quiet_stdout() -> None:
+    """Return nothing; point stdout at /dev/null, so that nothing more is written to a reader that went away."""
+    os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+
+
+def end_process(code: int) -> None:
+    """Never return: end the process with exit status ``code``, without the interpreter's teardown of modules.
+
+    Every file a command writes is closed, and renamed into place, before its
+    handler returns; what the interpreter's finalisation would still do is
+    free the modules' objects and run the C++ destructors of onnxruntime and
+    the FMU libraries, about a fifth of a short run (0.05-0.1 s of Airplane's
+    0.4 s). What reaches outside the process still runs, in the interpreter's
+    order: the wait for non-daemon threads, the atexit handlers (worker pools,
+    temporary directories, a recording), the flush of Python's and of C's
+    standard streams. A reader that closed stdout meanwhile gives 141, as in
+    ``main``.
+    """
+    if "threading" in sys.modules:
+        sys.modules["threading"]._shutdown()
+    atexit._run_exitfuncs()
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:
+        _quiet_stdout()
+        code = EXIT_BROKEN_PIPE
+    sys.stderr.flush()
+    if "ctypes" in sys.modules:  # a library loaded through ctypes may have printed through C's buffers
+        import ctypes
+
+        ctypes.CDLL(None).fflush(None)
+    os._exit(code)
 
 
 if __name__ == "__main__":
