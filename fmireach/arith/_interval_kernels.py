@@ -69,20 +69,15 @@ def two_sum_err(a, b, s):
     return (a - (s - bb)) + (b - bb)
 
 
-def add_ends(alo, ahi, blo, bhi):
-    """Return bounds of ``[alo, ahi] + [blo, bhi]``; sums that are exact stay exact.
-
-    Numpy's floating-point warnings as the caller has set them (``add`` silences them).
-    """
+@quiet
+def add(alo, ahi, blo, bhi):
+    """Return bounds of ``[alo, ahi] + [blo, bhi]``; sums that are exact stay exact."""
     slo = alo + blo
     shi = ahi + bhi
     elo = two_sum_err(alo, blo, slo)
     ehi = two_sum_err(ahi, bhi, shi)
     # A NaN error term (infinite sum) fails both comparisons and steps outwards.
     return np.where(elo >= 0, slo, down(slo)), np.where(ehi <= 0, shi, up(shi))
-
-
-add = quiet(add_ends)
 
 
 def prod_bounds(a, b):
@@ -109,16 +104,9 @@ def imul(alo, ahi, blo, bhi):
     series code); the results are the same floats.
     """
     if type(alo) is float and type(ahi) is float and type(blo) is float and type(bhi) is float:
-        if blo == bhi:
-            (l1, h1), (l2, h2) = prod_s(alo, blo), prod_s(ahi, blo)
-            return min(l1, l2), max(h1, h2)
         ends = (prod_s(alo, blo), prod_s(alo, bhi), prod_s(ahi, blo), prod_s(ahi, bhi))
         return min(e[0] for e in ends), max(e[1] for e in ends)
     with np.errstate(all="ignore"):
-        if blo is bhi:  # a thin factor (the same object): two end products
-            l1, h1 = prod_bounds(alo, blo)
-            l2, h2 = prod_bounds(ahi, blo)
-            return np.minimum(l1, l2), np.maximum(h1, h2)
         return corner_hull(prod_bounds, alo, ahi, blo, bhi)
 
 

@@ -135,15 +135,24 @@ class Basis:
         return self.index(2 * np.eye(self.nvars, dtype=np.int64))
 
     @cached_property
-    def group_factors(self) -> np.ndarray:
-        """Return per degree ``1 + 2 gamma(len - 1)`` rounded up: a float sum of a group times it bounds the sum."""
-        counts = self.groups.sum(axis=0).astype(np.int64)
-        return up(1.0 + 2.0 * gamma_up(np.maximum(counts - 1, 0)))
+    def block_heads(self) -> np.ndarray:
+        """Return the first index of each plain degree block (clipped into the array for empty blocks)."""
+        return np.minimum(self.starts[:-1], self.plain - 1)
 
     @cached_property
-    def single_groups(self) -> np.ndarray:
-        """Return, per degree, whether at most one monomial has it (its float sum is exact)."""
-        return self.groups.sum(axis=0) <= 1
+    def empty_blocks(self) -> np.ndarray:
+        """Return, per degree, whether its plain block is empty (degrees >= 1 without variables)."""
+        return np.diff(self.starts) == 0
+
+    @cached_property
+    def single_blocks(self) -> np.ndarray:
+        """Return, per degree, whether its plain block holds one monomial."""
+        return np.diff(self.starts) <= 1
+
+    @cached_property
+    def block_factors(self) -> np.ndarray:
+        """Return per degree block ``1 + 2 gamma(len - 1)`` rounded up: fl-sum times it bounds a non-negative sum."""
+        return up(1.0 + 2.0 * gamma_up(np.maximum(np.diff(self.starts) - 1, 0)))
 
     @cached_property
     def chain(self):

@@ -25,6 +25,7 @@ __all__ = [
     "box_bounds",
     "point_bounds",
     "power_bounds",
+    "mul",
     "rounding_bound",
 ]
 
@@ -46,13 +47,15 @@ def sum_bounds(x, axis=None):
     return np.where(m <= 1, s, lo), np.where(m <= 1, s, hi)
 
 
-def _group_sums_up(x, table: Basis):
-    """Return upper bounds of the sums of the non-negative ``x`` over the monomials of each degree (last axis)."""
-    with np.errstate(over="ignore", invalid="ignore"):
-        sums = x @ table.groups  # each term x_k * 1 or x_k * 0 is exact: a float sum of non-negative terms
-        bound = up(sums * table.group_factors)
-    # a zero sum or a one-term group is exact
-    return np.where((sums == 0) | table.single_groups, sums, bound)
+def _block_sums_up(x, table: Basis):
+    """Return upper bounds of the sums of the non-negative ``x`` over the degree blocks (last axis)."""
+    sums = np.add.reduceat(x, table.block_heads, axis=-1)
+    if table.empty_blocks.any():  # no variables: only the constant block holds a monomial
+        sums = np.where(table.empty_blocks, 0.0, sums)
+    with np.errstate(over="ignore"):
+        bound = up(sums * table.block_factors)
+    # a zero sum or a one-term block is exact
+    return np.where((sums == 0) | table.single_blocks, sums, bound)
 
 
 def homogeneous_bounds(coeffs, table: Basis):
@@ -61,19 +64,19 @@ def homogeneous_bounds(coeffs, table: Basis):
     Returns R_k such that {p_k(x) : x in [-1,1]^n} ⊆ R_k; monomials with only even
     exponents range over [0, 1], the others over [-1, 1].
     """
-    _, lo, hi = profile(np.asarray(coeffs, dtype=np.float64)[None, :], table)
+    _, lo, hi = _block_profile(np.asarray(coeffs, dtype=np.float64)[None, :], table)
     return lo[0], hi[0]
 
 
-def profile(cs, table: Basis):
+def _block_profile(cs, table: Basis):
     """Return ``(abs_sums, lo, hi)``, each (k, d+1), for the k coefficient rows ``cs``.
 
-    Per (weighted) degree: an upper bound of sum |c|, and the homogeneous
-    part's range as in ``homogeneous_bounds``; all in one reduction.
+    Per degree block: an upper bound of sum |c|, and the homogeneous part's range
+    as in ``homogeneous_bounds``; all in one reduction.
     """
     pos, neg = _signed_parts(cs, table.even)
     k = len(cs)
-    sums = _group_sums_up(np.concatenate([np.abs(cs), pos, neg]), table)
+    sums = _block_sums_up(np.concatenate([np.abs(cs), pos, neg]), table)
     lo, hi = -sums[2 * k:], sums[k:2 * k]
     lo[:, 0] = hi[:, 0] = cs[:, 0]
     return sums[:k], lo, hi
@@ -88,32 +91,28 @@ def _signed_parts(c, even):
 
 
 def range_bound(coeffs, table: Basis):
-    """Return ``(lo, hi)`` (shape ``coeffs.shape[:-1]``) such that {p(x) : x in [-1,1]^n} ⊆ [lo, hi] per row.
+    """Return ``(lo, hi)`` such that {p(x) : x in [-1,1]^n} ⊆ [lo, hi].
 
     Each variable's own terms a x_i + b x_i^2 are bounded by their exact range
     (ends and vertex, rounded outwards); every other monomial by the sign rule
     (x^a ∈ [0, 1] for even exponents, [-1, 1] otherwise), so x^2 gives [0, 1].
-    The parts of each end are added by ``fsum_bounds`` (within one ulp).
     """
     c = np.asarray(coeffs, dtype=np.float64)
-    flat = c.reshape(-1, c.shape[-1])
     n = table.nvars
-    rest = flat.copy()
-    rest[:, 0] = 0.0
-    lows, highs = [flat[:, :1]], [flat[:, :1]]
+    rest = c.copy()
+    rest[0] = 0.0
+    lows, highs = [float(c[0])], [float(c[0])]
     if table.order >= 2 and n:
         squares = table.squares
-        qlo, qhi = _quadratic_ranges(flat[:, 1:n + 1], flat[:, squares])
-        lows.append(qlo)
-        highs.append(qhi)
-        rest[:, 1:n + 1] = 0.0
-        rest[:, squares] = 0.0
+        qlo, qhi = _quadratic_ranges(c[1:n + 1], c[squares])
+        lows.extend(qlo)
+        highs.extend(qhi)
+        rest[1:n + 1] = 0.0
+        rest[squares] = 0.0
     pos, neg = _signed_parts(rest, table.even)
-    lows.append(-nonneg_sum_up(neg, axis=-1)[:, None])
-    highs.append(nonneg_sum_up(pos, axis=-1)[:, None])
-    lo = np.array([fsum_bounds(r)[0] for r in np.hstack(lows).tolist()])
-    hi = np.array([fsum_bounds(r)[1] for r in np.hstack(highs).tolist()])
-    return lo.reshape(c.shape[:-1]), hi.reshape(c.shape[:-1])
+    lows.append(-float(nonneg_sum_up(neg)))
+    highs.append(float(nonneg_sum_up(pos)))
+    return fsum_bounds(lows)[0], fsum_bounds(highs)[1]
 
 
 def _quadratic_range(a: float, b: float):
@@ -135,7 +134,7 @@ def _quadratic_range(a: float, b: float):
 
 
 def _quadratic_ranges(a, b):
-    """Return arrays ``(lo, hi)``: ``_quadratic_range`` of every pair ``(a[i], b[i])`` (any shape), the same floats.
+    """Return lists ``(lo, hi)``: ``_quadratic_range`` of every pair ``(a[i], b[i])``, the same floats.
 
     Vectorised when every term and pairwise sum is finite: then the sum of two
     floats rounded by ``fsum`` is ``fl(a + b)`` (a zero as +0.0, as fsum gives
@@ -144,9 +143,8 @@ def _quadratic_ranges(a, b):
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         ends = [_pair_sum_bounds(b, a), _pair_sum_bounds(b, -a)]
         if not all(np.all(np.isfinite(e)) for pair in ends for e in pair):
-            pairs = [_quadratic_range(x, y) for x, y in zip(a.ravel().tolist(), b.ravel().tolist())]
-            return (np.array([p[0] for p in pairs]).reshape(a.shape),
-                    np.array([p[1] for p in pairs]).reshape(a.shape))
+            pairs = [_quadratic_range(x, y) for x, y in zip(a.tolist(), b.tolist())]
+            return [p[0] for p in pairs], [p[1] for p in pairs]
         lo, hi = np.minimum(ends[0][0], ends[1][0]), np.maximum(ends[0][1], ends[1][1])
         abs_b = np.abs(b)
         inside = (b != 0) & (np.abs(a) <= 2.0 * abs_b) & (a != 0)
@@ -157,7 +155,7 @@ def _quadratic_ranges(a, b):
         flat = (b != 0) & (a == 0)
         lo = np.where(flat, np.minimum(lo, 0.0), lo)
         hi = np.where(flat, np.maximum(hi, 0.0), hi)
-    return lo, hi
+    return lo.tolist(), hi.tolist()
 
 
 def _pair_sum_bounds(x, y):
@@ -194,14 +192,14 @@ def fsum_bounds(values):
     return lo, hi
 
 
-def nonneg_sum_up(x, axis=None):
+def nonneg_sum_up(x):
     """Return an upper bound of the exact sum of the non-negative ``x`` (exact for at most one non-zero)."""
-    s = np.sum(x, axis=axis)
-    m = np.count_nonzero(x, axis=axis)
-    if np.ndim(m) == 0 and m <= 1:
+    s = np.sum(x)
+    m = np.count_nonzero(x)
+    if m <= 1:
         return s
     with np.errstate(over="ignore"):
-        return np.where(m <= 1, s, up(s * up(1.0 + 2.0 * gamma_up(np.maximum(m - 1, 1)))))
+        return up(s * up(1.0 + 2.0 * gamma_up(m - 1)))
 
 
 def _mul_nonneg(a, b, step):
@@ -311,16 +309,42 @@ def point_bounds(coeffs, table: Basis, x):
     return out_lo, out_hi
 
 
-def rounding_bound(values, axis=None):
+def rounding_bound(values):
     """Return an upper bound of the total rounding error of ``values``, each the result of one float operation.
 
     One correctly rounded operation on exact inputs errs by at most ``u |fl(x)|``
     (normal range) or ``ETA / 2`` (subnormal range); over [-1, 1]^n every monomial
-    is at most 1 in absolute value, so the polynomial errs by at most the sum
-    (per row along ``axis``).
+    is at most 1 in absolute value, so the polynomial errs by at most the sum.
     """
     v = np.asarray(values, dtype=np.float64)
     if v.size == 0:
-        return 0.0 if axis is None else np.zeros(v.shape[:-1])
-    count = v.size if axis is None else v.shape[axis]
-    return up(up(U * sum_up(np.abs(v), axis=axis)) + count * ETA)
+        return 0.0
+    return up(up(U * sum_up(np.abs(v))) + v.size * ETA)
+
+
+def mul(a, b, table: Basis):
+    """Return ``(c, err, tlo, thi, (alo, ahi), (blo, bhi))``: truncated product of two coefficient arrays.
+
+    ``c`` is the float product of the terms of degree <= d; the exact product of the
+    kept terms differs from ``c`` by at most ``err`` over [-1,1]^n; the dropped terms
+    (degrees summing above d) range within [tlo, thi], bounded by products of the
+    homogeneous parts' ranges; [alo, ahi] ⊇ a([-1, 1]^n) and [blo, bhi] ⊇ b([-1, 1]^n).
+    """
+    left, right, row = table.pairs
+    # bincount adds each coefficient's products one after the other, in increasing ``left``, from +0
+    c = np.bincount(row, weights=b[right] * a[left], minlength=table.size)
+    (sa, sb), (alo, blo), (ahi, bhi) = _block_profile(np.stack([a, b]), table)
+    # coefficient k of degree s is a sum of at most m_s products: Higham gives
+    # |error| <= gamma_{m_s} sum |a_i b_j| + m_s ETA, and the pairs of degree blocks
+    # (p, q) with p + q = s contribute exactly sa_p * sb_q to that sum.
+    with np.errstate(over="ignore"):
+        err = up(sum_up(mul_up(mul_up(sa[:, None], sb[None, :]), table.conv_gamma(1, True))) + table.eta)
+    plo, phi = imul(alo[:, None], ahi[:, None], blo[None, :], bhi[None, :])
+    # one vectorised bounded sum per end: the two ranges and the dropped products
+    dropped = table.dropped > 0
+    d1, nd = table.order + 1, int(dropped.sum())
+    rows = np.zeros((6, max(d1, nd)))
+    rows[:4, :d1] = alo, ahi, blo, bhi
+    rows[4, :nd], rows[5, :nd] = plo[dropped], phi[dropped]
+    lo, hi = sum_bounds(rows, axis=1)
+    return c, err, lo[4], hi[5], (lo[0], hi[1]), (lo[2], hi[3])

@@ -1,14 +1,12 @@
-"""Taylor models on [-1, 1]^n: a float64 polynomial plus an interval remainder, one row of ``tmarray``.
+"""Taylor models on [-1, 1]^n: a float64 polynomial plus an interval remainder.
 
 A ``TaylorModel`` (p, R) in ``nvars`` variables of order ``d`` stands for every
 function f on [-1, 1]^nvars with ``f(x) - p(x) ∈ R`` for all x (Makino and Berz,
-"Taylor models and other validated functional inclusion methods", 2003). It is
-a thin view of one row of the batched kernel ``fmireach.arith.tmarray``: the
-arithmetic (sums, products, scalings, divisions, ranges) is that kernel's, with
-its one rounding-error analysis, so a model computed here and a row of a
-batch computed by the integrator are bounded alike. The operations only one
-kind of caller needs (substitution, calculus, evaluation at points) bound
-their rounding here, with the same tools (``poly``).
+"Taylor models and other validated functional inclusion methods", 2003). Every
+operation returns a Taylor model of the exact real result: truncated terms and
+the rounding error of each float operation on the coefficients are bounded
+rigorously (``poly``: Higham's gamma bounds, an underflow floor of ``ETA`` per
+operation, upward-rounded sums) and added to the remainder.
 
 Elementary functions (``tm_functions``) expand the univariate function around
 the constant term and bound the Lagrange remainder; the method names follow the
@@ -22,12 +20,11 @@ import numbers
 
 import numpy as np
 
-from fmireach.arith import _interval_kernels as _k
 from fmireach.arith import poly, tm_functions
-from fmireach.arith import tmarray as tm
+from fmireach.arith._interval_kernels import imul
 from fmireach.arith.basis import basis
 from fmireach.arith.interval import Interval
-from fmireach.arith.rounding import gamma_up, mul_up, up
+from fmireach.arith.rounding import MAX, gamma_up, mul_up, two_sum, up
 from fmireach.errors import DomainError
 
 __all__ = ["TaylorModel", "compose"]
@@ -44,7 +41,24 @@ def _upf(x: float) -> float:
     return math.nextafter(x, _INF)
 
 
-_r_add = _k.add_s  # bounds of [alo, ahi] + [blo, bhi] on Python floats: exact sums stay exact
+def _lo_sum(a: float, b: float) -> float:
+    """Return a lower bound of the exact ``a + b`` (exact sums stay exact)."""
+    s = a + b
+    if s == _INF:
+        return MAX
+    if math.isinf(s):
+        return s
+    bb = s - a
+    return s if (a - (s - bb)) + (b - bb) >= 0 else _dn(s)
+
+
+def _hi_sum(a: float, b: float) -> float:
+    """Return an upper bound of the exact ``a + b`` (exact sums stay exact)."""
+    return -_lo_sum(-a, -b)
+
+
+def _r_add(alo, ahi, blo, bhi):
+    return _lo_sum(alo, blo), _hi_sum(ahi, bhi)
 
 
 def _err_sum(a: float, b: float) -> float:
@@ -143,9 +157,13 @@ class TaylorModel:
     def constant(cls, value, nvars: int, order: int) -> TaylorModel:
         """Return the constant ``value`` (a float exactly; an Interval as midpoint plus remainder)."""
         lo, hi = _scalar(value)
-        table = basis(nvars, order)
+        table = basis(int(nvars), int(order))
+        c = np.zeros(table.size)
+        iv = Interval(lo, hi)
+        mid = float(iv.mid())
+        c[0] = mid
         out = object.__new__(cls)
-        out._init(*tm.constant(table, lo, hi), table)
+        out._init(c, *_r_add(lo, hi, -mid, -mid), table)
         return out
 
     @classmethod
@@ -168,12 +186,17 @@ class TaylorModel:
         iv = Interval(lo, hi)  # ends that float64 cannot hold are rounded outwards
         if iv.lo == iv.hi:
             return cls.constant(iv, nvars, order)
-        if not 0 <= i < nvars or order < 1:
-            raise ValueError(f"variable x_{i} needs 0 <= i < nvars = {nvars} and order >= 1 (got {order})")
-        table = basis(nvars, order)
-        out = object.__new__(cls)
-        out._init(*tm.affine(table, iv.lo, iv.hi, i), table)
-        return out
+        lo, hi = float(iv.lo), float(iv.hi)
+        tm = cls.variable(i, nvars, order)
+        mid = float(iv.mid())
+        rad = 0.5 * float(hi) - 0.5 * float(lo)
+        tm.coeffs[0] = mid
+        tm.coeffs[1 + i] = rad
+        # mid + rad*x covers [mid - rad, mid + rad]; widen the remainder by what that misses.
+        miss_lo = max(0.0, _hi_sum(_hi_sum(mid, -rad), -lo)) if lo > -_INF else _INF
+        miss_hi = max(0.0, _hi_sum(hi, -_lo_sum(mid, rad))) if hi < _INF else _INF
+        tm._rlo, tm._rhi = -miss_lo, miss_hi
+        return tm
 
     # ---------------------------------------------------------------- accessors
 
@@ -210,8 +233,6 @@ class TaylorModel:
         return Interval(lo, hi)
 
     def _bound(self):
-        # each variable's linear and square terms by their exact range (poly.range_bound): a model's range is
-        # asked for once per use here, where the kernel's cheaper sign rule serves the products' factor ranges
         lo, hi = poly.range_bound(self.coeffs, self._table)
         return _r_add(float(lo), float(hi), self._rlo, self._rhi)
 
@@ -283,13 +304,19 @@ class TaylorModel:
         """Return a TM of self + other (TM, number or Interval), rounding errors in the remainder."""
         if isinstance(other, TaylorModel):
             self._check(other)
-            return self._new(*tm.add(self.coeffs, self._rlo, self._rhi, other.coeffs, other._rlo, other._rhi))
+            c, e = two_sum(self.coeffs, other.coeffs)
+            err = float(poly.nonneg_sum_up(np.abs(e)))  # TwoSum errors are exact: their sum bounds the rounding
+            rlo, rhi = _r_add(self._rlo, self._rhi, other._rlo, other._rhi)
+            return self._new(c, *_r_add(rlo, rhi, *_sym(err)))
         if not _is_operand(other):
             return NotImplemented
         lo, hi = _scalar(other)
-        if isinstance(other, Interval):
+        if isinstance(other, Interval) or lo != hi:
             return self._new(self.coeffs.copy(), *_r_add(self._rlo, self._rhi, lo, hi))
-        return self._new(*tm.shift(self.coeffs, self._rlo, self._rhi, lo, hi))
+        c = self.coeffs.copy()
+        s, e = two_sum(c[0], lo)
+        c[0] = s
+        return self._new(c, *_r_add(self._rlo, self._rhi, float(min(e, 0.0)), float(max(e, 0.0))))
 
     __radd__ = __add__
 
@@ -312,9 +339,27 @@ class TaylorModel:
         if not _is_operand(other):
             return NotImplemented
         lo, hi = _scalar(other)
-        return self._new(*tm.scale(self._table, self.coeffs, self._rlo, self._rhi, lo, hi))
+        mid = lo if lo == hi else float(Interval(lo, hi).mid())
+        c, err = self._scaled(mid)
+        # (p + R) * S = p*mid + p*(S - mid) + R*S
+        r = _r_add(*imul(self._rlo, self._rhi, lo, hi), *_sym(err))
+        if lo != hi:
+            plo, phi = poly.range_bound(self.coeffs, self._table)
+            r = _r_add(*r, *imul(float(plo), float(phi), _dn(lo - mid), _upf(hi - mid)))
+        return self._new(c, *r)
 
     __rmul__ = __mul__
+
+    def _scaled(self, s: float):
+        """Return ``(c, err)``: the coefficients times ``s`` and a bound of their rounding error."""
+        c = self.coeffs * s
+        if s == 0:
+            return c, 0.0
+        # a power of two scales exactly unless a product lands in the subnormal range
+        nz = np.abs(self.coeffs[self.coeffs != 0])
+        if abs(math.frexp(s)[0]) == 0.5 and (nz.size == 0 or float(nz.min()) * abs(s) >= 2.0**-1021):
+            return c, 0.0
+        return c, float(poly.rounding_bound(c))
 
     def _mul_tm(self, other: TaylorModel) -> TaylorModel:
         # a factor without variables is a number or an interval: the cheap scalar path
@@ -322,7 +367,13 @@ class TaylorModel:
             return self * Interval(*other._bound())
         if not self.coeffs[1:].any():
             return other * Interval(*self._bound())
-        return self._new(*tm.mul(self._table, self.coeffs, self._rlo, self._rhi, other.coeffs, other._rlo, other._rhi))
+        c, err, tlo, thi, (plo, phi), (qlo, qhi) = poly.mul(self.coeffs, other.coeffs, self._table)
+        # (p + R)(q + S) = pq + p S + q R + R S
+        r = _r_add(float(tlo), float(thi), *_sym(float(err)))
+        r = _r_add(*r, *imul(float(plo), float(phi), other._rlo, other._rhi))
+        r = _r_add(*r, *imul(float(qlo), float(qhi), self._rlo, self._rhi))
+        r = _r_add(*r, *imul(self._rlo, self._rhi, other._rlo, other._rhi))
+        return self._new(c, *r)
 
     def square(self) -> TaylorModel:
         """Return a TM of self**2."""
@@ -337,7 +388,9 @@ class TaylorModel:
             return NotImplemented
         lo, hi = _scalar(other)
         if lo == hi and lo != 0:
-            return self._new(*tm.div(self.coeffs, self._rlo, self._rhi, lo))
+            c = self.coeffs / lo
+            r = Interval(self._rlo, self._rhi) / lo
+            return self._new(c, *_r_add(float(r.lo), float(r.hi), *_sym(float(poly.rounding_bound(c)))))
         return self * (1.0 / Interval(lo, hi))
 
     def __rtruediv__(self, other):

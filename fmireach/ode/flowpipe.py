@@ -162,7 +162,7 @@ class Segment:
         j = self.jet
         c, lo, hi = j[-1].coeffs, j[-1].lo, j[-1].hi
         for x in reversed(j[:-1]):
-            c, lo, hi = tm.add(*tm.scale(j[0].basis, c, lo, hi, sl, sh), x.coeffs, x.lo, x.hi)
+            c, lo, hi = tm.add(*tm.scale(c, lo, hi, sl, sh), x.coeffs, x.lo, x.hi)
         pl, ph = sl, sh
         for _ in range(len(j) - 1):  # (t - t0) ** (K + 1)
             pl, ph = float(mul_down(pl, sl)), float(mul_up(ph, sh))

@@ -375,7 +375,7 @@ class _Stepper:
         K = self.opt.order_t
         c, lo, hi = jc[:, K], jl[:, K], jh[:, K]
         for k in range(K - 1, -1, -1):
-            c, lo, hi = tm.add(*tm.scale(self.b, c, lo, hi, hl, hh), jc[:, k], jl[:, k], jh[:, k])
+            c, lo, hi = tm.add(*tm.scale(c, lo, hi, hl, hh), jc[:, k], jl[:, k], jh[:, k])
         pl, ph = hl, hh
         for _ in range(K):
             pl, ph = float(mul_down(pl, hl)), float(mul_up(ph, hh))

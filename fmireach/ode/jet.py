@@ -160,7 +160,7 @@ def _series_jet(kind: str, lo: float, hi: float, n: int):
     else:
         plan_ops = [(kind, (0,), None)]
     jet = _Jet(plan_ops, 1, b0, n)
-    jet.c[0, 0], jet.lo[0, 0], jet.hi[0, 0] = tm.constant(b0, float(lo), float(hi))
+    jet.c[0, 0], jet.lo[0, 0], jet.hi[0, 0] = (a[()] for a in tm.constant(b0, lo, hi))
     jet.c[0, 1, 0] = 1.0
     jet.deg[0] = 1
     for k in range(n + 1):
@@ -340,7 +340,7 @@ class _Jet:
         if kind == "neg":
             return tm.neg(*self.get(a, k))
         if kind == "scale":
-            return tm.scale(b, *self.get(a, k), value[0], value[1])
+            return tm.scale(*self.get(a, k), value[0], value[1])
         if kind == "shift":
             return tm.add(*self.get(a, k), *tm.constant(b, *value)) if k == 0 else self.get(a, k)
         if kind == "mul":
@@ -398,7 +398,7 @@ class _Jet:
                 recip_within = self.within(a) if kind == "log" else _atan_weight(self.within(a))
                 self.inv[s] = tm_function(b, "recip", *self.get(w, 0), within=recip_within)
                 return tm_function(b, kind, *self.get(a, 0), within=self.within(a))
-            ak = tm.scale(b, *self.get(a, k), float(k), float(k))
+            ak = tm.scale(*self.get(a, k), float(k), float(k))
             num = tm.sub(*ak, *self.cv(s, w, k, 1, k - 1, True))
             return tm.div_int(*tm.mul(b, *num, *self.inv[s]), k)
         if kind == "sqrt":

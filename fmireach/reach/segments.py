@@ -58,7 +58,7 @@ def segment_models(seg, n: int, sl: float, sh: float) -> TMVector:
     j = [v.project() for v in seg.jet]
     c, lo, hi = j[-1].coeffs[:n], j[-1].lo[:n], j[-1].hi[:n]
     for x in reversed(j[:-1]):
-        c, lo, hi = tm.add(*tm.scale(j[0].basis, c, lo, hi, sl, sh), x.coeffs[:n], x.lo[:n], x.hi[:n])
+        c, lo, hi = tm.add(*tm.scale(c, lo, hi, sl, sh), x.coeffs[:n], x.lo[:n], x.hi[:n])
     pl, ph = 1.0, 1.0
     for _ in range(len(j)):
         pl, ph = float(mul_down(pl, sl)), float(mul_up(ph, sh))

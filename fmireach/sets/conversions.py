@@ -54,10 +54,10 @@ def rows_to_zonotope(b, c, lo, hi) -> StructuredZonotope:
     head = min(1 + q, b.size)
     nonlinear = np.array(c, dtype=np.float64)
     nonlinear[:, :head] = 0.0
+    ranges = np.array([poly.range_bound(row, b) for row in nonlinear], dtype=np.float64).reshape(-1, 2)
     # one pass of elementwise float operations over all rows (the same operations, row by row, as a loop)
-    nlo, nhi = poly.range_bound(nonlinear, b)
-    lo = add_tight_down(np.asarray(nlo, dtype=np.float64), np.asarray(lo, dtype=np.float64))
-    hi = add_tight_up(np.asarray(nhi, dtype=np.float64), np.asarray(hi, dtype=np.float64))
+    lo = add_tight_down(ranges[:, 0], np.asarray(lo, dtype=np.float64))
+    hi = add_tight_up(ranges[:, 1], np.asarray(hi, dtype=np.float64))
     unbounded = ~(np.isfinite(lo) & np.isfinite(hi))
     if unbounded.any():
         j = int(np.argmax(unbounded))

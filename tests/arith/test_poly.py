@@ -230,6 +230,52 @@ def test_rounding_bound_covers_one_operation(xs, s):
     assert err <= Fraction(float(poly.rounding_bound(c)))
 
 
+@settings(max_examples=150, deadline=None)
+@given(st.data())
+def test_mul_encloses_the_exact_product(data):
+    table, a = data.draw(polys())
+    b = np.array(data.draw(st.lists(coef, min_size=table.size, max_size=table.size)))
+    x = data.draw(st.lists(unit, min_size=table.nvars, max_size=table.nvars))
+    with np.errstate(over="ignore", invalid="ignore"):
+        c, err, tlo, thi, (alo, ahi), (blo, bhi) = poly.mul(a, b, table)
+    if not np.isfinite(c).all():
+        return  # an overflowed coefficient: the Taylor model becomes "anything"
+    av, bv = exact_value(a, table, x), exact_value(b, table, x)
+    assert inside(alo, ahi, av) and inside(blo, bhi, bv)
+    gap = av * bv - exact_value(c, table, x)
+    if not np.isfinite(err):
+        return
+    e = Fraction(float(err))
+    assert float(tlo) == -np.inf or Fraction(float(tlo)) - e <= gap
+    assert float(thi) == np.inf or gap <= Fraction(float(thi)) + e
+
+
+@pytest.mark.parametrize("n,d", [(2, 3), (4, 2), (5, 3)])
+def test_mul_coefficients_are_the_recursive_sums_in_table_order(n, d):
+    # the error bound assumes recursive summation from +0; the coefficients must be exactly those sums
+    table = basis(n, d)
+    left, right, row = table.pairs
+    rng = np.random.default_rng(n * 10 + d)
+    for _ in range(20):
+        a = rng.standard_normal(table.size) * 10.0 ** rng.integers(-20, 20, table.size)
+        b = rng.standard_normal(table.size) * 10.0 ** rng.integers(-20, 20, table.size)
+        a[rng.random(table.size) < 0.2] = -0.0
+        expected = [0.0] * table.size
+        for i, j, k in zip(left.tolist(), right.tolist(), row.tolist()):
+            expected[k] = expected[k] + float(a[i]) * float(b[j])
+        c = poly.mul(a, b, table)[0]
+        assert np.array_equal(c.view(np.int64), np.array(expected).view(np.int64))
+
+
+def test_mul_error_is_tiny_for_ordinary_coefficients():
+    table = basis(3, 4)
+    rng = np.random.default_rng(1)
+    a, b = rng.uniform(-1, 1, table.size), rng.uniform(-1, 1, table.size)
+    _, err, _, _, _, _ = poly.mul(a, b, table)
+    scale = float(np.abs(a).sum() * np.abs(b).sum())
+    assert 0 < err < 64 * U * scale
+
+
 def test_range_of_the_paper_polynomial_is_tight():
     # p1 = 0.6 x1^2 - 0.5 x1 + 0.4 x2 + 1.7: min at x1 = 5/12, x2 = -1 is 1.7 - 0.25/2.4 - 0.4
     t = basis(2, 2)
@@ -262,7 +308,7 @@ def test_quadratic_ranges_are_the_scalar_ranges_bit_for_bit(pairs):
     for x, y in ((a, b), (a + [1.7e308], b + [1.7e308])):  # the second overflows a sum: the scalar path
         lo, hi = poly._quadratic_ranges(np.array(x), np.array(y))
         expected = [poly._quadratic_range(u, v) for u, v in zip(x, y)]
-        assert [(repr(u), repr(v)) for u, v in zip(lo.tolist(), hi.tolist())] == [(repr(u), repr(v)) for u, v in expected]
+        assert [(repr(u), repr(v)) for u, v in zip(lo, hi)] == [(repr(u), repr(v)) for u, v in expected]
 
 
 @settings(max_examples=200, deadline=None)

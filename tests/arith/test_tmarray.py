@@ -7,10 +7,8 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from fmireach.arith import tmarray as tm
-from fmireach.arith.basis import basis
-from fmireach.arith.rounding import U
 from fmireach.errors import DomainError
+from fmireach.arith import tmarray as tm
 from fmireach.ode.jet import tm_function
 
 mpmath.mp.dps = 50
@@ -82,7 +80,7 @@ def test_linear_kernels_enclose(a, b, xi, u, s, ds, k):
     assert contains(B, tm.neg(*a), xi, -va)
     assert contains(B, tm.div_int(*a, k), xi, va / k)
     for sv in (Fraction(s), Fraction(s) + Fraction(ds), Fraction(s) + Fraction(ds) / 3):
-        assert contains(B, tm.scale(B, *a, s, s + ds), xi, va * sv) or sv > Fraction(s + ds)
+        assert contains(B, tm.scale(*a, s, s + ds), xi, va * sv) or sv > Fraction(s + ds)
     lo, hi = tm.bound(B, *a)
     assert Fraction(float(lo)) <= va <= Fraction(float(hi))
 
@@ -191,81 +189,3 @@ def test_restriction_is_exact_on_the_whole_domain_up_to_rounding_and_refuses_bad
         tm.restrict(b, sq, np.zeros(1), np.zeros(1), np.array([0.0, -1.0]), np.array([1.5, 1.0]))
     with pytest.raises(ValueError, match="dyadic"):
         tm.restrict(b, sq, np.zeros(1), np.zeros(1), np.array([0.1, -1.0]), np.array([0.7, 1.0]))
-
-
-# ---------------------------------------------------------------- products against exact rationals, adversarial floats
-
-#: Coefficients: ordinary sizes, exact zeros, magnitudes near 1e+-300, subnormals.
-coef = st.one_of(
-    st.floats(-10, 10),
-    st.just(0.0),
-    st.floats(-1e300, 1e300),
-    st.floats(-1e-300, 1e-300),
-    st.sampled_from([1e300, -1e300, 5e-324, -5e-324, 2.0**-1070, 1.0 + 2**-52, -(1.0 - 2**-53)]),
-)
-unit = st.one_of(st.floats(-1.0, 1.0), st.sampled_from([-1.0, 0.0, 1.0, 2.0**-40, -0.5]))
-
-
-@st.composite
-def polys(draw, max_nvars=3, max_order=4):
-    n = draw(st.integers(1, max_nvars))
-    d = draw(st.integers(0, max_order))
-    table = basis(n, d)
-    c = np.array(draw(st.lists(coef, min_size=table.size, max_size=table.size)))
-    return table, c
-
-
-def exact_value(coeffs, table, x) -> Fraction:
-    return poly_value(table, np.asarray(coeffs), x)
-
-
-def inside(lo, hi, value: Fraction) -> bool:
-    lo, hi = float(lo), float(hi)
-    return (lo == -np.inf or Fraction(lo) <= value) and (hi == np.inf or value <= Fraction(hi))
-
-
-@settings(max_examples=150, deadline=None)
-@given(st.data())
-def test_mul_encloses_the_exact_product(data):
-    table, a = data.draw(polys())
-    b = np.array(data.draw(st.lists(coef, min_size=table.size, max_size=table.size)))
-    x = data.draw(st.lists(unit, min_size=table.nvars, max_size=table.nvars))
-    with np.errstate(over="ignore", invalid="ignore"):
-        c, tlo, thi = tm.mul(table, a, 0.0, 0.0, b, 0.0, 0.0)
-        (alo, ahi), (blo, bhi) = tm._poly_range(table, a), tm._poly_range(table, b)
-    av, bv = exact_value(a, table, x), exact_value(b, table, x)
-    assert inside(alo, ahi, av) and inside(blo, bhi, bv)
-    if not np.isfinite(c).all() or np.isnan(tlo) or np.isnan(thi):
-        return  # an overflowed coefficient: the Taylor model becomes "anything"
-    gap = av * bv - exact_value(c, table, x)
-    assert inside(tlo, thi, gap)
-
-
-@pytest.mark.parametrize("n,d", [(2, 3), (4, 2), (5, 3)])
-def test_mul_coefficients_are_the_recursive_sums_in_table_order(n, d):
-    # the error bound assumes recursive summation from +0; the coefficients must be exactly those sums
-    table = basis(n, d)
-    left, right, row = table.pairs
-    rng = np.random.default_rng(n * 10 + d)
-    for _ in range(20):
-        a = rng.standard_normal(table.size) * 10.0 ** rng.integers(-20, 20, table.size)
-        b = rng.standard_normal(table.size) * 10.0 ** rng.integers(-20, 20, table.size)
-        a[rng.random(table.size) < 0.2] = -0.0
-        expected = [0.0] * table.size
-        for i, j, k in zip(left.tolist(), right.tolist(), row.tolist()):
-            expected[k] = expected[k] + float(a[i]) * float(b[j])
-        c = tm.mul(table, a, 0.0, 0.0, b, 0.0, 0.0)[0]
-        assert np.array_equal(c.view(np.int64), np.array(expected).view(np.int64))
-
-
-def test_mul_error_is_tiny_for_ordinary_coefficients():
-    # factors of degree <= 2 in a basis of order 4: nothing is dropped, the remainder is the rounding alone
-    table = basis(3, 4)
-    rng = np.random.default_rng(1)
-    a, b = rng.uniform(-1, 1, table.size), rng.uniform(-1, 1, table.size)
-    a[table.degrees > 2] = b[table.degrees > 2] = 0.0
-    _, lo, hi = tm.mul(table, a, 0.0, 0.0, b, 0.0, 0.0)
-    scale = float(np.abs(a).sum() * np.abs(b).sum())
-    assert lo == -hi and 0 < hi < 64 * U * scale
-
-
