@@ -37,14 +37,18 @@ variable ``_z1, _z2, ...`` of the model description (FMI 2 ``numberOfEventIndica
 FMI 3 ``<EventIndicator>``), so the relation holds where z <= 0 and the when fires when z
 falls to 0, FMI's crossing from z > 0 to z <= 0. The relation's value is kept between
 events (``_c1, ...``, set at the end of the initialisation); ``eventUpdate``, which
-``fmi2NewDiscreteStates``/``fmi3UpdateDiscreteStates`` run, recomputes it, a relation
-that held keeping its value on z = 0 so that an event located on the surface counts from
-either side; where it becomes true, the new values of the reinitialised states and the
-assigned discrete variables are computed from the pre-event values and then stored, and
-``valuesOfContinuousStatesChanged`` says whether a state was reinitialised
-(``newDiscreteStatesNeeded`` is false: one pass). Discrete variables are locals of
-``variability="discrete"``. Co-simulation handles an event at the end of the internal step
-in which its relation changes, as the Reference FMUs do.
+``fmi2NewDiscreteStates``/``fmi3UpdateDiscreteStates`` run, recomputes it: a relation
+that was false becomes true where z <= 0, one that was true becomes false where z >= 0,
+so an event located on the surface z = 0 counts from the side it came from. Where a
+relation becomes true, the new values of the reinitialised states and the assigned
+discrete variables are computed from the pre-event values and then stored, and
+``valuesOfContinuousStatesChanged`` says whether a state was reinitialised. Where those
+new values move a relation off the surface to its other side (``when x > 1 then
+reinit(x, 0)``), ``relationsChanged`` says so and ``newDiscreteStatesNeeded`` asks for
+another pass, which updates the relation (and fires a when it makes true); otherwise one
+pass ends the event. Discrete variables are locals of ``variability="discrete"``.
+Co-simulation handles an event at the end of the internal step in which its relation
+changes, as the Reference FMUs do.
 """
 
 from __future__ import annotations
@@ -208,7 +212,8 @@ def _events_c(model: Model, layout: _Layout) -> str:
             "void getEventIndicators(ModelInstance *comp, double z[], size_t nz) {\n"
             "    (void)comp;\n    (void)z;\n    (void)nz;\n}\n\n"
             "void initializeEvents(ModelInstance *comp) {\n    (void)comp;\n}\n\n"
-            "bool eventUpdate(ModelInstance *comp) {\n    (void)comp;\n    return false;\n}\n"
+            "bool eventUpdate(ModelInstance *comp) {\n    (void)comp;\n    return false;\n}\n\n"
+            "bool relationsChanged(ModelInstance *comp) {\n    (void)comp;\n    return false;\n}\n"
         )
     get_z = "\n".join(f"    z[{i}] = M({z});" for i, z in enumerate(layout.indicators))
     first = "\n".join(f"    if (M({z}) <= 0.0) {{\n        M({c}) = 1;\n    }} else {{\n        M({c}) = 0;\n    }}"
@@ -232,6 +237,8 @@ def _events_c(model: Model, layout: _Layout) -> str:
             "    }",
         ]
     update += [f"    M({name}) = next_{name};" for name in changed]
+    changes = "\n".join(f"    if (M({c}) == 0) {{\n        if (M({z}) < 0.0) return true;\n    }} else if (M({z}) > 0.0) {{\n"
+                        "        return true;\n    }" for z, c in zip(layout.indicators, layout.relations))
     return (
         "void getEventIndicators(ModelInstance *comp, double z[], size_t nz) {\n"
         f"    (void)nz;\n    calculateValues(comp);\n{get_z}\n}}\n\n"
@@ -239,10 +246,15 @@ def _events_c(model: Model, layout: _Layout) -> str:
         "   initialisation (a when fires only when its relation becomes true after it). */\n"
         "void initializeEvents(ModelInstance *comp) {\n"
         f"    calculateValues(comp);\n{first}\n}}\n\n"
-        "/* The relations at the event, a relation that held keeping its value on z = 0 (so that an event located\n"
-        "   on the surface counts from either side); a when whose relation becomes true computes its new values\n"
-        "   from the pre-event ones, stored once all are computed. Returns whether a state was reinitialised. */\n"
-        "bool eventUpdate(ModelInstance *comp) {\n" + "\n".join(update) + "\n    return reinitialised;\n}\n"
+        "/* The relations at the event: a false one becomes true where z <= 0, a true one false where z >= 0 (an\n"
+        "   event located on the surface z = 0 counts from the side it came from); a when whose relation becomes\n"
+        "   true computes its new values from the pre-event ones, stored once all are computed. Returns whether\n"
+        "   a state was reinitialised. */\n"
+        "bool eventUpdate(ModelInstance *comp) {\n" + "\n".join(update) + "\n    return reinitialised;\n}\n\n"
+        "/* Whether the values the event update stored put a relation strictly on its other side (a reinit of a\n"
+        "   state it reads): then the update needs another pass. */\n"
+        "bool relationsChanged(ModelInstance *comp) {\n    calculateValues(comp);\n" + changes
+        + "\n    return false;\n}\n"
     )
 
 

@@ -255,6 +255,12 @@ def _whens(raws: list[RawWhen], by_name: dict[str, Declaration], constants: dict
                                  "discrete variables (pre(d)), parameters, inputs and time; write its expression")
         return without_pre(expr)
 
+    def once(token: Token, target: str) -> None:
+        if target in where:
+            raise InputError(f"{place(token)}: {target!r} is reinitialised or assigned a second time (first on "
+                             f"line {where[target]}): the subset changes each variable in one when-equation")
+        where[target] = token.line
+
     for raw in raws:
         what = "the when-condition"
         left, right = known(raw.token, raw.left, what), known(raw.token, raw.right, what)
@@ -272,10 +278,7 @@ def _whens(raws: list[RawWhen], by_name: dict[str, Declaration], constants: dict
                                  f"{article(declared.kind)}; reinit() takes a state (a variable with der({target}) "
                                  "= ...)" + (f", a discrete variable is assigned: {target} = ...;"
                                              if declared.kind == "discrete" else ""))
-            if target in where:
-                raise InputError(f"{place(token)}: {target!r} is reinitialised or assigned a second time (first on "
-                                 f"line {where[target]}): the subset changes each variable in one when-equation")
-            where[target] = token.line
+            once(token, target)
             reinits[target] = body(token, value, f"reinit({target}, ...)")
         for token, target, value in raw.assignments:
             declared = by_name.get(target)
@@ -287,10 +290,7 @@ def _whens(raws: list[RawWhen], by_name: dict[str, Declaration], constants: dict
                     f"declare it discrete Real {target}"
                 raise InputError(f"{place(token)}: {target!r} is {article(declared.kind)}: a when-equation assigns "
                                  f"discrete variables only; {fix}")
-            if target in where:
-                raise InputError(f"{place(token)}: {target!r} is reinitialised or assigned a second time (first on "
-                                 f"line {where[target]}): the subset changes each variable in one when-equation")
-            where[target] = token.line
+            once(token, target)
             assignments[target] = body(token, value, f"the assignment of {target!r}")
         whens.append(When(raw.op, left, right, tuple(reinits.items()), tuple(assignments.items()), raw.token.line))
     for d in by_name.values():

@@ -4,13 +4,16 @@
    (at least one), so that every sub-step is at most FIXED_SOLVER_STEP (up to
    a relative 1e-6). Inputs are held constant over the communication step.
    An event is handled at the end of the sub-step in which its relation
-   changes (eventUpdate), as the Reference FMUs do. */
+   changes (eventUpdate, again while relationsChanged, at most
+   MAX_EVENT_PASSES times), as the Reference FMUs do. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "config.h"
 #include "model.h"
+
+#define MAX_EVENT_PASSES 100
 
 /* The FMI layer has checked the instantiation token; NULL when memory runs out. */
 ModelInstance *createModelInstance(const char *instanceName, InterfaceType type, bool loggingOn,
@@ -71,7 +74,7 @@ void doStep(ModelInstance *comp, double communicationStepSize) {
     const double t0 = comp->time;
     double n = ceil(communicationStepSize / FIXED_SOLVER_STEP - 1e-6);
     double h;
-    size_t k, steps;
+    size_t k, steps, pass;
 
     if (n < 1.0) n = 1.0;
     steps = (size_t)n;
@@ -80,6 +83,7 @@ void doStep(ModelInstance *comp, double communicationStepSize) {
         doFixedStep(comp, h);
         comp->time = t0 + (double)(k + 1) * h;
         eventUpdate(comp);
+        for (pass = 1; pass < MAX_EVENT_PASSES && relationsChanged(comp); pass++) eventUpdate(comp);
     }
     /* the end time is set exactly, not accumulated */
     comp->time = t0 + communicationStepSize;

@@ -1,6 +1,6 @@
 /* FMI 2.0 entry points (model exchange and co-simulation) over the model
    functions of model.c and the instance of cosimulation.c: the events of the
-   when-equations (getEventIndicators, eventUpdate in one pass); no time events,
+   when-equations (getEventIndicators, eventUpdate, relationsChanged); no time events,
    no FMU state, no directional derivatives. */
 #include <stddef.h>
 #include <string.h>
@@ -210,7 +210,7 @@ fmi2Status fmi2EnterEventMode(fmi2Component c) {
 
 fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo) {
     eventInfo->valuesOfContinuousStatesChanged = eventUpdate((ModelInstance *)c) ? fmi2True : fmi2False;
-    eventInfo->newDiscreteStatesNeeded = fmi2False;
+    eventInfo->newDiscreteStatesNeeded = relationsChanged((ModelInstance *)c) ? fmi2True : fmi2False;
     eventInfo->terminateSimulation = fmi2False;
     eventInfo->nominalsOfContinuousStatesChanged = fmi2False;
     eventInfo->nextEventTimeDefined = fmi2False;

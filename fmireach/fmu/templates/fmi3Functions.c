@@ -1,7 +1,7 @@
 /* FMI 3.0 entry points (model exchange and co-simulation) over the model
    functions of model.c and the instance of cosimulation.c. Only Float64
-   variables; the events of the when-equations (getEventIndicators, eventUpdate
-   in one pass); no time events, clocks, FMU state, directional or adjoint
+   variables; the events of the when-equations (getEventIndicators, eventUpdate,
+   relationsChanged); no time events, clocks, FMU state, directional or adjoint
    derivatives, scheduled execution. */
 #include <stddef.h>
 #include <string.h>
@@ -417,7 +417,7 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discrete
                                     fmi3Boolean *valuesOfContinuousStatesChanged, fmi3Boolean *nextEventTimeDefined,
                                     fmi3Float64 *nextEventTime) {
     *valuesOfContinuousStatesChanged = eventUpdate((ModelInstance *)instance) ? fmi3True : fmi3False;
-    *discreteStatesNeedUpdate = fmi3False;
+    *discreteStatesNeedUpdate = relationsChanged((ModelInstance *)instance) ? fmi3True : fmi3False;
     *terminateSimulation = fmi3False;
     *nominalsOfContinuousStatesChanged = fmi3False;
     *nextEventTimeDefined = fmi3False;

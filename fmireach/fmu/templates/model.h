@@ -51,6 +51,7 @@ void getDerivatives(ModelInstance *comp, double dx[], size_t nx);
 void getEventIndicators(ModelInstance *comp, double z[], size_t nz);
 void initializeEvents(ModelInstance *comp);
 bool eventUpdate(ModelInstance *comp);
+bool relationsChanged(ModelInstance *comp);
 
 /* cosimulation.c: the instance and the fixed-step integrator */
 ModelInstance *createModelInstance(const char *instanceName, InterfaceType type, bool loggingOn,
