@@ -24,15 +24,31 @@ scaled so every trajectory is integrated at least as accurately as alone; the
 fixed-point corrector needs no Jacobian, whose difference quotients would
 cost a stacked evaluation per component. When the stacked system fails, its
 trajectories are integrated one by one, so a failure stays with its own
-trajectory. FMUs with event indicators, or without model exchange, run in
-co-simulation, one trajectory after the other, the instance reset and
-re-initialised for each (states set as start values), the FMU's own solver
-stepping ``points_per_period`` communication steps per period. A
-model-exchange FMU with event indicators and no co-simulation runs as one
-without, up to its first event: a trajectory ends with an error where an event
-indicator's sign at a sample differs from its sign at the instance's
-initialisation (at t = 0, the start values), since that initialisation fixed
-the discrete state all trajectories share.
+trajectory.
+
+A model-exchange FMU with event indicators runs through its events as fmpy's
+master algorithm (``fmpy.simulation.simulateME``) does, one trajectory after
+the other, the instance reset and re-initialised for each (states set as
+start values: the discrete state is the trajectory's own). CVode integrates
+with root finding on ``fmi2GetEventIndicators``/``fmi3GetEventIndicators``
+(``CVodeRootInit``), stopping at each output point and at the next time
+event the FMU announced (``nextEventTime``); at a root or a time event the
+FMU enters event mode at the located time and states, its event update
+(``fmi2NewDiscreteStates``/``fmi3UpdateDiscreteStates``) runs until it needs
+no other pass (at most ``MAX_EVENT_ITERATIONS``), it returns to
+continuous-time mode and CVode restarts from the states it then holds. Setting
+the inputs at a period's start is an event as well (an input may change a
+relation), as fmpy handles input events. More than ``MAX_EVENTS`` events in
+one period end the trajectory with an error naming them (Zeno behaviour,
+chattering); so does an FMU that asks to terminate. A trajectory's samples are
+the states at the sample times; an event at a sample time gives the state after
+it. ``fmi2CompletedIntegratorStep`` is not called: CVode's internal steps are
+not reported (the FMUs fmireach exports and the FMU SDK's need no such call).
+
+FMUs without model exchange run in co-simulation, one trajectory after the
+other, the instance reset and re-initialised for each, the FMU's own solver
+stepping ``points_per_period`` communication steps per period and handling
+its own events.
 
 Results come in the per-period shape of reach results (``Trajectories``), so
 simulations overlay flowpipe segments period by period.
@@ -59,6 +75,13 @@ from fmireach.fmu.build import provide_binary
 RTOL = 1e-10
 #: Largest number of CVode steps between two output points.
 MAX_STEPS = 100_000
+#: Largest number of events in one control period; more end the trajectory (Zeno behaviour, chattering).
+MAX_EVENTS = 1000
+#: Output points and time events closer than this (relative to the time) to where the integration is are taken
+#: as reached: CVode cannot step so little.
+TOO_CLOSE = 1e-12
+#: Largest number of event-update calls (``fmi2NewDiscreteStates``, ``fmi3UpdateDiscreteStates``) at one event.
+MAX_EVENT_ITERATIONS = 100
 
 
 @dataclass(frozen=True)
@@ -231,9 +254,9 @@ class Simulator:
         try:
             root = archive.extract(loop.fmu, self._dir.name)
             self.compiled = provide_binary(loop.fmu, self.info, root)
-            # events are handled by the FMU's own co-simulation solver where it has one
-            if self.info.has_model_exchange and (self.info.event_indicator_count == 0
-                                                 or not self.info.has_co_simulation):
+            if self.info.has_model_exchange and self.info.event_indicator_count:
+                self._plant = _EventModelExchange(root, self.info, dict(loop.parameters))
+            elif self.info.has_model_exchange:
                 self._plant = _ModelExchange(root, self.info, dict(loop.parameters))
             else:
                 self._plant = _CoSimulation(root, self.info, dict(loop.parameters))
@@ -347,16 +370,6 @@ class _ModelExchange:
         self._integrators: dict[int, _CVode] = {}
         # per period: one (set inputs, address of the inputs, byte offset of the states) per trajectory
         self._blocks: list[tuple[Callable[[int], int], int, int]] = []
-        self.nz = info.event_indicator_count
-        if self.nz:
-            getter = f"{prefix}GetEventIndicators"
-            self._get_z = _c_function(dll, getter, address, address, size)
-            self._z = np.zeros(self.nz)
-            if self._get_z(self.component, self._z.ctypes.data, self.nz) > 1:
-                raise FMUError(f"{info.path}: {getter} failed after initialisation")
-            #: The event indicators' signs as initialised: the discrete state every trajectory shares.
-            self._signs = np.sign(self._z)
-
     def _inputs_setter(self, vrs: list[int]) -> Callable[[int], int]:
         """Return a function setting the inputs ``vrs`` to the doubles at an address, returning the FMI status."""
         refs, count = (ctypes.c_uint * len(vrs))(*vrs), len(vrs)
@@ -400,36 +413,164 @@ class _ModelExchange:
         if m not in self._integrators:
             self._integrators[m] = _CVode(self.cv, self.n, m, self._rhs)
         error = self._integrators[m].integrate(out, times)
-        if error is None and self.nz:
-            return [self._event(out[j], times, set_inputs, base + j * stride) for j in range(m)]
         if error is None or m == 1:
             return [error] * m
         return [self.advance(out[j:j + 1], times, vrs, values[j:j + 1])[0] for j in range(m)]
-
-    def _event(self, states: np.ndarray, times: np.ndarray, set_inputs, values: int) -> str | None:
-        """Return why the trajectory ``states`` (at ``times``) leaves the discrete state it was run in, else None.
-
-        The shared instance keeps the discrete state (relations, modes) of its
-        initialisation, and model exchange here handles no event: a trajectory is
-        the model's only while every event indicator keeps the sign it had then,
-        checked at each sample.
-        """
-        z, address = self._z, self._z.ctypes.data
-        for t, x in zip(times, states):
-            if (self._set_time(self.component, float(t)) > 1 or set_inputs(values) > 1
-                    or self._set_x(self.component, np.ascontiguousarray(x).ctypes.data, self.n) > 1
-                    or self._get_z(self.component, address, self.nz) > 1):
-                return f"the FMU failed to give its event indicators at t = {t:g}"
-            changed = np.flatnonzero(np.sign(z) != self._signs)
-            if changed.size:
-                return (f"event indicator {int(changed[0])} changes sign by t = {t:g}: an event, which "
-                        "model exchange is not simulated through (the FMU has no co-simulation)")
-        return None
 
     def close(self) -> None:
         for integrator in self._integrators.values():
             integrator.free()
         _free(self.model)
+
+
+class _EventStop(Exception):
+    """Why a trajectory through events ends early: the message its error reports."""
+
+
+class _EventModelExchange(_ModelExchange):
+    """Model exchange through events, one trajectory after the other, as fmpy's master algorithm runs it.
+
+    The instance is reset and re-initialised for every trajectory (states set
+    as start values): its discrete state is the trajectory's own. CVode
+    integrates with root finding on the FMU's event indicators; at a root, or
+    at the time of a time event (``nextEventTime``), the FMU enters event
+    mode, its event update runs until it needs no other pass, and CVode is
+    restarted from the states the FMU then holds. Setting the inputs at a
+    period's start is an event too (an input may change a relation).
+    """
+
+    shared = False
+
+    def __init__(self, root: Path, info, parameters: dict[str, float]):
+        super().__init__(root, info, parameters)
+        self.parameters, self.nz = parameters, info.event_indicator_count
+        prefix = "fmi3" if self.fmi3 else "fmi2"
+        address, size = ctypes.c_void_p, ctypes.c_size_t
+        self._get_z = _c_function(self.model.dll, f"{prefix}GetEventIndicators", address, address, size)
+        self._get_x = _c_function(self.model.dll, f"{prefix}GetContinuousStates", address, address, size)
+        self._x = np.zeros(self.n)
+        self._next_time: float | None = None
+        self._solver = _CVode(self.cv, self.n, 1, self._rhs, (self.nz, self._indicators))
+
+    def _indicators(self, t: float, y: int, z: int) -> int:
+        component = self.component
+        if self._set_time(component, t) > 1 or self._set_x(component, y, self.n) > 1:
+            return -1
+        return -1 if self._get_z(component, z, self.nz) > 1 else 0
+
+    def _states(self) -> np.ndarray:
+        if self._get_x(self.component, self._x.ctypes.data, self.n) > 1:
+            raise _EventStop("the FMU failed to give its continuous states")
+        return self._x.copy()
+
+    def start(self, x0: np.ndarray) -> np.ndarray:
+        from fmpy.fmi1 import FMICallException
+
+        start = dict(zip(self.info.states, map(float, x0)))
+        try:
+            self.model.reset()
+            self._next_time = _initialise(self.model, self.info, {**self.parameters, **start}, True)
+            self.model.enterContinuousTimeMode()
+        except FMICallException as exc:
+            raise FMUError(f"{self.info.path}: the model-exchange binary cannot be re-initialised: {exc}") from None
+        return self._states()
+
+    def _event(self, t: float, x: np.ndarray) -> np.ndarray:
+        """Return the states after the FMU's event update at ``t`` from the states ``x``; _EventStop why not."""
+        from fmpy.fmi1 import FMICallException
+
+        if self._set_time(self.component, t) > 1 or \
+                self._set_x(self.component, np.ascontiguousarray(x).ctypes.data, self.n) > 1:
+            raise _EventStop(f"the FMU refused the time or the states at the event at t = {t:g}")
+        update = self.model.updateDiscreteStates if self.fmi3 else self.model.newDiscreteStates
+        try:
+            self.model.enterEventMode()
+            for _ in range(MAX_EVENT_ITERATIONS):
+                needed, terminate, _, _, defined, next_time = update()
+                if terminate:
+                    raise _EventStop(f"the FMU asked to terminate the simulation at the event at t = {t:g}")
+                if not needed:
+                    break
+            else:
+                raise _EventStop(f"the event iteration at t = {t:g} has not ended after {MAX_EVENT_ITERATIONS} "
+                                 "event updates")
+            self.model.enterContinuousTimeMode()
+        except FMICallException as exc:
+            raise _EventStop(f"the FMU's event update failed at t = {t:g}: {exc}") from None
+        self._next_time = float(next_time) if defined else None
+        return self._states()
+
+    def advance(self, out: np.ndarray, times: np.ndarray, vrs: list[int],
+                values: np.ndarray) -> list[str | None]:
+        """Fill out[0, 1:] (one trajectory) with the states at times[1:] through the events; [an error or None]."""
+        set_inputs = self._inputs_setter(vrs)
+        values = np.ascontiguousarray(values[0], dtype=np.float64)
+        status = set_inputs(values.ctypes.data)
+        if status > 1:
+            return [f"the FMU refused the inputs at t = {times[0]:g} (status {status})"]
+        self._blocks = [(set_inputs, values.ctypes.data, 0)]
+        try:
+            return [self._through_events(out[0], times, bool(vrs))]
+        except _EventStop as exc:
+            return [str(exc)]
+
+    def _domains(self, t: float, x: np.ndarray) -> tuple[np.ndarray, bool]:
+        """Return where each event indicator is > 0 at ``t``, ``x`` (FMI's domains z > 0, z <= 0), and whether one is 0."""
+        z = np.zeros(self.nz)
+        if self._indicators(t, np.ascontiguousarray(x).ctypes.data, z.ctypes.data) < 0:
+            raise _EventStop(f"the FMU failed to give its event indicators at t = {t:g}")
+        return z > 0, bool((z == 0).any())
+
+    def _watch(self, t: float, x: np.ndarray) -> np.ndarray | None:
+        """Return the domains at ``t``, ``x`` where an indicator is exactly 0 there (CVode will not see it leave)."""
+        domains, zero = self._domains(t, x)
+        return domains if zero else None
+
+    def _through_events(self, out: np.ndarray, times: np.ndarray, input_event: bool) -> str | None:
+        t = float(times[0])
+        if input_event:
+            out[0] = self._event(t, out[0])
+        solver, events = self._solver, 0
+        solver.restart(t, out[0])
+        # an indicator exactly 0 where the integration starts: CVode reports no root when it leaves 0, so its first
+        # step is watched for it leaving the domain z <= 0 (an event, which the FMU would otherwise not see)
+        watch = self._watch(t, out[0])
+        for i, end in enumerate(times[1:].tolist(), start=1):
+            while True:
+                timed = self._next_time is not None and self._next_time <= end
+                target = self._next_time if timed else end
+                root = False
+                if target - t > TOO_CLOSE * max(1.0, abs(t)):
+                    flag, t = solver.step(target, one_step=watch is not None)
+                    if flag < 0:
+                        return f"CVode failed at t = {t:g} (flag {flag}): {solver.message}"
+                    root = flag == self.cv.CV_ROOT_RETURN
+                    if watch is not None and not root:
+                        root, watch = bool((self._domains(t, solver.data[0])[0] != watch).any()), None
+                else:
+                    # closer than CVode steps: the states there are those here, to the rounding of the time
+                    t = max(t, target)
+                if not root and not (timed and t >= target):
+                    if t >= end:
+                        out[i] = solver.data[0]
+                        break
+                    continue
+                events += 1
+                if events > MAX_EVENTS:
+                    return (f"more than {MAX_EVENTS} events in the period from t = {times[0]:g}, the last at "
+                            f"t = {t:g}: the events accumulate (Zeno behaviour or chattering); the trajectory "
+                            "ends there")
+                x = self._event(t, solver.data[0])
+                solver.restart(t, x)
+                watch = self._watch(t, x)
+                if t >= end:
+                    out[i] = x
+                    break
+        return None
+
+    def close(self) -> None:
+        self._solver.free()
+        super().close()
 
 
 class _CoSimulation:
@@ -513,17 +654,18 @@ def _instantiate(root: Path, info, parameters: dict[str, float], kind: str, star
     return model
 
 
-def _initialise(model, info, values: dict[str, float], model_exchange: bool) -> None:
-    """Set ``values`` (parameters, start values), initialise at t = 0 and settle the discrete states."""
+def _initialise(model, info, values: dict[str, float], model_exchange: bool) -> float | None:
+    """Set ``values`` (parameters, start values), initialise at t = 0, settle the discrete states; return the next
+    event time the model-exchange event update gave (None: none)."""
     vrs = [info.variable(k).value_reference for k in values]
+    update = None
     if info.fmi_version.startswith("3"):
         model.enterInitializationMode(startTime=0.0)
         if vrs:
             model.setFloat64(vrs, list(values.values()))
         model.exitInitializationMode()
         if model_exchange:
-            while model.updateDiscreteStates()[0]:
-                pass
+            update = model.updateDiscreteStates
     else:
         model.setupExperiment(startTime=0.0)
         if vrs:
@@ -531,8 +673,15 @@ def _initialise(model, info, values: dict[str, float], model_exchange: bool) -> 
         model.enterInitializationMode()
         model.exitInitializationMode()
         if model_exchange:
-            while model.newDiscreteStates()[0]:
-                pass
+            update = model.newDiscreteStates
+    if update is None:
+        return None
+    for _ in range(MAX_EVENT_ITERATIONS):
+        needed, _, _, _, defined, next_time = update()
+        if not needed:
+            return float(next_time) if defined else None
+    raise FMUError(f"{info.path}: the initial event iteration has not ended after {MAX_EVENT_ITERATIONS} event "
+                   "updates")
 
 
 def _c_function(library, name: str, *argtypes):
@@ -555,6 +704,10 @@ def _free(model) -> None:
 
 #: CVode's right-hand side ``int f(double t, N_Vector y, N_Vector ydot, void *user_data)``, vectors as addresses.
 _RHS = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_double, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p)
+#: CVode's task of one internal step (fmpy's ``cvode`` module names only ``CV_NORMAL``).
+_CV_ONE_STEP = 2
+#: CVode's root function ``int g(double t, N_Vector y, double *gout, void *user_data)``, as addresses.
+_ROOTS = _RHS
 
 
 class _CVode:
@@ -566,7 +719,7 @@ class _CVode:
     at most what it would be integrated alone at ``RTOL``.
     """
 
-    def __init__(self, cv, n: int, blocks: int, rhs):
+    def __init__(self, cv, n: int, blocks: int, rhs, roots: tuple[int, Callable[[float, int, int], int]] | None = None):
         from fmpy.sundials.libraries import sundials_core, sundials_nvecserial
         from fmpy.sundials.nvector_serial import N_VNew_Serial
         from fmpy.sundials.sundials_nvector import N_Vector
@@ -614,6 +767,11 @@ class _CVode:
         self.nonlinear = lib.SUNNonlinSol_FixedPoint(self.vector, 0, self.context)
         lib.CVodeSetNonlinearSolver(self.mem, self.nonlinear)
         cv.CVodeSetMaxNumSteps(self.mem, MAX_STEPS)
+        if roots is not None:
+            count, indicators = roots
+            self._root_callback = _ROOTS(lambda t, y, z, _: indicators(t, address(y), z))
+            cv.CVodeRootInit(self.mem, count, ctypes.cast(self._root_callback, cv.CVRootFn))
+            cv.CVodeSetNoInactiveRootWarn(self.mem)
         # a step too small for t + h != t ends in a failure the trajectory reports; no warnings on stderr
         lib.CVodeSetMaxHnilWarns(self.mem, -1)
 
@@ -634,6 +792,22 @@ class _CVode:
                 return f"CVode failed at t = {reached.value:g} (flag {flag}): {self.message}"
             out[:, i] = self.data
         return None
+
+    def restart(self, t: float, x: np.ndarray) -> None:
+        """Restart the integration at ``t`` from the states ``x`` (one block)."""
+        self.data[0] = x
+        self.cv.CVodeReInit(self.mem, t, self.vector)
+
+    def step(self, target: float, one_step: bool = False) -> tuple[int, float]:
+        """Return CVode's flag and the time reached integrating towards ``target``, not past it (a root stops it).
+
+        ``one_step``: one internal step only (CVode's ``CV_ONE_STEP``).
+        """
+        self.lib.CVodeSetStopTime(self.mem, target)
+        reached = ctypes.c_double(0.0)
+        flag = self._step(self.mem, target, ctypes.cast(self.vector, ctypes.c_void_p).value,
+                          ctypes.addressof(reached), _CV_ONE_STEP if one_step else self.cv.CV_NORMAL)
+        return flag, reached.value
 
     def free(self) -> None:
         self.cv.CVodeFree(ctypes.byref(ctypes.c_void_p(self.mem)))

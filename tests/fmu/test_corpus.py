@@ -86,8 +86,8 @@ def test_every_expectation_names_a_corpus_file():
     assert not missing, f"REFUSED lists files the corpus does not hold: {missing}"
 
 
-def test_model_exchange_without_co_simulation_is_simulated_up_to_its_first_event():
-    """OpenModelica's Mass (model exchange only) steps its force at t = tstep: trajectories stop there, named."""
+def test_model_exchange_without_co_simulation_is_simulated_through_its_events():
+    """OpenModelica's Mass (model exchange only) steps its force from fstep1 = 0 to fstep2 = 100 at t = tstep."""
     from fmireach.fmu.simulate import ClosedLoop, Simulator
 
     fmu = CORPUS / "OpenModelica1.13.0-dev.867_Mass.fmu"
@@ -103,7 +103,11 @@ def test_model_exchange_without_co_simulation_is_simulated_up_to_its_first_event
     v, x = run.x[:, -1, -1, 0], run.x[:, -1, -1, 1]
     np.testing.assert_allclose(v, x0[:, 0] * np.exp(-t), rtol=1e-8)
     np.testing.assert_allclose(x, x0[:, 1] + x0[:, 0] * (1 - np.exp(-t)), rtol=1e-8)
+    # through the step at 0.12: from there v' = (fstep2 - B v) / M = 10 - v
     with Simulator(ClosedLoop(fmu, 0.05, 4, parameters={"tstep": 0.12}), 10) as sim:
         run = sim.run(x0, {"f": 0.0})
-    assert all(e is not None and "event indicator 0 changes sign by t = 0.12" in e for e in run.errors), run.errors
-    assert np.isnan(run.x[:, 3]).all() and np.isfinite(run.x[:, 1]).all()
+    assert run.errors == (None, None)
+    step, tau = 0.12, run.t[-1, -1] - 0.12
+    v_step, x_step = x0[:, 0] * np.exp(-step), x0[:, 1] + x0[:, 0] * (1 - np.exp(-step))
+    np.testing.assert_allclose(run.x[:, -1, -1, 0], 10 + (v_step - 10) * np.exp(-tau), rtol=1e-8)
+    np.testing.assert_allclose(run.x[:, -1, -1, 1], x_step + 10 * tau + (v_step - 10) * (1 - np.exp(-tau)), rtol=1e-8)
