@@ -124,7 +124,9 @@ def _verify_one(args, path: Path, batch_mode: bool = False):
     if args.rerun is not None:
         from fmireach.record import write_recording
 
-        write_recording(args.rerun, problem=problem, report=data, trajectories=solution.simulations)
+        # the tube's arrays as the run made them, not read back from the report's lists
+        write_recording(args.rerun, problem=problem, report={**data, "segments": solution.tube},
+                        trajectories=solution.simulations)
     cells = len(solution.cells)
     print(f"{problem.name}: {solution.verdict} ({cells} cell{'s' if cells != 1 else ''}, {solution.elapsed_s:.2f} s)")
     print(f"  {solution.reason}")

@@ -16,12 +16,12 @@ without them, to the time every cell covers.
 
 from __future__ import annotations
 
-import math
 from typing import Mapping, Sequence
 
 import numpy as np
 
 from fmireach.errors import SoundnessAlarm
+from fmireach.sets.tube import Tube
 
 #: Slack for the simulations' own error, relative to the value (CVode runs at 1e-10; its global drift stays far below).
 RTOL = 1e-6
@@ -31,27 +31,28 @@ ATOL = 1e-9
 _PAIRS = 4_000_000
 
 
-def check_containment(report_or_segments: Mapping | Sequence[Mapping], trajectories, states: Sequence[str],
+def check_containment(report_or_segments: Mapping | Tube | Sequence[Mapping], trajectories, states: Sequence[str],
                       *, rtol: float = RTOL, atol: float = ATOL) -> int:
     """Return the number of samples checked; raise ``SoundnessAlarm`` at the first one outside every covering segment.
 
     ``report_or_segments`` is the report dict (its ``segments``, and
-    ``cell_boxes`` when present) or the list of segments ``{"cell", "t", "lo",
-    "hi"}`` with ``lo``/``hi`` in the order of ``states`` (None for an
-    unbounded end); ``trajectories`` a ``fmireach.fmu.simulate.Trajectories``
+    ``cell_boxes`` when present) or its segments: a ``fmireach.sets.Tube`` or
+    the report's rows ``{"cell", "t", "lo", "hi"}`` with ``lo``/``hi`` in the
+    order of ``states`` (None for an unbounded end); ``trajectories`` a ``fmireach.fmu.simulate.Trajectories``
     (or any object with ``states``, ``times()``, ``samples()``). A sample counts
     as inside when it lies in one segment's box, every state at once, widened by
     ``atol + rtol * |value|``. Samples of trajectories that stopped early (NaN)
     are skipped.
     """
     report = report_or_segments if isinstance(report_or_segments, Mapping) else {"segments": report_or_segments}
-    segments = list(report["segments"])
-    if not segments:
+    try:
+        tube = Tube.of(report["segments"], len(states))
+    except ValueError as exc:
+        raise ValueError(f"check_containment: {exc}") from None
+    if not len(tube):
         return 0
-    cells = np.array([int(s.get("cell", 0)) for s in segments])
-    t0, t1 = (np.array([float(s["t"][i]) for s in segments]) for i in (0, 1))
-    lo = _bounds(segments, "lo", -math.inf, len(states))
-    hi = _bounds(segments, "hi", math.inf, len(states))
+    cells, lo, hi = tube.cell, tube.lo, tube.hi
+    t0, t1 = tube.t[:, 0], tube.t[:, 1]
     missing = [s for s in states if s not in trajectories.states]
     if missing:
         raise ValueError(f"check_containment: states {missing} are not simulated (simulated: {list(trajectories.states)})")
@@ -85,14 +86,6 @@ def check_containment(report_or_segments: Mapping | Sequence[Mapping], trajector
             raise SoundnessAlarm(_message(j, float(times[s]), x[j, s], states, idx, cells, t0, t1, lo, hi))
         first = block.stop
     return checked
-
-
-def _bounds(segments, key: str, missing: float, n: int) -> np.ndarray:
-    """Return the (G, n) array of one side of the segments' boxes, None as ``missing``."""
-    out = np.array([[missing if v is None else float(v) for v in s[key]] for s in segments], dtype=np.float64)
-    if out.shape != (len(segments), n):
-        raise ValueError(f"check_containment: segment {key} has {out.shape[-1]} entries for {n} states")
-    return out
 
 
 def _promised(report: Mapping, cells: np.ndarray, t0: np.ndarray, t1: np.ndarray,

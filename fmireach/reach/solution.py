@@ -28,6 +28,7 @@ from fmireach.reach.cells import Cell, grid, refine
 from fmireach.reach.engine import CellResult
 from fmireach.reach.problem import Problem, load_problem  # noqa: F401 (the loader, beside reach)
 from fmireach.reach.spec import HOLDS, UNKNOWN, VIOLATED
+from fmireach.sets.tube import Tube
 
 
 #: Random points simulated (after the corners) before the proof; the rest only if the proof fails.
@@ -82,6 +83,7 @@ class Solution:
     contained_samples: int = 0
     #: Why an unknown verdict is undecided and what to try (``fmireach.reach.reasons.for_run``), else None.
     explanation: dict | None = None
+    _tube: tuple | None = field(default=None, init=False, repr=False, compare=False)
 
     @property
     def interrupted(self) -> bool:
@@ -89,10 +91,18 @@ class Solution:
         return self.halted == ex.INTERRUPTED
 
     @property
+    def tube(self) -> Tube:
+        """Return every segment of every cell as arrays (``fmireach.sets.Tube``), made once for the cells."""
+        made = self._tube
+        if made is None or made[0] is not self.cells or made[1] != len(self.cells):
+            made = self._tube = (self.cells, len(self.cells),
+                                 Tube.from_cells((r.segments for _, r in self.cells), len(self.states)))
+        return made[2]
+
+    @property
     def segments(self) -> list[dict]:
         """Return every segment of every cell: ``{"cell", "t", "lo", "hi"}`` (interval hulls, order ``states``)."""
-        return [{"cell": i, "t": [t0, t1], "lo": lo, "hi": hi}
-                for i, (_, r) in enumerate(self.cells) for t0, t1, lo, hi in r.segments]
+        return self.tube.to_json()
 
     @property
     def cell_boxes(self) -> list[dict]:
@@ -141,7 +151,7 @@ def reach(problem: Problem, options: ReachOptions = ReachOptions(),
     if solution.simulations is not None and solution.cells:
         from fmireach.reach.containment import check_containment
 
-        solution.contained_samples = check_containment({"segments": solution.segments,
+        solution.contained_samples = check_containment({"segments": solution.tube,
                                                         "cell_boxes": solution.cell_boxes},
                                                        solution.simulations, solution.states)
     return solution

@@ -22,8 +22,8 @@ def write_recording(path, *, problem, report: Mapping, trajectories=None,
     """Return the size in bytes of the recording of ``report`` (and ``trajectories``) written to ``path``.
 
     ``problem`` is the ``fmireach.reach.Problem``; ``report`` the report dict of
-    docs/reference.md#json-report (``segments``, ``control_sets``, ``verdict``, ``reason``,
-    ``settings``; ``cell_boxes`` with a status per cell and ``witness`` when
+    docs/reference.md#json-report (``segments``, as there or as the run's
+    ``fmireach.sets.Tube``; ``control_sets``, ``verdict``, ``reason``, ``settings``; ``cell_boxes`` with a status per cell and ``witness`` when
     present; empty segments for simulations alone); ``trajectories`` a
     ``fmireach.fmu.simulate.Trajectories``; ``pairs`` the phase planes
     (default: consecutive variables of the specs, else consecutive states);

@@ -99,15 +99,6 @@ def group_width(problem) -> float:
     return float(problem.horizon) / OPEN_LOOP_GROUPS
 
 
-def segment_arrays(segments: Sequence[Mapping], n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Return cells (G,), times (G, 2), lo (G, n), hi (G, n) of the report's segments (None as -inf / inf)."""
-    cells = np.array([int(s.get("cell", 0)) for s in segments], dtype=np.int64)
-    t = np.array([[float(s["t"][0]), float(s["t"][1])] for s in segments], dtype=np.float64).reshape(-1, 2)
-    lo = np.array([[-math.inf if v is None else float(v) for v in s["lo"]] for s in segments]).reshape(-1, n)
-    hi = np.array([[math.inf if v is None else float(v) for v in s["hi"]] for s in segments]).reshape(-1, n)
-    return cells, t, lo, hi
-
-
 def groups(t: np.ndarray, width: float) -> np.ndarray:
     """Return the group index of each segment: the control period (or time slice) its start lies in."""
     return np.floor(t[:, 0] / width * (1 + 1e-12) + 1e-9).astype(np.int64)

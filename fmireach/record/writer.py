@@ -31,6 +31,7 @@ import rerun.blueprint as rrb
 
 from fmireach.errors import InputError
 from fmireach.record import glyphs, layout
+from fmireach.sets.tube import Tube
 
 TIMELINE = "time"
 #: Height of tick numbers and the gaps around them (view units).
@@ -100,8 +101,8 @@ class _Recording:
         self.states = tuple(report.get("states") or problem.states)
         self.controls = tuple(report.get("controls") or ())
         n = len(self.states)
-        segments = list(report.get("segments") or [])
-        self.cells, self.t, self.lo, self.hi = layout.segment_arrays(segments, n)
+        tube = Tube.of(report.get("segments") or [], n)
+        self.cells, self.t, self.lo, self.hi = tube.cell, tube.t, tube.lo, tube.hi
         self.statuses = layout.cell_statuses(report)
         self.status = np.array([self.statuses.get(int(c), "none") for c in self.cells], dtype=object)
         self.width = layout.group_width(problem)

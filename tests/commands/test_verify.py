@@ -13,6 +13,7 @@ from fmireach.reach import report
 from fmireach.reach.cells import Cell
 from fmireach.reach.engine import CellResult
 from fmireach.reach.solution import Solution, load_problem
+from fmireach.sets import Tube
 
 ROOT = Path(__file__).parents[2]
 TORA_H = ROOT / "examples" / "tora_heterogeneous" / "problem.toml"
@@ -165,16 +166,17 @@ def test_rerun_recording_of_verify_holds_the_tube_and_verifies(tmp_path):
 
 
 def _shrink_the_tube(monkeypatch):
-    """Return nothing; make every solution's segments a test double shrunk to their lower ends.
+    """Return nothing; make every solution's tube a test double shrunk to its lower ends.
 
     The falsifier's FMU simulations cannot lie in such a tube, so the analysis must raise the alarm.
     """
-    real = Solution.segments.fget
+    real = Solution.tube.fget
 
     def shrunk(self):
-        return [{**s, "hi": list(s["lo"])} for s in real(self)]
+        tube = real(self)
+        return Tube(tube.cell, tube.t, tube.lo, tube.lo)
 
-    monkeypatch.setattr(Solution, "segments", property(shrunk))
+    monkeypatch.setattr(Solution, "tube", property(shrunk))
 
 
 def test_a_simulation_outside_the_tube_stops_verify_with_exit_4(monkeypatch, capsys):

@@ -52,11 +52,7 @@ def test_groups_put_segments_in_the_period_of_their_start():
     assert layout.group_width(SimpleNamespace(controller=None, horizon=7.0)) == 7.0 / layout.OPEN_LOOP_GROUPS
 
 
-def test_segment_arrays_read_none_as_unbounded():
-    cells, t, lo, hi = layout.segment_arrays(
-        [{"cell": 3, "t": [0.0, 0.5], "lo": [1.0, None], "hi": [2.0, 4.0]}], 2)
-    assert cells.tolist() == [3] and t.tolist() == [[0.0, 0.5]]
-    assert lo.tolist() == [[1.0, -math.inf]] and hi.tolist() == [[2.0, 4.0]]
+def test_cell_statuses():
     assert layout.cell_statuses({"cell_boxes": [{"cell": 1, "status": "holds"}]}) == {1: "holds"}
     assert layout.cell_statuses({}) == {}
 

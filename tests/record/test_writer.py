@@ -351,6 +351,7 @@ def test_the_entities_are_those_of_the_reference(acc, tmp_path):
     write_recording(path, problem=problem, report=report, trajectories=trajectories)
     recorded = {e for e in _entities(path) if not e.startswith("/__")}  # rerun's own properties
     text = (REPO / "docs" / "reference.md").read_text(encoding="utf-8").split("\n## Recording\n", 1)[1]
+    text = text.split("\n## ", 1)[0]  # the section alone
     rows = [line.split(" | ")[0] for line in text.splitlines() if line.startswith("| `")]
     views = re.findall(r"`([^`]+)`", text.split("`VIEW` is any of", 1)[1].split(".", 1)[0])
 
