@@ -7,7 +7,8 @@ panel in the blueprint (``layout.panel_frames``), value axis up.
 
 The web viewer ingests a bounded amount of data per frame it draws, and a
 frame takes long where it renders in software: what decides how long a
-recording takes to show is the number of chunks it holds. So each plot has
+recording takes to show is the number of chunks it holds and how many
+translucent lines it blends (simulations are opaque). So each plot has
 one static entity (transform, frame, ticks, spec regions, labels) and one
 entity per kind of timed data (reach boxes, simulations, witness), each sent
 as a single chunk with one row per control period on the ``time`` timeline;

@@ -187,7 +187,7 @@ def test_the_tube_is_drawn_above_the_simulations_and_the_witness_above_all(acc, 
         if view != "/spec/1":
             assert reach < order(f"{view}/plot/witness", "LineStrips2D"), view
     alpha = [c & 0xFF for c in _static_or_timed(entities["/state/v_ego/plot/simulations"], "LineStrips2D:colors")]
-    assert max(alpha) < 255  # translucent
+    assert min(alpha) == 255  # opaque: blending many translucent lines slows a software-rendered viewer
 
 
 def _static_or_timed(chunks, column):
