@@ -19,10 +19,12 @@ STATUS_COLOURS = {"holds": (46, 160, 67, 200), "violated": (214, 39, 40, 220),
                   "unknown": (255, 127, 14, 200), "none": (31, 119, 180, 200)}
 #: Colour of specification regions a trajectory must stay in or reach, and of forbidden ones (``never``).
 SPEC_COLOUR, FORBIDDEN_COLOUR = (230, 180, 0, 255), (214, 39, 40, 255)
-#: Colour of simulations and of the witness. Simulations are opaque, light blue (what blue at half
-#: opacity shows on the viewer's white background): under software rendering the web viewer takes
+#: Colour of simulations and of the witness. Simulation lines are opaque, light blue (about blue at
+#: 60 % opacity on the viewer's white background): under software rendering the web viewer takes
 #: 20 s longer to draw a 12-state recording whose 80 simulations are translucent (docs/recordings.md).
-SIMULATION_COLOUR, WITNESS_COLOUR = (181, 181, 237, 255), (214, 39, 40, 255)
+SIMULATION_COLOUR, WITNESS_COLOUR = (150, 150, 230, 255), (214, 39, 40, 255)
+#: Colour of the simulations' initial points in the cells view (a few points: darker, to be seen).
+SIMULATION_POINT_COLOUR = (90, 90, 200, 255)
 #: Groups of segments per horizon when there is no control period (open loop).
 OPEN_LOOP_GROUPS = 100
 

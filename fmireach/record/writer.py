@@ -354,7 +354,7 @@ class _Recording:
         if self.sim is not None and self.sim.has(self.states[a]) and self.sim.has(self.states[b]):
             p = np.c_[self.sim.values(self.states[a])[:, 0], self.sim.values(self.states[b])[:, 0]]
             rec.log(f"{axes.origin}/plot/simulations", rr.Points2D(
-                p[np.all(np.isfinite(p), axis=1)], radii=-2.0, colors=layout.SIMULATION_COLOUR,
+                p[np.all(np.isfinite(p), axis=1)], radii=-2.0, colors=layout.SIMULATION_POINT_COLOUR,
                 draw_order=ORDER["simulations"]), static=True)
         w = self.witness
         if w is not None and w.has(self.states[a]) and w.has(self.states[b]):
