@@ -125,6 +125,24 @@ def test_bad_timeouts_are_input_errors(option, value, capsys):
 
 # -- Ctrl-C ---------------------------------------------------------------
 
+@pytest.fixture(autouse=True)
+def _ctrl_c_reaches_the_run():
+    """Return nothing; give this process Python's Ctrl-C handler while a test runs.
+
+    A test run started in the background of a non-interactive shell (``pytest &``,
+    as scripts and some CI runners do) inherits SIGINT ignored, and so would
+    every command it starts: the Ctrl-C these tests send would never arrive.
+    """
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
+def _sigint_default() -> None:
+    """Return nothing; in a child process before it runs, SIGINT back to its default (see the fixture above)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_ctrl_c_in_process_keeps_the_finished_cells(acc, short, monkeypatch):
     first = _tasks(short, 1)[0]
     undisturbed = ex.run_cell(first)
@@ -176,7 +194,7 @@ def test_ctrl_c_during_verify_writes_a_partial_report_and_exits_130(tmp_path):
     out = tmp_path / "r.json"
     proc = subprocess.Popen([sys.executable, "-m", "fmireach.cli", "verify", str(path), "--jobs", "2",
                              "--no-falsify", "--report", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=_sigint_default)
     try:
         deadline = time.monotonic() + 60
         # the resource tracker and the first worker: the cells have been handed out
