@@ -196,3 +196,17 @@ def test_segments_of_a_closed_loop_enclose_their_members():
     for seg, old, new in found[-4:]:
         assert new.bounds[0][0] >= old.bounds[0][0] and new.bounds[0][1] <= old.bounds[0][1]
         assert_encloses(new, sp, members(seg, len(names), 25, rng), names)
+
+
+def test_a_window_inside_or_touching_the_segment_is_checked_over_its_part_and_encloses_its_members():
+    # the check covers only the window's part of the segment [2, 2.5]; members at those times lie in its bounds
+    seg = synthetic()
+    rng = np.random.default_rng(5)
+    for window in ((2.1, 2.3), (1.0, 2.0), (2.5, 3.0), (2.25, 2.25)):
+        sp = spec("always", window, f"{RATE} >= 0")
+        c = segments.check(sp, seg, NAMES)
+        a, b = max(window[0], T0), min(window[1], T0 + H)
+        assert tuple(c.t) == (a, b)
+        times = [Fraction(a) - Fraction(T0) + (Fraction(b) - Fraction(a)) * Fraction(k, 8) for k in range(9)]
+        states = [s for t in times for s in members(seg, 4, 12, rng, s_fixed=t)]
+        assert_encloses(c, sp, states, NAMES)
