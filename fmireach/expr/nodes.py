@@ -13,6 +13,20 @@ Node kinds (``Expr.kind``) and their ``value``:
 - ``"pow"``: one argument, ``value`` the constant exponent (a Fraction);
 - ``"sqrt" "exp" "log" "sin" "cos" "tan" "atan" "tanh" "sigmoid"``: one argument.
 
+Non-smooth kinds (piecewise functions: branches, saturation, tables):
+
+- ``"ite"``: ``args (l, r, a, b)``, ``value`` ``"<"`` or ``"<="``: ``a`` where
+  ``l value r`` holds, else ``b`` (C's ``l < r ? a : b``; ``>`` and ``>=``
+  are stored with the sides swapped, which decides every float pair alike);
+- ``"min" "max"``: two arguments; ``"abs"``: one (C's ``fmin``, ``fmax``, ``fabs``);
+- ``"table"``: one argument, ``value`` a ``Table``: the piecewise-linear
+  interpolation of exact breakpoints and values, extrapolated linearly from the
+  end segments or held at the end values.
+
+``sign``, ``clamp`` (saturation) and ``semilinear`` are built from these. A
+non-smooth node's condition is decided for each set it is evaluated on: where
+the set decides it, one branch; where not, an enclosure of both.
+
 The smart constructors simplify only where the result is exactly the same real
 function on the same domain: constant folding on Fractions, ``x + 0``, ``x * 1``,
 ``x / 1``, ``x ** 1``, ``--x``. A power with a non-constant exponent ``a ** b``
@@ -24,18 +38,23 @@ Python's recursion limit.
 
 from __future__ import annotations
 
+import bisect
 import numbers
 import threading
 import weakref
 from fractions import Fraction
-from typing import Callable, Iterable, Iterator, Mapping
+from typing import Callable, Iterable, Iterator, Mapping, NamedTuple
 
 from fmireach.errors import ExpressionError
 
 #: Functions of one argument in the language, in the order they are documented.
 FUNCTIONS: tuple[str, ...] = ("sqrt", "exp", "log", "sin", "cos", "tan", "atan", "tanh", "sigmoid")
-#: Functions refused because they are not smooth (the Taylor-model method needs derivatives).
-NON_SMOOTH: tuple[str, ...] = ("abs", "min", "max", "sign", "floor", "ceil", "round", "fabs", "fmin", "fmax")
+#: Non-smooth kinds: piecewise functions whose pieces are chosen by a condition on the set (see the module text).
+PIECEWISE: tuple[str, ...] = ("ite", "min", "max", "abs", "table")
+#: Relations of an ``ite`` node as stored (``>`` and ``>=`` are stored with the sides swapped).
+RELATIONS: tuple[str, ...] = ("<", "<=")
+#: Functions refused because they have no enclosure here (piecewise constant: their jumps are events).
+NON_SMOOTH: tuple[str, ...] = ("floor", "ceil", "round", "fabs", "fmin", "fmax")
 BINARY: tuple[str, ...] = ("add", "sub", "mul", "div")
 
 # Constant folding stops when a numerator or denominator would exceed this many
@@ -303,6 +322,133 @@ def call(fname: str, arg) -> Expr:
     return _intern(fname, (a,), None)
 
 
+# -- piecewise functions ---------------------------------------------------------
+
+_SWAP = {">": "<", ">=": "<="}
+
+
+class Table(NamedTuple):
+    """A 1-D table: strictly increasing breakpoints ``xs``, values ``ys`` (Fractions, at least two of each).
+
+    ``extrapolation`` is ``"linear"`` (the end segments continued) or ``"hold"``
+    (the end values kept). Between ``xs[i]`` and ``xs[i + 1]`` the value is
+    ``ys[i] + (ys[i + 1] - ys[i]) * (x - xs[i]) / (xs[i + 1] - xs[i])``, the
+    formula of Modelica's tables (and, over floats, in that order).
+    """
+
+    xs: tuple[Fraction, ...]
+    ys: tuple[Fraction, ...]
+    extrapolation: str = "linear"
+
+    def segment(self, x: Fraction) -> int:
+        """Return the index ``i`` of the segment ``[xs[i], xs[i + 1]]`` whose formula gives the value at ``x``."""
+        xs = self.xs
+        i = bisect.bisect_right(xs, x) - 1
+        return min(max(i, 0), len(xs) - 2)
+
+    def at(self, x: Fraction) -> Fraction:
+        """Return the table's exact value at ``x``."""
+        xs, ys = self.xs, self.ys
+        if self.extrapolation == "hold" and not xs[0] <= x <= xs[-1]:
+            return ys[0] if x < xs[0] else ys[-1]
+        i = self.segment(x)
+        return ys[i] + (ys[i + 1] - ys[i]) * (x - xs[i]) / (xs[i + 1] - xs[i])
+
+
+def make_table(xs, ys, extrapolation: str = "linear") -> Table:
+    """Return the ``Table`` of breakpoints ``xs`` and values ``ys``; malformed data raise ExpressionError."""
+    if extrapolation not in ("linear", "hold"):
+        raise ExpressionError(f"table extrapolation {extrapolation!r}: expected 'linear' or 'hold'")
+    xs = tuple(_fraction(x, "table breakpoint") for x in xs)
+    ys = tuple(_fraction(y, "table value") for y in ys)
+    if len(xs) != len(ys) or len(xs) < 2:
+        raise ExpressionError(f"table with {len(xs)} breakpoints and {len(ys)} values: "
+                              "expected as many values as breakpoints, at least two")
+    bad = next((i for i in range(len(xs) - 1) if not xs[i] < xs[i + 1]), None)
+    if bad is not None:
+        raise ExpressionError(f"table breakpoints {float(xs[bad])!r}, {float(xs[bad + 1])!r} (positions {bad}, "
+                              f"{bad + 1}): breakpoints must be strictly increasing")
+    return Table(xs, ys, extrapolation)
+
+
+def _decide(op: str, l: Fraction, r: Fraction) -> bool:
+    return l < r if op == "<" else l <= r
+
+
+def ite(op: str, l, r, a, b) -> Expr:
+    """Return ``a if l op r else b`` for ``op`` in ``< <= > >=`` (exact; decided when both sides are constants)."""
+    l, r, a, b = as_expr(l), as_expr(r), as_expr(a), as_expr(b)
+    if op in _SWAP:
+        op, l, r = _SWAP[op], r, l
+    if op not in RELATIONS:
+        raise ExpressionError(f"ite relation {op!r}: expected one of <, <=, >, >=")
+    if a is b:
+        return a
+    if l.is_const and r.is_const:
+        return a if _decide(op, l.value, r.value) else b
+    return _intern("ite", (l, r, a, b), op)
+
+
+def minimum(a, b) -> Expr:
+    """Return ``min(a, b)`` (exact)."""
+    a, b = as_expr(a), as_expr(b)
+    if a is b:
+        return a
+    if a.is_const and b.is_const:
+        return a if a.value <= b.value else b
+    return _intern("min", (a, b), None)
+
+
+def maximum(a, b) -> Expr:
+    """Return ``max(a, b)`` (exact)."""
+    a, b = as_expr(a), as_expr(b)
+    if a is b:
+        return a
+    if a.is_const and b.is_const:
+        return a if a.value >= b.value else b
+    return _intern("max", (a, b), None)
+
+
+def absolute(a) -> Expr:
+    """Return ``abs(a)`` (exact)."""
+    a = as_expr(a)
+    if a.is_const:
+        return const(abs(a.value))
+    if a.kind in ("abs", "neg"):
+        return absolute(a.args[0]) if a.kind == "neg" else a
+    return _intern("abs", (a,), None)
+
+
+def sign(a) -> Expr:
+    """Return ``sign(a)``: 1, 0 or -1 (Modelica's ``sign``), as two branches."""
+    a = as_expr(a)
+    return ite("<", 0, a, 1, ite("<", a, 0, -1, 0))
+
+
+def clamp(x, lo, hi) -> Expr:
+    """Return ``x`` saturated to ``[lo, hi]``: ``min(max(x, lo), hi)`` (Modelica's ``Limiter`` for ``lo <= hi``)."""
+    lo, hi = as_expr(lo), as_expr(hi)
+    if lo.is_const and hi.is_const and lo.value > hi.value:
+        raise ExpressionError(f"clamp to [{_show(lo)}, {_show(hi)}]: the lower limit exceeds the upper one")
+    return minimum(maximum(x, lo), hi)
+
+
+def semilinear(x, positive, negative) -> Expr:
+    """Return Modelica's ``semiLinear(x, positive, negative)``: ``positive * x`` where ``x >= 0``, else ``negative * x``."""
+    x = as_expr(x)
+    return ite(">=", x, 0, mul(positive, x), mul(negative, x))
+
+
+def table(x, data: Table) -> Expr:
+    """Return the node of the table ``data`` (a ``Table``, see ``make_table``) at ``x`` (exact)."""
+    x = as_expr(x)
+    if not isinstance(data, Table):
+        raise ExpressionError(f"table data {data!r}: expected a Table (see make_table)")
+    if x.is_const:
+        return const(data.at(x.value))
+    return _intern("table", (x,), data)
+
+
 def rebuild(node: Expr, args: tuple[Expr, ...]) -> Expr:
     """Return a node of ``node``'s kind and value over new arguments, through the smart constructors."""
     kind = node.kind
@@ -320,6 +466,16 @@ def rebuild(node: Expr, args: tuple[Expr, ...]) -> Expr:
         return neg(args[0])
     if kind == "pow":
         return power(args[0], const(node.value))
+    if kind == "ite":
+        return ite(node.value, *args)
+    if kind == "min":
+        return minimum(*args)
+    if kind == "max":
+        return maximum(*args)
+    if kind == "abs":
+        return absolute(args[0])
+    if kind == "table":
+        return table(args[0], node.value)
     return call(kind, args[0])
 
 
