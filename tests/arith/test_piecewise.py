@@ -1,0 +1,183 @@
+"""The scalar relaxations enclose the exact functions (Fractions, zero slack) and are tight where they can be."""
+
+import math
+from fractions import Fraction
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from fmireach.arith import rounding as r
+from fmireach.arith.piecewise import decide, relu_relaxation, table_range, table_relaxation
+from fmireach.expr.nodes import make_table
+
+INF = math.inf
+BOUND = st.floats(-1e6, 1e6, allow_nan=False, allow_infinity=False)
+
+
+def samples(lo: float, hi: float, special=(), n: int = 200) -> list[Fraction]:
+    """Exact points of ``[lo, hi]``: a dense grid, its ends and the special points inside (kinks, breakpoints)."""
+    a, b = Fraction(lo), Fraction(hi)
+    points = {a + (b - a) * k / n for k in range(n + 1)}
+    points |= {Fraction(x) for x in np.random.default_rng(len(points)).uniform(lo, hi, 50) if lo <= x <= hi}
+    points |= {Fraction(s) for s in special if a <= Fraction(s) <= b}
+    return sorted(points)
+
+
+def box(a: float, b: float) -> tuple[float, float]:
+    return (a, b) if a <= b else (b, a)
+
+
+# -- relu -----------------------------------------------------------------------
+
+def check_relu(lo, hi):
+    lam, mu_lo, mu_hi = relu_relaxation(lo, hi)
+    assert 0.0 <= lam <= 1.0
+    for d in samples(lo, hi, special=[0]):
+        dev = max(d, 0) - Fraction(lam) * d
+        assert mu_lo <= dev <= mu_hi, (lo, hi, d)
+    return lam, mu_lo, mu_hi
+
+
+@settings(max_examples=400, deadline=None)
+@given(BOUND, BOUND)
+def test_relu_relaxation_encloses_relu(a, b):
+    check_relu(*box(a, b))
+
+
+@pytest.mark.parametrize("lo, hi", [(-1.0, 1.0), (-3.0, 0.1), (-1e-300, 1e300), (-0.1, 7.0), (-2.0**-1074, 2.0**-1074),
+                                    (-1.0, 0.0), (0.0, 1.0), (0.0, 0.0), (2.5, 2.5), (-2.5, -2.5), (1.0, 3.0), (-3.0, -1.0)])
+def test_relu_relaxation_on_fixed_boxes(lo, hi):
+    lam, mu_lo, mu_hi = check_relu(lo, hi)
+    if lo >= 0 or hi <= 0:  # one side of the kink: relu is affine there, exactly
+        assert (lam, mu_lo, mu_hi) == ((1.0, 0.0, 0.0) if lo >= 0 else (0.0, 0.0, 0.0))
+    else:  # the triangle: the deviation's exact maximum -lo*hi/(hi - lo), to a few ulps (or the next float)
+        best = Fraction(-lo) * Fraction(hi) / (Fraction(hi) - Fraction(lo))
+        assert mu_lo == 0.0 and best <= Fraction(mu_hi) and Fraction(float(r.down(mu_hi))) < best * (1 + Fraction(1, 2**48))
+
+
+def test_relu_relaxation_on_unbounded_boxes():
+    assert relu_relaxation(-INF, 2.0) == (0.0, 0.0, 2.0)
+    assert relu_relaxation(-2.0, INF) == (1.0, 0.0, 2.0)
+    assert relu_relaxation(-INF, INF) == (0.0, 0.0, INF)
+    assert relu_relaxation(np.nan, -1.0) == (0.0, 0.0, 0.0)  # NaN: the unknown end, read as infinite
+    with pytest.raises(ValueError, match="exceeds"):
+        relu_relaxation(1.0, 0.0)
+
+
+# -- decide ---------------------------------------------------------------------
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.integers(-4, 4), min_size=4, max_size=4), st.sampled_from(["<", "<=", ">", ">="]))
+def test_decide_is_the_relation_over_the_boxes(ends, op):
+    l_lo, l_hi = box(ends[0] / 2, ends[1] / 2)
+    r_lo, r_hi = box(ends[2] / 2, ends[3] / 2)
+    rel = {"<": lambda a, b: a < b, "<=": lambda a, b: a <= b, ">": lambda a, b: a > b, ">=": lambda a, b: a >= b}[op]
+    grid = [Fraction(k, 4) for k in range(-8, 9)]
+    truths = {rel(a, b) for a in grid if l_lo <= a <= l_hi for b in grid if r_lo <= b <= r_hi}
+    expected = True if truths == {True} else False if truths == {False} else None
+    assert decide(op, l_lo, l_hi, r_lo, r_hi) is expected
+
+
+def test_decide_on_touching_and_unknown_bounds():
+    assert decide("<", 0.0, 1.0, 1.0, 2.0) is None and decide("<=", 0.0, 1.0, 1.0, 2.0) is True
+    assert decide("<", 1.0, 2.0, 0.0, 1.0) is False and decide("<=", 1.0, 2.0, 0.0, 1.0) is None
+    assert decide(">", 1.0, 1.0, 1.0, 1.0) is False and decide(">=", 1.0, 1.0, 1.0, 1.0) is True
+    assert decide("<", -INF, 0.0, 1.0, INF) is True
+    assert decide("<", np.nan, 0.0, 1.0, 2.0) is None
+    with pytest.raises(ValueError, match="relation"):
+        decide("==", 0.0, 1.0, 2.0, 3.0)
+
+
+# -- tables ---------------------------------------------------------------------
+
+TABLES = [
+    make_table([0, 1, 3], [0, 2, 2]),
+    make_table([0, 1, 3], [0, 2, 2], "hold"),
+    make_table([Fraction(-1, 10), Fraction(1, 3), Fraction(7, 10), 2], [5, Fraction(-1, 7), Fraction(1, 10), 3]),
+    make_table([Fraction(-1, 10), Fraction(1, 3), Fraction(7, 10), 2], [5, Fraction(-1, 7), Fraction(1, 10), 3], "hold"),
+    make_table([-1, 1], [Fraction(1, 3), Fraction(-2, 3)]),
+    make_table([-1, 1], [Fraction(1, 3), Fraction(-2, 3)], "hold"),
+    make_table([-2, -1, 0, 1, 2], [-1, -1, 0, 1, 1], "hold"),  # a saturation
+    make_table([0, 1, 2, 3], [0, 1, 2, 3]),  # collinear segments
+]
+
+
+def special_points(table):
+    return list(table.xs) + [table.xs[0] - 1, table.xs[-1] + 1]
+
+
+def check_table(table, lo, hi):
+    a, lam, mu_lo, mu_hi = table_relaxation(table, lo, hi)
+    t_lo, t_hi = table_range(table, lo, hi)
+    values = []
+    for x in samples(lo, hi, special=special_points(table)):
+        y = table.at(x)
+        values.append(y)
+        dev = y - (Fraction(a) + Fraction(lam) * x)
+        assert mu_lo <= dev <= mu_hi, (table, lo, hi, x)
+        assert t_lo <= y <= t_hi, (table, lo, hi, x)
+    return (a, lam, mu_lo, mu_hi), (t_lo, t_hi), values
+
+
+@pytest.mark.parametrize("table", TABLES)
+def test_table_relaxation_on_boxes_around_every_breakpoint(table):
+    xs = [float(x) for x in table.xs]
+    ends = sorted({*xs, xs[0] - 1.5, xs[-1] + 1.5, *(float((p + q) / 2) for p, q in zip(table.xs, table.xs[1:]))})
+    for i, lo in enumerate(ends):
+        for hi in ends[i:]:
+            check_table(table, lo, hi)
+        check_table(table, lo, lo)  # degenerate [x, x]
+
+
+def one_piece(table, lo, hi):
+    """Whether [lo, hi] lies in one affine piece of the table (a segment, an extrapolated or a held end)."""
+    xs = table.xs
+    lo_q, hi_q = Fraction(lo), Fraction(hi)
+    inner = [(xs[i], xs[i + 1]) for i in range(len(xs) - 1)]
+    if table.extrapolation == "linear":
+        inner[0], inner[-1] = (Fraction(-10**9), inner[0][1]), (inner[-1][0], Fraction(10**9))
+    else:
+        inner = [(Fraction(-10**9), xs[0])] + inner + [(xs[-1], Fraction(10**9))]
+    return any(p <= lo_q and hi_q <= q for p, q in inner)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.sampled_from(TABLES), st.floats(-4, 4), st.floats(-4, 4))
+def test_table_relaxation_encloses_the_table_on_random_boxes(table, a, b):
+    lo, hi = box(a, b)
+    (_, _, mu_lo, mu_hi), (t_lo, t_hi), values = check_table(table, lo, hi)
+    # the range is the exact one, rounded outward once, when its extremes are sampled (ends and breakpoints are)
+    assert r.down(t_lo) < min(values) and max(values) < r.up(t_hi)
+    if one_piece(table, lo, hi):  # within one piece: the affine function itself, the deviation only rounding
+        assert -1e-13 <= mu_lo <= mu_hi <= 1e-13
+
+
+@pytest.mark.parametrize("table", TABLES)
+def test_table_relaxation_on_degenerate_boxes_is_the_value(table):
+    for x in special_points(table) + [Fraction(1, 10), Fraction(-7, 3)]:
+        xf = float(x)
+        (a, lam, mu_lo, mu_hi), (t_lo, t_hi), values = check_table(table, xf, xf)
+        assert -1e-13 <= mu_lo <= mu_hi <= 1e-13
+        y = table.at(Fraction(xf))
+        assert t_lo <= y <= t_hi and (t_lo == y or r.up(t_lo) > y) and (t_hi == y or r.down(t_hi) < y)
+
+
+def test_table_on_one_side_and_unbounded():
+    saturation = TABLES[6]
+    assert table_relaxation(saturation, 3.0, 5.0) == (1.0, 0.0, 0.0, 0.0)  # held end: the constant, exactly
+    assert table_relaxation(saturation, -0.5, 0.5) == (0.0, 1.0, 0.0, 0.0)  # inside a segment: exact
+    assert table_relaxation(saturation, -INF, -3.0) == (-1.0, 0.0, 0.0, 0.0)
+    assert table_range(saturation, -INF, INF) == (-1.0, 1.0)
+    a, lam, mu_lo, mu_hi = table_relaxation(saturation, -INF, INF)  # held ends: a bounded deviation
+    assert (a, lam) == (-1.0, 0.0) and (mu_lo, mu_hi) == (0.0, 2.0)
+    linear = TABLES[0]
+    assert table_range(linear, -INF, 0.5) == (-INF, 1.0)
+    assert table_range(linear, 2.0, INF) == (2.0, 2.0)  # the last segment is flat
+    assert table_relaxation(linear, -INF, 0.5) == (0.0, 2.0, 0.0, 0.0)
+    a, lam, mu_lo, mu_hi = table_relaxation(linear, -INF, INF)  # the first segment's slope: unbounded on the right
+    assert (a, lam, mu_lo) == (0.0, 2.0, -INF) and mu_hi == 0.0
+    assert table_range(linear, np.nan, np.nan) == (-INF, 2.0)
+    with pytest.raises(ValueError, match="exceeds"):
+        table_range(linear, 1.0, 0.0)
