@@ -40,7 +40,7 @@ covers the states over the step's whole time interval.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable, Mapping, Sequence
 
 import numpy as np
@@ -54,6 +54,7 @@ from fmireach.ode.flowpipe import Flowpipe, Segment, TMVector
 from fmireach.ode.jet import Plan, run_jet
 from fmireach.ode.options import IntegratorOptions
 from fmireach.ode.shrink_wrap import shrink_wrap
+from fmireach.ode.switching import Switching, has_piecewise
 
 
 @dataclass(frozen=True)
@@ -70,6 +71,13 @@ class VectorField:
     dynamic: tuple[bool, ...]
     outputs: tuple[int, ...]
     clock: int | None = None
+    #: the piecewise structure (``fmireach.ode.switching``) when the equations hold piecewise nodes: ``plan``
+    #: is then the set-valued one (order 0 only), and each step integrates the smooth field its set resolves to
+    switching: Switching | None = None
+
+    def resolved(self, plan: Plan) -> "VectorField":
+        """Return this field with the smooth ``plan`` (one output per equation) in place of the piecewise one."""
+        return replace(self, plan=plan, outputs=_outputs(plan, self), switching=None)
 
     @classmethod
     def from_equations(cls, equations: Mapping[str, object], constants: Sequence[str] = (),
@@ -99,12 +107,22 @@ class VectorField:
                 raise ExpressionError(f"equation for {name!r}: unknown name(s) {unknown}; "
                                       f"known are the states and constants {list(names)}")
             exprs.append(e)
+        n = len(equations) + (clock is not None)
+        dynamic = tuple(i < n for i in range(len(names)))
+        tick = len(equations) if clock is not None else None
+        if has_piecewise(exprs):
+            switching = Switching(dict(zip(equations, exprs)), names)
+            field = cls(switching.plan, names, dynamic, (), tick, switching)
+            return replace(field, outputs=_outputs(switching.plan, field))
         program = compile(exprs, names)
         plan = Plan(program, where="right-hand side")
-        n = len(equations) + (clock is not None)
         outputs = tuple(plan.outputs) + ((-1,) if clock is not None else ()) + tuple(-1 for _ in constants)
-        return cls(plan, names, tuple(i < n for i in range(len(names))), outputs,
-                   len(equations) if clock is not None else None)
+        return cls(plan, names, dynamic, outputs, tick)
+
+
+def _outputs(plan: Plan, field: VectorField) -> tuple[int, ...]:
+    """Return the derivative slot of every variable: the plan's outputs for the equations, -1 for the others."""
+    return tuple(plan.outputs) + (-1,) * (len(field.names) - len(plan.outputs))
 
 
 def _enclose_length(t0: float, t1: float) -> tuple[float, float]:
@@ -195,6 +213,13 @@ def _frame(b: tm.Basis, c, lo, hi, parallelepiped: bool = False):
 #: A frame may be this much wider (total width of its coordinates) than the narrowest and still win by its volume.
 _WIDTH_SLACK = 0.1
 
+#: Halvings of a Taylor step whose enclosure crosses a switching surface before a switching step is taken instead.
+DECISION_HALVINGS = 6
+#: A switching step widens each state by at most this fraction of its width (or by ``abs_tol``, when larger).
+SWITCH_GROWTH = 0.1
+#: Step sizes a switching step tries before the flowpipe ends "unknown".
+SWITCH_TRIES = 16
+
 
 def _pivoted_qr(G):
     """Return ``(Q, pivots, perm)``: Householder QR of ``G`` (m x p, p >= m) with column pivoting (Businger-Golub).
@@ -282,6 +307,7 @@ class _Stepper:
         self.b = tm.basis(x.nvars, x.order, k)
         self.b0 = tm.basis(0, 0)
         self.dyn = np.array(field.dynamic)
+        self._fields: dict = {}  # the smooth fields a piecewise one resolved to, by plan
         # a seed that is not finite would keep every a-priori box from passing: no seed there
         seed = np.zeros(m) if lagrange is None else np.abs(np.asarray(lagrange, dtype=np.float64))
         self.last_lagrange = np.where(np.isfinite(seed), seed, 0.0)
@@ -312,8 +338,8 @@ class _Stepper:
     def state(self) -> TMVector:
         return TMVector(self.c, self.lo, self.hi, self.nvars, self.order, self.b.extra)
 
-    def jet(self):
-        f = self.field
+    def jet(self, field: VectorField | None = None):
+        f = field or self.field
         return run_jet(f.plan, self.b, self.c, self.lo, self.hi, f.dynamic, f.outputs, self.opt.order_t, f.clock)
 
     def propose(self, rl, rh) -> float:
@@ -332,11 +358,12 @@ class _Stepper:
                 h = min(h, float(np.min((opt.abs_tol / a) ** (1.0 / k))))
         return max(0.9 * h, opt.min_step)
 
-    def validate(self, rl, rh, hh: float, t: float):
+    def validate(self, rl, rh, hh: float, t: float, field: VectorField | None = None):
         """Return ``(B, E)`` proving the step ``[0, hh]`` from time ``t``, or raise ValidationError / DomainError.
 
         The time's row is exact: its box is the step's time interval ``[t, t + hh]`` (rounded up), its
-        Lagrange factor 0 (its series ends at order 1).
+        Lagrange factor 0 (its series ends at order 1). ``field`` (default: the stepper's) is the smooth field
+        the proof is about.
         """
         K = self.opt.order_t
         p = _powers_up(hh, K + 1)
@@ -346,7 +373,7 @@ class _Stepper:
         # first guess: the polynomial part plus twice the last step's Lagrange term, so one try usually suffices
         guess = up(2.0 * self.last_lagrange * p[K + 1])
         bl, bh = sub_down(pl, guess), add_up(ph, guess)
-        f = self.field
+        f = field or self.field
         clock = f.clock
         for _ in range(self.opt.picard_tries):
             if clock is not None:
@@ -372,7 +399,7 @@ class _Stepper:
 
     def advance(self, jc, jl, jh, hl: float, hh: float, el, eh, t: float):
         """Set the Taylor models to their values at ``s`` in ``[hl, hh]`` (the step's end, time ``t``)."""
-        K = self.opt.order_t
+        K = jc.shape[1] - 1
         c, lo, hi = jc[:, K], jl[:, K], jh[:, K]
         for k in range(K - 1, -1, -1):
             c, lo, hi = tm.add(*tm.scale(c, lo, hi, hl, hh), jc[:, k], jl[:, k], jh[:, k])
@@ -383,6 +410,129 @@ class _Stepper:
         lo, hi = add_down(lo, rl), add_up(hi, rh)
         tm.check_finite(c, lo, hi, "state at the end of a step")
         self.c, self.lo, self.hi = self._frame(c, lo, hi, t)
+
+    def resolved_field(self):
+        """Return ``(field, exprs)``: the smooth field the current Taylor models resolve the piecewise one to
+        (``fmireach.ode.switching``), None where a node it needs is undecided over their range."""
+        sw = self.field.switching
+        try:
+            resolved = sw.resolve(sw.decisions(self.b, self.c, self.lo, self.hi))
+        except (DomainError, ValidationError):
+            return None
+        if resolved is None:
+            return None
+        exprs, plan = resolved
+        if plan not in self._fields:
+            self._fields[plan] = self.field.resolved(plan)
+        return self._fields[plan], exprs
+
+    def keeps(self, box, exprs) -> bool:
+        """Return whether the box ``(lo, hi)`` resolves the piecewise field to ``exprs`` too (the same nodes)."""
+        sw = self.field.switching
+        try:
+            resolved = sw.resolve(sw.decisions(self.b0, *tm.constant(self.b0, *box)))
+        except (DomainError, ValidationError):
+            return False
+        return resolved is not None and all(a is b for a, b in zip(resolved[0], exprs))
+
+    def first_order_box(self, xl, xh, hh: float, t: float):
+        """Return ``(N, F)``: boxes with every Filippov solution from the range ``[xl, xh]`` in
+        ``N = [xl, xh] + [0, hh] F`` over the step ``[0, hh]`` from time ``t``, ``F`` enclosing the field on ``N``;
+        raise ValidationError / DomainError.
+
+        ``F = F(B)`` is the set-valued interval evaluation over a box ``B`` (the piecewise nodes undecided on
+        ``B`` enclose all their branches, so Filippov's convex hull), and ``[xl, xh] + [0, hh] F(B)`` lies in
+        ``B``'s interior for every state (the held constants do not move, the time is exact): a solution leaving
+        ``B`` would be inside it at its first exit, where ``x(s) - x(0) ∈ s F(B)``.
+        """
+        f = self.field
+        clock = f.clock
+        strict = self.dyn.copy()
+        if clock is not None:
+            strict[clock] = False
+        bl, bh = xl.copy(), xh.copy()
+        for _ in range(self.opt.picard_tries + 1):
+            if clock is not None:
+                bl[clock], bh[clock] = t, add_up(t, hh)
+            c0, l0, h0 = tm.constant(self.b0, bl, bh)
+            jc, jl, jh = run_jet(f.plan, self.b0, c0, l0, h0, f.dynamic, f.outputs, 1, clock)
+            tm.check_finite(jc, jl, jh, "a-priori enclosure")
+            fl, fh = tm.bound(self.b0, jc[:, 1], jl[:, 1], jh[:, 1])
+            ml, mh = tm.imul(fl, fh, 0.0, hh)
+            nl, nh = add_down(xl, ml), add_up(xh, mh)
+            if clock is not None:
+                nl[clock], nh[clock] = bl[clock], bh[clock]
+            inside = np.where(strict, (bl < nl) & (nh < bh), (bl <= nl) & (nh <= bh))
+            if inside.all():
+                return (nl, nh), (fl, fh)
+            w = np.maximum(sub_down(nh, nl), 0.0)
+            pad = up(self.opt.inflation * w + 1e-12 * (1.0 + np.maximum(np.abs(nl), np.abs(nh))))
+            bl = sub_down(np.minimum(bl, nl), pad)
+            bh = add_up(np.maximum(bh, nh), pad)
+        raise ValidationError("the first-order enclosure of a switching step failed "
+                              f"after {self.opt.picard_tries} inflations")
+
+    def switching_step(self, t: float, stop: float):
+        """Return ``_smooth_step``'s result for one first-order step of the differential inclusion (Filippov).
+
+        With ``N``, ``F`` of ``first_order_box``, every solution satisfies ``x(s) ∈ X0(xi) + [0, hh] F`` on the
+        step, and ``x'(s)`` lies in ``G(xi)``: the field in Taylor-model arithmetic at order 0 on ``X0`` with its
+        remainder widened by ``[0, hh] F``, the nodes undecided there enclosed by their relaxations (convex in
+        the value for each ``xi``, and linear in the states: contraction is kept). So
+        ``x(s) = X0(xi) + s G(xi)``: the jet ``(X0, G)`` with Lagrange factor 0. The step is the largest (from
+        an estimate over ``X0``, shrunk where it does not hold) with ``hh * width(G's remainder)`` within
+        ``max(abs_tol, SWITCH_GROWTH * width)`` of every state: the relaxation's own width is not a local error
+        that smaller steps reduce, so it is bounded relative to the set, not absolutely.
+        """
+        f, opt = self.field, self.opt
+        clock = f.clock
+        rows = self.dyn.copy()
+        if clock is not None:
+            rows[clock] = False
+        xl, xh = tm.bound(self.b, self.c, self.lo, self.hi)
+        tol = np.maximum(opt.abs_tol, SWITCH_GROWTH * sub_down(xh, xl))[rows]
+        try:
+            jc, jl, jh = run_jet(f.plan, self.b, self.c, self.lo, self.hi, f.dynamic, f.outputs, 1, clock)
+            width = sub_up(jh[:, 1], jl[:, 1])[rows]
+        except (DomainError, ValidationError):
+            width = np.zeros(int(rows.sum()))
+        h = min(opt.max_step, opt.fixed_step or opt.max_step)
+        if np.any(width > 0):
+            h = min(h, 0.9 * float(np.min(tol[width > 0] / width[width > 0])))
+        h = max(h, opt.min_step)
+        cause = "its relaxation is too wide"
+        for _ in range(SWITCH_TRIES):
+            t_next = stop if t + h >= stop else float(t + h)
+            hl, hh = _enclose_length(t, t_next)
+            try:
+                (nl, nh), (fl, fh) = self.first_order_box(xl, xh, hh, t)
+                wl, wh = tm.imul(fl, fh, 0.0, hh)
+                jc, jl, jh = run_jet(f.plan, self.b, self.c, add_down(self.lo, wl), add_up(self.hi, wh),
+                                     f.dynamic, f.outputs, 1, clock)
+                tm.check_finite(jc, jl, jh, "the field over a switching step")
+                grow = mul_up(sub_up(jh[:, 1], jl[:, 1])[rows], hh)
+                if np.all(grow <= tol):
+                    break
+                h = min(0.5 * h, 0.9 * h * float(np.min(tol / grow)))
+            except (DomainError, ValidationError) as exc:
+                cause = str(exc)
+                h = 0.5 * min(h, t_next - t)
+            if h < opt.min_step:
+                break
+        else:
+            h = 0.0
+        if h < opt.min_step:
+            raise _Stuck(f"no switching step of at least min_step = {opt.min_step} could be validated ({cause})")
+        jc[:, 0], jl[:, 0], jh[:, 0] = self.c, self.lo, self.hi
+        # the hull: N, and the jet's range over the step (both enclosures)
+        gl, gh = tm.bound(self.b, *tm.add(*tm.scale(jc[:, 1], jl[:, 1], jh[:, 1], 0.0, hh), self.c, self.lo, self.hi))
+        box = (np.maximum(nl, gl), np.minimum(nh, gh))
+        zero = np.zeros(jc.shape[0])
+        try:
+            self.advance(jc, jl, jh, hl, hh, zero, zero, t_next)
+        except (DomainError, ValidationError) as exc:
+            raise _Stuck(str(exc)) from None
+        return t_next, box, (zero, zero.copy()), (jc, jl, jh)
 
     def final(self) -> TMVector:
         """Return the current Taylor models: with their remainder coordinates under ``keep_coordinates``,
@@ -443,10 +593,15 @@ def integrate(field: VectorField, x0: TMVector, t_start: float, t_end: float,
     return pipe
 
 
+class _Stuck(Exception):
+    """A step that cannot be taken; the message is the flowpipe's reason (without the time)."""
+
+
 def _run(pipe: Flowpipe, stepper: _Stepper, stops: list[float], t: float, keep,
          check: Callable[[], None] | None) -> None:
     """Return nothing; append the segments from ``t`` through every stop to ``pipe`` and set its outcome."""
     opt = stepper.opt
+    step = _smooth_step if stepper.field.switching is None else _piecewise_step
     for stop in stops:
         while t < stop:
             if check is not None:
@@ -455,37 +610,68 @@ def _run(pipe: Flowpipe, stepper: _Stepper, stops: list[float], t: float, keep,
                 _unknown(pipe, t, f"the step limit max_steps = {opt.max_steps} was reached", stepper)
                 return
             try:
-                jc, jl, jh = stepper.jet()
-                tm.check_finite(jc, jl, jh, "Taylor coefficients")
-            except (DomainError, ValidationError) as exc:
-                _unknown(pipe, t, f"the Taylor coefficients cannot be enclosed: {exc}", stepper)
-                return
-            rl, rh = tm.bound(stepper.b, jc, jl, jh)
-            h = stepper.propose(rl, rh)
-            while True:
-                t_next = stop if t + h >= stop else float(t + h)
-                hl, hh = _enclose_length(t, t_next)
-                try:
-                    box, lagrange = stepper.validate(rl, rh, hh, t)
-                    break
-                except (DomainError, ValidationError) as exc:
-                    cause = str(exc)
-                h = 0.5 * min(h, t_next - t)
-                if h < opt.min_step:
-                    _unknown(pipe, t, f"no step of at least min_step = {opt.min_step} could be "
-                                             f"validated ({cause}); the solution may blow up or leave "
-                                             "the domain of the right-hand side", stepper)
-                    return
-            try:
-                stepper.advance(jc, jl, jh, hl, hh, *lagrange, t_next)
-            except (DomainError, ValidationError) as exc:
+                t_next, box, (el, eh), (jc, jl, jh) = step(stepper, t, stop)
+            except _Stuck as exc:
                 _unknown(pipe, t, str(exc), stepper)
                 return
             jet = tuple(TMVector(jc[:, k], jl[:, k], jh[:, k], stepper.nvars, stepper.order, stepper.b.extra)
                         for k in range(jc.shape[1]))
-            pipe.segments.append(Segment((t, t_next), box[0][keep], box[1][keep], jet, lagrange[0], lagrange[1]))
+            pipe.segments.append(Segment((t, t_next), box[0][keep], box[1][keep], jet, el, eh))
             t = t_next
     pipe.final = stepper.final()
+
+
+def _smooth_step(stepper: _Stepper, t: float, stop: float, field: VectorField | None = None, keeps=None):
+    """Return ``(t_next, hull, lagrange, jet)`` of one proved Taylor step from ``t`` (towards ``stop``), the
+    Taylor models advanced to ``t_next``; raise _Stuck where no step can be proved.
+
+    ``field`` is the smooth field to integrate (default: the stepper's); ``keeps(hull)``, when given, tells
+    whether the step's proved enclosure keeps the branches that field was resolved with: the step is halved
+    while it does not, at most ``DECISION_HALVINGS`` times, after which None is returned.
+    """
+    opt = stepper.opt
+    try:
+        jc, jl, jh = stepper.jet(field)
+        tm.check_finite(jc, jl, jh, "Taylor coefficients")
+    except (DomainError, ValidationError) as exc:
+        raise _Stuck(f"the Taylor coefficients cannot be enclosed: {exc}") from None
+    rl, rh = tm.bound(stepper.b, jc, jl, jh)
+    h = stepper.propose(rl, rh)
+    broken = 0
+    while True:
+        t_next = stop if t + h >= stop else float(t + h)
+        hl, hh = _enclose_length(t, t_next)
+        try:
+            box, lagrange = stepper.validate(rl, rh, hh, t, field)
+            if keeps is None or keeps(box):
+                break
+            broken += 1
+            if broken > DECISION_HALVINGS:
+                return None
+            cause = "the enclosure crosses a switching surface"
+        except (DomainError, ValidationError) as exc:
+            cause = str(exc)
+        h = 0.5 * min(h, t_next - t)
+        if h < opt.min_step:
+            raise _Stuck(f"no step of at least min_step = {opt.min_step} could be validated ({cause}); the "
+                         "solution may blow up or leave the domain of the right-hand side")
+    try:
+        stepper.advance(jc, jl, jh, hl, hh, *lagrange, t_next)
+    except (DomainError, ValidationError) as exc:
+        raise _Stuck(str(exc)) from None
+    return t_next, box, lagrange, (jc, jl, jh)
+
+
+def _piecewise_step(stepper: _Stepper, t: float, stop: float):
+    """Return ``_smooth_step``'s result for a field with piecewise nodes: a Taylor step of the smooth field the
+    starting set resolves to, when its proved enclosure keeps the branches; else a switching step."""
+    resolved = stepper.resolved_field()
+    if resolved is not None:
+        field, exprs = resolved
+        done = _smooth_step(stepper, t, stop, field, lambda box: stepper.keeps(box, exprs))
+        if done is not None:
+            return done
+    return stepper.switching_step(t, stop)
 
 
 def _unknown(pipe: Flowpipe, t: float, cause: str, stepper: _Stepper) -> None:

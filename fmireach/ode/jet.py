@@ -34,12 +34,17 @@ from fractions import Fraction
 import numpy as np
 
 from fmireach.arith import Interval
+from fmireach.arith.piecewise import relu_relaxation, table_range, table_relaxation
+from fmireach.arith.rounding import add_down, add_up, sub_down, sub_up, up
 from fmireach.errors import DomainError, ExpressionError
 from fmireach.arith import tmarray as tm
 
 #: Op kinds of a plan; ``value`` is an interval ``(lo, hi)`` for const, scale and shift.
 PLAN_KINDS = ("const", "add", "sub", "mul", "div", "neg", "scale", "shift",
               "sqrt", "exp", "log", "sin", "cos", "tan", "atan", "tanh", "sigmoid")
+#: Piecewise op kinds (``fmireach.expr.nodes.PIECEWISE``; ``value`` the relation or the Table): order 0 only, where
+#: they are enclosed set-valued (``_piecewise``); a step's jet of higher order runs on a plan with them resolved.
+PIECEWISE_KINDS = ("ite", "min", "max", "abs", "table")
 _COMPANION = {"sin": "cos", "cos": "sin", "tan": "w", "tanh": "w", "sigmoid": "w", "atan": "w"}
 _INV = ("div", "log", "atan", "sqrt")
 
@@ -60,7 +65,7 @@ class Plan:
     no scaling or shift absorbs, or an output.
     """
 
-    def __init__(self, program, where: str = "right-hand side"):
+    def __init__(self, program, where: str = "right-hand side", labels=None):
         self.n_inputs = len(program.inputs)
         self.inputs = tuple(program.inputs)
         self.ops: list[tuple[str, tuple[int, ...], object]] = []
@@ -73,6 +78,10 @@ class Plan:
             slot_of.append(self._lower(op.kind, args, op.value, where))
         self.outputs = tuple(self._slot(slot_of[o]) for o in program.outputs)
         self.n_slots = self.n_inputs + len(self.ops)
+        #: the plan slot of each program slot (a piecewise op's always is one of its own)
+        self.slots = tuple(slot_of)
+        #: what to call a piecewise op's slot in an error: its equation and node, by program slot in ``labels``
+        self.labels = {slot_of[i]: text for i, text in (labels or {}).items()}
 
     def _const(self, value) -> int:
         key = -1 - len(self._consts)
@@ -118,6 +127,8 @@ class Plan:
             return self._emit("scale", (args[0],), (float(inv.lo), float(inv.hi)))
         if kind in PLAN_KINDS:
             return self._emit(kind, args)
+        if kind in PIECEWISE_KINDS:
+            return self._emit(kind, args, value)
         raise ExpressionError(f"{where}: operation {kind!r} is not supported by the Taylor-model integrator")
 
     def _power(self, a: int, n: int) -> int:
@@ -237,6 +248,156 @@ def tm_sin_cos(b: tm.Basis, c, lo, hi, within=None):
     return tuple(_expand(b, c, lo, hi, at_c[i], over_x[i]) for i in (0, 1))
 
 
+# ------------------------------------------------------------ order 0: piecewise functions
+
+
+def _meet(b: tm.Basis, c, lo, hi, within):
+    """Return the model's range ``(lo, hi)``, intersected with ``within`` when given (an enclosure)."""
+    xl, xh = (float(v) for v in tm.bound(b, c, lo, hi))
+    if within is not None:
+        xl, xh = max(xl, within[0]), min(xh, within[1])
+    return xl, xh
+
+
+def _difference_within(wa, wb):
+    """Return the interval enclosure of ``a - b`` from those of ``a`` and ``b`` (None when one is missing)."""
+    if wa is None or wb is None:
+        return None
+    r = Interval(*wa) - Interval(*wb)
+    return float(r.lo), float(r.hi)
+
+
+def _affine(b: tm.Basis, x, lam_lo: float, lam_hi: float, offset: float, mu_lo: float, mu_hi: float):
+    """Return the Taylor model of ``offset + [lam_lo, lam_hi] * x + [mu_lo, mu_hi]`` (enclosure)."""
+    if lam_lo == lam_hi == 1.0:
+        r = x
+    elif lam_lo == lam_hi == 0.0:
+        r = (np.zeros(b.ncoef), np.float64(0.0), np.float64(0.0))
+    else:
+        r = tm.scale(*x, lam_lo, lam_hi)
+    if offset != 0.0:
+        r = tm.add(*r, *tm.constant(b, offset, offset))
+    c, lo, hi = r
+    return c, float(add_down(lo, mu_lo)), float(add_up(hi, mu_hi))
+
+
+def _relu(b: tm.Basis, d, rng):
+    """Return the Taylor model of ``max(d, 0)`` over ``d``'s range ``rng``: the triangle relaxation (enclosure)."""
+    lam, mu_lo, mu_hi = relu_relaxation(*rng)
+    return _affine(b, d, lam, lam, 0.0, mu_lo, mu_hi)
+
+
+def _piecewise(b: tm.Basis, kind: str, x: list, value, within: list):
+    """Return ``(model, decision)``: the Taylor model of a piecewise op at order 0 (enclosure) and its branch.
+
+    ``x`` holds the arguments' models, ``within`` their interval enclosures
+    (or None). Where the arguments' ranges decide the op, the model is its
+    branch and ``decision`` the branch's index (``ite``: 0 for ``a``, 1 for
+    ``b``; ``min``, ``max``: the argument taken; ``abs``: 0 for ``a``, 1 for
+    ``-a``; ``table``: the affine piece, ``table_piece``); else ``decision`` is
+    None and the model encloses every branch's value (so Filippov's convex
+    hull at a switching surface) through the relaxations of
+    ``fmireach.arith.piecewise``: ``min(a, b) = a - relu(a - b)``,
+    ``max(a, b) = b + relu(a - b)``, ``abs(a) = 2 relu(a) - a``, a table its
+    chord plus the deviations, ``ite`` the narrower of ``(a + b)/2 ± |a - b|/2``
+    and the hull of both ranges. An ``ite`` is decided only strictly
+    (``l < r`` or ``l > r`` on the whole set): then it is its branch on a
+    neighbourhood of the set too, which the integrator's proofs need.
+    """
+    if kind in ("min", "max", "ite"):
+        p, q = (x[1], x[0]) if kind == "ite" else (x[0], x[1])  # ite: r - l, positive where a is taken
+        wp, wq = (within[1], within[0]) if kind == "ite" else (within[0], within[1])
+        d = tm.sub(*p, *q)
+        dl, dh = _meet(b, *d, _difference_within(wp, wq))
+        if kind == "ite":
+            if dl > 0.0:
+                return x[2], 0
+            if dh < 0.0:
+                return x[3], 1
+            return _either(b, x[2], x[3], within[2], within[3]), None
+        if dh <= 0.0:  # a <= b
+            return (x[0], 0) if kind == "min" else (x[1], 1)
+        if dl >= 0.0:
+            return (x[1], 1) if kind == "min" else (x[0], 0)
+        r = _relu(b, d, (dl, dh))
+        return (tm.sub(*x[0], *r) if kind == "min" else tm.add(*x[1], *r)), None
+    xl, xh = _meet(b, *x[0], within[0])
+    if kind == "abs":
+        if xl >= 0.0:
+            return x[0], 0
+        if xh <= 0.0:
+            return tm.neg(*x[0]), 1
+        lam, mu_lo, mu_hi = relu_relaxation(xl, xh)
+        # 2 relu(a) - a in (2 lam - 1) a + 2 [mu_lo, mu_hi]: doubling is exact, the difference is rounded outwards
+        return _affine(b, x[0], float(sub_down(2.0 * lam, 1.0)), float(sub_up(2.0 * lam, 1.0)), 0.0,
+                       2.0 * mu_lo, 2.0 * mu_hi), None
+    if kind == "table":
+        offset, lam, mu_lo, mu_hi = table_relaxation(value, xl, xh)
+        return _affine(b, x[0], lam, lam, offset, mu_lo, mu_hi), table_piece(value, xl, xh)
+    raise ExpressionError(f"operation {kind!r} is not a piecewise op")
+
+
+def _either(b: tm.Basis, a, bb, wa, wb):
+    """Return a Taylor model enclosing both ``a`` and ``bb`` at every point: their mean ± half their distance,
+    or the constant hull of their ranges where that is narrower (an enclosure)."""
+    half = tm.scale(*tm.add(*a, *bb), 0.5, 0.5)
+    gl, gh = _meet(b, *tm.sub(*a, *bb), _difference_within(wa, wb))
+    radius = float(up(0.5 * max(-gl, gh)))
+    c, lo, hi = half[0], float(sub_down(half[1], radius)), float(add_up(half[2], radius))
+    al, ah = _meet(b, *a, wa)
+    bl, bh = _meet(b, *bb, wb)
+    hull = (min(al, bl), max(ah, bh))
+    ml, mh = (float(v) for v in tm.bound(b, c, lo, hi))
+    if hull[1] - hull[0] < mh - ml:
+        return tm.constant(b, *hull)
+    return c, lo, hi
+
+
+def table_piece(table, lo: float, hi: float) -> int | None:
+    """Return the index of the table's affine piece that holds all of ``[lo, hi]`` (closed), None if none does.
+
+    The pieces, left to right: with hold extrapolation the held start value,
+    the segments ``[xs[i], xs[i + 1]]``, the held end value; with linear
+    extrapolation the segments, the first and last continued. Exact (float
+    ends against Fraction breakpoints).
+    """
+    xs = table.xs
+    n = len(xs) - 1  # segments
+    if not lo <= hi:
+        return None
+    if table.extrapolation == "hold":
+        if hi <= xs[0]:
+            return 0
+        if lo >= xs[-1]:
+            return n + 1
+        first = 1
+    else:
+        first = 0
+    for i in range(n):
+        if (xs[i] <= lo or (first == 0 and i == 0)) and (hi <= xs[i + 1] or (first == 0 and i == n - 1)):
+            return first + i
+    return None
+
+
+def piecewise_range(kind: str, ranges: list, value) -> tuple[float, float]:
+    """Return ``(lo, hi)`` enclosing a piecewise op over its arguments' ranges (interval evaluation)."""
+    if kind == "min":
+        return min(ranges[0][0], ranges[1][0]), min(ranges[0][1], ranges[1][1])
+    if kind == "max":
+        return max(ranges[0][0], ranges[1][0]), max(ranges[0][1], ranges[1][1])
+    if kind == "abs":
+        lo, hi = ranges[0]
+        return (lo, hi) if lo >= 0.0 else (-hi, -lo) if hi <= 0.0 else (0.0, max(-lo, hi))
+    if kind == "table":
+        return table_range(value, *ranges[0])
+    (ll, lh), (rl, rh), a, bb = ranges
+    if lh < rl:
+        return a
+    if ll > rh:
+        return bb
+    return min(a[0], bb[0]), max(a[1], bb[1])
+
+
 # ------------------------------------------------------------ the jet
 
 
@@ -268,6 +429,9 @@ class _Jet:
         self.companion = {}
         self.inv = {}
         self.ranges: dict[int, Interval] = {}
+        #: the branch each piecewise slot took at order 0 (``_piecewise``), None where it is undecided
+        self.decisions: dict[int, int | None] = {}
+        self.labels: dict[int, str] = {}
         nxt = n_slots
         for i, (kind, _, _) in enumerate(ops):
             if kind in _COMPANION:
@@ -331,6 +495,13 @@ class _Jet:
 
     def _coefficient(self, b, kind, args, value, s, k):
         a = args[0] if args else None
+        if kind in PIECEWISE_KINDS:
+            if k > 0:
+                raise ExpressionError(f"{self.labels.get(s, f'slot {s}')}: a piecewise node ({kind}) reached order "
+                                      f"{k} of a jet; the integrator resolves such nodes to their branch first")
+            r, self.decisions[s] = _piecewise(b, kind, [self.get(x, 0) for x in args], value,
+                                              [self.within(x) for x in args])
+            return r
         if kind == "const":
             return tm.constant(b, *value)
         if kind == "add":
@@ -434,6 +605,8 @@ def _interval_op(kind: str, ranges: list, value, args) -> Interval:
             return a + b if kind == "add" else a - b if kind == "sub" else a / b
         if kind == "neg":
             return -ranges[0]
+        if kind in PIECEWISE_KINDS:
+            return Interval(*piecewise_range(kind, [(float(r.lo), float(r.hi)) for r in ranges], value))
         return getattr(ranges[0], kind)()
     except DomainError:
         return _UNBOUNDED
@@ -459,6 +632,7 @@ def run_jet(plan: Plan, b: tm.Basis, c0, lo0, hi0, dynamic, outputs, n: int, clo
     coefficient of ``s`` exactly 1, the higher ones 0), exact.
     """
     jet = _Jet(plan.ops, plan.n_inputs, b, n)
+    jet.labels = plan.labels
     jet.c[: plan.n_inputs, 0] = c0
     jet.lo[: plan.n_inputs, 0] = lo0
     jet.hi[: plan.n_inputs, 0] = hi0

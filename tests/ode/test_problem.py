@@ -32,11 +32,11 @@ def test_reach_ode_input_errors(equations, initial, match):
         reach_ode(equations, initial, 1.0)
 
 
-def test_unknown_names_and_non_smooth_functions_are_refused():
+def test_unknown_names_and_piecewise_constant_functions_are_refused():
     with pytest.raises(ExpressionError, match="unknown name"):
         reach_ode({"x": "-k*x"}, {"x": (0, 1)}, 1.0)
-    with pytest.raises(ExpressionError, match="abs"):
-        reach_ode({"x": "abs(x)"}, {"x": (0, 1)}, 1.0)
+    with pytest.raises(ExpressionError, match="floor"):
+        reach_ode({"x": "floor(x)"}, {"x": (0, 1)}, 1.0)
 
 
 def test_example_file_loads():
