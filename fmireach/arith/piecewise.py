@@ -14,9 +14,19 @@ The functions here take and return float bounds of exact sets; the returned
 slopes and offsets are floats chosen freely (any choice is sound), the returned
 deviations are outward rounded, so every statement below holds for the exact
 real functions. Table data are Fractions and are computed with exactly, then
-rounded outward once (``_down``, ``_up``).
+rounded outward once (``floor_float``, ``ceil_float``).
 
 A NaN bound stands for an unknown end: it is read as the infinite one.
+
+``enclose_ite``, ``enclose_min``, ``enclose_max``, ``enclose_abs`` and
+``enclose_table`` are the nodes over Intervals (exact ranges: the hull of the
+branches where a relation is undecided) and over Taylor models (the
+relaxations above, composed in Taylor-model arithmetic; an undecided ``ite`` is
+the midpoint of its branches plus half their difference's bound). Each returns
+an enclosure of the switched function's values, and of the convex hull of the
+branches' values wherever the set does not decide the branch, which is the set
+Filippov's convexification takes on a switching surface: differential
+inclusions built from them cover sliding modes too.
 """
 
 from __future__ import annotations
@@ -26,7 +36,11 @@ import math
 from fractions import Fraction
 from typing import NamedTuple
 
+import numpy as np
+
 from fmireach.arith import rounding as r
+from fmireach.arith.interval import Interval
+from fmireach.arith.taylor_model import TaylorModel
 from fmireach.expr.nodes import Table
 
 _INF = math.inf
@@ -41,8 +55,8 @@ def _bounds(lo, hi) -> tuple[float, float]:
     return lo, hi
 
 
-def _down(q: Fraction) -> float:
-    """Return the largest float ``<= q`` (exact rational in, float out)."""
+def floor_float(q: Fraction) -> float:
+    """Return the largest float ``<= q`` (exact rational in, float out; -inf below the float range)."""
     try:
         f = float(q)
     except OverflowError:
@@ -50,8 +64,8 @@ def _down(q: Fraction) -> float:
     return float(r.down(f)) if Fraction(f) > q else f
 
 
-def _up(q: Fraction) -> float:
-    """Return the smallest float ``>= q`` (exact rational in, float out)."""
+def ceil_float(q: Fraction) -> float:
+    """Return the smallest float ``>= q`` (exact rational in, float out; +inf above the float range)."""
     try:
         f = float(q)
     except OverflowError:
@@ -211,7 +225,7 @@ def table_relaxation(table: Table, lo, hi) -> tuple[float, float, float, float]:
         offset = y0 - slope * x0
     lam, a = _nearest(slope), _nearest(offset)
     low, high = _extremes(pieces, first, last, lo, hi, Fraction(lam), Fraction(a))
-    return a, lam, (-_INF if low is None else _down(low)), (_INF if high is None else _up(high))
+    return a, lam, (-_INF if low is None else floor_float(low)), (_INF if high is None else ceil_float(high))
 
 
 def _nearest(q: Fraction) -> float:
@@ -231,4 +245,124 @@ def table_range(table: Table, lo, hi) -> tuple[float, float]:
     pieces = _pieces(table)
     first, last = _covering(pieces, lo, hi)
     low, high = _extremes(pieces, first, last, lo, hi, Fraction(0), Fraction(0))
-    return (-_INF if low is None else _down(low)), (_INF if high is None else _up(high))
+    return (-_INF if low is None else floor_float(low)), (_INF if high is None else ceil_float(high))
+
+
+# -- enclosures over Intervals and Taylor models -------------------------------------
+
+def _ends(v) -> tuple:
+    """Return float bounds ``(lo, hi)`` of a Taylor model, an Interval (arrays for an array) or a number."""
+    if isinstance(v, TaylorModel):
+        b = v.bound()
+        return float(b.lo), float(b.hi)
+    if isinstance(v, Interval):
+        return v.lo, v.hi
+    iv = Interval(v)
+    return iv.lo, iv.hi
+
+
+def _scalar_ends(v) -> tuple[float, float]:
+    lo, hi = _ends(v)
+    if np.ndim(lo) != 0:
+        raise ValueError(f"a piecewise node over Taylor models needs scalar operands, got one of shape {np.shape(lo)}")
+    return float(lo), float(hi)
+
+
+def _has_tm(*values) -> bool:
+    return any(isinstance(v, TaylorModel) for v in values)
+
+
+def _decide_values(op: str, left, right) -> bool | None:
+    """Return whether ``left op right`` holds over the whole set, nowhere, or is undecided (None), scalars."""
+    decided = decide(op, *_scalar_ends(left), *_scalar_ends(right))
+    if decided is None and _has_tm(left, right):
+        # the difference keeps what the sides share: x + 1 < x + 2 is decided even when x's range is wide
+        decided = decide(op, 0.0, 0.0, *_scalar_ends(right - left))
+    return decided
+
+
+def _relu_tm(d: TaylorModel, lo: float, hi: float) -> TaylorModel:
+    lam, mu_lo, mu_hi = relu_relaxation(lo, hi)
+    return d * lam + Interval(mu_lo, mu_hi)
+
+
+def enclose_ite(op: str, left, right, a, b):
+    """Return Z containing ``a`` where ``left op right`` and ``b`` elsewhere, over the set (``op`` ``<`` or ``<=``).
+
+    Decided over the set: that branch, exactly. Undecided: over Intervals the
+    hull of the branches; with a Taylor model among the branches
+    ``(a + b)/2 + [-1, 1] * bound|a - b|/2``, which keeps the linear dependence
+    of both on the set's variables (Filippov's convex hull of the branches).
+    """
+    if not _has_tm(left, right, a, b):
+        (l_lo, l_hi), (r_lo, r_hi) = _ends(left), _ends(right)
+        (a_lo, a_hi), (b_lo, b_hi) = _ends(a), _ends(b)
+        if op == "<":
+            true, false = l_hi < r_lo, l_lo >= r_hi
+        else:
+            true, false = l_hi <= r_lo, l_lo > r_hi
+        lo = np.where(true, a_lo, np.where(false, b_lo, np.minimum(a_lo, b_lo)))
+        hi = np.where(true, a_hi, np.where(false, b_hi, np.maximum(a_hi, b_hi)))
+        return Interval._raw(lo, hi)
+    decided = _decide_values(op, left, right)
+    if decided is not None:
+        return a if decided else b
+    if not _has_tm(a, b):
+        (a_lo, a_hi), (b_lo, b_hi) = _scalar_ends(a), _scalar_ends(b)
+        return Interval(min(a_lo, b_lo), max(a_hi, b_hi))
+    d_lo, d_hi = _scalar_ends(a - b)
+    half = float(r.mul_up(max(-d_lo, d_hi), 0.5))
+    return (a + b) * 0.5 + Interval(-half, half)
+
+
+def enclose_min(a, b):
+    """Return Z with ``min(a, b) ∈ Z`` over the set: ``a - relu(a - b)`` over Taylor models, exact over Intervals."""
+    if not _has_tm(a, b):
+        (a_lo, a_hi), (b_lo, b_hi) = _ends(a), _ends(b)
+        return Interval._raw(np.minimum(a_lo, b_lo), np.minimum(a_hi, b_hi))
+    d = a - b
+    lo, hi = _scalar_ends(d)
+    if hi <= 0.0:
+        return a
+    if lo >= 0.0:
+        return b
+    return a - _relu_tm(d, lo, hi)
+
+
+def enclose_max(a, b):
+    """Return Z with ``max(a, b) ∈ Z`` over the set: ``b + relu(a - b)`` over Taylor models, exact over Intervals."""
+    if not _has_tm(a, b):
+        (a_lo, a_hi), (b_lo, b_hi) = _ends(a), _ends(b)
+        return Interval._raw(np.maximum(a_lo, b_lo), np.maximum(a_hi, b_hi))
+    d = a - b
+    lo, hi = _scalar_ends(d)
+    if lo >= 0.0:
+        return a
+    if hi <= 0.0:
+        return b
+    return b + _relu_tm(d, lo, hi)
+
+
+def enclose_abs(a):
+    """Return Z with ``|a| ∈ Z`` over the set: ``2 relu(a) - a`` over Taylor models, exact over Intervals."""
+    if not isinstance(a, TaylorModel):
+        return abs(a if isinstance(a, Interval) else Interval(a))
+    lo, hi = _scalar_ends(a)
+    if lo >= 0.0:
+        return a
+    if hi <= 0.0:
+        return -a
+    return _relu_tm(a, lo, hi) * 2.0 - a
+
+
+def enclose_table(x, data: Table):
+    """Return Z with ``data.at(x) ∈ Z`` over the set: the exact range over Intervals; over a Taylor model
+    ``a + lam*x + [mu_lo, mu_hi]`` (``table_relaxation``: the segment's affine piece itself within one)."""
+    if not isinstance(x, TaylorModel):
+        lo, hi = _ends(x)
+        if np.ndim(lo) == 0:
+            return Interval(*table_range(data, lo, hi))
+        ends = [table_range(data, l, h) for l, h in zip(np.ravel(lo), np.ravel(hi))]
+        return Interval._raw(np.reshape([e[0] for e in ends], np.shape(lo)), np.reshape([e[1] for e in ends], np.shape(lo)))
+    a, lam, mu_lo, mu_hi = table_relaxation(data, *_scalar_ends(x))
+    return x * lam + a + Interval(mu_lo, mu_hi)

@@ -4,13 +4,24 @@ Each rule reuses the node being differentiated where its derivative contains it
 (``d exp(a) = exp(a) da``, ``d (a/b) = (da - (a/b) db) / b``), so a gradient
 costs a small multiple of the expression itself. Zero derivatives are dropped
 while building, which keeps the result free of ``0 * ...`` terms.
+
+Piecewise nodes differentiate piece by piece: ``d ite(l < r, a, b)`` is
+``ite(l < r, da, db)``, ``d min(a, b)`` is ``ite(a <= b, da, db)``, ``d max(a, b)``
+``ite(b <= a, da, db)``, ``d abs(a)`` ``sign(a) da`` and a table's derivative is its
+segment's slope (a chain of ites on the breakpoints, 0 on held ends) times the
+argument's. Off the switching points this is the derivative. On them (``l = r``,
+``a = b``, a kink, a breakpoint) it is the derivative of the piece the node
+chooses there (for a table the segment on the right of a breakpoint; for ``abs``
+at 0, 0): for a node of a smooth argument one of its one-sided derivatives (0
+for ``abs``), for compositions not always the function's (``min(max(x, 0), 0)``
+is 0 everywhere; at 0 the rules give 1).
 """
 
 from __future__ import annotations
 
 from typing import Sequence
 
-from fmireach.expr.nodes import Expr, add, call, const, div, mul, neg, postorder, power, sub
+from fmireach.expr.nodes import Expr, Table, add, call, const, div, ite, mul, neg, postorder, power, sign, sub
 
 
 def _add(a, b):
@@ -36,9 +47,21 @@ def _rule(node: Expr, d: list) -> Expr | None:
     if kind == "div":
         top = _sub(d[0], _scale(node, d[1]))
         return None if top is None else div(top, args[1])
+    if kind in ("ite", "min", "max"):
+        if all(x is None for x in d[-2:]):
+            return None
+        da, db = (const(0) if x is None else x for x in d[-2:])
+        if kind == "ite":
+            return ite(node.value, args[0], args[1], da, db)
+        a, b = args
+        return ite("<=", a, b, da, db) if kind == "min" else ite("<=", b, a, da, db)
     if d[0] is None:
         return None
     a, da = args[0], d[0]
+    if kind == "abs":
+        return mul(sign(a), da)
+    if kind == "table":
+        return mul(_slope(node.value, a), da)
     if kind == "neg":
         return neg(da)
     if kind == "pow":
@@ -63,6 +86,27 @@ def _rule(node: Expr, d: list) -> Expr | None:
     if kind == "sigmoid":
         return mul(mul(node, sub(const(1), node)), da)
     raise AssertionError(f"no derivative rule for node kind {kind!r}")
+
+
+def _slope(data: Table, x: Expr) -> Expr:
+    """Return the table's slope at ``x``: its segment's (the right one at a breakpoint), 0 on a held end."""
+    xs, ys = data.xs, data.ys
+    slopes = [(ys[i + 1] - ys[i]) / (xs[i + 1] - xs[i]) for i in range(len(xs) - 1)]
+    # (slope, up to which breakpoint it holds) from the left; the last piece holds beyond
+    if data.extrapolation == "hold":
+        pieces = [(0, xs[0])] + [(s, xs[i + 1]) for i, s in enumerate(slopes)] + [(0, None)]
+    else:
+        pieces = [(s, xs[i + 1]) for i, s in enumerate(slopes[:-1])] + [(slopes[-1], None)]
+    merged: list = []
+    for s, end in pieces:  # neighbours of one slope are one piece
+        if merged and merged[-1][0] == s:
+            merged[-1] = (s, end)
+        else:
+            merged.append((s, end))
+    result = const(merged[-1][0])
+    for s, end in reversed(merged[:-1]):
+        result = ite("<", x, end, s, result)
+    return result
 
 
 def derivative(expr: Expr, name: str) -> Expr:

@@ -2,7 +2,12 @@
 
 Accepted: numbers (int and float literals, kept exact), names (``fmireach.expr.names``: an FMU
 name such as ``damper.w_rel``, ``body.r_0[1]`` or ``'damper.w_rel'`` is one token, a network
-output ``y[0]`` too), ``+ - * / **``, unary ``- +``, parentheses, and calls of ``FUNCTIONS``.
+output ``y[0]`` too), ``+ - * / **``, unary ``- +``, parentheses, calls of ``FUNCTIONS`` and of
+the piecewise functions ``PIECEWISE_FUNCTIONS``: ``ite(l < r, a, b)`` (also ``<= > >=``),
+``min(a, b)``, ``max(a, b)``, ``abs(a)``, ``sign(a)``, ``clamp(x, lo, hi)``,
+``semilinear(x, kpos, kneg)``, ``table(x, [x0, x1, ...], [y0, y1, ...])`` (linear
+extrapolation) and ``table_hold(x, [...], [...])`` (the end values held); table data are
+numbers or constant arithmetic, the breakpoints strictly increasing.
 Conditions (``parse_condition``) add comparisons and ``and``. Everything else is refused with an
 ``ExpressionError`` giving the text, the column (1-based) and what was expected.
 
@@ -28,6 +33,7 @@ from typing import Collection, Mapping
 
 from fmireach.errors import ExpressionError
 from fmireach.expr import names as name_tokens
+from fmireach.expr import nodes
 from fmireach.expr.nodes import FUNCTIONS, NON_SMOOTH, Expr, add, call, const, div, mul, neg, power, sub, var
 
 #: Longest expression text accepted.
@@ -35,6 +41,23 @@ MAX_LENGTH = 10_000
 #: Deepest nesting accepted: calls, powers, signs and right operands each add a level; grouping
 #: parentheses and the left operands of a chain ``a + b - c`` do not.
 MAX_DEPTH = 100
+
+#: The piecewise functions of the language: how each is called, and its number of arguments.
+PIECEWISE_FUNCTIONS: dict[str, tuple[str, int]] = {
+    "ite": ("ite(l < r, a, b)", 3), "min": ("min(a, b)", 2), "max": ("max(a, b)", 2), "abs": ("abs(a)", 1),
+    "sign": ("sign(a)", 1), "clamp": ("clamp(x, lo, hi)", 3), "semilinear": ("semilinear(x, kpos, kneg)", 3),
+    "table": ("table(x, [x0, x1, ...], [y0, y1, ...])", 3),
+    "table_hold": ("table_hold(x, [x0, x1, ...], [y0, y1, ...])", 3),
+}
+_ALL_FUNCTIONS = FUNCTIONS + tuple(PIECEWISE_FUNCTIONS)
+_SUPPORTED = "supported functions: " + ", ".join(_ALL_FUNCTIONS)
+# C's names of functions the language writes otherwise
+_C_NAMES = {"fabs": "abs", "fmin": "min", "fmax": "max"}
+_RELATION = {ast.Lt: "<", ast.LtE: "<=", ast.Gt: ">", ast.GtE: ">="}
+_PIECEWISE_BUILD = {
+    "min": nodes.minimum, "max": nodes.maximum, "abs": nodes.absolute, "sign": nodes.sign, "clamp": nodes.clamp,
+    "semilinear": nodes.semilinear,
+}
 
 _BINARY = {ast.Add: add, ast.Sub: sub, ast.Mult: mul, ast.Div: div, ast.Pow: power}
 _CHAIN = (ast.Add, ast.Sub, ast.Mult, ast.Div)
@@ -204,7 +227,7 @@ class _Reader:
             raise self.fail(node, "a comparison or 'and' is not an expression here; "
                             "conditions are only accepted where a condition is expected")
         if isinstance(node, ast.IfExp):
-            raise self.fail(node, "conditional expressions are not supported yet (non-smooth)")
+            raise self.fail(node, "conditional expressions are written ite(l < r, a, b) here")
         raise self.fail(node, f"{type(node).__name__.lower()} is not allowed; expected numbers, names, "
                         "+ - * / **, parentheses and function calls")
 
@@ -262,22 +285,81 @@ class _Reader:
     def call(self, node: ast.Call, depth: int) -> Expr:
         fname = self.written(node.func) if isinstance(node.func, ast.Name) else None
         if fname is None:
-            raise self.fail(node, "only calls of " + ", ".join(FUNCTIONS) + " are allowed")
+            raise self.fail(node, "only calls of " + ", ".join(_ALL_FUNCTIONS) + " are allowed")
+        if fname in PIECEWISE_FUNCTIONS:
+            return self.piecewise(node, fname, depth)
+        if fname in _C_NAMES:
+            raise self.fail(node, f"{fname} is C's name; write {PIECEWISE_FUNCTIONS[_C_NAMES[fname]][0]}")
         if fname in NON_SMOOTH:
-            raise self.fail(node, f"{fname} is not supported yet (non-smooth); "
-                            f"supported functions: {', '.join(FUNCTIONS)}")
+            raise self.fail(node, f"{fname} is not supported yet (non-smooth: its jumps are events); {_SUPPORTED}")
         if fname not in FUNCTIONS:
-            close = difflib.get_close_matches(fname, FUNCTIONS, n=1)
+            close = difflib.get_close_matches(fname, _ALL_FUNCTIONS, n=1)
             hint = f"did you mean {close[0]!r}? " if close else ""
-            raise self.fail(node, f"unknown function {fname!r}; {hint}supported functions: {', '.join(FUNCTIONS)}")
+            raise self.fail(node, f"unknown function {fname!r}; {hint}{_SUPPORTED}")
         if node.keywords or len(node.args) != 1:
             raise self.fail(node, f"{fname} takes exactly one argument")
+        return self.built(node, call, fname, self.expr(node.args[0], depth + 1))
+
+    def built(self, node: ast.AST, build, *args) -> Expr:
+        """Return ``build(*args)``, a constructor's ExpressionError given the text and the column of ``node``."""
         try:
-            return call(fname, self.expr(node.args[0], depth + 1))
+            return build(*args)
         except ExpressionError as exc:
             if str(exc).startswith(self.what + " "):
                 raise
             raise self.fail(node, str(exc)) from None
+
+    def piecewise(self, node: ast.Call, fname: str, depth: int) -> Expr:
+        usage, count = PIECEWISE_FUNCTIONS[fname]
+        if node.keywords or len(node.args) != count:
+            given = len(node.args) + len(node.keywords)
+            raise self.fail(node, f"{fname} takes {count} argument{'s' if count > 1 else ''}, got {given}: "
+                            f"write {usage}")
+        if fname == "ite":
+            op, left, right = self.relation(node.args[0], depth)
+            a, b = (self.expr(arg, depth + 1) for arg in node.args[1:])
+            return self.built(node, nodes.ite, op, left, right, a, b)
+        if fname.startswith("table"):
+            x = self.expr(node.args[0], depth + 1)
+            xs = self.numbers(node.args[1], "breakpoints", usage, depth)
+            ys = self.numbers(node.args[2], "values", usage, depth)
+            if len(xs) != len(ys) or len(xs) < 2:
+                raise self.fail(node.args[2], f"{_count(len(xs), 'breakpoint')} and {_count(len(ys), 'value')}: "
+                                "a table needs as many values as breakpoints, at least two")
+            for i in range(1, len(xs)):
+                if not xs[i - 1] < xs[i]:
+                    raise self.fail(node.args[1].elts[i], f"breakpoint {_shown_number(xs[i])} after "
+                                    f"{_shown_number(xs[i - 1])}: the breakpoints must be strictly increasing")
+            data = nodes.make_table(xs, ys, "hold" if fname == "table_hold" else "linear")
+            return nodes.table(x, data)
+        args = [self.expr(arg, depth + 1) for arg in node.args]
+        return self.built(node, _PIECEWISE_BUILD[fname], *args)
+
+    def relation(self, node: ast.AST, depth: int) -> tuple[str, Expr, Expr]:
+        """Return ``(op, l, r)`` of the one relation ``l op r`` that is an ``ite``'s first argument."""
+        wanted = "the first argument of ite is one relation l < r, l <= r, l > r or l >= r"
+        if not isinstance(node, ast.Compare):
+            raise self.fail(node, wanted)
+        if len(node.ops) != 1:
+            raise self.fail(node, f"a chain of {len(node.ops)} relations; {wanted}")
+        op = _RELATION.get(type(node.ops[0]))
+        if op is None:
+            undecidable = isinstance(node.ops[0], (ast.Eq, ast.NotEq))
+            raise self.fail(node, wanted + ("; '==' and '!=' cannot be decided on sets" if undecidable else ""))
+        return op, self.expr(node.left, depth + 1), self.expr(node.comparators[0], depth + 1)
+
+    def numbers(self, node: ast.AST, what: str, usage: str, depth: int) -> list:
+        """Return the exact constants of the literal list ``node`` (a table's breakpoints or values)."""
+        if not isinstance(node, ast.List):
+            raise self.fail(node, f"the table's {what} are a list of numbers such as [0, 1, 2]: write {usage}")
+        out = []
+        for element in node.elts:
+            value = self.expr(element, depth + 1)
+            if not value.is_const:
+                raise self.fail(element, f"the table's {what} are numbers or constant arithmetic such as 1/3, "
+                                f"not {value.to_string()!r}")
+            out.append(value.value)
+        return out
 
     def subscript(self, node: ast.Subscript) -> Expr:
         # an index written right after a name is part of the name token; anything else is refused
@@ -304,6 +386,14 @@ class _Reader:
                                    if isinstance(op, (ast.Eq, ast.NotEq)) else ""))
             out.append(Inequality(g, isinstance(op, (ast.Gt, ast.Lt))))
         return out
+
+
+def _count(n: int, what: str) -> str:
+    return f"{n} {what}{'' if n == 1 else 's'}"
+
+
+def _shown_number(value) -> str:
+    return str(value) if value.denominator == 1 else repr(float(value))
 
 
 def parse(text: str, names: Collection[str] | None = None, others: Mapping[str, str] | None = None) -> Expr:

@@ -5,7 +5,10 @@ reads them back: ``a - (b + c)`` keeps its parentheses, ``a - b + c`` needs none
 Constants print as integers, as the shortest decimal that is the same float when
 the value is a float, and as ``(p/q)`` otherwise, so no digit is lost. Names
 print as they are: an FMU name (``body.v``, ``x[2]``) is one token to the parser
-and reads back as itself.
+and reads back as itself. Piecewise nodes print as the calls that build them:
+``ite(l < r, a, b)``, ``min(a, b)``, ``abs(a)``, ``table(x, [xs], [ys])`` or
+``table_hold(...)``; ``sign``, ``clamp`` and ``semilinear`` are built from those and
+print as what they are built of.
 """
 
 from __future__ import annotations
@@ -43,6 +46,10 @@ def _wrap(part: tuple[str, int], level: int) -> str:
     return text if prec >= level else f"({text})"
 
 
+def _numbers(values) -> str:
+    return "[" + ", ".join(format_constant(v) for v in values) + "]"
+
+
 def _print(node: Expr, args: tuple) -> tuple[str, int]:
     kind = node.kind
     if kind == "const":
@@ -57,8 +64,15 @@ def _print(node: Expr, args: tuple) -> tuple[str, int]:
         text, level = "-" + _wrap(args[0], _NEG), _NEG
     elif kind == "pow":
         text, level = f"{_wrap(args[0], _ATOM)} ** {format_constant(node.value)}", _POW
-    else:
-        text, level = f"{kind}({args[0][0]})", _ATOM
+    elif kind == "ite":
+        (left, _), (right, _), (a, _), (b, _) = args
+        text, level = f"ite({left} {node.value} {right}, {a}, {b})", _ATOM
+    elif kind == "table":
+        data = node.value
+        name = "table_hold" if data.extrapolation == "hold" else "table"
+        text, level = f"{name}({args[0][0]}, {_numbers(data.xs)}, {_numbers(data.ys)})", _ATOM
+    else:  # functions: of one argument, min and max of two
+        text, level = f"{kind}({', '.join(a[0] for a in args)})", _ATOM
     if len(text) > _MAX_TEXT:
         raise ExpressionError(f"expression with {len(text)}+ characters: too large to print "
                               "(shared sub-expressions are expanded in text)")

@@ -10,12 +10,19 @@ shared sub-expression is computed once. ``Program.evaluate`` runs the ops over
   ``** float`` and the methods ``sqrt exp log sin cos tan atan tanh sigmoid``),
 - anything else through a ``Domain`` subclass (e.g. Taylor series in time).
 
+The piecewise kinds (``ite min max abs table``, ``fmireach.expr.nodes.PIECEWISE``)
+go through the domain's methods of those names: C's semantics in floats; over
+Intervals and Taylor models an enclosure of the switched function, the convex
+hull of the branches where the set does not decide the branch
+(``fmireach.arith.piecewise``).
+
 In rigorous domains a constant that is not exactly a float becomes a tight
 enclosing Interval (its two neighbouring floats), never a rounded float.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 import numbers
 from fractions import Fraction
@@ -25,13 +32,14 @@ import numpy as np
 
 from fmireach.arith.rounding import MAX
 from fmireach.errors import ExpressionError
-from fmireach.expr.nodes import FUNCTIONS, Expr, postorder
+from fmireach.expr.nodes import FUNCTIONS, PIECEWISE, Expr, Table, postorder
 
-KINDS: tuple[str, ...] = ("const", "add", "sub", "mul", "div", "neg", "powi", "powr") + FUNCTIONS
+KINDS: tuple[str, ...] = ("const", "add", "sub", "mul", "div", "neg", "powi", "powr") + FUNCTIONS + PIECEWISE
 
 
 class Op(NamedTuple):
-    """One step of a program: ``kind`` applied to the slots ``args``; ``value`` for const/powi/powr."""
+    """One step of a program: ``kind`` applied to the slots ``args``; ``value`` for const/powi/powr, the
+    relation of an ite (``<`` or ``<=``) and the ``Table`` of a table."""
 
     kind: str
     args: tuple[int, ...]
@@ -58,7 +66,10 @@ class Domain:
 
     Implementers override ``constant`` (a float or Fraction to a domain value)
     and, where the operator protocol does not fit, ``apply``. The default
-    ``apply`` uses Python operators and the methods named like the op kinds.
+    ``apply`` uses Python operators and the methods named like the op kinds;
+    the piecewise kinds go to ``ite``, ``minimum``, ``maximum``, ``absolute``
+    and ``table``, whose defaults compare with Python's operators (exact on
+    Fractions).
     """
 
     def constant(self, value: float | Fraction):
@@ -81,7 +92,37 @@ class Domain:
             return args[0] ** value
         if kind == "powr":
             return self.power(args[0], value)
+        if kind == "ite":
+            return self.ite(value, *args)
+        if kind == "min":
+            return self.minimum(*args)
+        if kind == "max":
+            return self.maximum(*args)
+        if kind == "abs":
+            return self.absolute(args[0])
+        if kind == "table":
+            return self.table(args[0], value)
         return getattr(args[0], kind)()
+
+    def ite(self, op: str, left, right, a, b):
+        """Return ``a`` if ``left op right`` (``op`` ``<`` or ``<=``), else ``b``."""
+        return a if (left < right if op == "<" else left <= right) else b
+
+    def minimum(self, a, b):
+        """Return the smaller of ``a`` and ``b``."""
+        return a if a <= b else b
+
+    def maximum(self, a, b):
+        """Return the larger of ``a`` and ``b``."""
+        return a if a >= b else b
+
+    def absolute(self, a):
+        """Return ``|a|``."""
+        return abs(a)
+
+    def table(self, x, data: Table):
+        """Return the table ``data`` at ``x`` (exact for Fractions: ``Table.at``)."""
+        return data.at(x)
 
     def power(self, x, exponent: float | Fraction):
         """Return ``x ** exponent`` for a non-integer constant exponent."""
@@ -115,6 +156,41 @@ class FloatDomain(Domain):
         """Return ``x ** float(exponent)`` elementwise."""
         return np.power(x, float(exponent))
 
+    def ite(self, op, left, right, a, b):
+        """Return C's ``left op right ? a : b`` elementwise (a NaN relation is false: ``b``)."""
+        with np.errstate(invalid="ignore"):
+            taken = np.less(left, right) if op == "<" else np.less_equal(left, right)
+        return _scalar_or_array(np.where(taken, a, b))
+
+    def minimum(self, a, b):
+        """Return C's ``fmin(a, b)`` elementwise."""
+        return np.fmin(a, b)
+
+    def maximum(self, a, b):
+        """Return C's ``fmax(a, b)`` elementwise."""
+        return np.fmax(a, b)
+
+    def absolute(self, a):
+        """Return C's ``fabs(a)`` elementwise."""
+        return np.fabs(a)
+
+    def table(self, x, data):
+        """Return the table at ``x`` elementwise, as C computes it.
+
+        The segment is ``data.segment(x)`` (the breakpoints compared exactly), its
+        value ``y0 + (y1 - y0) * (x - x0) / (x1 - x0)`` in floats in that order with
+        the data's nearest floats; a held table outside its breakpoints is the end
+        value.
+        """
+        thresholds, xs, ys, below, above = _table_floats(data)
+        x = np.asarray(x, dtype=np.float64)
+        i = np.clip(np.searchsorted(thresholds, x, side="right") - 1, 0, len(xs) - 2)
+        x0, x1, y0, y1 = xs[i], xs[i + 1], ys[i], ys[i + 1]
+        value = y0 + (y1 - y0) * (x - x0) / (x1 - x0)
+        if data.extrapolation == "hold":
+            value = np.where(x < below, ys[0], np.where(x > above, ys[-1], value))
+        return _scalar_or_array(value)
+
 
 class RigorousDomain(Domain):
     """Interval and Taylor-model evaluation: constants enclosed, never rounded."""
@@ -140,6 +216,42 @@ class RigorousDomain(Domain):
             args = [Interval(a) for a in args]
         return super().apply(kind, args, value)
 
+    def ite(self, op, left, right, a, b):
+        """Return an enclosure of ``a`` where ``left op right`` holds and ``b`` elsewhere on the set.
+
+        Where the set decides the relation, that branch; where not, the convex
+        hull of the branches (over Taylor models: their midpoint plus half their
+        difference's bound), which also covers Filippov's convexification on the
+        switching surface (sliding modes).
+        """
+        from fmireach.arith import piecewise
+
+        return piecewise.enclose_ite(op, left, right, a, b)
+
+    def minimum(self, a, b):
+        """Return Z with ``min(a, b) ∈ Z`` (over Taylor models ``a - relu(a - b)``, relu relaxed where undecided)."""
+        from fmireach.arith import piecewise
+
+        return piecewise.enclose_min(a, b)
+
+    def maximum(self, a, b):
+        """Return Z with ``max(a, b) ∈ Z`` (over Taylor models ``b + relu(a - b)``)."""
+        from fmireach.arith import piecewise
+
+        return piecewise.enclose_max(a, b)
+
+    def absolute(self, a):
+        """Return Z with ``|a| ∈ Z`` (over Taylor models ``2 relu(a) - a``)."""
+        from fmireach.arith import piecewise
+
+        return piecewise.enclose_abs(a)
+
+    def table(self, x, data):
+        """Return Z with ``data.at(x) ∈ Z``: within one segment its affine piece, else the chord plus the deviations."""
+        from fmireach.arith import piecewise
+
+        return piecewise.enclose_table(x, data)
+
     def power(self, x, exponent):
         """Return an enclosure of ``x ** exponent``; a non-float exponent goes through exp(c * log(x))."""
         number = _number(Fraction(exponent))
@@ -150,6 +262,23 @@ class RigorousDomain(Domain):
 
 FLOAT = FloatDomain()
 RIGOROUS = RigorousDomain()
+
+
+def _scalar_or_array(v):
+    return v[()] if isinstance(v, np.ndarray) and v.ndim == 0 else v
+
+
+@functools.lru_cache(maxsize=256)
+def _table_floats(data: Table):
+    """Return the float data C's table evaluation uses: the exact thresholds of the segments (the smallest float
+    at or above each breakpoint), the nearest floats of the breakpoints and values, and the hold bounds."""
+    from fmireach.arith.piecewise import ceil_float, floor_float
+
+    thresholds = np.array([ceil_float(x) for x in data.xs])
+    xs = np.array([float(x) for x in data.xs])
+    ys = np.array([float(y) for y in data.ys])
+    # x < xs[0] exactly iff x < ceil(xs[0]); x > xs[-1] iff x > floor(xs[-1]) (x a float)
+    return thresholds, xs, ys, ceil_float(data.xs[0]), floor_float(data.xs[-1])
 
 
 def _is_float_value(v) -> bool:
@@ -227,7 +356,7 @@ def compile(outputs: Sequence[Expr], inputs: Sequence[str]) -> Program:
             k = node.value
             op = Op("powi", args, int(k)) if k.denominator == 1 else Op("powr", args, _number(k))
         else:
-            op = Op(node.kind, args)
+            op = Op(node.kind, args, node.value)  # an ite's relation, a table's data; None otherwise
         slot[id(node)] = len(inputs) + len(ops)
         ops.append(op)
     return Program(inputs, tuple(ops), tuple(slot[id(o)] for o in outputs))

@@ -3,7 +3,7 @@
 from fractions import Fraction
 
 import mpmath
-from expr_trees import NAMES, Undefined, mp_eval, trees
+from expr_trees import NAMES, Undefined, mp_eval, switching_margin, trees
 from hypothesis import assume, given, settings, strategies as st
 
 from fmireach.expr import Domain, call, compile, const, derivative, gradient, postorder, var
@@ -51,10 +51,17 @@ def test_derivatives_match_50_digit_numerical_differentiation(e, pts, name):
             x0 = point[name]
             left, right = (f(x0) - f(x0 - h)) / h, (f(x0 + h) - f(x0)) / h
             numeric = (f(x0 + h) - f(x0 - h)) / (2 * h)
+            # a jump (sign at 0) has equal one-sided quotients, but they scale with 1/h
+            wider = (f(x0 + 10 * h) - f(x0 - 10 * h)) / (20 * h)
             value = f(x0)
+            # at a switching point the rules give the derivative of the piece chosen there (documented), which
+            # need not be the function's, as for min(max(x, 0), 0) at 0: compared off the switching points
+            margin = switching_margin(e, point)
         except (Undefined, ZeroDivisionError, ValueError):
             assume(False)
         assume(abs(left - right) <= mpmath.mpf(10) ** -15 * (1 + abs(numeric)))
+        assume(abs(wider - numeric) <= mpmath.mpf(10) ** -15 * (1 + abs(numeric)))
+        assume(margin > mpmath.mpf(10) ** -20)
         # 50 digits over a step of 1e-22 leave enough digits only for moderate values
         assume(abs(value) < 1e10)
         assume(abs(exact) < 1e12)

@@ -49,8 +49,9 @@ def test_power_with_variable_exponent_is_exp_log():
     assert 2 ** x is call("exp", x * call("log", const(2)))
 
 
-@pytest.mark.parametrize("fname", ["abs", "min", "max", "sign", "floor"])
+@pytest.mark.parametrize("fname", ["floor", "ceil", "round", "fabs", "fmin", "fmax"])
 def test_non_smooth_functions_are_rejected_naming_the_expression(fname):
+    # abs, min, max and sign are piecewise nodes of their own constructors, not calls
     with pytest.raises(ExpressionError, match=rf"{fname}\(x \+ 1\): {fname} is not supported yet"):
         call(fname, x + 1)
 

@@ -35,7 +35,8 @@ HOSTILE = [
     "lambda: 1", "(lambda x: x)(1)", "[x for x in (1, 2)]", "{x: 1 for x in y}", "f'{x}'", "f'{__import__}'",
     "eval('1')", "exec('x = 1')", "open('f')", "getattr(x, 'y')", "sqrt.__call__(x)", "x if x else 1",
     "(x := 1)", "await x", "yield x", "*x", "x[0:1]", "x[y]", "y[-1]", "y[1.0]", "y[True]", "sqrt(x, x)",
-    "sqrt(x=1)", "sqrt(*x)", "abs(x)", "min(x, 1)", "x;1", "x\x00", '"x"', "b'x'", "...", "None", "{}", "(1, 2)",
+    "sqrt(x=1)", "sqrt(*x)", "floor(x)", "fabs(x)", "ite(x, 1, 2)", "table(x, [1, x], [1, 2])",
+    "x;1", "x\x00", '"x"', "b'x'", "...", "None", "{}", "(1, 2)",
     "1/0", "x/(1-1)", "0**-1", "not x", "x or 1", "x == 1", "x @ x", "x ^ 2", "x // 2", "x % 2",
     "os.system", "body.__dict__", "y[0].real", "(1).__add__(2)", "1 if 1 else 1",
 ]
