@@ -77,11 +77,6 @@ def test_discrete_time_variable(tmp_path, capsys):
     assert "hybrid model: 'energy' is a discrete-time variable" in err
 
 
-def test_state_dependent_branch(tmp_path, capsys):
-    err = _refusal(pendulum(tmp_path, binary=False, equations="equations_event.c"), capsys)
-    assert "branch on the symbolic condition theta > 0" in err and "equations_event.c:7" in err
-
-
 def test_nonlinear_algebraic_loop(tmp_path, capsys):
     err = _refusal(pendulum(tmp_path, binary=False, equations="equations_newton.c"), capsys)
     assert "nonlinear algebraic loop" in err and "equations_newton.c:9" in err

@@ -2,8 +2,9 @@
 
 Math functions map to the expression language (exactly: ``sinh x = (e^x -
 e^-x)/2``, ``log10 x = log x / log 10``, ``pow`` to powers) and record their
-domain conditions; non-smooth ones (``fabs``, ``fmin``, ``floor``...) are exact
-on concrete arguments and give an ``Opaque`` value on symbolic ones. Memory
+domain conditions; ``fabs``, ``fmin`` and ``fmax`` become the piecewise nodes
+``abs``, ``min`` and ``max``; the other non-smooth ones (``floor``, ``fmod``...)
+are exact on concrete arguments and give an ``Opaque`` value on symbolic ones. Memory
 functions act on the interpreter's cells; logging functions do nothing.
 A function that is neither defined in the sources nor listed here is external.
 """
@@ -13,16 +14,19 @@ from __future__ import annotations
 import math
 from fractions import Fraction
 
+from fmireach.expr import nodes as _expr
 from fmireach.fmu.extract import ctype
 from fmireach.fmu.extract.preprocess import where
 from fmireach.fmu.extract.values import (
-    Expr, Opaque, Ptr, SymCond, Text, arith, call, concrete, const, is_real, negate, power,
+    Expr, Opaque, Ptr, SymCond, Text, arith, as_expr, call, concrete, const, is_real, negate, power,
 )
 
 _SMOOTH = ("exp", "sin", "cos", "atan", "tanh")
+#: Piecewise functions of C and the expression nodes they are (C's for non-NaN arguments).
+_PIECEWISE = {"fabs": _expr.absolute, "fmin": _expr.minimum, "fmax": _expr.maximum}
 _NON_SMOOTH = {
-    "fabs": abs, "floor": math.floor, "ceil": math.ceil, "trunc": math.trunc, "round": None,
-    "fmin": min, "fmax": max, "fmod": None, "copysign": None, "atan2": None, "asin": None, "acos": None,
+    "floor": math.floor, "ceil": math.ceil, "trunc": math.trunc, "round": None,
+    "fmod": None, "copysign": None, "atan2": None, "asin": None, "acos": None,
     "hypot": None, "cbrt": None, "expm1": None, "log1p": None, "log2": None, "exp2": None,
 }
 _QUIET = ("printf", "fprintf", "sprintf", "snprintf", "vsnprintf", "vfprintf", "vprintf", "puts", "fputs",
@@ -93,6 +97,18 @@ def _non_smooth(fname: str):
             result = fn(*[Fraction(v) for v in values])
             return Fraction(result)
         return Opaque(f"{fname} (non-smooth or unsupported) of a symbolic value at {interp_where(interp, node)}")
+    return run
+
+
+def _piecewise(fname: str):
+    node = _PIECEWISE[fname]
+
+    def run(interp, args, node_):
+        values = [_real(interp, a, fname, node_) for a in args]
+        opaque = next((v for v in values if isinstance(v, Opaque)), None)
+        if opaque is not None:
+            return opaque
+        return concrete(node(*(as_expr(v) for v in values)))
     return run
 
 
@@ -196,6 +212,7 @@ def library() -> dict:
     """Return the builtin functions by C name: each takes (interpreter, args, node)."""
     table: dict = {name: _math(name) for name in _SMOOTH + ("sqrt", "log", "log10", "tan", "sinh", "cosh")}
     table.update({name: _non_smooth(name) for name in _NON_SMOOTH})
+    table.update({name: _piecewise(name) for name in _PIECEWISE})
     table.update({name: _quiet for name in _QUIET})
     table.update({"pow": _pow, "isnan": _finite_test(0), "isinf": _finite_test(0), "isfinite": _finite_test(1),
                   "abort": _abort, "exit": _abort, "longjmp": _abort, "fmireach_assert": _assert,

@@ -5,13 +5,19 @@ unrolled and calls inlined as the code runs; reals are exact (``values``). A
 ``goto`` resumes at its label in the innermost enclosing block that holds it
 (runtimes jump to a function's exit or back to an iteration's start); a label
 inside a nested statement is refused.
-A branch or loop on a symbolic condition is refused, except
-
-- an *assertion guard*, a branch whose other side only reports an error
-  (calls a function named like ``error``/``assert``/``abort``/``throw``): the
-  side taken is recorded as a side condition;
-- a condition over parameters alone, decided at the parameter values given
-  and recorded as a side condition.
+A branch on a condition over parameters alone is decided at the parameter
+values given (one that reads ``time`` too at the start time), and the
+condition that held is recorded as a side condition. An *assertion guard*, a
+branch whose other side only reports an error (calls a function named like
+``error``/``assert``/``abort``/``throw``), records the side taken as a side
+condition. A branch on a condition over states or inputs (``<``, ``<=``,
+``>``, ``>=``, joined by ``&&``, ``||``, ``!``) runs both sides and merges
+them: a ternary's value and each memory cell either side writes become
+``ite(cond, then, else)`` (``values.select``), and a ``return`` (``break``,
+``continue``, ``goto``) that both sides take alike is taken with the merged
+value. Refused, naming the file:line: such a jump out of one side only, an
+equality of symbolic reals branched on, and a loop whose condition depends
+on states or inputs (a nonlinear algebraic loop solved by iteration).
 
 Divisions by, square roots and logarithms of symbolic values record their
 domain conditions as side conditions too. Every refusal is an ``FMUError``
@@ -30,12 +36,12 @@ from pycparser import c_ast
 
 from fmireach.errors import FMUError
 from fmireach.fmu.extract import ctype
-from fmireach.fmu.extract.memory import Memory, convert
+from fmireach.fmu.extract.memory import Memory, Snapshot, convert
 from fmireach.fmu.extract.preprocess import TranslationUnit, where
 from fmireach.fmu.extract.prune import PrunedFunction
 from fmireach.fmu.extract.values import (
-    Aggregate, Expr, FuncRef, Obj, Opaque, Ptr, SymCond, Text, arith, compare, concrete, const,
-    evaluate_float, is_real, negate,
+    CONDITIONS, Aggregate, BoolOp, Expr, FuncRef, Obj, Opaque, Ptr, SymCond, Text, Unmergeable, arith, compare,
+    concrete, const, evaluate_float, indicator, is_real, negate, select,
 )
 
 #: Statements and expressions evaluated before the interpreter gives up (runaway loops).
@@ -52,6 +58,10 @@ _INT_BINOPS = {
     "%": lambda a, b: a - b * int(a / b), "<<": lambda a, b: a << b, ">>": lambda a, b: a >> b,
     "&": lambda a, b: a & b, "|": lambda a, b: a | b, "^": lambda a, b: a ^ b,
 }
+
+
+class SymbolicBranch(FMUError):
+    """A branch on a condition over states or inputs: ``truth`` cannot decide it (callers that merge catch it)."""
 
 
 class _Break(Exception):
@@ -221,6 +231,13 @@ class Interpreter:
             return True
         if isinstance(value, Expr):
             value = SymCond("!=", value, const(0))
+        if isinstance(value, BoolOp):
+            settled = self.settle(value, node)
+            if isinstance(settled, bool):
+                return settled
+            value = settled
+        if isinstance(value, BoolOp):
+            raise SymbolicBranch(f"{self._symbolic_branch(value)} at {where(node or self.node)}")
         if isinstance(value, SymCond):
             names = value.lhs.variables() | value.rhs.variables()
             if names <= set(self.parameters) | {"time"}:
@@ -239,14 +256,101 @@ class Interpreter:
                 decided = bool(compare(value.op, Fraction(lhs), Fraction(rhs)))
                 self.require(value if decided else value.negate(), node)
                 return decided
-            if self._loops:
-                raise self.refuse(f"iteration on the symbolic condition {value.to_string()} (a nonlinear "
-                                  "algebraic loop solved numerically)", node)
-            raise self.refuse(f"branch on the symbolic condition {value.to_string()} (a state- or "
-                              "input-dependent branch: an event or when-clause)", node)
+            raise SymbolicBranch(f"{self._symbolic_branch(value)} at {where(node or self.node)}")
         if isinstance(value, Opaque):
             raise self.refuse(f"branch on an unknown value ({value.reason})", node)
         raise self.refuse(f"branch on a {type(value).__name__} value", node)
+
+    def _symbolic_branch(self, cond: SymCond | BoolOp) -> str:
+        if self._loops:
+            return (f"iteration on the symbolic condition {cond.to_string()} (a nonlinear algebraic loop solved "
+                    "numerically)")
+        return (f"branch on the symbolic condition {cond.to_string()} (a state- or input-dependent branch: "
+                "an event or when-clause)")
+
+    def settle(self, value: object, node: c_ast.Node) -> bool | SymCond | BoolOp:
+        """Return a condition's truth where ``truth`` decides it, else the part of it over states or inputs.
+
+        ``a && b`` with ``a`` decided false is false whatever ``b`` is, as in
+        C; with ``a`` undecided and ``b`` true it is ``a``.
+        """
+        value = concrete(value)
+        if isinstance(value, Expr):
+            value = SymCond("!=", value, const(0))
+        if isinstance(value, BoolOp):
+            left = self.settle(value.left, node)
+            if isinstance(left, bool) and left == (value.op == "or"):
+                return left
+            right = self.settle(value.right, node)
+            if isinstance(left, bool):
+                return right
+            if isinstance(right, bool):
+                return left if right == (value.op == "and") else right
+            return BoolOp(value.op, left, right)
+        if isinstance(value, SymCond):
+            try:
+                return self.truth(value, node)
+            except SymbolicBranch:
+                return value
+        return self.truth(value, node)
+
+    # -- merging the two sides of a symbolic branch ---------------------------
+
+    def fork(self, cond: SymCond | BoolOp, node: c_ast.Node, then, otherwise) -> object:
+        """Return ``select(cond, then(), otherwise())`` with both run on the memory before, their stores merged.
+
+        A jump (``return``, ``break``, ``continue``, ``goto``) that both sides
+        take alike is taken after the merge (a return with the merged value);
+        one that only one side takes is refused. A side condition recorded in
+        a side and implied by the side's condition is dropped (``x > 0 ?
+        sqrt(x) : 0`` needs no ``x >= 0``); any other holds everywhere.
+        """
+        before = self.memory.snapshot()
+        first = self._outcome(then, cond)
+        memory = self.memory
+        taken = Snapshot(memory.cells, memory.ctypes, memory.lazy, memory.zero)
+        memory.restore(before)
+        second = self._outcome(otherwise, cond.negate())
+        if first[0] != second[0]:
+            inside = (" (a loop left on a condition over states or inputs: a nonlinear algebraic loop solved "
+                      "numerically, or a search whose end the states decide)") if self._loops else ""
+            raise self.refuse(f"{_jump(first[0])} in one side of the symbolic condition {cond.to_string()} and "
+                              f"{_jump(second[0])} in the other: the two paths cannot be merged{inside}", node)
+        memory.merge(taken, lambda a, b: self._join(cond, a, b, node))
+        kind, value = first[0], self._join(cond, first[1], second[1], node)
+        if kind == "return":
+            raise _Return(value)
+        if kind == "break":
+            raise _Break()
+        if kind == "continue":
+            raise _Continue()
+        if kind.startswith("goto "):
+            raise _Goto(kind[5:], node)
+        return value
+
+    def _outcome(self, run, cond: SymCond | BoolOp) -> tuple[str, object]:
+        """Return how ``run()`` ends, ("value"/"return"/"break"/"continue"/"goto L", value); prune implied side conditions."""
+        recorded = len(self.side_conditions)
+        try:
+            return "value", run()
+        except _Return as ret:
+            return "return", ret.value
+        except _Break:
+            return "break", None
+        except _Continue:
+            return "continue", None
+        except _Goto as jump:
+            return f"goto {jump.label}", None
+        finally:
+            known = cond.comparisons() if isinstance(cond, BoolOp) and cond.op == "and" else [cond]
+            self.side_conditions[recorded:] = [(c, w) for c, w in self.side_conditions[recorded:]
+                                               if not any(_implies(k, c) for k in known if isinstance(k, SymCond))]
+
+    def _join(self, cond: SymCond | BoolOp, a: object, b: object, node: c_ast.Node) -> object:
+        try:
+            return select(cond, a, b)
+        except Unmergeable as exc:
+            return Opaque(f"{exc} at {where(node)}")
 
     # -- names ---------------------------------------------------------------
 
@@ -446,16 +550,27 @@ class Interpreter:
         raise _Goto(stmt.name, stmt)
 
     def _s_If(self, stmt: c_ast.If) -> None:
-        cond = concrete(self.eval(stmt.cond))
+        cond = self._branch(stmt.cond, stmt.iftrue, stmt.iffalse, stmt)
+        if isinstance(cond, bool):
+            self.execute(stmt.iftrue if cond else stmt.iffalse)
+            return
+        self.fork(cond, stmt, lambda: self.execute(stmt.iftrue), lambda: self.execute(stmt.iffalse))
+
+    def _branch(self, test: c_ast.Node, then: c_ast.Node | None, otherwise: c_ast.Node | None,
+                node: c_ast.Node) -> bool | SymCond | BoolOp:
+        """Return which side of a branch runs (True: ``then``), or the condition over states or inputs to merge on.
+
+        An assertion guard's side is taken and its condition recorded.
+        """
+        cond = concrete(self.eval(test))
         if isinstance(cond, Expr):
             cond = SymCond("!=", cond, const(0))
         if isinstance(cond, SymCond) and not self._parameter_only(cond):
-            then_error, else_error = _reports_error(stmt.iftrue), _reports_error(stmt.iffalse)
+            then_error, else_error = _reports_error(then), _reports_error(otherwise)
             if then_error != else_error:
-                self.require(cond.negate() if then_error else cond, stmt)
-                self.execute(stmt.iffalse if then_error else stmt.iftrue)
-                return
-        self.execute(stmt.iftrue if self.truth(cond, stmt.cond) else stmt.iffalse)
+                self.require(cond.negate() if then_error else cond, node)
+                return not then_error
+        return self.settle(cond, test)
 
     def _parameter_only(self, cond: SymCond) -> bool:
         return (cond.lhs.variables() | cond.rhs.variables()) <= set(self.parameters)
@@ -631,15 +746,10 @@ class Interpreter:
         return convert(value, t) if t[0] in ("int", "float") else value
 
     def _e_TernaryOp(self, node: c_ast.TernaryOp) -> object:
-        cond = concrete(self.eval(node.cond))
-        if isinstance(cond, Expr):
-            cond = SymCond("!=", cond, const(0))
-        if isinstance(cond, SymCond) and not self._parameter_only(cond):
-            then_error, else_error = _reports_error(node.iftrue), _reports_error(node.iffalse)
-            if then_error != else_error:
-                self.require(cond.negate() if then_error else cond, node)
-                return self.eval(node.iffalse if then_error else node.iftrue)
-        return self.eval(node.iftrue if self.truth(cond, node.cond) else node.iffalse)
+        cond = self._branch(node.cond, node.iftrue, node.iffalse, node)
+        if isinstance(cond, bool):
+            return self.eval(node.iftrue if cond else node.iffalse)
+        return self.fork(cond, node, lambda: self.eval(node.iftrue), lambda: self.eval(node.iffalse))
 
     def _e_FuncCall(self, node: c_ast.FuncCall) -> object:
         callee = self.eval(node.name)
@@ -683,7 +793,7 @@ class Interpreter:
             return _poison(value, "negation")
         if op == "!":
             value = concrete(value)
-            if isinstance(value, SymCond):
+            if isinstance(value, CONDITIONS):
                 return value.negate()
             if isinstance(value, Expr):
                 return SymCond("==", value, const(0))
@@ -706,10 +816,17 @@ class Interpreter:
     def _e_BinaryOp(self, node: c_ast.BinaryOp) -> object:
         op = node.op
         if op in ("&&", "||"):
-            left = self.eval(node.left)
-            if self.truth(left, node.left) == (op == "||"):
-                return int(op == "||")
-            return int(self.truth(self.eval(node.right), node.right))
+            left = self.settle(self.eval(node.left), node.left)
+            if isinstance(left, bool) and left == (op == "||"):
+                return int(left)
+            # C skips the right side where the left decides; evaluating it anyway records its side conditions
+            # everywhere, which only ever asks more
+            right = self.settle(self.eval(node.right), node.right)
+            if isinstance(left, bool):
+                return int(right) if isinstance(right, bool) else right
+            if isinstance(right, bool):
+                return left if right == (op == "&&") else int(right)
+            return BoolOp("and" if op == "&&" else "or", left, right)
         return self.binary(op, self.eval(node.left), self.eval(node.right), node)
 
     def binary(self, op: str, a: object, b: object, node: c_ast.Node) -> object:
@@ -720,7 +837,14 @@ class Interpreter:
                 return v
         if isinstance(a, Ptr) or isinstance(b, Ptr):
             return self._pointer_op(op, a, b, node)
-        if isinstance(a, (SymCond, Aggregate, FuncRef, Text)) or isinstance(b, (SymCond, Aggregate, FuncRef, Text)):
+        if isinstance(a, CONDITIONS) or isinstance(b, CONDITIONS):
+            cond, other = (a, b) if isinstance(a, CONDITIONS) else (b, a)
+            if op in ("==", "!=") and isinstance(other, int) and other in (0, 1):
+                return cond if (other == 1) == (op == "==") else cond.negate()
+            if op in ("+", "-", "*", "/", "<", "<=", ">", ">=") and isinstance(other, (int, Fraction, Expr, *CONDITIONS)):
+                # a C truth value in arithmetic is the integer 1 or 0
+                a, b = (indicator(v) if isinstance(v, CONDITIONS) else v for v in (a, b))
+        if isinstance(a, (*CONDITIONS, Aggregate, FuncRef, Text)) or isinstance(b, (*CONDITIONS, Aggregate, FuncRef, Text)):
             raise self.refuse(f"unsupported operands of {op} ({_describe(a)}, {_describe(b)})", node)
         if isinstance(a, int) and isinstance(b, int):
             if op == "/":
@@ -762,6 +886,17 @@ class Interpreter:
         raise self.refuse(f"unsupported pointer operation {op}", node)
 
 
+def _jump(kind: str) -> str:
+    return "no jump" if kind == "value" else f"a {kind}"
+
+
+def _implies(known: SymCond, cond: SymCond) -> bool:
+    """Return whether ``known`` implies ``cond`` by their normal forms alone (``g > 0`` implies ``g >= 0``, ``g != 0``)."""
+    op, g = known.normalised()
+    other, h = cond.normalised()
+    return g is h and (op == other or (op == ">" and other in (">=", "!=")))
+
+
 def _int_div(a: int, b: int) -> int:
     q = abs(a) // abs(b)
     return q if (a >= 0) == (b >= 0) else -q
@@ -780,7 +915,7 @@ def _describe(value: object) -> str:
         return f"unknown value: {value.reason}"
     if isinstance(value, Expr):
         return value.to_string()
-    if isinstance(value, SymCond):
+    if isinstance(value, CONDITIONS):
         return value.to_string()
     return repr(value)
 

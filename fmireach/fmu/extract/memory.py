@@ -14,11 +14,12 @@ from __future__ import annotations
 
 import itertools
 from fractions import Fraction
+from typing import NamedTuple
 
 import numpy as np
 
 from fmireach.fmu.extract import ctype
-from fmireach.fmu.extract.values import Aggregate, Expr, Obj, Opaque, Ptr
+from fmireach.fmu.extract.values import CONDITIONS, Aggregate, Expr, Obj, Opaque, Ptr, indicator
 
 
 class Memory:
@@ -98,6 +99,50 @@ class Memory:
             return pointer
         return Opaque(f"{Ptr(obj, path).describe()} is read before it is written", (obj, path))
 
+    def snapshot(self) -> "Snapshot":
+        """Return a copy of the cells, types and lazy and zero objects (``restore`` puts it back)."""
+        return Snapshot({obj: dict(cells) for obj, cells in self.cells.items()}, dict(self.ctypes),
+                        set(self.lazy), set(self.zero))
+
+    def restore(self, snapshot: "Snapshot") -> None:
+        """Make the memory what it was at ``snapshot`` (objects created since are forgotten)."""
+        self.cells = {obj: dict(cells) for obj, cells in snapshot.cells.items()}
+        self.ctypes, self.lazy, self.zero = dict(snapshot.ctypes), set(snapshot.lazy), set(snapshot.zero)
+
+    def merge(self, other: "Snapshot", join) -> None:
+        """Make every cell hold ``join(other's value, this memory's value)`` where the two differ.
+
+        ``other`` is the state one branch left, this memory the state the other
+        branch left; a cell only one of them wrote holds, in the other, what a
+        read would have found there (0 in a zero object, else an ``Opaque``
+        value), except a pointer a lazy object bound on a read, which the other
+        state would have bound alike. Objects only one state knows are kept.
+        """
+        new = set(other.cells) - set(self.cells)
+        for obj, t in other.ctypes.items():
+            self.ctypes.setdefault(obj, t)
+        self.lazy |= other.lazy
+        self.zero |= new & other.zero
+        for obj, cells in other.cells.items():
+            if obj in new:
+                self.cells[obj] = dict(cells)
+                continue
+            mine = self.cells[obj]
+            for path in set(cells) | set(mine):
+                theirs = cells[path] if path in cells else self._unwritten(obj, path, other.zero, mine.get(path))
+                ours = mine[path] if path in mine else self._unwritten(obj, path, self.zero, theirs)
+                if theirs is not ours:
+                    mine[path] = join(theirs, ours)
+
+    def _unwritten(self, obj: Obj, path: tuple, zero: set, bound: object) -> object:
+        """Return what a read of the unwritten cell ``path`` gives in a state whose zero objects are ``zero``."""
+        t = self.type_at(obj, path)
+        if obj in zero:
+            return Fraction(0) if ctype.is_float(t) else 0
+        if obj in self.lazy and isinstance(bound, Ptr) and bound.obj in self.lazy:
+            return bound
+        return Opaque(f"{Ptr(obj, path).describe()} is read before it is written", (obj, path))
+
     def clear(self, obj: Obj, path: tuple, zero: bool) -> None:
         """Forget every cell at or below ``path``; with ``zero`` the whole object reads 0 afterwards."""
         cells = self.cells[obj]
@@ -108,11 +153,22 @@ class Memory:
             self.zero.add(obj)
 
 
+class Snapshot(NamedTuple):
+    """A copy of a ``Memory``'s state (``Memory.snapshot``)."""
+
+    cells: dict
+    ctypes: dict
+    lazy: set
+    zero: set
+
+
 def convert(value: object, t: tuple | None) -> object:
     """Return ``value`` converted as C converts on assignment to type ``t`` (exact for reals)."""
     if t is None:
         return value
     if t[0] == "float":
+        if isinstance(value, CONDITIONS):
+            value = indicator(value)
         if isinstance(value, int):
             return Fraction(value)
         if t[1] == 4 and isinstance(value, Fraction):

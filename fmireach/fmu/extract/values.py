@@ -5,7 +5,12 @@ concrete), ``Fraction`` (a concrete ``double``, kept as the exact real it
 denotes), ``Expr`` (a symbolic real over state, input and parameter names),
 ``Ptr`` (an address path), ``FuncRef``, ``Aggregate`` (a struct copied as a
 whole), ``Text`` (a string literal), ``Opaque`` (a value the interpreter cannot
-know, carrying why) and ``SymCond`` (a comparison of symbolic reals).
+know, carrying why), ``SymCond`` (a comparison of symbolic reals) and
+``BoolOp`` (conditions joined by ``&&`` or ``||``).
+
+Where a condition depends on states or inputs, C's ``c ? a : b`` and the
+values an ``if`` stores become ``select(c, a, b)``: an ``ite`` node (nested
+ones for ``&&`` and ``||``), exact for reals.
 
 The interpreter computes with the reals the code denotes, not with its
 roundings: ``0.1`` is the Fraction of the double nearest 0.1 and ``a * b`` is
@@ -115,6 +120,86 @@ class SymCond:
         if self.op in ("<", "<="):
             return {"<": ">", "<=": ">="}[self.op], _expr.sub(self.rhs, self.lhs)
         return self.op, _expr.sub(self.lhs, self.rhs)
+
+
+@dataclass(frozen=True)
+class BoolOp:
+    """The conditions ``left && right`` (``op`` "and") or ``left || right`` ("or"), one at least symbolic."""
+
+    op: str
+    left: "SymCond | BoolOp"
+    right: "SymCond | BoolOp"
+
+    def negate(self) -> "BoolOp":
+        """Return the complementary condition (De Morgan, exact)."""
+        return BoolOp("or" if self.op == "and" else "and", self.left.negate(), self.right.negate())
+
+    def to_string(self) -> str:
+        """Return the condition with ``and``/``or`` between parenthesised parts."""
+        return f"({self.left.to_string()}) {self.op} ({self.right.to_string()})"
+
+    def comparisons(self) -> list[SymCond]:
+        """Return the comparisons the condition is built of, left to right."""
+        return [c for part in (self.left, self.right)
+                for c in (part.comparisons() if isinstance(part, BoolOp) else [part])]
+
+
+#: Values that are conditions on symbolic reals.
+CONDITIONS = (SymCond, BoolOp)
+
+
+class Unmergeable(ValueError):
+    """Raised by ``select`` for a condition an ``ite`` cannot express; the message says why."""
+
+
+def select(cond: SymCond | BoolOp, a: object, b: object) -> object:
+    """Return the value that is ``a`` where ``cond`` holds and ``b`` elsewhere (exact).
+
+    Reals give ``ite`` nodes; conditions the condition ``cond && a || !cond && b``;
+    the integers 1 and 0 (C's truth values) ``cond`` or its negation; equal
+    values themselves and an ``Opaque`` value itself. Other values that
+    differ (pointers, text) and equality tests of symbolic reals raise
+    ``Unmergeable``.
+    """
+    a, b = concrete(a), concrete(b)
+    if a is b or (type(a) is type(b) and not isinstance(a, Expr) and a == b):
+        return a
+    for v in (a, b):
+        if isinstance(v, Opaque):
+            return v
+    if isinstance(cond, BoolOp):
+        if cond.op == "and":
+            return select(cond.left, select(cond.right, a, b), b)
+        return select(cond.left, a, select(cond.right, a, b))
+    if cond.op in ("==", "!="):
+        raise Unmergeable(f"the equality test {cond.to_string()} of symbolic reals (an ite needs < or <=; "
+                          "an equality of reals holds on a set of measure zero)")
+    if isinstance(a, CONDITIONS) or isinstance(b, CONDITIONS):
+        if isinstance(a, int) and isinstance(b, CONDITIONS) and a in (0, 1):
+            return BoolOp("or", cond, b) if a else BoolOp("and", cond.negate(), b)
+        if isinstance(b, int) and isinstance(a, CONDITIONS) and b in (0, 1):
+            return BoolOp("or", cond.negate(), a) if b else BoolOp("and", cond, a)
+        if isinstance(a, CONDITIONS) and isinstance(b, CONDITIONS):
+            return BoolOp("or", BoolOp("and", cond, a), BoolOp("and", cond.negate(), b))
+    elif isinstance(a, int) and isinstance(b, int) and {a, b} == {0, 1}:
+        return cond if a else cond.negate()
+    elif isinstance(a, (int, Fraction, Expr)) and isinstance(b, (int, Fraction, Expr)):
+        return _expr.ite(cond.op, cond.lhs, cond.rhs, as_expr(a), as_expr(b))
+    raise Unmergeable(f"the values {_spell(a)} and {_spell(b)}, which differ between the branches "
+                      f"of {cond.to_string()}, are not reals")
+
+
+def _spell(v: object) -> str:
+    if isinstance(v, Ptr):
+        return f"pointer to {v.describe()}"
+    if isinstance(v, (Expr, SymCond, BoolOp)):
+        return v.to_string()
+    return repr(v)
+
+
+def indicator(cond: SymCond | BoolOp) -> Expr:
+    """Return the real 1 where ``cond`` holds, else 0 (a condition converted to ``double``)."""
+    return select(cond, Fraction(1), Fraction(0))
 
 
 def is_real(v: object) -> bool:

@@ -1,4 +1,4 @@
-/* Refusal case: a state-dependent branch (a when-clause / state event without event indicators). */
+/* A state-dependent branch without event indicators: the damping acts where theta <= 0 only (the hand-written Jacobian of fmi2Functions.c does not know it). */
 #include <math.h>
 #include "model.h"
 

@@ -1,0 +1,178 @@
+"""The symbolic C interpreter on branches over states: ternaries and merged ``if``s as ``ite`` nodes, fabs/fmin/fmax.
+
+Each C function is checked against the C semantics it denotes: the extracted
+expression, evaluated exactly (mpmath, 50 digits), equals the function
+computed in Python at points on both sides of every switching point and on it.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from fmireach.errors import FMUError
+from fmireach.expr import nodes, var
+from fmireach.fmu.extract import builtins
+from fmireach.fmu.extract.interpreter import Interpreter, Program
+from fmireach.fmu.extract.preprocess import parse_file
+from models.mpeval import mp_eval
+
+PROGRAM = r"""
+#include <math.h>
+void report_error(const char *message);
+
+double ternary(double x) { return x > 1 ? x : 2 * x; }
+double conjunction(double x, double y) { return x > 0 && y <= 1 ? x - y : x + y; }
+double disjunction(double x, double y) { return x < -1 || !(y < 2) ? 1.0 : y; }
+double saturate(double x, double lo, double hi) { return fmin(fmax(x, lo), hi); }
+double friction(double v, double c) { return -c * fabs(v) - (v > 0 ? 1 : v < 0 ? -1 : 0); }
+double stores(double x) {
+    double a = 1, b = 2, c;
+    if (x >= 0.5) { a = x; c = 3; } else { b = -x; c = 4; }
+    return a + b * c;
+}
+double nested(double x) {
+    double y;
+    if (x < 0) y = -1; else if (x < 1) y = x; else y = 1;
+    return y;
+}
+double both_return(double x) { if (x <= 2) return x * x; else return 4; }
+double flag(double x) { int on = x > 3; double k = on; return k * x + (on ? 1 : 0); }
+double root(double x) { return x > 0 ? sqrt(x) : 0; }
+double guard(double x) { if (x < -5) { report_error("too small"); } return x > 0 ? x : 0; }
+double equality(double x) { return x == 1 ? 0 : x; }
+double broken(double x) {
+    double s = 0;
+    for (int i = 0; i < 3; i++) { if (x > i) break; s += 1; }
+    return s;
+}
+double iterate(double x) { double y = x; while (y > 1) y = y / 2; return y; }
+double parameter(double x, double p) { return p > 0 ? x : -x; }
+"""
+
+
+@pytest.fixture(scope="module")
+def program(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("c")
+    (folder / "prog.c").write_text(PROGRAM)
+    return Program([parse_file(folder / "prog.c", folder, {})])
+
+
+def run(program, name, *args, parameters=None):
+    interp = Interpreter(program, builtins.library(), parameters=parameters)
+    return interp.call(name, list(args)), interp
+
+
+def check(expr, reference, points):
+    """Assert ``expr`` equals ``reference`` (a Python function of the same names) at every point, exactly."""
+    for env in points:
+        assert float(mp_eval(expr, env)) == pytest.approx(reference(**env), rel=1e-15, abs=1e-300), env
+
+
+def around(*switches, spread=(-0.5, -1e-9, 0.0, 1e-9, 0.5)):
+    """Return points on, just beside and away from each switching value."""
+    return sorted({s + d for s in switches for d in spread})
+
+
+X, Y = var("x"), var("y")
+
+
+def test_ternary_is_an_ite(program):
+    result, _ = run(program, "ternary", X)
+    assert result is nodes.ite(">", X, 1, X, 2 * X)
+    check(result, lambda x: x if x > 1 else 2 * x, [{"x": x} for x in around(1)])
+
+
+def test_and_or_not_are_nested_ites(program):
+    result, _ = run(program, "conjunction", X, Y)
+    assert result.kind == "ite" and result.variables() == {"x", "y"}
+    check(result, lambda x, y: x - y if x > 0 and y <= 1 else x + y,
+          [{"x": x, "y": y} for x in around(0) for y in around(1)])
+    result, _ = run(program, "disjunction", X, Y)
+    check(result, lambda x, y: 1.0 if x < -1 or not y < 2 else y,
+          [{"x": x, "y": y} for x in around(-1) for y in around(2)])
+
+
+def test_fmin_fmax_fabs_are_min_max_abs(program):
+    lo, hi = var("lo"), var("hi")
+    result, _ = run(program, "saturate", X, lo, hi)
+    assert result is nodes.minimum(nodes.maximum(X, lo), hi)
+    result, _ = run(program, "friction", var("v"), var("c"))
+    assert nodes.absolute(var("v")) in set(nodes.postorder([result]))
+    check(result, lambda v, c: -c * abs(v) - (1 if v > 0 else -1 if v < 0 else 0),
+          [{"v": v, "c": 0.3} for v in around(0)])
+
+
+def test_concrete_fabs_fmin_fmax_fold(program):
+    assert run(program, "saturate", 5, 0, 2)[0] == 2
+    assert run(program, "friction", -2, 1)[0] == -1
+
+
+def test_if_merges_every_cell_either_side_stores(program):
+    result, _ = run(program, "stores", X)
+    check(result, lambda x: x + 2 * 3 if x >= 0.5 else 1 + -x * 4, [{"x": x} for x in around(0.5)])
+    result, _ = run(program, "nested", X)
+    check(result, lambda x: -1 if x < 0 else x if x < 1 else 1, [{"x": x} for x in around(0, 1)])
+
+
+def test_a_return_both_sides_take_is_merged(program):
+    result, _ = run(program, "both_return", X)
+    assert result is nodes.ite("<=", X, 2, X * X, 4)
+
+
+def test_a_condition_stored_and_converted_to_double(program):
+    result, _ = run(program, "flag", X)
+    check(result, lambda x: (1.0 if x > 3 else 0.0) * x + (1 if x > 3 else 0), [{"x": x} for x in around(3)])
+
+
+def test_side_condition_implied_by_its_side_is_dropped(program):
+    result, interp = run(program, "root", X)
+    assert result is nodes.ite(">", X, 0, nodes.call("sqrt", X), 0)
+    assert interp.side_conditions == []
+
+
+def test_assertion_guard_stays_a_side_condition(program):
+    result, interp = run(program, "guard", X)
+    assert [c.to_string() for c, _ in interp.side_conditions] == ["x >= (-5)"]
+    assert result is nodes.ite(">", X, 0, X, 0)
+
+
+def test_parameter_condition_is_still_decided(program):
+    result, interp = run(program, "parameter", X, var("p"), parameters={"p": 2.0})
+    assert result is X and [c.to_string() for c, _ in interp.side_conditions] == ["p > 0"]
+
+
+def test_equality_of_symbolic_reals_is_refused_where_it_is_used(program):
+    result, _ = run(program, "equality", X)
+    assert not isinstance(result, nodes.Expr)
+    assert "equality test x == 1 of symbolic reals" in result.reason and "prog.c:" in result.reason
+
+
+def test_break_out_of_one_side_is_refused(program):
+    with pytest.raises(FMUError, match=r"a break in one side of the symbolic condition x > 0 and no jump in the "
+                                       r"other: the two paths cannot be merged \(a loop left on a condition over "
+                                       r"states or inputs: .*\) at prog\.c:\d+"):
+        run(program, "broken", X)
+
+
+def test_loop_on_a_symbolic_condition_is_refused(program):
+    with pytest.raises(FMUError, match=r"iteration on the symbolic condition x > 1 .* at prog\.c:\d+"):
+        run(program, "iterate", X)
+
+
+def test_state_dependent_branch_of_a_reference_fmu_is_an_ite_the_gate_checks(tmp_path):
+    """Hand-written Reference-layout C (no corpus FMU has one): damping where theta <= 0 only.
+
+    The binary's hand-written Jacobian (fmi2Functions.c) has the damping on
+    both sides, so the gate's Jacobian comparison refuses the model: it
+    compares on the side theta > 0 too.
+    """
+    from fmireach.fmu.extract import cross_check, extract
+    from models.pendulum import pendulum
+
+    fmu = pendulum(tmp_path, equations="equations_event.c")
+    ode = extract(fmu)
+    der = ode.derivatives["omega"]
+    assert der.kind == "ite" and der.value == "<" and der.args[0] is nodes.const(0) and der.args[1] is var("theta")
+    with pytest.raises(FMUError, match=r"directional derivatives differ from the extracted Jacobian: "
+                                       r"d der\(omega\) / d omega"):
+        cross_check(fmu, ode)
