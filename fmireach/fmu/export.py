@@ -49,6 +49,16 @@ another pass, which updates the relation (and fires a when it makes true); other
 pass ends the event. Discrete variables are locals of ``variability="discrete"``.
 Co-simulation handles an event at the end of the internal step in which its relation
 changes, as the Reference FMUs do.
+
+Piecewise equations (docs/modelica.md, "Branches, saturation and tables"): a relation is a C
+comparison feeding a ternary, ``min max abs`` are ``fmin fmax fabs``, ``sign`` and
+``semiLinear`` the ternaries of their Modelica definitions, a table a call of one static C
+function per table (the breakpoint search unrolled into ternaries, then the segment's formula
+``y0 + (y1 - y0) * (u - x0) / (x1 - x0)`` in that order). Each relation of ``Model.relations``
+(not inside noEvent/smooth, not over parameters alone) has an event indicator after the
+when-equations' ones, the difference of its sides as for a when-condition; the equations read
+every relation on the current values, so the event update has nothing to do for them: the
+indicators only let an integrator locate the switch.
 """
 
 from __future__ import annotations
@@ -69,7 +79,8 @@ from lxml import etree
 
 from fmireach.errors import FMUError, InputError
 from fmireach.fmu import modelica
-from fmireach.fmu.modelica import Call, Expr, Model, Name, Neg, Number
+from fmireach.fmu.modelica import (Builtin, Call, Expr, If, Logical, Model, Name, Neg, Not, Number, Relation,
+                                   Table)
 from fmireach.version import __version__
 
 #: Default largest internal step of the co-simulation RK4 integrator (seconds).
@@ -91,27 +102,96 @@ def c_literal(value: float) -> str:
     return text
 
 
-def c_expression(expr: Expr) -> str:
-    """Return the fully parenthesised C expression of a model expression over ``M(name)`` and ``comp->time``."""
+_C_LOGICAL = {"and": "&&", "or": "||"}
+
+
+def c_expression(expr: Expr, tables: dict[Table, str] | None = None) -> str:
+    """Return the fully parenthesised C expression of a model expression over ``M(name)`` and ``comp->time``.
+
+    A relation is a C comparison, an if-expression a ternary ``(c ? a : b)``,
+    ``min max abs`` are ``fmin fmax fabs``, ``sign`` and ``semiLinear`` the
+    ternaries of their Modelica definitions; a table is a call of the C
+    function ``tables`` names for it (``_tables_c``).
+    """
+    def c(e: Expr) -> str:
+        return c_expression(e, tables)
+
     if isinstance(expr, Number):
         return c_literal(expr.value)
     if isinstance(expr, Name):
         return "comp->time" if expr.name == modelica.TIME else f"M({expr.name})"
     if isinstance(expr, Neg):
-        return f"(-{c_expression(expr.arg)})"
+        return f"(-{c(expr.arg)})"
     if isinstance(expr, Call):
-        return f"{expr.func}({c_expression(expr.arg)})"
+        return f"{expr.func}({c(expr.arg)})"
+    if isinstance(expr, Relation):
+        return f"({c(expr.left)} {expr.op} {c(expr.right)})"
+    if isinstance(expr, Logical):
+        return f"({c(expr.left)} {_C_LOGICAL[expr.op]} {c(expr.right)})"
+    if isinstance(expr, Not):
+        return f"(!{c(expr.arg)})"
+    if isinstance(expr, If):
+        return f"({c(expr.condition)} ? {c(expr.then)} : {c(expr.otherwise)})"
+    if isinstance(expr, Builtin):
+        args = [c(a) for a in expr.args]
+        if expr.func == "sign":
+            return f"(({args[0]} > 0.0) ? 1.0 : (({args[0]} < 0.0) ? -1.0 : 0.0))"
+        if expr.func == "semiLinear":
+            x, positive, negative = args
+            return f"(({x} >= 0.0) ? ({positive} * {x}) : ({negative} * {x}))"
+        return f"f{expr.func}({', '.join(args)})"
+    if isinstance(expr, Table):
+        return f"{tables[expr]}({c(expr.arg)})"
     if expr.op == "^":
-        return f"pow({c_expression(expr.left)}, {c_expression(expr.right)})"
-    return f"({c_expression(expr.left)} {expr.op} {c_expression(expr.right)})"
+        return f"pow({c(expr.left)}, {c(expr.right)})"
+    return f"({c(expr.left)} {expr.op} {c(expr.right)})"
+
+
+def _model_tables(model: Model) -> dict[Table, str]:
+    """Return the C function name of each table the model calls (``_t1``, ...), in the order of the equations."""
+    found: dict[Table, str] = {}
+    rhs = [eq.rhs for eq in model.bound + model.algebraic] + list(model.derivatives.values())
+    rhs += [e for when in model.whens for e in (when.left, when.right)]
+    rhs += [e for when in model.whens for _, e in when.reinits + when.assignments]
+    for e in rhs:
+        for table in modelica.table_calls(e):
+            found.setdefault(table, f"_t{len(found) + 1}")
+    return found
+
+
+def _tables_c(functions: dict[Table, str]) -> str:
+    """Return the C function of each table (``_t1(u)``, ...): the breakpoint search unrolled, then the formula.
+
+    The search compares ``u`` with the inner breakpoints in turn (the first
+    segment below ``x[1]``, the last above ``x[n - 2]``; a hold table returns
+    its end values outside ``[x[0], x[n - 1]]`` first), one ternary per
+    breakpoint; the segment's value is ``y[i] + (y[i + 1] - y[i])*(u - x[i])/(x[i
+    + 1] - x[i])`` over the literal data, in that order. Empty without tables.
+    """
+    text = ""
+    for table, name in functions.items():
+        xs, ys = [c_literal(v) for v in table.xs], [c_literal(v) for v in table.ys]
+        pieces = [f"(u > {xs[-1]}) ? {ys[-1]}"] if table.hold else []
+        if table.hold:
+            pieces.insert(0, f"(u < {xs[0]}) ? {ys[0]}")
+        segments = [f"({ys[i]} + ({ys[i + 1]} - {ys[i]}) * (u - {xs[i]}) / ({xs[i + 1]} - {xs[i]}))"
+                    for i in range(len(xs) - 1)]
+        pieces += [f"(u < {xs[i + 1]}) ? {segment}" for i, segment in enumerate(segments[:-1])]
+        search = "\n        : ".join(pieces + [segments[-1]])
+        text += (f"/* {table.func}(u, {{{', '.join(xs)}}}, {{{', '.join(ys)}}}) */\n"
+                 f"static double {name}(double u) {{\n    return {search};\n}}\n\n")
+    return text
 
 
 class _Layout:
     """Value references and C members of a model: time first, each state followed by its derivative, indicators last.
 
     ``indicators`` names the event-indicator variables (``_z1``, ...), one
-    per when-equation, and ``relations`` the C members that keep each
-    when-condition's value between events (``_c1``, ..., no variables).
+    per when-equation, then one per relation of ``Model.relations``
+    (``switches``, the indicators of the relations among them), and
+    ``relations`` the C members that keep each when-condition's value between
+    events (``_c1``, ..., no variables); ``tables`` names the C arrays of each
+    table.
     """
 
     def __init__(self, model: Model) -> None:
@@ -119,8 +199,10 @@ class _Layout:
             raise InputError(f"model {model.name}: no der(x) equation; the exporter needs at least one state")
         # (FMI name, C member, declaration or None for time and derivatives)
         declared = {d.name for d in model.declarations}
-        self.indicators = [f"_z{i + 1}" for i in range(len(model.whens))]
+        self.indicators = [f"_z{i + 1}" for i in range(len(model.whens) + len(model.relations))]
+        self.switches = self.indicators[len(model.whens):]
         self.relations = [f"_c{i + 1}" for i in range(len(model.whens))]
+        self.tables = _model_tables(model)
         generated = [(f"der_{x}", "a derivative") for x in model.states]
         generated += [(z, "an event indicator") for z in self.indicators]
         generated += [(c, "a when-condition's value") for c in self.relations]
@@ -147,7 +229,7 @@ def _config_h(model: Model, layout: _Layout, guid: str, solver_step: float) -> s
         f"#define MODEL_IDENTIFIER {model.name}\n"
         f'#define INSTANTIATION_TOKEN "{guid}"\n\n'
         "#define CO_SIMULATION\n#define MODEL_EXCHANGE\n\n"
-        f"#define NX {len(model.states)}\n#define NZ {len(model.whens)}\n\n"
+        f"#define NX {len(model.states)}\n#define NZ {len(layout.indicators)}\n\n"
         "#define GET_FLOAT64\n#define SET_FLOAT64\n\n"
         f"#define FIXED_SOLVER_STEP {c_literal(solver_step)}\n\n"
         f"typedef enum {{\n{enum}\n}} ValueReference;\n\n"
@@ -166,12 +248,16 @@ def _model_c(model: Model, layout: _Layout) -> str:
     bound, recompute = "", ""
     if model.bound:
         bound = ("static void calculateParameters(ModelInstance *comp) {\n"
-                 + "\n".join(f"    M({eq.target}) = {c_expression(eq.rhs)};" for eq in model.bound) + "\n}\n\n")
+                 + "\n".join(f"    M({eq.target}) = {c_expression(eq.rhs, layout.tables)};" for eq in model.bound)
+                 + "\n}\n\n")
         starts += "\n    calculateParameters(comp);"
         recompute = "\n            calculateParameters(comp);"
-    values = [f"    M({eq.target}) = {c_expression(eq.rhs)};" for eq in model.algebraic]
-    values += [f"    M(der_{x}) = {c_expression(rhs)};" for x, rhs in model.derivatives.items()]
-    values += [f"    M({z}) = {c_expression(when.indicator)};" for z, when in zip(layout.indicators, model.whens)]
+    values = [f"    M({eq.target}) = {c_expression(eq.rhs, layout.tables)};" for eq in model.algebraic]
+    values += [f"    M(der_{x}) = {c_expression(rhs, layout.tables)};" for x, rhs in model.derivatives.items()]
+    values += [f"    M({z}) = {c_expression(when.indicator, layout.tables)};"
+               for z, when in zip(layout.indicators, model.whens)]
+    values += [f"    M({z}) = {c_expression(modelica.indicator(r.op, r.left, r.right), layout.tables)};"
+               for z, r in zip(layout.switches, model.relations)]
     get_cases = "\n".join(
         f"        case vr_{member}:\n            *value = {'comp->time' if member == 'time' else f'M({member})'};\n"
         "            return OK;"
@@ -189,7 +275,7 @@ def _model_c(model: Model, layout: _Layout) -> str:
     return (
         f"/* {model.name}: generated by fmireach {__version__} from the Modelica model. */\n"
         "#include <math.h>\n\n#include \"config.h\"\n#include \"model.h\"\n\n"
-        f"{bound}void setStartValues(ModelInstance *comp) {{\n{starts}\n}}\n\n"
+        f"{_tables_c(layout.tables)}{bound}void setStartValues(ModelInstance *comp) {{\n{starts}\n}}\n\n"
         "void calculateValues(ModelInstance *comp) {\n" + "\n".join(values) + "\n}\n\n"
         "Status getFloat64(ModelInstance *comp, ValueReference vr, double *value) {\n"
         f"    switch (vr) {{\n{get_cases}\n        default:\n            return Error;\n    }}\n}}\n\n"
@@ -206,7 +292,23 @@ def _model_c(model: Model, layout: _Layout) -> str:
 
 
 def _events_c(model: Model, layout: _Layout) -> str:
-    """Return the event functions of ``model.c``: indicators, the relations' first values, the event update."""
+    """Return the event functions of ``model.c``: indicators, the relations' first values, the event update.
+
+    The indicators of if-conditions' relations only let an integrator locate
+    where a relation changes: the equations evaluate every relation on the
+    current values, so the event update has nothing to do for them.
+    """
+    get_z = "\n".join(f"    z[{i}] = M({z});" for i, z in enumerate(layout.indicators))
+    if not model.whens and model.relations:
+        return (
+            "/* The indicators of the if-conditions' relations: the equations read every relation on the current\n"
+            "   values, so an event only tells the integrator where one changes; its update has nothing to do. */\n"
+            "void getEventIndicators(ModelInstance *comp, double z[], size_t nz) {\n"
+            f"    (void)nz;\n    calculateValues(comp);\n{get_z}\n}}\n\n"
+            "void initializeEvents(ModelInstance *comp) {\n    (void)comp;\n}\n\n"
+            "bool eventUpdate(ModelInstance *comp) {\n    (void)comp;\n    return false;\n}\n\n"
+            "bool relationsChanged(ModelInstance *comp) {\n    (void)comp;\n    return false;\n}\n"
+        )
     if not model.whens:
         return (
             "void getEventIndicators(ModelInstance *comp, double z[], size_t nz) {\n"
@@ -215,7 +317,6 @@ def _events_c(model: Model, layout: _Layout) -> str:
             "bool eventUpdate(ModelInstance *comp) {\n    (void)comp;\n    return false;\n}\n\n"
             "bool relationsChanged(ModelInstance *comp) {\n    (void)comp;\n    return false;\n}\n"
         )
-    get_z = "\n".join(f"    z[{i}] = M({z});" for i, z in enumerate(layout.indicators))
     first = "\n".join(f"    if (M({z}) <= 0.0) {{\n        M({c}) = 1;\n    }} else {{\n        M({c}) = 0;\n    }}"
                       for z, c in zip(layout.indicators, layout.relations))
     changed = [name for when in model.whens for name, _ in when.reinits + when.assignments]
@@ -322,7 +423,7 @@ def model_description(model: Model, fmi_version: str = "2") -> bytes:
     root.set("generationTool", f"fmireach {__version__}")
     root.set("variableNamingConvention", "flat")
     if fmi_version == "2":
-        root.set("numberOfEventIndicators", str(len(model.whens)))
+        root.set("numberOfEventIndicators", str(len(layout.indicators)))
     for tag in ("ModelExchange", "CoSimulation"):
         interface = etree.SubElement(root, tag, modelIdentifier=model.name)
         if tag == "CoSimulation":
@@ -357,6 +458,13 @@ def _variable_attributes(name: str, d: modelica.Declaration | None, layout: _Lay
     attributes = {"name": name, "valueReference": str(layout.vr[name])}
     if d is None and name == "time":
         attributes.update(causality="independent", variability="continuous")
+        return attributes
+    if name in layout.switches:
+        relation = model.relations[layout.switches.index(name)]
+        holds = "<= 0" if relation.op.endswith("=") else "< 0"
+        attributes.update(description=f"event indicator of the relation '{relation.op}' of an if-condition on line "
+                                      f"{relation.line}: the relation holds where this is {holds}",
+                          causality="local", variability="continuous", initial="calculated")
         return attributes
     if name in layout.indicators:
         when = model.whens[layout.indicators.index(name)]

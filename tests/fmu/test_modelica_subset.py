@@ -190,6 +190,61 @@ def _tank(fmu, tmp_path):
     assert abs(result["h"][-1] - 2 * math.exp(-0.2 * (6.0 - t1))) < 1e-6
 
 
+def _indicators(fmu: Path) -> int:
+    return read_model_description(fmu).event_indicator_count
+
+
+def _around(values, rng, n: int = 3) -> list[float]:
+    """Return each value, its two neighbouring doubles and points 1e-9 and further away on both sides."""
+    out = []
+    for value in values:
+        out += [value, np.nextafter(value, -np.inf), np.nextafter(value, np.inf)]
+        out += [value + s * d for s in (-1, 1) for d in (1e-9, *rng.uniform(1e-3, 0.5, n))]
+    return out
+
+
+def _friction(fmu, tmp_path):
+    # f is u saturated to [-1.5, 1.5]; Coulomb friction 0.6 sign(v), viscous 0.4 v, mass 2
+    assert _indicators(fmu) == 4  # u > fmax, u < -fmax, v > 0, v < 0
+    rng = np.random.default_rng(11)
+    with _binary(fmu, tmp_path) as binary:
+        for u in _around([-1.5, 1.5, 0.0], rng):
+            for v in _around([0.0], rng, 1):
+                x = rng.uniform(-2, 2)
+                f = 1.5 if u > 1.5 else (-1.5 if u < -1.5 else u)
+                friction = 0.6 if v > 0 else (-0.6 if v < 0 else 0.0)
+                assert _derivatives(binary, 0.0, [x, v], {"u": u}) == [v, (f - 0.4 * v - friction) / 2.0]
+
+
+def _nonsmooth(fmu, tmp_path):
+    assert _indicators(fmu) == 1  # x > 1; v < 0 is under noEvent, smooth() holds no relation
+    rng = np.random.default_rng(12)
+    with _binary(fmu, tmp_path) as binary:
+        for x in _around([-0.5, 0.0, 0.5, 1.0], rng):
+            for v, u in zip(_around([0.0], rng, 1), _around([-1.0, 1.0], rng, 1)):
+                spring = x if x >= 0 else 0.1 * x
+                sign = 1.0 if v > 0 else (-1.0 if v < 0 else 0.0)
+                push = -1.0 if x > 1 and not v < 0 else 0.0
+                expected = min(max(u, -1.0), 1.0) - 3.0 * spring - 0.2 * sign * abs(v) + push + max(abs(x) - 0.5, 0.0)
+                assert _derivatives(binary, 0.0, [x, v], {"u": u}) == [v, expected]
+
+
+def _table(fmu, tmp_path):
+    assert _indicators(fmu) == 0  # tables generate no events
+
+    def linear(h, xs, ys):
+        i = max(0, min(len(xs) - 2, sum(1 for b in xs if b <= h) - 1))
+        return ys[i] + (ys[i + 1] - ys[i]) * (h - xs[i]) / (xs[i + 1] - xs[i])
+
+    rng = np.random.default_rng(13)
+    with _binary(fmu, tmp_path) as binary:
+        for h, T in zip(_around([-0.5, 0.0, 0.5, 1.0, 2.0, 3.0], rng), _around([10.0, 15.0, 20.0, 25.0, 30.0], rng)):
+            qin = rng.uniform(0, 1)
+            q = linear(h, (0.0, 0.5, 1.0, 2.0), (0.0, 0.4, 0.6, 0.8))
+            power = 2.0 if T < 15 else (-1.0 if T > 25 else linear(T, (15.0, 20.0, 25.0), (2.0, 1.0, -1.0)))
+            assert _derivatives(binary, 0.0, [h, T], {"qin": qin}) == [(qin - q) / 2.0, power - 0.05 * (T - 18)]
+
+
 CLOSED_FORMS = {
     "basic": _basic,
     "time": _time,
@@ -201,11 +256,14 @@ CLOSED_FORMS = {
     "bound_parameters": _bound_parameters,
     "linear_der": _linear_der,
     "bindings": _bindings,
+    "friction": _friction,
+    "nonsmooth": _nonsmooth,
+    "table": _table,
     "bouncing": _bouncing,
     "tank": _tank,
 }
 
-REFUSED = ("if_expression", "if_equation", "relation", "nonsmooth", "elsewhen", "when_vector", "when_and",
+REFUSED = ("if_equation", "relation", "event_function", "table_data", "table_function", "elsewhen", "when_vector", "when_and",
            "when_in_if", "sample", "initial", "terminal", "reinit", "pre", "algorithm", "assignment", "initial_equation", "connect", "component", "extends", "array", "for",
            "integer", "boolean", "function", "package", "dotted_name", "two_ders", "nonlinear_der", "implicit",
            "parameter_cycle", "parameter_reads_state", "start_reads_parameter")
@@ -227,11 +285,12 @@ def test_accepted_example_exports_validates_extracts_and_computes_its_closed_for
     source.write_text(text, encoding="utf-8")
     fmu = export.export_file(source, tmp_path / f"{model_name}.fmu", version)
     assert validate_fmu(str(fmu)) == []
-    if modelica.read(source).whens:
+    model = modelica.read(source)
+    if model.whens:
         if version == "2":  # the hybrid extraction drives FMI 2 model exchange
             automaton = extract_hybrid(fmu)
             assert cross_check_hybrid(fmu, automaton).max_rel_err == 0.0
-    else:
+    elif not model.relations:
         assert cross_check(fmu, extract(fmu)).passed
     CLOSED_FORMS[name](fmu, tmp_path)
 

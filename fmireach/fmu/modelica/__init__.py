@@ -60,12 +60,14 @@ expression tree) and ``model`` (the ``Model`` it produces).
 """
 
 from fmireach.fmu.modelica.check import parse, read
-from fmireach.fmu.modelica.expr import FUNCTIONS, TIME, Binary, Call, Expr, Name, Neg, Number, evaluate, names
-from fmireach.fmu.modelica.model import RELATIONS, Declaration, Equation, Model, When
+from fmireach.fmu.modelica.expr import (BUILTINS, FUNCTIONS, TIME, Binary, Builtin, Call, Expr, If, Logical, Name, Neg,
+                                        Not, Number, Relation, Table, evaluate, names, relations, table_calls)
+from fmireach.fmu.modelica.model import RELATIONS, Declaration, Equation, Model, When, indicator
 from fmireach.fmu.modelica.parser import ATTRIBUTES, SI_PACKAGES
 from fmireach.fmu.modelica.parser import Parser as _Parser  # the tests of the lexer read its tokens
 
 __all__ = [
-    "ATTRIBUTES", "FUNCTIONS", "SI_PACKAGES", "TIME", "Binary", "Call", "Declaration", "Equation", "Expr", "Model",
-    "Name", "Neg", "Number", "RELATIONS", "When", "evaluate", "names", "parse", "read",
+    "ATTRIBUTES", "BUILTINS", "FUNCTIONS", "SI_PACKAGES", "TIME", "Binary", "Builtin", "Call", "Declaration",
+    "Equation", "Expr", "If", "Logical", "Model", "Name", "Neg", "Not", "Number", "RELATIONS", "Relation", "Table",
+    "When", "evaluate", "indicator", "names", "parse", "read", "relations", "table_calls",
 ]

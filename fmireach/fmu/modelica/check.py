@@ -14,8 +14,8 @@ import math
 from pathlib import Path
 
 from fmireach.errors import InputError
-from fmireach.fmu.modelica.expr import (TIME, Binary, Call, Der, Expr, Name, Neg, Number, der_states, evaluate, names,
-                                        pre_names, substitute, without_pre)
+from fmireach.fmu.modelica.expr import (TIME, Expr, Name, Number, der_states, evaluate, names, pre_names, relations,
+                                        substitute, without_pre)
 from fmireach.fmu.modelica.lexer import Token, error_at
 from fmireach.fmu.modelica.model import Declaration, Equation, Model, When
 from fmireach.fmu.modelica.parser import Parser, RawDeclaration, RawWhen
@@ -100,7 +100,7 @@ class _Checker:
             if raw.prefix == "constant":
                 continue
             values = {key: self.number(key_token, value, self.constants, f"{key} of {name!r}")
-                      if isinstance(value, (Number, Name, Neg, Binary, Call, Der)) else value
+                      if not isinstance(value, (str, bool)) else value
                       for key, (key_token, value) in raw.attributes.items()}
             start = values["start"].value if "start" in values else None
             kind = raw.prefix or "local"
@@ -214,8 +214,15 @@ def parse(text: str, source: str = "<model>") -> Model:
     parameters = _sort(bound, {n: checker.raws[n].token for n in bound}, source, "parameters")
     state_order = [d.name for d in declared if d.kind == "state"]
     whens = _whens(raw_whens, by_name, constants, source)
-    return Model(name, description, tuple(declared), tuple(order), {x: derivatives[x] for x in state_order},
-                 tuple(parameters), whens)
+    ordered = {x: derivatives[x] for x in state_order}
+    fixed = {d.name for d in declared if d.kind in ("parameter", "calculatedParameter")}
+    switching = {}
+    for rhs in [eq.rhs for eq in order] + list(ordered.values()):
+        for relation in relations(rhs):
+            if relation.event and not (names(relation.left) | names(relation.right)) <= fixed:
+                switching.setdefault(relation, relation)
+    return Model(name, description, tuple(declared), tuple(order), ordered, tuple(parameters), whens,
+                 tuple(switching))
 
 
 def _whens(raws: list[RawWhen], by_name: dict[str, Declaration], constants: dict[str, Expr],

@@ -8,10 +8,25 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from fmireach.fmu.modelica.expr import TIME, Binary, Expr, Neg, Number, evaluate
+from fmireach.fmu.modelica.expr import TIME, Binary, Expr, Neg, Number, Relation, evaluate
 
-#: The relations a when-condition may be, each with the side its indicator is written from (``indicator``).
+#: The relations a when-condition or an if-condition may be, each with the side its indicator is written from
+#: (``indicator``).
 RELATIONS = ("<", "<=", ">", ">=")
+
+
+def indicator(op: str, left: Expr, right: Expr) -> Expr:
+    """Return z with ``left op right`` true exactly where z <= 0 (off the surface z = 0): left - right or right - left.
+
+    ``<`` and ``<=`` give ``left - right``, ``>`` and ``>=`` ``right - left``
+    (``left`` and ``-left`` against a literal 0), the difference of the sides
+    that OpenModelica and Dymola give their zero-crossing functions.
+    """
+    if right == Number(0.0, "0"):
+        return left if op in ("<", "<=") else Neg(left)
+    if op in ("<", "<="):
+        return Binary("-", left, right)
+    return Binary("-", right, left)
 
 
 @dataclass(frozen=True)
@@ -66,17 +81,11 @@ class When:
 
     @property
     def indicator(self) -> Expr:
-        """Return z with the relation true exactly where z <= 0 (off the surface z = 0): left - right or right - left.
+        """Return z with the relation true exactly where z <= 0 (see ``indicator``).
 
-        ``<`` and ``<=`` give ``left - right``, ``>`` and ``>=`` ``right - left``
-        (``left`` and ``-left`` against a literal 0):
-        the when fires when z falls to 0, FMI's crossing from z > 0 to z <= 0.
+        The when fires when z falls to 0, FMI's crossing from z > 0 to z <= 0.
         """
-        if self.right == Number(0.0, "0"):
-            return self.left if self.op in ("<", "<=") else Neg(self.left)
-        if self.op in ("<", "<="):
-            return Binary("-", self.left, self.right)
-        return Binary("-", self.right, self.left)
+        return indicator(self.op, self.left, self.right)
 
 
 @dataclass(frozen=True)
@@ -88,7 +97,10 @@ class Model:
     ``derivatives`` maps each state (declaration order) to its right-hand side;
     ``bound`` computes the calculated parameters from the others, in
     dependency order; ``whens`` are the when-equations in source order (their
-    events). Constants are already replaced by their values.
+    events); ``relations`` are the relations of if-conditions that generate
+    events (not inside noEvent() or smooth(), not over parameters alone), each
+    once, in the order the equations compute them: each has an event indicator
+    in the FMU. Constants are already replaced by their values.
     """
 
     name: str
@@ -98,6 +110,7 @@ class Model:
     derivatives: dict[str, Expr]
     bound: tuple[Equation, ...] = ()
     whens: tuple[When, ...] = ()
+    relations: tuple[Relation, ...] = ()
 
     def of_kind(self, kind: str) -> tuple[Declaration, ...]:
         """Return the declarations of one kind, in source order."""

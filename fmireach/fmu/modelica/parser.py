@@ -11,10 +11,13 @@ import math
 from dataclasses import dataclass
 
 from fmireach.errors import InputError
-from fmireach.fmu.modelica.expr import FUNCTIONS, TIME, Binary, Call, Der, Expr, Name, Neg, Number, Pre
+from fmireach.fmu.modelica import tables
+from fmireach.fmu.modelica.expr import (BUILTINS, CONDITIONS, FUNCTIONS, TIME, Binary, Builtin, Call, Der, Expr, If,
+                                        Logical, Name, Neg, Not, Number, Pre, Relation, Table, without_events)
 from fmireach.fmu.modelica.lexer import KEYWORDS, Token, error_at, expected_at, string_value, tokenize
 from fmireach.fmu.modelica.model import RELATIONS
-from fmireach.fmu.modelica.refusals import (ARRAYS, DISCRETE_PREFIX, ENCLOSURES, FLATTEN, OUTSIDE, OUTSIDE_FUNCTIONS,
+from fmireach.fmu.modelica.refusals import (ARRAYS, BOOLEAN_LITERAL, BOOLEAN_VALUE, DISCRETE_PREFIX, EQUALITY, FLATTEN,
+                                            IF_EQUATION, IF_IN_ARITHMETIC, NOT_CONDITION, OUTSIDE, OUTSIDE_FUNCTIONS,
                                             RELATION, WHEN_EQUALITY, WHEN_IN_IF, WHEN_NESTED, WHEN_ONE_RELATION,
                                             WHEN_VECTOR)
 
@@ -25,7 +28,7 @@ SI_PACKAGES = ("Modelica.Units.SI", "Modelica.SIunits")
 ATTRIBUTES = ("start", "fixed", "min", "max", "nominal", "unit", "displayUnit", "quantity", "stateSelect")
 
 # Names that would clash in generated C, in FMI ("time") or in Modelica.
-_RESERVED = KEYWORDS | set(FUNCTIONS) | {
+_RESERVED = KEYWORDS | set(FUNCTIONS) | set(BUILTINS) | set(tables.DEFINITIONS) | {"noEvent", "smooth"} | {
     "time", "Real", "Integer", "Boolean", "String", "auto", "case", "char", "const", "continue", "default", "do",
     "double", "enum", "extern", "float", "goto", "inline", "int", "long", "register", "restrict", "short",
     "signed", "sizeof", "static", "struct", "switch", "typedef", "union", "unsigned", "void", "volatile",
@@ -66,6 +69,9 @@ class Parser:
         self.imports: dict[str, str] = {}
         # inside a when-equation's body, where pre() may be read
         self.in_when = False
+        # the table functions the model declares, and the calls of them (checked at the end of the model)
+        self.functions: set[str] = set()
+        self.table_calls: list[Token] = []
 
     def fail(self, expected: str, token: Token | None = None) -> None:
         token = token or self.peek()
@@ -191,12 +197,21 @@ class Parser:
                 in_equations = False
             elif self.at("initial") and self.at("equation", "algorithm", ahead=1):
                 self.refuse_outside(token)
+            elif self.at("function") and not in_equations:
+                function, self.pos = tables.read_definition(self.tokens, self.pos, self.source)
+                if function in self.functions:
+                    raise self.error(token, f"function {function} is declared twice")
+                self.functions.add(function)
             elif in_equations and self.at("when"):
                 whens.append(self.when())
             elif in_equations:
                 equations.append(self.equation())
             else:
                 declarations.extend(self.element())
+        for call in self.table_calls:
+            if call.text not in self.functions:
+                raise self.error(call, f"{call.text}() is called but not declared: copy its definition from "
+                                       "docs/modelica.md into the model, among the declarations")
         self.next()
         end_name = self.identifier(f"'{name.text}' after 'end'")
         if end_name.text != name.text:
@@ -319,7 +334,7 @@ class Parser:
         if self.at("if"):
             if self._if_holds_when():
                 raise self.error(first, WHEN_IN_IF)
-            raise self.error(first, f"if-equations are not in the subset yet: their branches need {ENCLOSURES}")
+            raise self.error(first, IF_EQUATION)
         self.refuse_outside(first)
         if first.kind == "name" and self.at("(", ahead=1):
             self.refuse_outside(first, OUTSIDE_FUNCTIONS)
@@ -406,39 +421,117 @@ class Parser:
             raise self.error(token, RELATION)
         if token.kind == "name" and token.text in ("and", "or"):
             raise self.error(token, RELATION)
+        self.array_operator(token)
+
+    def array_operator(self, token: Token) -> None:
         if token.kind == "symbol" and (token.text.startswith(".") and len(token.text) == 2 or token.text == ":"):
             raise self.error(token, ARRAYS)
 
+    def real(self, token: Token, expr: Expr | None) -> Expr:
+        """Return ``expr``, refusing a condition where a value is needed (``token`` is where it starts)."""
+        if isinstance(expr, CONDITIONS):
+            raise self.error(token, BOOLEAN_VALUE)
+        return expr
+
+    def boolean(self, token: Token, expr: object) -> object:
+        """Return ``expr``, refusing a value where a condition is needed."""
+        if not isinstance(expr, CONDITIONS):
+            raise self.error(token, NOT_CONDITION)
+        return expr
+
     def expression(self) -> Expr:
-        result = self.arithmetic()
-        self.relation_or_array(self.peek())
+        """Return a Real expression: an if-expression or an arithmetic one (conditions only inside if)."""
+        first = self.peek()
+        result = self.real(first, self.any_expression())
+        self.array_operator(self.peek())
         return result
+
+    def any_expression(self) -> object:
+        """Return an if-expression or a logical expression (a value or a condition)."""
+        return self.if_expression() if self.at("if") else self.logical()
+
+    # if ::= if condition then expression {elseif condition then expression} else expression
+    def if_expression(self) -> Expr:
+        self.next()
+        condition = self.condition()
+        self.expect("then", "'then' after the if-condition")
+        then = self.expression()
+        if self.at("elseif"):
+            return If(condition, then, self.if_expression())
+        self.expect("else", "'else' or 'elseif': an if-expression has an else branch")
+        return If(condition, then, self.expression())
+
+    def condition(self) -> object:
+        first = self.peek()
+        return self.boolean(first, self.any_expression())
+
+    # logical ::= term {or term};  term ::= factor {and factor};  factor ::= [not] relation
+    def logical(self) -> object:
+        first = self.peek()
+        result = self.logical_term()
+        while self.at("or"):
+            self.next()
+            right = self.peek()
+            result = Logical("or", self.boolean(first, result), self.boolean(right, self.logical_term()))
+        return result
+
+    def logical_term(self) -> object:
+        first = self.peek()
+        result = self.logical_factor()
+        while self.at("and"):
+            self.next()
+            right = self.peek()
+            result = Logical("and", self.boolean(first, result), self.boolean(right, self.logical_factor()))
+        return result
+
+    def logical_factor(self) -> object:
+        if self.accept("not"):
+            first = self.peek()
+            return Not(self.boolean(first, self.relation()))
+        return self.relation()
+
+    def relation(self) -> object:
+        first = self.peek()
+        left = self.arithmetic()
+        op = self.peek()
+        if op.kind == "symbol" and op.text in ("==", "<>"):
+            raise self.error(op, EQUALITY)
+        if op.kind != "symbol" or op.text not in RELATIONS:
+            return left
+        self.next()
+        right_token = self.peek()
+        right = self.real(right_token, self.arithmetic())
+        return Relation(op.text, self.real(first, left), right, True, op.line)
 
     def arithmetic(self) -> Expr:
         """Return ``[+|-] term {(+|-) term}``; what follows it is for the caller to check."""
-        if self.at("if"):
-            raise self.error(self.peek(), OUTSIDE["if"])
+        first = self.peek()
         if self.accept("-"):
-            result: Expr = Neg(self.term())
+            result: Expr = Neg(self.real(self.peek(), self.term()))
         else:
             self.accept("+")
             result = self.term()
         while self.peek().kind == "symbol" and self.peek().text in ("+", "-"):
             op = self.next().text
-            result = Binary(op, result, self.term())
+            right = self.peek()
+            result = Binary(op, self.real(first, result), self.real(right, self.term()))
         return result
 
     def term(self) -> Expr:
+        first = self.peek()
         result = self.factor()
         while self.peek().kind == "symbol" and self.peek().text in ("*", "/"):
             op = self.next().text
-            result = Binary(op, result, self.factor())
+            right = self.peek()
+            result = Binary(op, self.real(first, result), self.real(right, self.factor()))
         return result
 
     def factor(self) -> Expr:
+        first = self.peek()
         base = self.primary()
         if self.accept("^"):
-            return Binary("^", base, self.primary())
+            right = self.peek()
+            return Binary("^", self.real(first, base), self.real(right, self.primary()))
         return base
 
     def primary(self) -> Expr:
@@ -446,7 +539,8 @@ class Parser:
         if token.kind == "number":
             return Number(self.number(), token.text)
         if self.accept("("):
-            inner = self.expression()
+            inner = self.any_expression()
+            self.array_operator(self.peek())
             self.expect(")", "an operator or ')'")
             return inner
         if token.kind == "string":
@@ -456,8 +550,12 @@ class Parser:
             self.identifier("a name")
         if token.kind == "symbol" and token.text in ("{", "["):
             raise self.error(token, ARRAYS)
-        if token.kind == "name" and token.text in ("true", "false", "not"):
-            raise self.error(token, RELATION)
+        if token.kind == "name" and token.text in ("true", "false"):
+            raise self.error(token, BOOLEAN_LITERAL)
+        if self.at("if"):
+            raise self.error(token, IF_IN_ARITHMETIC)
+        if token.kind == "name" and token.text == "not":
+            raise self.error(token, BOOLEAN_VALUE)
         if token.kind == "name" and token.text == "der":
             self.next()
             self.expect("(", "'(' after der")
@@ -485,15 +583,23 @@ class Parser:
                     target = self.identifier("a variable name in pre(...)")
                     self.expect(")", "')' closing pre(: pre() takes one variable, pre(v)")
                     return Pre(target.text)
+                if token.text in ("noEvent", "smooth"):
+                    return self.without_events(token)
+                if token.text in BUILTINS:
+                    return self.builtin(token)
+                if token.text in tables.DEFINITIONS:
+                    return self.table(token)
                 self.refuse_outside(token, OUTSIDE_FUNCTIONS)
                 if token.text not in FUNCTIONS:
-                    raise self.error(token, f"unknown function {token.text!r}; the subset has {', '.join(FUNCTIONS)}")
+                    raise self.error(token, f"unknown function {token.text!r}; the subset has "
+                                            f"{', '.join(FUNCTIONS + tuple(BUILTINS))}, noEvent, smooth and the "
+                                            "table functions of docs/modelica.md")
                 arg = self.expression()
                 if self.at(","):
                     raise self.error(self.peek(), f"{token.text}() takes one argument")
                 self.expect(")", f"')' closing {token.text}(")
                 return Call(token.text, arg)
-            if token.text in FUNCTIONS:
+            if token.text in FUNCTIONS or token.text in BUILTINS:
                 raise self.error(token, f"{token.text!r} is a function; call it as {token.text}(...)")
             return Name(token.text)
         if self.at("(", ahead=1):
@@ -501,3 +607,72 @@ class Parser:
         self.refuse_outside(token)
         self.fail("a number, a name, a function call or '('")
 
+
+    def arguments(self, token: Token, count: int, usage: str) -> list[Expr]:
+        """Return the ``count`` Real arguments of a call whose ``(`` is read; errors show ``usage``."""
+        args = [self.expression()]
+        while self.accept(","):
+            args.append(self.expression())
+        if len(args) != count:
+            raise self.error(token, f"{token.text}() takes {_COUNT[count]}: {usage}")
+        self.expect(")", f"')' closing {token.text}(")
+        return args
+
+    def without_events(self, token: Token) -> object:
+        """Return the argument of ``noEvent(e)`` or ``smooth(k, e)``, its relations generating no events."""
+        if token.text == "smooth":
+            order = self.peek()
+            if order.kind != "number" or not order.text.isdigit():
+                self.fail("a non-negative integer literal, the order of smoothness (smooth(0, e))")
+            self.next()
+            self.expect(",", "',' after the order in smooth(k, e)")
+        inner = self.any_expression()
+        self.expect(")", f"')' closing {token.text}(")
+        return without_events(inner)
+
+    def builtin(self, token: Token) -> Expr:
+        usage = {"min": "min(a, b)", "max": "max(a, b)", "abs": "abs(x)", "sign": "sign(x)",
+                 "semiLinear": "semiLinear(x, k_positive, k_negative)"}[token.text]
+        if token.text in ("min", "max") and self.at("{"):
+            raise self.error(self.peek(), f"{token.text}() of an array is not in the subset: {usage} of two values")
+        return Builtin(token.text, tuple(self.arguments(token, BUILTINS[token.text], usage)))
+
+    def table(self, token: Token) -> Expr:
+        """Return a call of a table function, ``fmireach_table1d(u, {x1, x2, ...}, {y1, y2, ...})``."""
+        self.table_calls.append(token)
+        usage = f"{token.text}(u, {{x1, x2, ...}}, {{y1, y2, ...}})"
+        arg = self.expression()
+        self.expect(",", f"',' after the first argument of {usage}")
+        opening = self.peek()
+        xs = self.literal_array(token, usage)
+        self.expect(",", f"',' after the breakpoints of {usage}")
+        ys = self.literal_array(token, usage)
+        self.expect(")", f"')' closing {token.text}(")
+        if len(xs) != len(ys) or len(xs) < 2:
+            raise self.error(opening, f"{token.text}() has {len(xs)} breakpoints and {len(ys)} values: it needs as "
+                                      "many values as breakpoints, at least two")
+        for i in range(len(xs) - 1):
+            if not xs[i] < xs[i + 1]:
+                raise self.error(opening, f"the breakpoints of {token.text}() are not strictly increasing: "
+                                          f"{xs[i]!r} (x{i + 1}) then {xs[i + 1]!r} (x{i + 2})")
+        return Table(token.text, arg, tuple(xs), tuple(ys), token.text == tables.HOLD)
+
+    def literal_array(self, token: Token, usage: str) -> list[float]:
+        """Return the numbers of ``{a, b, ...}``, each a literal with an optional sign."""
+        self.expect("{", f"'{{' and the literal data of {usage}")
+        values = []
+        while True:
+            sign = -1.0 if self.accept("-") else 1.0
+            if sign > 0:
+                self.accept("+")
+            if self.peek().kind != "number":
+                raise self.error(self.peek(), f"the data of {token.text}() are number literals in the subset "
+                                              f"({usage}): a table over parameters or variables is not")
+            values.append(sign * self.number())
+            if not self.accept(","):
+                break
+        self.expect("}", "',' or '}' in the table data")
+        return values
+
+
+_COUNT = {1: "one argument", 2: "two arguments", 3: "three arguments"}

@@ -3,14 +3,15 @@
 docs/modelica.md shows each one with its message.
 """
 
-ENCLOSURES = "set-valued enclosures, which the verifier does not compute yet"
 WHEN_EXAMPLE = "when h < 0 then reinit(v, -0.8*pre(v)); end when;"
 FLATTEN = ("export a flattened model of Real variables, or the tool's own FMU (fmireach extracts OpenModelica's "
            "and Dymola's)")
+IF_EQUATION = ("if-equations are not in the subset: write an if-expression on the right side "
+               "(der(x) = if x > 0 then -1 else 1;)")
 ARRAYS = "arrays are not in the subset: declare one Real per element (x1, x2, ...)"
 #: Messages by the word that opens the construct.
 OUTSIDE = {
-    "if": f"if-expressions are not in the subset yet: their branches need {ENCLOSURES}",
+    "if": IF_EQUATION,
     "elsewhen": "elsewhen is not in the subset: write one when-equation per condition",
     "algorithm": "algorithm sections are not in the subset: write the assignments as equations 'y = ...;'",
     "initial": "initial equations are not in the subset: give start values (Real x(start = 1.0))",
@@ -18,7 +19,9 @@ OUTSIDE = {
     "while": "while-loops are not in the subset: write the equations out",
     "connect": f"connect() / components of other classes are not in the subset: {FLATTEN}",
     "extends": f"extends is not in the subset: copy the base class's declarations and equations in, or {FLATTEN}",
-    "function": "functions are not in the subset: write the function's body into the equations",
+    "function": ("functions are not in the subset, except the table functions fmireach_table1d and "
+                 "fmireach_table1d_hold of docs/modelica.md, declared inside the model: write the function's body "
+                 "into the equations"),
     "package": "packages are not in the subset: one model per file ('within Package;' above it is accepted)",
     "type": "type definitions are not in the subset: declare Real variables with attributes (unit = \"m\")",
     "flow": f"flow and stream variables are not in the subset (they belong to connectors): {FLATTEN}",
@@ -45,12 +48,23 @@ OUTSIDE_FUNCTIONS = {
 }
 OUTSIDE_FUNCTIONS.update({name: f"{name}() is not in the subset: a when-condition is one relation (when h < 0 then)"
                           for name in ("edge", "change")})
-OUTSIDE_FUNCTIONS.update({name: f"{name}() is not in the subset yet: non-smooth functions need {ENCLOSURES}"
-                          for name in ("abs", "sign", "min", "max", "floor", "ceil", "integer", "mod", "rem", "div")})
+OUTSIDE_FUNCTIONS.update({name: f"{name}() is not in the subset: it is piecewise constant in its argument, and "
+                                "its jumps are events; the subset has min, max, abs, sign, semiLinear and "
+                                "if-expressions"
+                          for name in ("floor", "ceil", "integer", "mod", "rem", "div")})
 OUTSIDE_FUNCTIONS.update({name: f"{name}() is not in the subset: remove it (a specification states what must hold)"
                           for name in ("assert", "terminate")})
-RELATION = (f"relations and Boolean expressions are not in the subset yet: they serve branches (if-expressions), "
-            f"which need {ENCLOSURES}")
+RELATION = "a when-condition is one relation of two Real expressions in the subset (when h < 0 then)"
+#: Conditions and values in expressions.
+BOOLEAN_VALUE = ("a condition (a relation, and, or, not) is not a Real value: choose between values with an "
+                 "if-expression (if x > 0 then 1 else 0)")
+NOT_CONDITION = "expected a condition here: a relation (x > 0), or conditions joined by and, or, not"
+EQUALITY = ("== and <> of Real values are not in the subset (Modelica allows them in functions only): use <, <=, > "
+            "or >=")
+BOOLEAN_LITERAL = ("Boolean literals (true, false) are not in the subset: a condition is a relation (x > 0), or "
+                   "relations joined by and, or, not")
+IF_IN_ARITHMETIC = ("an if-expression inside an arithmetic expression needs parentheses, as in Modelica: "
+                    "2*(if x > 0 then x else 0)")
 #: The when-equations' own refusals.
 WHEN_VECTOR = ("a when-equation with a vector of conditions ({c1, c2}) is not in the subset: write one "
                "when-equation per condition")

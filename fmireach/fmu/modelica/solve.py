@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from fmireach.errors import InputError
-from fmireach.fmu.modelica.expr import TIME, Binary, Call, Der, Expr, Name, Neg, Number, der_states
+from fmireach.fmu.modelica.expr import TIME, Binary, Builtin, Call, Der, Expr, If, Name, Neg, Number, Table, der_states
 from fmireach.fmu.modelica.lexer import Token
 from fmireach.fmu.modelica.model import Equation
 
@@ -59,8 +59,10 @@ def _linear(expr: Expr) -> tuple[Expr | None, Expr | None]:
     if isinstance(expr, Neg):
         a, b = _linear(expr.arg)
         return Neg(a), None if b is None else Neg(b)
-    if isinstance(expr, Call):
+    if isinstance(expr, (Call, Builtin, Table)):
         raise _NotLinear(f"der() inside {expr.func}()")
+    if isinstance(expr, If):
+        raise _NotLinear("der() inside an if-expression")
     if expr.op in "+-":
         a_l, b_l = _linear(expr.left)
         a_r, b_r = _linear(expr.right)
