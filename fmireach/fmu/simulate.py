@@ -102,6 +102,10 @@ class ClosedLoop:
     controller_inputs: tuple[Expr, ...] = ()
     controller_outputs: Mapping[str, Expr] = field(default_factory=dict)
     parameters: Mapping[str, float] = field(default_factory=dict)
+    #: A controller with a discrete state (``fmireach.nn.modes.ModeSwitch``): the network of each trajectory's
+    #: mode runs, the argmax of its outputs is the new mode and the switch's rule gives ``controller_outputs``'s
+    #: inputs; None: ``onnx`` and ``controller_outputs`` are the controller.
+    modes: object | None = None
 
 
 @dataclass(frozen=True)
@@ -113,7 +117,8 @@ class Trajectories:
     of trajectory j at those times; ``u[j, k]`` the FMU inputs (order
     ``inputs``: controller-driven first, then free) held over period k.
     ``errors[j]`` says why trajectory j stopped early (its later samples are
-    NaN), None when it ran to the end.
+    NaN), None when it ran to the end. ``modes[j, k]`` is the mode index
+    chosen for period k by a mode controller (-1 where not run), None without one.
     """
 
     states: tuple[str, ...]
@@ -122,6 +127,7 @@ class Trajectories:
     x: np.ndarray
     u: np.ndarray
     errors: tuple[str | None, ...]
+    modes: np.ndarray | None = None
 
     @property
     def count(self) -> int:
@@ -145,14 +151,15 @@ class Trajectories:
     def first(self, periods: int) -> "Trajectories":
         """Return the first ``periods`` periods of these trajectories, exact."""
         return Trajectories(self.states, self.inputs, self.t[:periods], self.x[:, :periods], self.u[:, :periods],
-                            self.errors)
+                            self.errors, None if self.modes is None else self.modes[:, :periods])
 
     def join(self, other: "Trajectories") -> "Trajectories":
         """Return these trajectories followed by ``other`` (same loop and grid), exact."""
         if other.states != self.states or other.inputs != self.inputs or not np.array_equal(other.t, self.t):
             raise ValueError("join: trajectories of different loops or grids")
+        modes = None if self.modes is None else np.concatenate([self.modes, other.modes])
         return Trajectories(self.states, self.inputs, self.t, np.concatenate([self.x, other.x]),
-                            np.concatenate([self.u, other.u]), self.errors + other.errors)
+                            np.concatenate([self.u, other.u]), self.errors + other.errors, modes)
 
 
 class OnnxController:
@@ -227,6 +234,43 @@ class LoopController:
         return np.stack(self._post.evaluate([y[:, j] for j in range(y.shape[1])]), axis=1)
 
 
+class ModeController:
+    """The controller of a ``ClosedLoop`` with ``modes``: per trajectory a mode, the network of its mode in
+    onnxruntime, argmax to the new mode, the switch's rule to the driven inputs (``fmireach.nn.modes``)."""
+
+    def __init__(self, loop: ClosedLoop, states: Sequence[str]):
+        from fmireach.nn.modes import CompiledRule
+
+        switch = loop.modes
+        self.networks = [OnnxController(p) for p in switch.networks]
+        for net in self.networks:
+            if net.n_inputs != len(loop.controller_inputs) or net.n_outputs != len(switch.values):
+                raise ONNXError(f"{net.path}: the network takes {net.n_inputs} inputs and gives {net.n_outputs} "
+                                f"outputs; the loop gives {len(loop.controller_inputs)} and has "
+                                f"{len(switch.values)} modes")
+        self._pre = compile_program(list(loop.controller_inputs), list(states))
+        self.rule = CompiledRule(switch, states)
+        self.initial = switch.initial
+        self.mode = np.zeros(0, dtype=int)
+
+    def reset(self, m: int) -> None:
+        """Return nothing; start ``m`` trajectories in the initial mode."""
+        self.mode = np.full(m, self.initial, dtype=int)
+
+    def __call__(self, x: np.ndarray, rows: Sequence[int]) -> np.ndarray:
+        """Return the driven inputs at the states ``x`` of trajectories ``rows``, their modes advanced."""
+        rows = np.asarray(rows, dtype=int)
+        net_in = np.stack(self._pre.evaluate([x[:, i] for i in range(x.shape[1])]), axis=1)
+        previous = self.mode[rows]
+        scores = np.empty((len(rows), len(self.networks)))
+        for i in np.unique(previous):
+            which = previous == i
+            scores[which] = self.networks[i].evaluate(net_in[which])
+        new, u = self.rule.choose(previous, scores, x)
+        self.mode[rows] = new
+        return u
+
+
 class Simulator:
     """Runs a ``ClosedLoop`` many times; the FMU is loaded and instantiated once (use as a context manager)."""
 
@@ -242,7 +286,10 @@ class Simulator:
             if name not in self.info.parameters:
                 raise FMUError(f"{loop.fmu}: {name!r} is not a real parameter of the FMU")
         self.driven = tuple(loop.controller_outputs)
-        self.controller = LoopController(loop, self.states) if loop.onnx is not None else None
+        if loop.modes is not None:
+            self.controller = ModeController(loop, self.states)
+        else:
+            self.controller = LoopController(loop, self.states) if loop.onnx is not None else None
         for name in self.driven:
             if name not in self.info.inputs:
                 raise FMUError(f"{loop.fmu}: the controller drives {name!r}, which is not an input of the FMU; "
@@ -316,6 +363,10 @@ class Simulator:
         vrs = [self.info.variable(name).value_reference for name in names]
         batch = max(m, 1) if self._plant.shared else 1
         done = K
+        modes = None
+        if self.loop.modes is not None:
+            self.controller.reset(m)
+            modes = np.full((m, K), -1, dtype=int)
         for first in range(0, m, batch):
             rows = list(range(first, min(m, first + batch)))
             for j in rows:
@@ -326,7 +377,10 @@ class Simulator:
                     break
                 if k > 0:
                     x[live, k, 0] = x[live, k - 1, P]
-                if self.controller is not None:
+                if modes is not None:
+                    u[live, k, :len(self.driven)] = self.controller(x[live, k, 0], live)
+                    modes[live, k] = self.controller.mode[live]
+                elif self.controller is not None:
                     u[live, k, :len(self.driven)] = self.controller(x[live, k, 0])
                 finite = np.isfinite(u[live, k]).all(axis=1).tolist()
                 for j in (j for j, ok in zip(live, finite) if not ok):
@@ -339,10 +393,12 @@ class Simulator:
                         errors[j] = error
                     x[live, k] = out
                 if stop is not None and batch == m and k + 1 < K and \
-                        stop(Trajectories(self.states, names, t[:k + 1], x[:, :k + 1], u[:, :k + 1], tuple(errors))):
+                        stop(Trajectories(self.states, names, t[:k + 1], x[:, :k + 1], u[:, :k + 1], tuple(errors),
+                                          None if modes is None else modes[:, :k + 1])):
                     done = k + 1
                     break
-        return Trajectories(self.states, names, t[:done], x[:, :done], u[:, :done], tuple(errors))
+        return Trajectories(self.states, names, t[:done], x[:, :done], u[:, :done], tuple(errors),
+                            None if modes is None else modes[:, :done])
 
 
 class _ModelExchange:

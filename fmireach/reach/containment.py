@@ -88,6 +88,42 @@ def check_containment(report_or_segments: Mapping | Tube | Sequence[Mapping], tr
     return checked
 
 
+def check_modes(cell_boxes: Sequence[Mapping], sequences: Sequence[Mapping], trajectories, states: Sequence[str],
+                modes: Sequence[str]) -> int:
+    """Return the number of simulations checked; raise ``SoundnessAlarm`` at the first whose mode sequence no cell
+    holding its initial state allows.
+
+    ``cell_boxes`` and ``sequences`` are the report's rows (``{"cell", "lo", "hi"}`` over ``states`` and
+    ``{"cell", "modes"}``),
+    ``trajectories`` simulations with ``modes`` (indices into ``modes``, -1 where not run). A cell that
+    stopped early allows the first periods of its sequences; a cell without sequences (stopped before its
+    first period) promises nothing.
+    """
+    allowed = {int(r["cell"]): [list(m) for m in r["modes"]] for r in sequences}
+    columns = [trajectories.states.index(s) for s in states]
+    x0 = np.asarray(trajectories.samples(), dtype=np.float64)[:, 0, columns]
+    checked = 0
+    for j in range(trajectories.count):
+        run = [modes[i] for i in trajectories.modes[j] if i >= 0]
+        promised = False
+        for b in cell_boxes:
+            if not (np.all(np.array(b["lo"], dtype=np.float64) <= x0[j])
+                    and np.all(x0[j] <= np.array(b["hi"], dtype=np.float64))):
+                continue
+            cell = allowed.get(int(b["cell"]), [])
+            promised |= bool(cell)
+            if any(seq[:len(run)] == run[:len(seq)] for seq in cell):
+                break
+        else:
+            if promised:
+                raise SoundnessAlarm(f"soundness alarm: simulation {j} takes the modes {run}, which no cell holding "
+                                     f"its initial state {x0[j].tolist()} allows; the branching is unsound: report "
+                                     "this problem with its files")
+            continue
+        checked += 1
+    return checked
+
+
 def _promised(report: Mapping, cells: np.ndarray, t0: np.ndarray, t1: np.ndarray,
               x0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Return per trajectory the time interval over which the report promises to contain it."""

@@ -102,6 +102,11 @@ class CellResult:
     stopped: bool = False
     #: Why an unknown cell is undecided and what to try (``fmireach.reach.reasons.explain``), None otherwise.
     explanation: dict | None = None
+    #: With a mode controller: the mode sequences the cell's branches followed (mode names, one per period run);
+    #: every trajectory from the cell takes one of them (the first periods of one, where the cell stopped early).
+    modes: list[list[str]] = field(default_factory=list)
+    #: With a mode controller: the most branches the cell followed in one period.
+    branches: int = 0
 
 
 class Plant:
@@ -151,12 +156,27 @@ class Plant:
                                          min_step=min(a.min_step, a.max_step or self.period),
                                          max_steps=MAX_STEPS_PER_PERIOD, keep_coordinates=True)
         self.propagation = PropagationOptions(tighten=a.network_tighten, max_generators=a.network_max_generators)
-        if c is not None:
+        self.modes = c.modes if c is not None else None
+        if self.modes is not None:
+            self._load_modes(c)
+        elif c is not None:
             # the network the loader read and checked, else (a worker process) read here
             self.network = problem.network if problem.network is not None else load_network(c.onnx, cached=True)
             self.network.check_inputs(len(c.inputs))
             self.pre = compile(list(c.inputs), self.states)
             self.post = compile(list(c.outputs.values()), [f"y[{j}]" for j in range(self.network.n_outputs)])
+
+    def _load_modes(self, c) -> None:
+        """Return nothing; load a mode controller's networks (one per mode) and compile its input and rule programs."""
+        from fmireach.nn import load as load_network
+        from fmireach.nn.modes import CompiledRule
+
+        self.networks = [load_network(path, cached=True) for path in self.modes.networks]
+        for net in self.networks:
+            net.check_inputs(len(c.inputs))
+        self.network = self.networks[self.modes.initial]
+        self.pre = compile(list(c.inputs), self.states)
+        self.rule = CompiledRule(self.modes, self.integrated)
 
     # -- one period of the controller ------------------------------------
     def control(self, x: TMVector) -> TMVector:
@@ -193,6 +213,8 @@ class Plant:
         cell as unknown with its reason. ``check`` is called every period and
         every integration step; what it raises (a deadline) propagates.
         """
+        if self.modes is not None:
+            return self._reach_branches(lo, hi, check)
         start = time.perf_counter()
         lo = tuple(float(v) for v in lo)
         hi = tuple(float(v) for v in hi)
@@ -207,12 +229,7 @@ class Plant:
         lagrange = None  # the last period's Lagrange factors: the next period's first a-priori guess
         for k in range(self.steps):
             last = x  # the states that started the last period run, for the choice of a split
-            t0 = k * self.period
-            # the last period reaches the windows' ends too where steps * period rounds just below one (the
-            # loader keeps windows within WINDOW_ROUNDING of the horizon); never further: the control is held
-            t1 = (k + 1) * self.period if k + 1 < self.steps else max(
-                [self.problem.horizon] + [s.window[1] for s in self.problem.specs
-                                          if s.window[1] <= self.problem.horizon * (1 + WINDOW_ROUNDING)])
+            t0, t1 = self._period(k)
             if check is not None:
                 check()
             try:
@@ -269,6 +286,149 @@ class Plant:
         return CellResult(lo, hi, verdict, vtime, vreason, segments, controls,
                           [(r.status, r.time, r.reason) for r in results], sens, time.perf_counter() - start,
                           explanation=explanation)
+
+    def _period(self, k: int) -> tuple[float, float]:
+        """Return the start and end times of period ``k``."""
+        t0 = k * self.period
+        # the last period reaches the windows' ends too where steps * period rounds just below one (the
+        # loader keeps windows within WINDOW_ROUNDING of the horizon); never further: the control is held
+        t1 = (k + 1) * self.period if k + 1 < self.steps else max(
+            [self.problem.horizon] + [s.window[1] for s in self.problem.specs
+                                      if s.window[1] <= self.problem.horizon * (1 + WINDOW_ROUNDING)])
+        return t0, t1
+
+    def _reach_branches(self, lo: Sequence[float], hi: Sequence[float],
+                        check: Callable[[], None] | None = None) -> CellResult:
+        """Return the flowpipe and verdict of the cell ``[lo, hi]`` under a mode controller (``reach_cell``).
+
+        Each period every branch (Taylor models of the states, the mode, the
+        mode sequences that led to it) runs its mode's network on its set; each
+        mode the argmax may take (``possible_modes``) and, where the kept mode's
+        condition is undecided on the set, each outcome of it is a branch of
+        the next period, its control the rule's Taylor models over the set.
+        Every trajectory from the cell follows one branch, so the union of the
+        branches' segments encloses it. A segment that violates a spec refutes
+        the cell only on a branch every trajectory follows (no sibling so far);
+        elsewhere it is undecided, as the branch may hold no trajectory. More
+        than ``max_branches`` (or any, with ``join_branches``) branches of
+        one mode are joined into the box hull of their states.
+        """
+        start = time.perf_counter()
+        lo = tuple(float(v) for v in lo)
+        hi = tuple(float(v) for v in hi)
+        n, shown = len(self.integrated), len(self.states)
+        x = TMVector.from_box(lo + (0.0,) * (n - shown), hi + (0.0,) * (n - shown), self.options.order_q)
+        specs = self.problem.specs
+        checks: list[list[SegmentCheck]] = [[] for _ in specs]
+        segments, controls = [], []
+        status, when, reason = None, None, ""
+        width = np.array(hi) - np.array(lo)
+        branches = [_Branch(x, self.modes.initial, ((),), True, None)]
+        followed = 0
+        for k in range(self.steps):
+            t0, t1 = self._period(k)
+            if check is not None:
+                check()
+            children = []
+            try:
+                for b in branches:
+                    decisions = self._decisions(b.x, b.mode)
+                    for mode, u in decisions:
+                        sure = b.sure and len(decisions) == 1
+                        merged = self._stack(b.x, u, k, controls)
+                        pipe = integrate(self.field, merged, t0, t1, self.options,
+                                         land_at=_landings(specs, t0, t1), states=self.integrated,
+                                         check=check, lagrange=b.lagrange)
+                        for sg in pipe.segments:
+                            segments.append((sg.t[0], sg.t[1], sg.lo[:shown].tolist(), sg.hi[:shown].tolist()))
+                            for spec, found in zip(specs, checks):
+                                lost = spec.kind != "eventually" and any(c.status in (UNKNOWN, VIOLATED)
+                                                                         for c in found)
+                                c = check_segment(spec, sg, self.integrated, budget=0 if lost else REFINE_BUDGET)
+                                if c is not None:
+                                    found.append(c if sure or c.status != VIOLATED else
+                                                 SegmentCheck(UNKNOWN, c.t, c.bounds))
+                        if pipe.status != "ok":
+                            status, when = UNKNOWN, pipe.segments[-1].t[1] if pipe.segments else t0
+                            reason = f"period {k} (mode {self.modes.values[mode]}): {pipe.reason}"
+                            break
+                        f = pipe.final
+                        children.append(_Branch(
+                            TMVector(f.coeffs[:n].copy(), f.lo[:n].copy(), f.hi[:n].copy(), f.nvars, f.order,
+                                     f.extra),
+                            mode, tuple(h + (mode,) for h in b.histories), sure, pipe.lagrange()))
+                    if status is not None:
+                        break
+            except (DomainError, ValidationError, ZeroDivisionError) as exc:
+                status, when, reason = UNKNOWN, t0, f"period {k} at t = {t0:g}: {exc}"
+            if status is not None:
+                break
+            followed = max(followed, len(children))
+            branches = self._join(children)
+            if _decided(specs, checks, t1):
+                break
+        results = [_result(i, spec, found) for i, (spec, found) in enumerate(zip(specs, checks))]
+        if specs:
+            verdict, vtime, vreason, _ = _combine(results)
+            if verdict == UNKNOWN and status is not None:
+                vtime, vreason = when, reason
+        elif status is None:
+            verdict, vtime, vreason = HOLDS, None, "no specification: the flowpipe covers the horizon"
+        else:
+            verdict, vtime, vreason = status, when, reason
+        sequences = sorted({h for b in branches for h in b.histories})
+        return CellResult(lo, hi, verdict, vtime, vreason, segments, controls,
+                          [(r.status, r.time, r.reason) for r in results], _sensitivity(branches[0].x, width),
+                          time.perf_counter() - start,
+                          modes=[[self.modes.values[i] for i in h] for h in sequences], branches=followed)
+
+    def _decisions(self, x: TMVector, mode: int) -> list[tuple[int, TMVector]]:
+        """Return the (new mode, controls' Taylor models) the controller may give over the states ``x`` in ``mode``.
+
+        One per mode no other score is proved larger than on the network's
+        output zonotope; for a mode kept whose ``unchanged`` condition the
+        Taylor models neither prove nor refute, both controls (enclosures).
+        """
+        from fmireach.nn.modes import possible_modes
+
+        z, q, order = self._network_input(x)
+        out = propagate_pieces(self.networks[mode], z, q, self.problem.analysis.network_pieces, self.propagation)
+        w = x.unfold()
+        tms = TaylorModel.rows(w.basis, w.coeffs, w.lo, w.hi)
+
+        def controls(program) -> TMVector:
+            u = [_as_tm(v, q, order) for v in program.evaluate(tms, RIGOROUS)]
+            return TMVector.from_taylor_models(u).fold(x.extra)
+
+        out_modes = []
+        for new in possible_modes(out.center, out.generators):
+            truth = self.rule.kept_truth(new, tms) if new == mode else False
+            if truth is not True:
+                out_modes.append((new, controls(self.rule.outputs[new])))
+            if truth is not False:
+                out_modes.append((new, controls(self.rule.kept[new])))
+        return out_modes
+
+    def _join(self, branches: list["_Branch"]) -> list["_Branch"]:
+        """Return the branches, those of one mode joined into the box hull of their states when there are more than
+        ``max_branches`` of them (or always, with ``join_branches``): returns B such that every branch's states
+        lie in a branch of B of its mode."""
+        a = self.problem.analysis
+        if not a.join_branches and len(branches) <= a.max_branches:
+            return branches
+        out = []
+        for mode in sorted({b.mode for b in branches}):
+            group = [b for b in branches if b.mode == mode]
+            if len(group) == 1:
+                out.append(group[0])
+                continue
+            bounds = [b.x.bounds() for b in group]
+            lo = np.min([b[0] for b in bounds], axis=0)
+            hi = np.max([b[1] for b in bounds], axis=0)
+            x = TMVector.from_box(lo, hi, self.options.order_q)
+            out.append(_Branch(x, mode, tuple(sorted({h for b in group for h in b.histories})),
+                               any(b.sure for b in group), None))
+        return out
 
     def _explain(self, index: int, c: SegmentCheck, seg, x: TMVector, wide: Sequence[str], scores: dict) -> dict:
         """Return the explanation of spec ``index`` undecided on ``c`` (segment ``seg`` of the period from ``x``;
@@ -330,9 +490,13 @@ class Plant:
 
     def _merge(self, x: TMVector, k: int, controls: list) -> TMVector:
         """Return the Taylor models of states, controls and free inputs for period ``k`` (enclosure)."""
+        return self._stack(x, self.control(x) if self.controls else None, k, controls)
+
+    def _stack(self, x: TMVector, u: TMVector | None, k: int, controls: list) -> TMVector:
+        """Return the Taylor models of the states ``x``, the controls ``u`` (recorded in ``controls`` as period
+        ``k``'s hull) and the free inputs, one vector (exact)."""
         rows_c, rows_lo, rows_hi = [x.coeffs], [x.lo], [x.hi]
-        if self.controls:
-            u = self.control(x)
+        if u is not None:
             tm.check_finite(u.coeffs, u.lo, u.hi, "controls")
             rows_c.append(u.coeffs)
             rows_lo.append(u.lo)
@@ -345,6 +509,19 @@ class Plant:
             rows_hi.append(self.free_hi)
         return TMVector(np.vstack(rows_c), np.concatenate(rows_lo), np.concatenate(rows_hi), x.nvars, x.order,
                         x.extra)
+
+
+@dataclass(frozen=True)
+class _Branch:
+    """One branch of a cell under a mode controller: the states' Taylor models at a period's start, the mode the
+    controller is in, the mode sequences that lead there, whether every trajectory of the cell follows it
+    (``sure``: no sibling so far) and the last period's Lagrange factors."""
+
+    x: TMVector
+    mode: int
+    histories: tuple[tuple[int, ...], ...]
+    sure: bool
+    lagrange: object
 
 
 def _as_tm(v, q: int, order: int) -> TaylorModel:

@@ -65,11 +65,16 @@ class Witness:
     robustness: float
     time: float
     spec: str
+    #: The mode chosen per period by a mode controller (its names), None without one.
+    modes: list[str] | None = None
 
     def to_json(self) -> dict:
         """Return the witness as the report's ``witness`` object (docs/reference.md#json-report)."""
-        return {"initial": self.initial, "times": self.times, "states": self.states,
-                "controls": self.controls, "inputs": self.inputs, "robustness": self.robustness, "time": self.time, "spec": self.spec}
+        out = {"initial": self.initial, "times": self.times, "states": self.states,
+               "controls": self.controls, "inputs": self.inputs, "robustness": self.robustness, "time": self.time, "spec": self.spec}
+        if self.modes is not None:
+            out["modes"] = self.modes
+        return out
 
 
 @dataclass(frozen=True)
@@ -88,6 +93,9 @@ def closed_loop(problem: Problem) -> ClosedLoop:
     c = problem.controller
     if c is None:
         return ClosedLoop(problem.fmu, problem.horizon, 1, parameters=problem.parameters)
+    if c.modes is not None:
+        return ClosedLoop(problem.fmu, c.period, problem.steps, c.onnx, c.inputs, dict(c.outputs),
+                          problem.parameters, c.modes)
     return ClosedLoop(problem.fmu, c.period, problem.steps, c.onnx, c.inputs, dict(c.outputs), problem.parameters)
 
 
@@ -288,5 +296,7 @@ def replay(problem: Problem, x0: np.ndarray, inputs: dict[str, np.ndarray],
         states={s: samples[:, i].tolist() for i, s in enumerate(trajectories.states)},
         controls={u: trajectories.u[0, :, i].tolist() for i, u in enumerate(trajectories.inputs[:nd])},
         inputs={u: trajectories.u[0, :, nd + i].tolist() for i, u in enumerate(trajectories.inputs[nd:])},
-        robustness=float(rho[0]), time=float(when[0]), spec=which[0])
+        robustness=float(rho[0]), time=float(when[0]), spec=which[0],
+        modes=None if trajectories.modes is None else [problem.controller.modes.values[i]
+                                                       for i in trajectories.modes[0] if i >= 0])
 

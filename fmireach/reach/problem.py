@@ -29,6 +29,7 @@ from typing import Any, Callable, Mapping
 
 from fmireach.errors import ExpressionError, ProblemFileError
 from fmireach.expr import Expr, names as name_tokens, parse, parse_condition, var
+from fmireach.nn.modes import ModeRule, ModeSwitch
 from fmireach.ode.options import ORDER_Q_RANGE, ORDER_T_RANGE
 from fmireach.reach.spec import KINDS, Spec
 
@@ -47,6 +48,10 @@ class Controller:
     period: float
     inputs: tuple[Expr, ...]
     outputs: dict[str, Expr]
+    #: A controller with a discrete state (``[controller].mode``): a network per mode, argmax to the new mode, a
+    #: rule to the control (``fmireach.nn.modes``); ``onnx`` is then the initial mode's network and ``outputs``
+    #: the initial mode's rule. None: one network, ``outputs`` of its ``y[j]``.
+    modes: ModeSwitch | None = None
 
 
 @dataclass(frozen=True)
@@ -89,6 +94,11 @@ KEYS: dict[str, Key] = {
     "network_max_generators": Key("integer", None, 1, None, "box the smallest generators of the network's "
                                   "zonotope beyond this many after each activation (default: keep them all)",
                                   "max_generators"),
+    "max_branches": Key("integer", 64, 1, 10**6, "branches of a cell with a mode controller (one per mode the "
+                        "network may choose and per undecided rule condition) followed apart; beyond it the branches "
+                        "of one mode are joined into their box hull"),
+    "join_branches": Key("boolean", False, None, None, "join the branches of one mode into their box hull every "
+                         "period (a mode controller), whatever their number"),
     "samples": Key("integer", 100, 0, 10**7, "falsification simulations from random initial points after the "
                    "corners of the initial box"),
     "seed": Key("integer", 0, 0, 2**63 - 1, "seed of the random points"),
@@ -110,6 +120,8 @@ class AnalysisOptions:
       period, joined into one enclosure (``fmireach.nn.pieces``; 1: the whole cell at once);
     - ``network_tighten`` (True), ``network_max_generators`` (None): the network propagation's
       ``PropagationOptions.tighten`` and ``max_generators``;
+    - ``max_branches`` (64), ``join_branches`` (False): the branches of a mode controller kept apart up to
+      that many, else (or always, with ``join_branches``) those of one mode joined;
     - ``samples`` (100): falsification simulations (corners first, then random points);
     - ``seed`` (0): seed of the random points.
 
@@ -126,6 +138,8 @@ class AnalysisOptions:
     network_pieces: int = KEYS["network_pieces"].default
     network_tighten: bool = KEYS["network_tighten"].default
     network_max_generators: int | None = KEYS["network_max_generators"].default
+    max_branches: int = KEYS["max_branches"].default
+    join_branches: bool = KEYS["join_branches"].default
     samples: int = KEYS["samples"].default
     seed: int = KEYS["seed"].default
 
@@ -172,7 +186,8 @@ class Problem:
 _TOP = ("name", "plant", "controller", "inputs", "initial", "spec", "analysis", "expect")
 _PLANT = ("fmu", "parameters")
 _CONTROLLER = ("onnx", "period", "inputs", "outputs")
-_SPEC = ("kind", "during", "time", "where", "name")
+_MODE_CONTROLLER = ("networks", "period", "inputs", "mode", "select", "decision", "rule")
+_SPEC = ("kind", "during", "time", "where", "name", "at_steps")
 #: How far (relative) a spec window may end past the horizon: steps * period rounds, the windows are written
 #: in decimal; the last period is integrated to the window's end, no further.
 WINDOW_ROUNDING = 1e-12
@@ -422,7 +437,12 @@ def _load(path: Path, describe: Callable[[Path, Path | None], tuple[Any, Any]]) 
         raise r.error("plant.fmu", "missing; expected the FMU path relative to the problem file")
     fmu = r.file(plant["fmu"], "plant.fmu")
     c = onnx = None
-    if "controller" in doc:
+    networks = None
+    if "controller" in doc and isinstance(doc["controller"], dict) and "mode" in doc["controller"]:
+        c = r.table(doc["controller"], "controller", _MODE_CONTROLLER)
+        networks = _mode_networks(r, c)
+        onnx = networks[0]
+    elif "controller" in doc:
         c = r.table(doc["controller"], "controller", _CONTROLLER)
         for k in _CONTROLLER:
             if k not in c:
@@ -455,7 +475,10 @@ def _load(path: Path, describe: Callable[[Path, Path | None], tuple[Any, Any]]) 
         expr_names |= set(renames)
         values = {**values, **renames}
 
-    controller = None if c is None else _controller(r, c, onnx, expr_names, fmu_inputs, network, values)
+    if networks is not None:
+        controller = _mode_controller(r, c, networks, expr_names, fmu_inputs, network, values)
+    else:
+        controller = None if c is None else _controller(r, c, onnx, expr_names, fmu_inputs, network, values)
     driven = set(controller.outputs) if controller else set()
 
     inputs = {}
@@ -482,8 +505,8 @@ def _load(path: Path, describe: Callable[[Path, Path | None], tuple[Any, Any]]) 
     spec_list = doc.get("spec", [])
     if not isinstance(spec_list, list):
         raise r.error("spec", f"expected an array of tables [[spec]], got {_kind(spec_list)}")
-    specs = tuple(_spec(r, s, f"spec[{i}]", expr_names, values, horizon)
-                  for i, s in enumerate(spec_list))
+    specs = tuple(spec for i, s in enumerate(spec_list)
+                  for spec in _specs(r, s, f"spec[{i}]", expr_names, values, horizon, controller, steps))
 
     expect = None
     if "expect" in doc:
@@ -568,6 +591,133 @@ def _controller(r: _Reader, c: dict, onnx: Path, expr_names, fmu_inputs, network
             raise r.error(key, f"{stray[0]!r} is not a network output; expected an expression of y[0], y[1], ...")
         outputs[k] = e
     return Controller(onnx, period, inputs, outputs)
+
+
+def _mode_networks(r: _Reader, c: dict) -> list[Path]:
+    """Return the files of ``[controller].networks`` (one per mode, checked to exist)."""
+    if "networks" not in c:
+        raise r.error("controller.networks", "missing; expected an array of ONNX paths, the network of mode i "
+                      "at position i (relative to the problem file)")
+    if not isinstance(c["networks"], list) or not c["networks"]:
+        raise r.error("controller.networks", f"expected a non-empty array of ONNX paths, got {_kind(c['networks'])}")
+    return [r.file(v, f"controller.networks[{i}]") for i, v in enumerate(c["networks"])]
+
+
+_MODE = ("name", "values", "initial")
+_RULE = ("outputs", "unchanged")
+_UNCHANGED = ("where", "outputs")
+
+
+def _mode_controller(r: _Reader, c: dict, networks: list[Path], expr_names, fmu_inputs, network,
+                     values) -> Controller:
+    """Return the Controller of a ``[controller]`` with ``mode``: a network per mode, argmax, a rule per mode."""
+    from fmireach.nn import load as load_network
+
+    for k, what in (("period", "the control period in seconds (> 0)"),
+                    ("inputs", "a list of expressions, network input i in FMU names"),
+                    ("rule", "a table: per mode value, outputs = { INPUT = \"expression of states\" }")):
+        if k not in c:
+            raise r.error(f"controller.{k}", f"missing; expected {what}")
+    period = r.number(c["period"], "controller.period", positive=True)
+    m = r.table(c["mode"], "controller.mode", _MODE)
+    for k in _MODE:
+        if k not in m:
+            raise r.error(f"controller.mode.{k}", "missing; expected " + {
+                "name": "the mode variable's name (a string)",
+                "values": "an array of the mode names, mode j being network output j",
+                "initial": "the mode of the first period, one of values"}[k])
+    name = r.string(m["name"], "controller.mode.name")
+    if not isinstance(m["values"], list) or len(m["values"]) < 2:
+        raise r.error("controller.mode.values", f"expected an array of at least two mode names, got {_kind(m['values'])}")
+    modes = tuple(r.string(v, f"controller.mode.values[{i}]") for i, v in enumerate(m["values"]))
+    if len(set(modes)) != len(modes):
+        raise r.error("controller.mode.values", "a mode name is repeated; expected distinct names")
+    initial = r.string(m["initial"], "controller.mode.initial")
+    if initial not in modes:
+        raise r.error("controller.mode.initial", f"{initial!r} is not one of controller.mode.values; "
+                      f"expected one of {', '.join(modes)}")
+    if len(networks) != len(modes):
+        raise r.error("controller.networks", f"{len(networks)} networks for {len(modes)} modes; expected one "
+                      "network per mode, in the order of controller.mode.values")
+    for key, only in (("select", "mode"), ("decision", "argmax")):
+        if key in c and r.string(c[key], f"controller.{key}") != only:
+            raise r.error(f"controller.{key}", f"{c[key]!r} is not supported; expected {only!r}")
+    if not isinstance(c["inputs"], list) or not c["inputs"]:
+        raise r.error("controller.inputs", f"expected a non-empty array of expressions, got {_kind(c['inputs'])}")
+    if network is not None:
+        for i, path in enumerate(networks):
+            net = network if i == 0 else load_network(path, cached=True)
+            if net.n_inputs != len(c["inputs"]) or net.n_outputs != len(modes):
+                raise r.error(f"controller.networks[{i}]", f"the network has {net.n_inputs} inputs and "
+                              f"{net.n_outputs} outputs; expected {len(c['inputs'])} inputs (controller.inputs) "
+                              f"and {len(modes)} outputs, one score per mode")
+    others = r.others(expr_names)
+    inputs = tuple(_substitute(r.expression(v, f"controller.inputs[{i}]", expr_names, others), values)
+                   for i, v in enumerate(c["inputs"]))
+    table = r.table(c["rule"], "controller.rule", modes)
+    rules: list[ModeRule] = []
+    order: list[str] = []
+    for mode in modes:
+        key = f"controller.rule.{_toml_key(mode)}"
+        if mode not in table:
+            raise r.error(key, "missing; expected { outputs = { INPUT = \"expression of states\" } } for every mode")
+        entry = r.table(table[mode], key, _RULE)
+        if "outputs" not in entry:
+            raise r.error(f"{key}.outputs", "missing; expected a table INPUT = \"expression of states\"")
+        outputs = _rule_outputs(r, entry["outputs"], f"{key}.outputs", expr_names, others, fmu_inputs, values)
+        order = order if rules else list(outputs)
+        driven = set(order)
+        where = kept = None
+        if "unchanged" in entry:
+            u = r.table(entry["unchanged"], f"{key}.unchanged", _UNCHANGED)
+            for k in _UNCHANGED:
+                if k not in u:
+                    raise r.error(f"{key}.unchanged.{k}", "missing; expected where = \"condition\" and outputs = "
+                                  "{ INPUT = \"expression\" }, the control when the mode is kept and where holds")
+            try:
+                cond = parse_condition(r.string(u["where"], f"{key}.unchanged.where"), expr_names, others)
+            except ExpressionError as exc:
+                raise r.error(f"{key}.unchanged.where", str(exc)) from None
+            where = tuple(type(q)(_substitute(q.expr, values), q.strict) for q in cond.inequalities)
+            kept = _rule_outputs(r, u["outputs"], f"{key}.unchanged.outputs", expr_names, others, fmu_inputs, values)
+            if set(kept) != set(outputs):
+                raise r.error(f"{key}.unchanged.outputs", f"drives {sorted(kept)}, the mode's outputs "
+                              f"{sorted(outputs)}; expected the same inputs")
+        if set(outputs) != driven:
+            raise r.error(f"{key}.outputs", f"drives {sorted(outputs)}, another mode {sorted(driven)}; expected "
+                          "every mode to drive the same inputs")
+        rules.append(ModeRule(tuple((k, outputs[k]) for k in order), where,
+                              None if kept is None else tuple((k, kept[k]) for k in order)))
+    start = modes.index(initial)
+    switch = ModeSwitch(name, modes, start, tuple(networks), tuple(rules))
+    return Controller(networks[start], period, inputs, dict(rules[start].outputs), switch)
+
+
+def _rule_outputs(r: _Reader, value, key: str, expr_names, others, fmu_inputs, values) -> dict[str, Expr]:
+    """Return a rule's table INPUT = expression of the states, inputs checked against the FMU's."""
+    table = r.names(value, key, fmu_inputs, "input of the FMU")
+    if not table:
+        raise r.error(key, "empty; expected at least one FMU input = expression of the states")
+    return {k: _substitute(r.expression(v, f"{key}.{k}", expr_names, others), values) for k, v in table.items()}
+
+
+def _specs(r: _Reader, s, key: str, expr_names, values, horizon: float, controller, steps) -> tuple[Spec, ...]:
+    """Return the specs of one ``[[spec]]``: itself, or with ``at_steps = [k0, k1]`` one ``at`` spec per sampling
+    instant k tau, k0 <= k <= k1 (the condition required at those instants only)."""
+    if not isinstance(s, dict) or "at_steps" not in s:
+        return (_spec(r, s, key, expr_names, values, horizon),)
+    if controller is None:
+        raise r.error(f"{key}.at_steps", "counts control periods but there is no [controller]; expected during")
+    if s.get("kind") != "always" or "during" in s or "time" in s:
+        raise r.error(key, "at_steps = [k0, k1] goes with kind = \"always\" and neither during nor time")
+    v = s["at_steps"]
+    if not isinstance(v, list) or len(v) != 2:
+        raise r.error(f"{key}.at_steps", f"expected [k0, k1], first and last step, got {_kind(v)}")
+    k0 = r.integer(v[0], f"{key}.at_steps", 0, steps)
+    k1 = r.integer(v[1], f"{key}.at_steps", k0, steps)
+    rest = {k: x for k, x in s.items() if k not in ("at_steps", "kind")}
+    return tuple(_spec(r, {**rest, "kind": "at", "time": k * controller.period}, key, expr_names, values, horizon)
+                 for k in range(k0, k1 + 1))
 
 
 def _complete_initial(r: _Reader, initial: dict, model_info) -> dict:

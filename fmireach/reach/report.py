@@ -13,7 +13,7 @@ from fmireach.version import __version__
 def to_json(solution: Solution) -> dict:
     """Return the report object: verdict, reason, every segment of every cell, control sets, witness, settings."""
     witness = solution.witness
-    return {
+    out = {
         "fmireach_version": __version__,
         "problem": solution.problem.name,
         "verdict": solution.verdict,
@@ -30,6 +30,12 @@ def to_json(solution: Solution) -> dict:
         "explanation": solution.explanation,
         "settings": dict(solution.settings),
     }
+    c = solution.problem.controller
+    if c is not None and c.modes is not None:
+        out["mode"] = c.modes.name
+        out["branches"] = sum(r.branches for _, r in solution.cells)
+        out["mode_sequences"] = solution.mode_sequences
+    return out
 
 
 def _finite(value):

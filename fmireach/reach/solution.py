@@ -111,6 +111,12 @@ class Solution:
                  "elapsed_s": r.elapsed_s} for i, (c, r) in enumerate(self.cells)]
 
     @property
+    def mode_sequences(self) -> list[dict]:
+        """Return, with a mode controller, every cell's allowed mode sequences: ``{"cell", "branches", "modes"}``
+        (the branches followed in all periods, and the sequences of mode names, one per period run)."""
+        return [{"cell": i, "branches": r.branches, "modes": r.modes} for i, (_, r) in enumerate(self.cells)]
+
+    @property
     def control_sets(self) -> list[dict]:
         """Return the interval hulls of the controls of every period of every cell: ``{"cell", "k", "lo", "hi"}``."""
         return [{"cell": i, "k": k, "lo": lo, "hi": hi}
@@ -139,6 +145,11 @@ def reach(problem: Problem, options: ReachOptions = ReachOptions(),
                 "network_max_generators": a.network_max_generators, "samples": a.samples,
                 "seed": a.seed, "jobs": options.jobs, "scheduler": options.scheduler,
                 "falsify": options.falsify, "cell_timeout": options.cell_timeout, "timeout": options.timeout}
+    if problem.controller is not None and problem.controller.modes is not None:
+        items = list(settings.items())
+        at = list(settings).index("jobs")  # after the file's settings, before the command line's
+        settings = dict(items[:at] + [("max_branches", a.max_branches), ("join_branches", a.join_branches)]
+                        + items[at:])
     solution = Solution(problem, UNKNOWN, "", None, problem.states, plant.controls, settings=settings)
     try:
         _analyse(solution, options, limits, max(max_cells, grid_cells), progress)
@@ -154,6 +165,11 @@ def reach(problem: Problem, options: ReachOptions = ReachOptions(),
         solution.contained_samples = check_containment({"segments": solution.tube,
                                                         "cell_boxes": solution.cell_boxes},
                                                        solution.simulations, solution.states)
+        if problem.controller is not None and problem.controller.modes is not None:
+            from fmireach.reach.containment import check_modes
+
+            check_modes(solution.cell_boxes, solution.mode_sequences, solution.simulations, solution.states,
+                        problem.controller.modes.values)
     return solution
 
 

@@ -41,7 +41,9 @@ def _base(path: Path) -> dict:
     """Return the example's document with its FMU and ONNX paths made absolute, so a copy elsewhere finds them."""
     doc = tomllib.loads(path.read_text(encoding="utf-8"))
     doc["plant"]["fmu"] = str((path.parent / doc["plant"]["fmu"]).resolve())
-    if "controller" in doc:
+    if "controller" in doc and "networks" in doc["controller"]:  # a mode controller: a network per mode
+        doc["controller"]["networks"] = [str((path.parent / p).resolve()) for p in doc["controller"]["networks"]]
+    elif "controller" in doc:
         doc["controller"]["onnx"] = str((path.parent / doc["controller"]["onnx"]).resolve())
     return doc
 
@@ -51,7 +53,8 @@ def _context(path: Path):
     """Return the model description and network the example names."""
     doc = _base(path)
     info = read_model_description(doc["plant"]["fmu"])
-    network = load_network(doc["controller"]["onnx"]) if "controller" in doc else None
+    c = doc.get("controller")
+    network = None if c is None else load_network(c["networks"][0] if "networks" in c else c["onnx"])
     return info, network
 
 

@@ -14,8 +14,9 @@ from fmireach.reach.problem import load_problem
 REPO = Path(__file__).parents[2]
 EXAMPLES = REPO / "examples"
 BENCHMARKS = Path(os.environ.get("FMIREACH_BENCHMARKS", REPO.parent / "shared" / "benchmarks"))
-# the benchmark instances; examples/ode (an ODE) and examples/pipeline (a CI how-to) are tested on their own
-FILES = sorted(p for p in EXAMPLES.glob("*/problem*.toml") if p.parent.name not in ("ode", "pipeline"))
+# the benchmark instances; examples/ode (an ODE), examples/pipeline (a CI how-to) and examples/vertical_cas (a mode
+# controller: networks per mode, tests/reach/test_vertical_cas.py) are tested on their own
+FILES = sorted(p for p in EXAMPLES.glob("*/problem*.toml") if p.parent.name not in ("ode", "pipeline", "vertical_cas"))
 FOLDERS = sorted({p.parent.name for p in FILES})
 
 

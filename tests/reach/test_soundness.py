@@ -34,7 +34,8 @@ import pytest
 from extracted_loop import simulate as simulate_extracted
 
 ROOT = Path(__file__).parents[2]
-EXAMPLES = sorted((ROOT / "examples").glob("*/problem*.toml"))
+# VerticalCAS's mode controller has no extracted-loop simulation: tests/reach/test_vertical_cas.py runs its 200 FMU ones
+EXAMPLES = sorted(p for p in (ROOT / "examples").glob("*/problem*.toml") if p.parent.name != "vertical_cas")
 FAST = {"acc/problem.toml"}
 SIMULATIONS = 200
 POINTS_PER_PERIOD = 20
