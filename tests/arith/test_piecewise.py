@@ -181,3 +181,140 @@ def test_table_on_one_side_and_unbounded():
     assert table_range(linear, np.nan, np.nan) == (-INF, 2.0)
     with pytest.raises(ValueError, match="exceeds"):
         table_range(linear, 1.0, 0.0)
+
+
+# -- enclosures of the nodes over Intervals and Taylor models (through the expression evaluator) -----------
+
+CUTS = make_table([-1, 0, Fraction(1, 3), 1], [0, 1, -1, 2])
+HOLD = make_table([Fraction(-1, 2), 0, Fraction(1, 2)], [1, 0, 1], "hold")
+
+
+def _clamp(v, lo, hi):
+    return min(max(v, lo), hi)
+
+
+def _sign(v):
+    return 1 if v > 0 else -1 if v < 0 else 0
+
+
+# (text, exact truth over Fractions): every node, nested ones (clamp of a table, ite inside min), discontinuous ites
+CASES_2 = [
+    ("min(x, y)", lambda x, y: min(x, y)),
+    ("max(x * y, x - y)", lambda x, y: max(x * y, x - y)),
+    ("abs(x - y)", lambda x, y: abs(x - y)),
+    ("abs(abs(x) - y)", lambda x, y: abs(abs(x) - y)),
+    ("ite(x < y, x * y, x + 1)", lambda x, y: x * y if x < y else x + 1),
+    ("ite(x + y <= 1/4, x ** 2, y)", lambda x, y: x ** 2 if x + y <= Fraction(1, 4) else y),
+    ("ite(x > y, 1, 0) + ite(x >= y, 2, 0)", lambda x, y: (1 if x > y else 0) + (2 if x >= y else 0)),
+    ("sign(x - y / 2)", lambda x, y: _sign(x - y / 2)),
+    ("semilinear(x - y, 2, 1/2)", lambda x, y: 2 * (x - y) if x - y >= 0 else (x - y) / 2),
+    ("table(x + y, [-1, 0, 1/3, 1], [0, 1, -1, 2])", lambda x, y: CUTS.at(x + y)),
+    ("table_hold(x * y, [-1/2, 0, 1/2], [1, 0, 1])", lambda x, y: HOLD.at(x * y)),
+    ("clamp(table(x + y, [-1, 0, 1/3, 1], [0, 1, -1, 2]), -1/2, 1)",
+     lambda x, y: _clamp(CUTS.at(x + y), Fraction(-1, 2), 1)),
+    ("min(ite(x < y, x, y ** 2), x / 2)", lambda x, y: min(x if x < y else y ** 2, x / 2)),
+    ("max(x, 1/3) * min(y, x) - abs(x * y - 1/4)",
+     lambda x, y: max(x, Fraction(1, 3)) * min(y, x) - abs(x * y - Fraction(1, 4))),
+]
+CASES_3 = [
+    ("max(x, min(y, z))", lambda x, y, z: max(x, min(y, z))),
+    ("ite(x * y < z, table(x + z, [-1, 0, 1/3, 1], [0, 1, -1, 2]), abs(y - z))",
+     lambda x, y, z: CUTS.at(x + z) if x * y < z else abs(y - z)),
+    ("clamp(x + y + z, -1/2, 1/2) - x", lambda x, y, z: _clamp(x + y + z, Fraction(-1, 2), Fraction(1, 2)) - x),
+    ("table_hold(min(x, y) + z, [-1/2, 0, 1/2], [1, 0, 1]) * y", lambda x, y, z: HOLD.at(min(x, y) + z) * y),
+]
+# dyadic boxes: Taylor models mid + rad*xi of them are exact (remainder 0); across the surfaces, on one side, tiny, points
+BOXES_2 = [
+    [(-1.0, 1.0), (-1.0, 1.0)], [(0.5, 1.0), (-1.0, -0.5)], [(-0.25, 0.0), (0.0, 0.25)], [(0.125, 0.375), (-0.25, 0.5)],
+    [(-2.0**-20, 2.0**-20), (-2.0**-20, 2.0**-20)], [(0.25, 0.25), (0.25, 0.25)], [(-1.0, -0.5), (0.0, 0.0)],
+]
+BOXES_3 = [[(-1.0, 1.0)] * 3, [(0.5, 1.0), (-1.0, -0.5), (0.0, 0.25)], [(-0.125, 0.125), (0.0, 0.5), (-0.5, 0.5)],
+           [(0.25, 0.25), (-0.5, 0.5), (0.0, 0.0)]]
+
+
+def grid(ends, m: int) -> list[tuple[Fraction, ...]]:
+    """Exact points of the box: m + 1 per side, so that k/m-spaced kinks (x = y, x + y = 1/3, ...) are on it."""
+    axes = [sorted({Fraction(lo) + (Fraction(hi) - Fraction(lo)) * k / m for k in range(m + 1)}) for lo, hi in ends]
+    points = [()]
+    for axis in axes:
+        points = [p + (v,) for p in points for v in axis]
+    return points
+
+
+def check_enclosure(text, truth, ends, order, m):
+    from fmireach.arith import Interval, TaylorModel
+    from fmireach.expr import compile, parse
+
+    names = ["x", "y", "z"][:len(ends)]
+    program = compile([parse(text)], names)
+    n = len(ends)
+    points = grid(ends, m)
+    values = np.array([truth(*p) for p in points], dtype=object)
+    # over the box as Intervals: every true value inside
+    box = program.evaluate([Interval(lo, hi) for lo, hi in ends])[0]
+    iv = box if isinstance(box, Interval) else Interval(box)
+    assert np.all(iv.contains(values)), (text, ends, "interval")
+    # over Taylor models: at each point, the model evaluated there encloses the true value (the dependence is kept)
+    tms = [TaylorModel.affine(lo, hi, i, n, order) for i, (lo, hi) in enumerate(ends)]
+    assert all(t.remainder == Interval(0.0) for t in tms if isinstance(t, TaylorModel))
+    result = program.evaluate(tms)[0]
+    if isinstance(result, TaylorModel):
+        mids = [(Fraction(lo) + Fraction(hi)) / 2 for lo, hi in ends]
+        rads = [(Fraction(hi) - Fraction(lo)) / 2 for lo, hi in ends]
+        xi = np.array([[(v - c) / r if r else Fraction(0) for v, c, r in zip(p, mids, rads)] for p in points],
+                      dtype=object)
+        inside = result.evaluate(xi).contains(values)
+    else:
+        inside = (result if isinstance(result, Interval) else Interval(result)).contains(values)
+    assert np.all(inside), (text, ends, order, [points[i] for i in np.flatnonzero(~np.asarray(inside))[:3]])
+    return result
+
+
+@pytest.mark.parametrize("text, truth", CASES_2, ids=[c[0] for c in CASES_2])
+@pytest.mark.parametrize("order", [1, 2, 3, 4])
+def test_nodes_enclose_every_true_value_in_two_variables(text, truth, order):
+    for ends in BOXES_2:
+        check_enclosure(text, truth, ends, order, m=24)
+
+
+@pytest.mark.parametrize("text, truth", CASES_3, ids=[c[0] for c in CASES_3])
+@pytest.mark.parametrize("order", [1, 2, 3, 4])
+def test_nodes_enclose_every_true_value_in_three_variables(text, truth, order):
+    for ends in BOXES_3:
+        check_enclosure(text, truth, ends, order, m=12)
+
+
+def test_decided_nodes_are_their_branch_and_a_table_in_one_segment_its_affine_piece():
+    from fmireach.arith import Interval, TaylorModel
+    from fmireach.arith.piecewise import enclose_abs, enclose_ite, enclose_max, enclose_min, enclose_table
+
+    x = TaylorModel.affine(0.25, 0.75, 0, 2, 3)
+    y = TaylorModel.affine(-0.5, 0.5, 1, 2, 3)
+    assert enclose_min(x, 1.0) is x and enclose_max(x, 1.0) == 1.0 and enclose_abs(x) is x
+    assert enclose_ite("<", y, x + 1.0, x, y) is x and enclose_ite("<=", x + 1.0, y, x, y) is y
+    # decided through the difference, which the two ranges alone do not decide
+    assert enclose_ite("<", y + 0.25, y + 0.5, x, y) is x
+    across = enclose_table(x, CUTS)  # [1/4, 3/4] straddles the breakpoint 1/3: the chord and its deviations
+    assert float(across.remainder.hi) - float(across.remainder.lo) > 0.1
+    u = x * 0.25 + 0.5  # [9/16, 11/16]: within the segment [1/3, 1], where the table is -5/2 + 9/2 u, exactly
+    assert table_relaxation(CUTS, 9 / 16, 11 / 16) == (-2.5, 4.5, 0.0, 0.0)
+    inside, affine = enclose_table(u, CUTS), u * 4.5 + (-2.5)
+    assert np.array_equal(inside.coeffs, affine.coeffs) and inside.remainder == affine.remainder
+    assert enclose_table(x + 3.0, HOLD).bound() == Interval(1.0)  # a held end: the constant
+    # the relaxations keep the dependence: abs over [-1, 1] is bounded by [0, 1], relu's exact range
+    v = TaylorModel.variable(0, 2, 3)
+    assert enclose_abs(v).bound().subset(Interval(0.0, 1.0 + 1e-15))
+
+
+def test_interval_arrays_are_enclosed_elementwise_and_exactly():
+    from fmireach.arith import Interval
+    from fmireach.arith.piecewise import enclose_abs, enclose_ite, enclose_max, enclose_min, enclose_table
+
+    a = Interval([-1.0, 0.5, -3.0], [1.0, 2.0, -2.0])
+    b = Interval([0.0, 0.0, 0.0], [0.25, 0.25, 0.25])
+    assert enclose_min(a, b) == Interval([-1.0, 0.0, -3.0], [0.25, 0.25, -2.0])
+    assert enclose_max(a, b) == Interval([0.0, 0.5, 0.0], [1.0, 2.0, 0.25])
+    assert enclose_abs(a) == Interval([0.0, 0.5, 2.0], [1.0, 2.0, 3.0])
+    # decided where the ranges are apart, the hull of the branches where not
+    assert enclose_ite("<", b, a, 10.0, a) == Interval([-1.0, 10.0, -3.0], [10.0, 10.0, -2.0])
+    assert enclose_table(a, HOLD) == Interval([0.0, 1.0, 1.0], [1.0, 1.0, 1.0])
