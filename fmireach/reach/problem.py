@@ -613,19 +613,14 @@ def _mode_controller(r: _Reader, c: dict, networks: list[Path], expr_names, fmu_
     """Return the Controller of a ``[controller]`` with ``mode``: a network per mode, argmax, a rule per mode."""
     from fmireach.nn import load as load_network
 
-    for k, what in (("period", "the control period in seconds (> 0)"),
-                    ("inputs", "a list of expressions, network input i in FMU names"),
-                    ("rule", "a table: per mode value, outputs = { INPUT = \"expression of states\" }")):
-        if k not in c:
-            raise r.error(f"controller.{k}", f"missing; expected {what}")
+    _require(r, c, "controller", {"period": "the control period in seconds (> 0)",
+                                  "inputs": "a list of expressions, network input i in FMU names",
+                                  "rule": "a table: per mode value, outputs = { INPUT = \"expression of states\" }"})
     period = r.number(c["period"], "controller.period", positive=True)
     m = r.table(c["mode"], "controller.mode", _MODE)
-    for k in _MODE:
-        if k not in m:
-            raise r.error(f"controller.mode.{k}", "missing; expected " + {
-                "name": "the mode variable's name (a string)",
-                "values": "an array of the mode names, mode j being network output j",
-                "initial": "the mode of the first period, one of values"}[k])
+    _require(r, m, "controller.mode", {"name": "the mode variable's name (a string)",
+                                       "values": "an array of the mode names, mode j being network output j",
+                                       "initial": "the mode of the first period, one of values"})
     name = r.string(m["name"], "controller.mode.name")
     if not isinstance(m["values"], list) or len(m["values"]) < 2:
         raise r.error("controller.mode.values", f"expected an array of at least two mode names, got {_kind(m['values'])}")
@@ -662,18 +657,16 @@ def _mode_controller(r: _Reader, c: dict, networks: list[Path], expr_names, fmu_
         if mode not in table:
             raise r.error(key, "missing; expected { outputs = { INPUT = \"expression of states\" } } for every mode")
         entry = r.table(table[mode], key, _RULE)
-        if "outputs" not in entry:
-            raise r.error(f"{key}.outputs", "missing; expected a table INPUT = \"expression of states\"")
+        _require(r, entry, key, {"outputs": "a table INPUT = \"expression of states\""})
         outputs = _rule_outputs(r, entry["outputs"], f"{key}.outputs", expr_names, others, fmu_inputs, values)
         order = order if rules else list(outputs)
         driven = set(order)
         where = kept = None
         if "unchanged" in entry:
             u = r.table(entry["unchanged"], f"{key}.unchanged", _UNCHANGED)
-            for k in _UNCHANGED:
-                if k not in u:
-                    raise r.error(f"{key}.unchanged.{k}", "missing; expected where = \"condition\" and outputs = "
-                                  "{ INPUT = \"expression\" }, the control when the mode is kept and where holds")
+            both = "where = \"condition\" and outputs = { INPUT = \"expression\" }, the control when the mode is kept " \
+                "and where holds"
+            _require(r, u, f"{key}.unchanged", dict.fromkeys(_UNCHANGED, both))
             try:
                 cond = parse_condition(r.string(u["where"], f"{key}.unchanged.where"), expr_names, others)
             except ExpressionError as exc:
@@ -691,6 +684,13 @@ def _mode_controller(r: _Reader, c: dict, networks: list[Path], expr_names, fmu_
     start = modes.index(initial)
     switch = ModeSwitch(name, modes, start, tuple(networks), tuple(rules))
     return Controller(networks[start], period, inputs, dict(rules[start].outputs), switch)
+
+
+def _require(r: _Reader, table: dict, key: str, expected: dict[str, str]) -> None:
+    """Return nothing; raise naming the first key of ``expected`` missing from ``table`` and what it expects."""
+    for k, what in expected.items():
+        if k not in table:
+            raise r.error(_join(key, k), f"missing; expected {what}")
 
 
 def _rule_outputs(r: _Reader, value, key: str, expr_names, others, fmu_inputs, values) -> dict[str, Expr]:
