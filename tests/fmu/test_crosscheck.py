@@ -7,7 +7,7 @@ import dataclasses
 import pytest
 
 from fmireach.errors import FMUError
-from fmireach.expr import const, parse, var
+from fmireach.expr import const, nodes, parse, var
 from fmireach.fmu.extract import cross_check, extract
 from fmireach.fmu.extract.crosscheck import TOLERANCE
 from models.pendulum import pendulum
@@ -149,3 +149,57 @@ def test_a_co_simulation_only_fmu_is_checked_through_the_model_exchange_function
     with pytest.raises(FMUError, match="no model-exchange interface, and its co-simulation binary does not give its "
                                        "derivatives through the model-exchange functions .fmi2Instantiate failed."):
         cross_check(cs, cs_ode)
+
+
+# -- piecewise right-hand sides: both sides of every switching surface ---------------------------------
+
+@pytest.fixture(scope="module")
+def slider(tmp_path_factory):
+    """OpenModelica-style Slider (no corpus FMU has relations of states in a derivative): saturation and Coulomb friction."""
+    from models.builders import slider as build
+
+    fmu = build(tmp_path_factory.mktemp("slider"))
+    return fmu, extract(fmu)
+
+
+def test_relations_of_states_and_inputs_are_compared_after_the_binarys_event_update(slider):
+    fmu, ode = slider
+    result = cross_check(fmu, ode)
+    assert result.passed and result.event_updated and result.surfaces == 4
+    assert result.surface_points == 4 * 4 * 3 and result.max_rel_err <= TOLERANCE
+
+
+def test_without_the_event_update_the_binary_keeps_the_relations_of_its_start(slider, monkeypatch):
+    from fmireach.fmu.extract import crosscheck
+
+    fmu, ode = slider
+    monkeypatch.setattr(crosscheck._Binary, "_event_update", lambda self: None)
+    with pytest.raises(FMUError, match=r"cross-check failed: der\(v\)"):
+        cross_check(fmu, ode)
+
+
+def test_a_surface_moved_by_less_than_random_points_resolve_is_refused(slider):
+    """The saturation's switch moved from u = Fmax to Fmax + 1e-4: a random point falls there once in 50,000."""
+    fmu, ode = slider
+
+    def shift(node, args):
+        if node.kind == "ite" and node.args[0] is var("Fmax"):
+            return nodes.ite(node.value, parse("Fmax + 0.0001"), *args[1:])
+        return node if node.kind in ("const", "var") else nodes.rebuild(node, args)
+
+    moved = nodes.transform([ode.derivatives["v"]], shift)[0]
+    assert moved is not ode.derivatives["v"]
+    bad = dataclasses.replace(ode, derivatives={**ode.derivatives, "v": moved})
+    with pytest.raises(FMUError, match=r"cross-check failed: der\(v\) .* u=1\.000"):
+        cross_check(fmu, bad)
+
+
+def test_a_reference_fmu_with_friction_and_saturation_passes_on_both_sides(tmp_path):
+    """Reference-layout C written by hand (the corpus has none): a ternary, fmin/fmax, fabs and an if on states."""
+    fmu = pendulum(tmp_path, equations="equations_piecewise.c",
+                   replace={'providesDirectionalDerivative="true"': 'providesDirectionalDerivative="false"'})
+    ode = extract(fmu)
+    kinds = {n.kind for n in nodes.postorder([ode.derivatives["omega"]])}
+    assert {"ite", "min", "max", "abs"} <= kinds
+    result = cross_check(fmu, ode, region={"omega": (-0.2, 0.2), "u": (-1, 1)})
+    assert result.passed and not result.event_updated and result.surfaces >= 5 and result.surface_points > 0

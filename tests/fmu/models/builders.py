@@ -17,3 +17,11 @@ def two_mass(dest, fmi=2, main="TwoMass.c", binary=True):
                      build_description="buildDescription.xml" if fmi == 3 else None,
                      build_replace={'<SourceFile name="TwoMass.c"/>': f'<SourceFile name="{main}"/>'})
 
+
+
+def slider(dest, binary=True, replace=None):
+    """Return the path of the OpenModelica-style Slider FMU (FMI 2.0): relations of states and inputs, with events."""
+    return build_fmu("openmodelica", "modelDescriptionSlider.xml",
+                     ["Slider.c", "Slider_FMU.c", "omc_runtime.c", "fmi2Wrapper.c", "fmi2Unsupported.c"], dest,
+                     identifier="Slider", headers=("simulation_data.h", "Slider_model.h", "model_api.h"),
+                     binary=binary, defines=("MODEL_EVENTS",), replace=replace)

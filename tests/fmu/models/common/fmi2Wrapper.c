@@ -1,4 +1,5 @@
-/* FMI 2.0 model exchange over model_api.h, for continuous models without events (tests only). */
+/* FMI 2.0 model exchange over model_api.h (tests only): for continuous models without events, or,
+   built with MODEL_EVENTS, for models whose relations change at events (model_api.h's event part). */
 #include <string.h>
 #include "fmi2Functions.h"
 #include "model_api.h"
@@ -31,8 +32,13 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c) { (void)c; return fmi2OK
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) { model_initialize(c); return fmi2OK; }
 fmi2Status fmi2Terminate(fmi2Component c) { (void)c; return fmi2OK; }
 fmi2Status fmi2Reset(fmi2Component c) { (void)c; return fmi2Error; }
+#ifdef MODEL_EVENTS
+fmi2Status fmi2EnterEventMode(fmi2Component c) { model_enter_event_mode(c); return fmi2OK; }
+fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) { model_enter_continuous_time_mode(c); return fmi2OK; }
+#else
 fmi2Status fmi2EnterEventMode(fmi2Component c) { (void)c; return fmi2OK; }
 fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) { (void)c; return fmi2OK; }
+#endif
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
     double dx[64];
@@ -51,8 +57,12 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
 }
 
 fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info) {
+#ifdef MODEL_EVENTS
+    info->newDiscreteStatesNeeded = model_new_discrete_states(c) ? fmi2True : fmi2False;
+#else
     (void)c;
     info->newDiscreteStatesNeeded = fmi2False;
+#endif
     info->terminateSimulation = fmi2False;
     info->nominalsOfContinuousStatesChanged = fmi2False;
     info->valuesOfContinuousStatesChanged = fmi2False;
@@ -86,7 +96,11 @@ fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real dx[], size_t nx) {
     return fmi2OK;
 }
 
+#ifdef MODEL_EVENTS
+fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real z[], size_t nz) { model_event_indicators(c, z, nz); return fmi2OK; }
+#else
 fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real z[], size_t nz) { (void)c; (void)z; (void)nz; return fmi2OK; }
+#endif
 
 fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real nominals[], size_t nx) {
     (void)c;

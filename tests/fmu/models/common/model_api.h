@@ -18,4 +18,11 @@ void model_set_states(void *model, const double x[], size_t nx);
 void model_get_states(void *model, double x[], size_t nx);
 void model_derivatives(void *model, double dx[], size_t nx);
 
+#ifdef MODEL_EVENTS
+void model_enter_event_mode(void *model);
+int model_new_discrete_states(void *model);  /* nonzero: another pass is needed */
+void model_enter_continuous_time_mode(void *model);
+void model_event_indicators(void *model, double z[], size_t nz);
+#endif
+
 #endif

@@ -1,5 +1,5 @@
 /* The runtime pieces the OpenModelica-style test model calls: a dense linear solver behind
-   solve_linear_system (Gaussian elimination with partial pivoting) and the error reporters. */
+   solve_linear_system (Gaussian elimination with partial pivoting), the relations and the error reporters. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -48,6 +48,26 @@ int solve_linear_system(DATA *data, threadData_t *threadData, int sysNumber, dou
 int solve_nonlinear_system(DATA *data, threadData_t *threadData, int sysNumber) {
     (void)data; (void)threadData; (void)sysNumber;
     return 1;
+}
+
+/* The zero-crossing hysteresis, relative to the sides' size. */
+#define HYSTERESIS(a, b) (1e-10 * fmax(1.0, fmax(fabs(a), fabs(b))))
+
+modelica_boolean Less(double a, double b) { return a < b; }
+modelica_boolean LessEq(double a, double b) { return a <= b; }
+modelica_boolean Greater(double a, double b) { return a > b; }
+modelica_boolean GreaterEq(double a, double b) { return a >= b; }
+modelica_boolean LessZC(double a, double b, modelica_boolean stored) {
+    return stored ? a - b < HYSTERESIS(a, b) : a - b < -HYSTERESIS(a, b);
+}
+modelica_boolean LessEqZC(double a, double b, modelica_boolean stored) {
+    return stored ? a - b <= HYSTERESIS(a, b) : a - b <= -HYSTERESIS(a, b);
+}
+modelica_boolean GreaterZC(double a, double b, modelica_boolean stored) {
+    return stored ? a - b > -HYSTERESIS(a, b) : a - b > HYSTERESIS(a, b);
+}
+modelica_boolean GreaterEqZC(double a, double b, modelica_boolean stored) {
+    return stored ? a - b >= -HYSTERESIS(a, b) : a - b >= HYSTERESIS(a, b);
 }
 
 void throwStreamPrint(threadData_t *threadData, const char *format, ...) {

@@ -42,6 +42,7 @@ typedef struct MODEL_DATA {
     long nLinearSystems;
     long nNonLinearSystems;
     long nZeroCrossings;
+    long nRelations;
 } MODEL_DATA;
 
 typedef struct SIMULATION_INFO {
@@ -51,6 +52,11 @@ typedef struct SIMULATION_INFO {
     NONLINEAR_SYSTEM_DATA *nonlinearSystemData;
     long needToIterate;
     long discreteCall;
+    long initial;
+    long solveContinuous;
+    modelica_boolean *relations;       /* the relations as last computed */
+    modelica_boolean *relationsPre;    /* their values at the last event: what continuous-time calls read */
+    modelica_boolean *storedRelations; /* their values before the event iteration: the hysteresis' side */
 } SIMULATION_INFO;
 
 typedef struct DATA {
@@ -67,6 +73,49 @@ int solve_nonlinear_system(DATA *data, threadData_t *threadData, int sysNumber);
 void throwStreamPrint(threadData_t *threadData, const char *format, ...);
 void infoStreamPrint(int stream, int indent, const char *format, ...);
 double division_error_equation_time(threadData_t *threadData, const int *equation, double time, const char *msg);
+
+/* The runtime's relations: plain, and with the zero-crossing hysteresis that keeps a relation on the
+   side it was on (stored) until its two sides are apart by more than the hysteresis. */
+modelica_boolean Less(double a, double b);
+modelica_boolean LessEq(double a, double b);
+modelica_boolean Greater(double a, double b);
+modelica_boolean GreaterEq(double a, double b);
+modelica_boolean LessZC(double a, double b, modelica_boolean stored);
+modelica_boolean LessEqZC(double a, double b, modelica_boolean stored);
+modelica_boolean GreaterZC(double a, double b, modelica_boolean stored);
+modelica_boolean GreaterEqZC(double a, double b, modelica_boolean stored);
+
+/* A relation of the model equations, as the runtime evaluates one: computed while initialising,
+   its value of the last event in continuous time, recomputed (with hysteresis) during an event. */
+#define RELATIONHYSTERESIS(res, exp1, exp2, index, op_w) \
+  do { \
+    if (data->simulationInfo->initial) { \
+      (res) = op_w((exp1), (exp2)); \
+      data->simulationInfo->relations[index] = (res); \
+    } else if (data->simulationInfo->discreteCall == 0 || data->simulationInfo->solveContinuous) { \
+      (res) = data->simulationInfo->relationsPre[index]; \
+    } else { \
+      (res) = op_w##ZC((exp1), (exp2), data->simulationInfo->storedRelations[index]); \
+      data->simulationInfo->relations[index] = (res); \
+    } \
+  } while (0)
+
+/* The same as a function, the form newer runtimes generate. */
+static inline void relationhysteresis(DATA *data, modelica_boolean *res, double exp1, double exp2, int index,
+                                      modelica_boolean (*op_w)(double, double),
+                                      modelica_boolean (*op_w_zc)(double, double, modelica_boolean))
+{
+  SIMULATION_INFO *info = data->simulationInfo;
+  if (info->initial) {
+    *res = op_w(exp1, exp2);
+    info->relations[index] = *res;
+  } else if (info->discreteCall == 0 || info->solveContinuous) {
+    *res = info->relationsPre[index];
+  } else {
+    *res = op_w_zc(exp1, exp2, info->storedRelations[index]);
+    info->relations[index] = *res;
+  }
+}
 
 #define DIVISION_SIM(a, b, msg, equation) \
     (((b) != 0) ? ((a) / (b)) : division_error_equation_time(threadData, equation, data->localData[0]->timeValue, msg))
