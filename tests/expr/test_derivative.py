@@ -3,7 +3,7 @@
 from fractions import Fraction
 
 import mpmath
-from expr_trees import NAMES, Undefined, mp_eval, switching_margin, trees
+from expr_trees import NAMES, TABLES, Undefined, mp_eval, switching_margin, trees
 from hypothesis import assume, given, settings, strategies as st
 
 from fmireach.expr import Domain, call, compile, const, derivative, gradient, postorder, var
@@ -88,3 +88,31 @@ def test_gradient_shares_the_original_nodes():
     assert any(id(n) in nodes and n.kind == "exp" for n in postorder(row))
     assert len(gradient([e, x], ["x", "y", "z"])) == 2
     assert gradient([e, x], ["z"]) == [[const(0)], [const(0)]]
+
+
+def test_piecewise_rules():
+    from fmireach.expr import nodes
+
+    assert derivative(nodes.ite("<", x, y, x ** 2, 3 * x), "x") is nodes.ite("<", x, y, 2 * x, const(3))
+    assert derivative(nodes.ite("<", x, y, x, 1), "y") is const(0)
+    assert derivative(nodes.minimum(x, y * x), "x") is nodes.ite("<=", x, y * x, 1, y)
+    assert derivative(nodes.maximum(x, y), "y") is nodes.ite("<=", y, x, 0, 1)
+    assert derivative(nodes.absolute(2 * x), "x") is nodes.sign(2 * x) * 2
+    lin = nodes.make_table([0, 1, 3], [0, 2, 2])
+    assert derivative(nodes.table(x, lin), "x") is nodes.ite("<", x, 1, 2, 0)
+    hold = nodes.make_table([0, 1, 2, 3], [0, 2, 4, 3], "hold")  # slopes 2, 2, -1 merge into two pieces
+    assert derivative(nodes.table(x, hold), "x") is nodes.ite("<", x, 0, 0, nodes.ite("<", x, 2, 2, nodes.ite(
+        "<", x, 3, -1, 0)))
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.sampled_from(TABLES), st.fractions(-4, 4, max_denominator=30))
+def test_table_derivatives_are_the_segment_slopes(data, at):
+    from fmireach.expr import nodes
+
+    d = compile([derivative(nodes.table(x, data), "x")], ["x"]).evaluate([at], FractionDomain())[0]
+    h = Fraction(1, 10**9)  # one-sided difference quotients: exact on an affine piece
+    right = (data.at(at + h) - data.at(at)) / h
+    assert d == right  # the right-hand slope, at a breakpoint too
+    if not any(abs(at - b) < h for b in data.xs):
+        assert d == (data.at(at) - data.at(at - h)) / h

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from fmireach.errors import ExpressionError
-from fmireach.expr import MAX_DEPTH, MAX_LENGTH, call, names, parse, parse_condition, var
+from fmireach.expr import MAX_DEPTH, MAX_LENGTH, call, const, names, parse, parse_condition, var
 
 x, y = var("x"), var("y")
 
@@ -23,6 +23,51 @@ def test_accepted_forms():
     assert parse("x ** y") is call("exp", y * call("log", x))
     long_sum = " + ".join(["x"] * 2000)
     assert parse(long_sum).kind == "add"
+
+
+def test_piecewise_functions():
+    from fmireach.expr import nodes
+
+    assert parse("ite(x < y, x, 2)") is nodes.ite("<", x, y, x, 2)
+    assert parse("ite(x >= y + 1, x, 2)") is nodes.ite("<=", y + 1, x, x, 2)
+    assert parse("ite(x > 0, 1, ite(x <= -1, 2, 3))") is nodes.ite("<", 0, x, 1, nodes.ite("<=", x, -1, 2, 3))
+    assert parse("min(x, y) + max(x, 1) - abs(y)") is nodes.minimum(x, y) + nodes.maximum(x, 1) - nodes.absolute(y)
+    assert parse("sign(x)") is nodes.sign(x) and parse("clamp(x, -1, 2)") is nodes.clamp(x, -1, 2)
+    assert parse("semilinear(x, 2, y)") is nodes.semilinear(x, 2, y)
+    data = nodes.make_table([0, Fraction(1, 10), 2], [1, -2, 3.5])
+    assert parse("table(x + 1, [0, 1/10, 2], [1, -2, 3.5])") is nodes.table(x + 1, data)
+    assert parse("table_hold(x, [-1, 1], [0, 2 * 3])").value == nodes.make_table([-1, 1], [0, 6], "hold")
+    assert parse("table(0.5, [0, 1], [2, 4])") is const(3)  # constants fold exactly
+    assert parse("min(x, x)") is x and parse("ite(1 < 2, x, y)") is x
+
+
+@pytest.mark.parametrize("text, message", [
+    ("ite(x, 1, 2)", "at column 5: the first argument of ite is one relation l < r, l <= r, l > r or l >= r"),
+    ("ite(x == 1, 1, 2)", "at column 5: .*'==' and '!=' cannot be decided on sets"),
+    ("ite(0 < x < 1, 1, 2)", "at column 5: a chain of 2 relations"),
+    ("ite(x < 1 and x > 0, 1, 2)", "at column 5: the first argument of ite is one relation"),
+    ("ite(x < 1, 2)", r"at column 1: ite takes 3 arguments, got 2: write ite\(l < r, a, b\)"),
+    ("1 + min(x)", r"at column 5: min takes 2 arguments, got 1: write min\(a, b\)"),
+    ("abs(x, y)", "abs takes 1 argument, got 2"),
+    ("max(a=x, b=y)", "max takes 2 arguments, got 2"),
+    ("clamp(x, 2, 1)", "at column 1: clamp to \\[2, 1\\]: the lower limit exceeds the upper one"),
+    ("table(x, [0, 1], 2)", "at column 18: the table's values are a list of numbers"),
+    ("table(x, (0, 1), [1, 2])", "at column 10: the table's breakpoints are a list of numbers"),
+    ("table(x, [0, y], [1, 2])", "at column 14: the table's breakpoints are numbers or constant arithmetic"),
+    ("table(x, [0, 1], [1, sin(x)])", "at column 22: the table's values are numbers"),
+    ("table(x, [0, 2, 1], [1, 2, 3])", "at column 17: breakpoint 1 after 2: the breakpoints must be strictly increasing"),
+    ("table(x, [0, 0.5, 0.5], [1, 2, 3])", "at column 19: breakpoint 0.5 after 0.5"),
+    ("table(x, [0, 1], [1, 2, 3])", "at column 18: 2 breakpoints and 3 values: a table needs as many values"),
+    ("table_hold(x, [0], [1])", "1 breakpoint and 1 value: a table needs"),
+    ("table(x, [0, 1/0], [1, 2])", "division by the constant zero"),
+    ("fmin(x, y)", r"fmin is C's name; write min\(a, b\)"),
+    ("ceil(x)", "ceil is not supported yet"),
+    ("ite(x < 1, 1, x if x else 2)", "conditional expressions are written ite"),
+])
+def test_piecewise_refusals_name_the_text_and_column(text, message):
+    with pytest.raises(ExpressionError, match=message) as info:
+        parse(text)
+    assert str(info.value).startswith(f"expression {text!r}")
 
 
 @pytest.mark.parametrize("text, message", [

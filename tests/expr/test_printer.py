@@ -41,3 +41,24 @@ def test_precedence_and_associativity_are_kept():
     for e, text in cases.items():
         assert e.to_string() == text
         assert parse(text) is e
+
+
+def test_piecewise_nodes_print_as_their_calls():
+    from fmireach.expr import nodes
+
+    data = nodes.make_table([Fraction(-1, 3), 0, 2.5], [1, -0.5, 2])
+    cases = {
+        nodes.ite(">=", x, y - 1, x * 2, -y): "ite(y - 1 <= x, x * 2, -y)",
+        nodes.ite("<", x + y, 0, 1, 0): "ite(x + y < 0, 1, 0)",
+        nodes.minimum(x, nodes.maximum(y, -1)): "min(x, max(y, (-1)))",
+        nodes.absolute(x - 1) ** 2: "abs(x - 1) ** 2",
+        -nodes.absolute(x): "-abs(x)",
+        nodes.table(x * 2, data): "table(x * 2, [(-1/3), 0, 2.5], [1, (-0.5), 2])",
+        nodes.table(x, data._replace(extrapolation="hold")): "table_hold(x, [(-1/3), 0, 2.5], [1, (-0.5), 2])",
+        nodes.sign(x): "ite(0 < x, 1, ite(x < 0, (-1), 0))",
+        nodes.clamp(x, 0, 1): "min(max(x, 0), 1)",
+        nodes.semilinear(x, 2, 3): "ite(0 <= x, 2 * x, 3 * x)",
+    }
+    for e, text in cases.items():
+        assert e.to_string() == text
+        assert parse(text) is e

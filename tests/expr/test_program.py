@@ -5,11 +5,12 @@ from fractions import Fraction
 import mpmath
 import numpy as np
 import pytest
-from expr_trees import NAMES, Undefined, mp_eval, numpy_eval, trees
+from expr_trees import NAMES, TABLES, Undefined, c_table, mp_eval, numpy_eval, trees
 from hypothesis import assume, given, settings, strategies as st
 
 from fmireach.errors import DomainError, ExpressionError
 from fmireach.expr import Domain, Op, RIGOROUS, call, compile, const, evaluate, parse, postorder, var
+from fmireach.expr import nodes
 from fmireach.expr.program import KINDS
 
 Interval = pytest.importorskip("fmireach.arith").Interval
@@ -157,6 +158,58 @@ def test_taylor_model_evaluation_contains_true_values(e, boxes, fractions):
             except Undefined:
                 continue
             assert _mp(lo) <= v <= _mp(hi), (e.to_string(), point, lo, hi, v)
+
+
+def test_piecewise_ops_carry_the_relation_and_the_table():
+    data = nodes.make_table([0, 1], [2, 3], "hold")
+    p = compile([nodes.ite(">=", x, y, x, y), nodes.table(x, data), nodes.minimum(x, y), nodes.absolute(x)], ["x", "y"])
+    assert Op("ite", (1, 0, 0, 1), "<=") in p.ops  # x >= y is stored as y <= x
+    assert Op("table", (0,), data) in p.ops
+    assert Op("min", (0, 1)) in p.ops and Op("abs", (0,)) in p.ops
+    assert all(op.kind in KINDS for op in p.ops)
+
+
+def _neighbours(values):
+    """The floats at and next to each value (exact Fractions rounded both ways), and their midpoints."""
+    out = set()
+    for v in values:
+        f = float(v)
+        out |= {f, float(np.nextafter(f, -np.inf)), float(np.nextafter(f, np.inf))}
+    pts = sorted(out)
+    return pts + [0.5 * (a + b) for a, b in zip(pts, pts[1:])]
+
+
+@pytest.mark.parametrize("data", TABLES + (nodes.make_table([0.1, 0.2, 0.7], [0.3, -1.5, 2.25], "hold"),))
+def test_float_tables_are_c_at_and_next_to_every_breakpoint(data):
+    points = _neighbours(list(data.xs) + [data.xs[0] - 1, data.xs[-1] + 1]) + [-1e300, 1e300, np.nan]
+    got = compile([nodes.table(x, data)], ["x"]).evaluate([np.array(points)])[0]
+    want = np.array([c_table(data, p) for p in points])
+    np.testing.assert_array_equal(got, want)
+    # the segment is the exact one (Table.segment): at a float breakpoint the value is the table's value there
+    for xb, yb in zip(data.xs, data.ys):
+        if Fraction(float(xb)) == xb and Fraction(float(yb)) == yb:
+            assert compile([nodes.table(x, data)], ["x"]).evaluate([float(xb)])[0] == float(yb)
+
+
+def test_float_piecewise_nodes_are_cs_at_exact_points():
+    p = compile([parse(t) for t in ["ite(x < y, 1, 2)", "ite(x <= y, 1, 2)", "min(x, y)", "max(x, y)", "abs(x)",
+                                     "sign(x)", "clamp(x, -1, 1)", "semilinear(x, 2, 3)"]], ["x", "y"])
+    xs = np.array([-2.0, -1.0, -0.0, 0.0, 0.5, 1.0, 3.0, np.inf, -np.inf])
+    ys = np.array([-2.0, 0.0, 0.0, -0.0, 1.0, 1.0, 1.0, 1.0, 1.0])
+    lt, le, lo, hi, ab, sg, cl, sl = p.evaluate([xs, ys])
+    np.testing.assert_array_equal(lt, np.where(xs < ys, 1.0, 2.0))
+    np.testing.assert_array_equal(le, np.where(xs <= ys, 1.0, 2.0))
+    np.testing.assert_array_equal(lo, [min(a, b) for a, b in zip(xs, ys)])
+    np.testing.assert_array_equal(hi, [max(a, b) for a, b in zip(xs, ys)])
+    np.testing.assert_array_equal(ab, np.abs(xs))
+    np.testing.assert_array_equal(sg, [-1, -1, 0, 0, 1, 1, 1, 1, -1])
+    np.testing.assert_array_equal(cl, [-1, -1, 0, 0, 0.5, 1, 1, 1, -1])
+    np.testing.assert_array_equal(sl, [-6, -3, 0, 0, 1, 2, 6, np.inf, -np.inf])
+    # C's ternary: a NaN relation is false; fmin and fmax ignore a NaN operand
+    nan = compile([parse("ite(x < y, 1, 2)"), parse("min(x, y)"), parse("max(x, y)")], ["x", "y"])
+    assert [float(v) for v in nan.evaluate([np.nan, 1.0])] == [2.0, 1.0, 1.0]
+    # a scalar input gives a scalar, as the other ops do
+    assert np.ndim(p.evaluate([0.5, 1.0])[0]) == 0
 
 
 @pytest.mark.bench
