@@ -46,8 +46,17 @@ def _text(report: dict, path: str) -> str:
     lines += [f"  der({s}) = {e}" for s, e in report["derivatives"].items()]
     lines.append("side conditions: " + ("; ".join(report["side_conditions"]) or "none"))
     c = report["cross_check"]
+    surfaces = report.get("switching_surfaces")
+    if surfaces:
+        located = (f"; the FMU's {surfaces['event_indicators']} event indicator(s) locate them"
+                   if surfaces["event_indicators"] else "")
+        lines.append(f"switching surfaces: {surfaces['count']} (a piecewise right-hand side, not a hybrid "
+                     f"model{located})")
+        lines += [f"  {relation}" for relation in surfaces["relations"]]
     jacobian = ", directional derivatives too" if c["jacobian_checked"] else ""
-    lines.append(f"cross-check: {'passed' if c['passed'] else 'FAILED'} at {c['points']} points against the "
+    near = (f", and at {c['surface_points']} points on and beside the switching surfaces"
+            + (" after the binary's event update" if c["event_updated"] else "")) if surfaces else ""
+    lines.append(f"cross-check: {'passed' if c['passed'] else 'FAILED'} at {c['points']} points{near} against the "
                  f"{_binary(report)}{jacobian}, largest relative error {c['max_rel_err']:.3g}")
     return "\n".join(lines)
 

@@ -5,6 +5,13 @@ An FMU that cannot be analysed raises ``FMUError`` with the reason on one line.
 compiled from its sources because it ships none for this platform ("compiled
 here").
 
+A piecewise right-hand side (``ite``, ``min``, ``max``, ``abs``, tables:
+branches, saturation and relations over states or inputs) is an ODE, not a
+hybrid model, even where the FMU has event indicators for its relations: the
+report then has ``switching_surfaces`` (their count, each relation as the
+code tests it, the FMU's event indicators) and the cross-check's figures on
+and beside them.
+
 A model that continuous extraction refuses as hybrid (``HybridModelError``)
 is extracted as a hybrid automaton instead and put through its gate: the
 report then has ``refusal`` (that refusal) and ``hybrid`` in place of
@@ -26,6 +33,7 @@ from fmireach.fmu.cache import extract_cached
 from fmireach.fmu.extract import cross_check_hybrid, extract_hybrid
 from fmireach.fmu.extract.crosscheck import MIN_POINTS
 from fmireach.fmu.extract.hybrid import FALLING, ExtractedHybrid
+from fmireach.fmu.extract.surfaces import switching_surfaces
 
 
 @dataclass(frozen=True)
@@ -48,7 +56,7 @@ def inspect_fmu(path: str, points: int = MIN_POINTS) -> Inspection:
         ode, check = extract_cached(path, None, points=points)
     except HybridModelError as refusal:
         return _inspect_hybrid(path, info, refusal, points)
-    return Inspection({
+    report = {
         "fmi_version": info.fmi_version,
         "generation_tool": info.generation_tool,
         "layout": ode.layout,
@@ -61,7 +69,13 @@ def inspect_fmu(path: str, points: int = MIN_POINTS) -> Inspection:
         "cross_check": {"points": check.points, "max_rel_err": check.max_rel_err, "passed": check.passed,
                         "compiled": check.compiled, "jacobian_checked": check.jacobian_checked},
         "variables": _variables(info),
-    })
+    }
+    surfaces = switching_surfaces(ode.derivatives[s] for s in ode.states)
+    if surfaces:
+        report["switching_surfaces"] = {"count": len(surfaces), "relations": [s.relation for s in surfaces],
+                                        "event_indicators": info.event_indicator_count}
+        report["cross_check"].update(surface_points=check.surface_points, event_updated=check.event_updated)
+    return Inspection(report)
 
 
 def _variables(info) -> list[dict]:

@@ -121,3 +121,30 @@ FMUS = sorted((Path(__file__).parents[2] / "fmus").glob("*.fmu"))
 def test_every_plant_in_fmus_passes(path, capsys):
     assert main(["inspect", "--json", str(path)]) == 0
     assert json.loads(capsys.readouterr().out)["cross_check"]["passed"] is True
+
+
+def test_a_piecewise_model_with_event_indicators_shows_its_switching_surfaces_not_an_automaton(tmp_path, capsys,
+                                                                                               monkeypatch):
+    """The OpenModelica-style Slider: its four event indicators come from relations of u and v alone."""
+    from models.builders import slider
+
+    monkeypatch.setenv("FMIREACH_CACHE_DIR", str(tmp_path / "cache"))
+    fmu = slider(tmp_path)
+    assert main(["inspect", "--json", str(fmu)]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert "hybrid" not in report and "refusal" not in report
+    assert report["switching_surfaces"] == {"count": 4, "relations": ["u < -Fmax", "Fmax < u", "v < 0", "0 < v"],
+                                            "event_indicators": 4}
+    assert report["cross_check"]["event_updated"] is True and report["cross_check"]["surface_points"] == 48
+    assert parse(report["derivatives"]["v"]) is extract(fmu).derivatives["v"]
+    assert main(["inspect", str(fmu)]) == 0
+    text = capsys.readouterr().out
+    assert "switching surfaces: 4 (a piecewise right-hand side, not a hybrid model; the FMU's 4 event " \
+           "indicator(s) locate them)\n  u < -Fmax\n  Fmax < u\n  v < 0\n  0 < v\n" in text
+    assert "and at 48 points on and beside the switching surfaces after the binary's event update" in text
+
+
+def test_a_smooth_model_reports_no_switching_surfaces(fmu, capsys):
+    assert main(["inspect", "--json", str(fmu)]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert "switching_surfaces" not in report and "surface_points" not in report["cross_check"]
