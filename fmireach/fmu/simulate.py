@@ -102,9 +102,10 @@ class ClosedLoop:
     controller_inputs: tuple[Expr, ...] = ()
     controller_outputs: Mapping[str, Expr] = field(default_factory=dict)
     parameters: Mapping[str, float] = field(default_factory=dict)
-    #: A controller with a discrete state (``fmireach.nn.modes.ModeSwitch``): the network of each trajectory's
-    #: mode runs, the argmax of its outputs is the new mode and the switch's rule gives ``controller_outputs``'s
-    #: inputs; None: ``onnx`` and ``controller_outputs`` are the controller.
+    #: A controller with a discrete state (``fmireach.nn.modes.ModeSwitch``, given from above: this layer only
+    #: reads its ``networks``, ``values`` and ``initial`` and runs ``compile(states).choose``): the network of
+    #: each trajectory's mode runs, the argmax of its outputs is the new mode and the switch's rule gives
+    #: ``controller_outputs``'s inputs; None: ``onnx`` and ``controller_outputs`` are the controller.
     modes: object | None = None
 
 
@@ -239,8 +240,6 @@ class ModeController:
     onnxruntime, argmax to the new mode, the switch's rule to the driven inputs (``fmireach.nn.modes``)."""
 
     def __init__(self, loop: ClosedLoop, states: Sequence[str]):
-        from fmireach.nn.modes import CompiledRule
-
         switch = loop.modes
         self.networks = [OnnxController(p) for p in switch.networks]
         for net in self.networks:
@@ -249,7 +248,7 @@ class ModeController:
                                 f"outputs; the loop gives {len(loop.controller_inputs)} and has "
                                 f"{len(switch.values)} modes")
         self._pre = compile_program(list(loop.controller_inputs), list(states))
-        self.rule = CompiledRule(switch, states)
+        self.rule = switch.compile(states)
         self.initial = switch.initial
         self.mode = np.zeros(0, dtype=int)
 

@@ -56,6 +56,10 @@ class ModeSwitch:
         """Return the inputs the rule drives, in the order of the first mode's outputs."""
         return tuple(u for u, _ in self.rules[0].outputs)
 
+    def compile(self, states: Sequence[str]) -> "CompiledRule":
+        """Return the rule compiled over ``states`` (what a simulator given this switch runs on points)."""
+        return CompiledRule(self, states)
+
 
 class CompiledRule:
     """A ``ModeSwitch``'s rule compiled over ``states``: per mode the output programs and the condition's program."""
