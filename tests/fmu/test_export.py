@@ -294,11 +294,18 @@ def test_fmus_validate(plant):
     assert validate_fmu(str(FMUS / f"{plant}.fmu")) == []
 
 
+# inputs of the piecewise plants that keep them off a sliding mode (FrictionCart starts at v = 0.1, off the switch):
+# with |F| below its Coulomb friction the cart sticks at v = 0, where sign(v) chatters and no integrator without a
+# stiction model gets through
+_MOVING = {"FrictionCart": {"F": 1.2}}
+
+
 @pytest.mark.parametrize("plant", PLANTS)
 def test_fmus_simulate_in_me_and_cs(plant):
     model = modelica.read(FMUS / f"{plant}.mo")
     rng = random.Random(plant)
     inputs = {d.name: round(rng.uniform(-0.5, 0.5), 3) for d in model.of_kind("input")}
+    inputs.update(_MOVING.get(plant, {}))
     _check_me_and_cs(FMUS / f"{plant}.fmu", model, inputs, 1.0)
 
 

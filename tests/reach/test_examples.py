@@ -14,9 +14,11 @@ from fmireach.reach.problem import load_problem
 REPO = Path(__file__).parents[2]
 EXAMPLES = REPO / "examples"
 BENCHMARKS = Path(os.environ.get("FMIREACH_BENCHMARKS", REPO.parent / "shared" / "benchmarks"))
-# the benchmark instances; examples/ode (an ODE), examples/pipeline (a CI how-to) and examples/vertical_cas (a mode
-# controller: networks per mode, tests/reach/test_vertical_cas.py) are tested on their own
-FILES = sorted(p for p in EXAMPLES.glob("*/problem*.toml") if p.parent.name not in ("ode", "pipeline", "vertical_cas"))
+# the benchmark instances; examples/ode (an ODE), examples/pipeline (a CI how-to), examples/vertical_cas (a mode
+# controller: networks per mode, tests/reach/test_vertical_cas.py) and the piecewise plants' examples friction_cart
+# and tank_valve (tests/examples/test_piecewise_examples.py) are tested on their own
+FILES = sorted(p for p in EXAMPLES.glob("*/problem*.toml")
+               if p.parent.name not in ("ode", "pipeline", "vertical_cas", "friction_cart", "tank_valve"))
 FOLDERS = sorted({p.parent.name for p in FILES})
 
 
