@@ -34,16 +34,27 @@ from __future__ import annotations
 import functools
 import math
 from fractions import Fraction
-from typing import NamedTuple
+from typing import NamedTuple, Protocol, Sequence
 
 import numpy as np
 
 from fmireach.arith import rounding as r
 from fmireach.arith.interval import Interval
 from fmireach.arith.taylor_model import TaylorModel
-from fmireach.expr.nodes import Table
 
 _INF = math.inf
+
+
+class Table(Protocol):
+    """A 1-D table as ``fmireach.expr.nodes.Table`` holds it (hashable: the relaxations cache its pieces).
+
+    ``xs`` strictly increasing, ``ys`` as many, both Fractions; ``extrapolation``
+    ``"linear"`` (the end segments continued) or ``"hold"`` (the end values kept).
+    """
+
+    xs: Sequence[Fraction]
+    ys: Sequence[Fraction]
+    extrapolation: str
 
 
 def _bounds(lo, hi) -> tuple[float, float]:

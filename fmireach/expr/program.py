@@ -30,6 +30,7 @@ from typing import Mapping, NamedTuple, Sequence
 
 import numpy as np
 
+from fmireach.arith import piecewise
 from fmireach.arith.rounding import MAX
 from fmireach.errors import ExpressionError
 from fmireach.expr.nodes import FUNCTIONS, PIECEWISE, Expr, Table, postorder
@@ -224,32 +225,22 @@ class RigorousDomain(Domain):
         difference's bound), which also covers Filippov's convexification on the
         switching surface (sliding modes).
         """
-        from fmireach.arith import piecewise
-
         return piecewise.enclose_ite(op, left, right, a, b)
 
     def minimum(self, a, b):
         """Return Z with ``min(a, b) ∈ Z`` (over Taylor models ``a - relu(a - b)``, relu relaxed where undecided)."""
-        from fmireach.arith import piecewise
-
         return piecewise.enclose_min(a, b)
 
     def maximum(self, a, b):
         """Return Z with ``max(a, b) ∈ Z`` (over Taylor models ``b + relu(a - b)``)."""
-        from fmireach.arith import piecewise
-
         return piecewise.enclose_max(a, b)
 
     def absolute(self, a):
         """Return Z with ``|a| ∈ Z`` (over Taylor models ``2 relu(a) - a``)."""
-        from fmireach.arith import piecewise
-
         return piecewise.enclose_abs(a)
 
     def table(self, x, data):
         """Return Z with ``data.at(x) ∈ Z``: within one segment its affine piece, else the chord plus the deviations."""
-        from fmireach.arith import piecewise
-
         return piecewise.enclose_table(x, data)
 
     def power(self, x, exponent):
@@ -272,13 +263,11 @@ def _scalar_or_array(v):
 def _table_floats(data: Table):
     """Return the float data C's table evaluation uses: the exact thresholds of the segments (the smallest float
     at or above each breakpoint), the nearest floats of the breakpoints and values, and the hold bounds."""
-    from fmireach.arith.piecewise import ceil_float, floor_float
-
-    thresholds = np.array([ceil_float(x) for x in data.xs])
+    thresholds = np.array([piecewise.ceil_float(x) for x in data.xs])
     xs = np.array([float(x) for x in data.xs])
     ys = np.array([float(y) for y in data.ys])
     # x < xs[0] exactly iff x < ceil(xs[0]); x > xs[-1] iff x > floor(xs[-1]) (x a float)
-    return thresholds, xs, ys, ceil_float(data.xs[0]), floor_float(data.xs[-1])
+    return thresholds, xs, ys, thresholds[0], piecewise.floor_float(data.xs[-1])
 
 
 def _is_float_value(v) -> bool:
