@@ -176,3 +176,66 @@ def test_state_dependent_branch_of_a_reference_fmu_is_an_ite_the_gate_checks(tmp
     with pytest.raises(FMUError, match=r"directional derivatives differ from the extracted Jacobian: "
                                        r"d der\(omega\) / d omega"):
         cross_check(fmu, ode)
+
+
+FRICTION = """model Friction "a mass with Coulomb and viscous friction, its force saturated"
+  parameter Real m = 2.0;
+  parameter Real d = 0.4;
+  parameter Real fc = 0.6;
+  parameter Real fmax = 1.5;
+  input Real u(start = 0.0, min = -3, max = 3);
+  Real x(start = 0.0);
+  Real v(start = 0.2);
+  Real f;
+equation
+  f = if u > fmax then fmax elseif u < -fmax then -fmax else u;
+  der(x) = v;
+  m*der(v) = f - d*v - (if v > 0 then fc elseif v < 0 then -fc else 0);
+end Friction;
+"""
+
+BALL = """model Ball
+  parameter Real g = 9.81;
+  Real h(start = 1.0);
+  Real v(start = 0.0);
+equation
+  der(h) = v;
+  der(v) = -g;
+  when h < 0 then
+    reinit(v, -0.8*pre(v));
+  end when;
+end Ball;
+"""
+
+
+def test_an_exported_model_whose_events_only_locate_relations_is_an_ode(tmp_path):
+    """fmireach's exporter gives each relation an event indicator whose event update changes nothing.
+
+    FMI 2 only: that the events change nothing is shown by the hybrid
+    extraction, which drives FMI 2 model exchange.
+    """
+    from fmireach.fmu import read_model_description
+    from fmireach.fmu.export import export_file
+    from fmireach.fmu.extract import cross_check, extract
+
+    (tmp_path / "Friction.mo").write_text(FRICTION)
+    fmu = export_file(tmp_path / "Friction.mo", tmp_path / "Friction.fmu")
+    assert read_model_description(fmu).event_indicator_count == 4
+    ode = extract(fmu)
+    m, d, fc, fmax, u, v = (var(n) for n in ("m", "d", "fc", "fmax", "u", "v"))
+    force = nodes.ite(">", u, fmax, fmax, nodes.ite("<", u, -fmax, -fmax, u))
+    friction = nodes.ite(">", v, 0, fc, nodes.ite("<", v, 0, -fc, 0))
+    assert ode.derivatives["v"] is (force - d * v - friction) / m
+    result = cross_check(fmu, ode)
+    assert result.passed and result.event_updated and result.surfaces == 4 and result.surface_points == 48
+
+
+def test_an_exported_model_whose_events_reset_a_state_stays_hybrid(tmp_path):
+    from fmireach.errors import HybridModelError
+    from fmireach.fmu.export import export_file
+    from fmireach.fmu.extract import extract
+
+    (tmp_path / "Ball.mo").write_text(BALL)
+    fmu = export_file(tmp_path / "Ball.mo", tmp_path / "Ball.fmu")
+    with pytest.raises(HybridModelError, match=r"hybrid model: 1 event indicator"):
+        extract(fmu)

@@ -1,7 +1,7 @@
 """``extract``: the right-hand side of a source-code FMU as expressions, or a refusal naming why.
 
-Steps: read the model description; refuse hybrid models (event indicators,
-discrete-time variables) and FMUs without sources; unpack the archive; recognise the code layout from the
+Steps: read the model description; refuse hybrid models (event indicators
+whose events change something, discrete-time variables) and FMUs without sources; unpack the archive; recognise the code layout from the
 sources' text (Reference FMUs, OpenModelica, Dymola; anything else is a
 generic wrapper); parse the layout's translation units; run the layout's
 adapter over the symbolic interpreter; check that every derivative is a real
@@ -140,16 +140,19 @@ def _parameter_values(path: Path, info, parameters: dict[str, float] | None) -> 
     return values
 
 
-def _refuse_hybrid(path: Path, info) -> None:
+def _refuse_hybrid(path: Path, info, parameters: dict[str, float] | None) -> None:
     """Refuse a model with events for a layout that does not mark what events change as unknown.
 
     A layout whose ``EVENT_STATE_OPAQUE`` is true gives every value decided at
     events (relations, discrete-time variables) an opaque value, so a
     derivative that depends on one is refused by name and the rest of the
     model is extracted; for any other layout such a value would read as its
-    start value, which the binary may leave at the next event.
+    start value, which the binary may leave at the next event. Event
+    indicators whose events change nothing (``_events_change_nothing``: the
+    relations of a piecewise right-hand side, read on the current values) do
+    not make the model hybrid.
     """
-    if info.event_indicator_count > 0:
+    if info.event_indicator_count > 0 and not _events_change_nothing(path, parameters):
         raise HybridModelError(f"{path}: hybrid model: {info.event_indicator_count} event indicator(s) "
                                "(when-clauses or state events); only continuous ODEs can be verified")
     discrete = next((v for v in info.variables if v.variability == "discrete"
@@ -157,6 +160,27 @@ def _refuse_hybrid(path: Path, info) -> None:
     if discrete is not None:
         raise HybridModelError(f"{path}: hybrid model: {discrete.name!r} is a discrete-time variable "
                                "(time events, sampled or when-equations); only continuous ODEs can be verified")
+
+
+def _events_change_nothing(path: Path, parameters: dict[str, float] | None) -> bool:
+    """Return whether the FMU's events change nothing: its hybrid automaton has one right-hand side and no resets.
+
+    Its modes then differ only in the sides of the indicators (the automaton
+    keeps those apart), no transition changes a state or a discrete value
+    and every crossing was extracted, so the event update has nothing to do
+    and the continuous-time equations hold through every event. False where
+    the automaton cannot be extracted.
+    """
+    from fmireach.fmu.extract.hybrid import extract_hybrid
+
+    try:
+        automaton = extract_hybrid(path, parameters)
+    except FMUError:
+        return False
+    first = automaton.modes[automaton.initial].derivatives
+    return (not automaton.discrete and not automaton.refusals
+            and all(not t.resets and not t.discrete for t in automaton.transitions)
+            and all(m.derivatives == first for m in automaton.modes))
 
 
 def extract(path: str | Path, parameters: dict[str, float] | None = None) -> ExtractedODE:
@@ -179,7 +203,7 @@ def extract(path: str | Path, parameters: dict[str, float] | None = None) -> Ext
         texts = _source_texts(files, sources, info.include_dirs)
         layout = next((m for m in layouts if m.detect(texts)), None)
         if layout is None or not getattr(layout, "EVENT_STATE_OPAQUE", False):
-            _refuse_hybrid(path, info)
+            _refuse_hybrid(path, info, parameters)
         if layout is None:
             _refuse_wrapper(path, root, texts)
         try:
