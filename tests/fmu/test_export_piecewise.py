@@ -1,11 +1,11 @@
 """Exported piecewise equations: if-expressions, min/max/abs/sign/semiLinear, noEvent/smooth and 1-D tables in C.
 
 The binary (FMI 2 and 3, through fmpy) computes exactly the doubles of the
-model's float evaluation and of its fmireach expressions evaluated with C's
-float semantics, at random points and on both sides of every switching surface
+model's float evaluation and of its fmireach expressions (``symbolic``)
+evaluated with C's float semantics and by fmireach's FloatDomain, at random points and on both sides of every switching surface
 and breakpoint; it has one event indicator per relation outside noEvent/smooth,
 the difference of its sides; fmpy's model exchange locates the switch of a
-falling mass on its closed form.
+falling mass on its closed form; extraction reads the equations back.
 """
 
 from __future__ import annotations
@@ -23,8 +23,10 @@ from fmpy.fmi3 import FMU3Model
 from fmpy.validation import validate_fmu
 from lxml import etree
 
+from fmireach import expr
 from fmireach.errors import InputError
 from fmireach.expr import nodes
+from fmireach.fmu.extract import cross_check, extract
 from fmireach.fmu import archive, export, modelica, read_model_description
 from fmireach.fmu.modelica import symbolic, tables
 
@@ -201,6 +203,11 @@ def test_the_binary_computes_the_float_evaluation_on_both_sides_of_every_switch(
     parameters = {"c": 0.5, "fmax": 2.0}
     expressions = symbolic.derivatives(model)
     assert {n for e in expressions.values() for n in e.variables()} == {"x", "v", "w", "u", "c", "fmax"}
+    # fmireach's own float evaluation of those expressions (FloatDomain, vectorised) gives the same doubles
+    names = ["x", "v", "w", "u", "c", "fmax"]
+    program = expr.compile([expressions[x] for x in STATES], names)
+    columns = [np.array([{**parameters, **p}[n] for p in points]) for n in names]
+    assert np.array_equal(np.column_stack(program.evaluate(columns, expr.FloatDomain())), np.array(derivatives))
     for point, got, z in zip(points, derivatives, indicators):
         env = {**parameters, **point}
         expected = model.rhs({x: point[x] for x in STATES}, env)
@@ -210,6 +217,14 @@ def test_the_binary_computes_the_float_evaluation_on_both_sides_of_every_switch(
         for relation, value in zip(model.relations, z):
             holds = modelica.evaluate(relation, env)
             assert holds == (value <= 0 if relation.op.endswith("=") else value < 0), (relation, point)
+
+
+def test_extraction_reads_the_exported_equations_back(fmus):
+    # the extracted right-hand side holds the piecewise nodes and computes what the binary computes
+    ode = extract(fmus["2"])
+    assert {"ite", "min", "max", "abs"} <= {node.kind for node in nodes.postorder(ode.derivatives.values())}
+    result = cross_check(fmus["2"], ode)
+    assert result.passed and result.max_rel_err == 0.0
 
 
 def test_the_switching_points_are_sampled_on_both_sides():

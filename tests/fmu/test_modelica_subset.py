@@ -290,7 +290,7 @@ def test_accepted_example_exports_validates_extracts_and_computes_its_closed_for
         if version == "2":  # the hybrid extraction drives FMI 2 model exchange
             automaton = extract_hybrid(fmu)
             assert cross_check_hybrid(fmu, automaton).max_rel_err == 0.0
-    elif not model.relations:
+    elif version == "2" or not model.relations:  # relations' event indicators are checked through FMI 2 too
         assert cross_check(fmu, extract(fmu)).passed
     CLOSED_FORMS[name](fmu, tmp_path)
 
