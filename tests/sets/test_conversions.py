@@ -14,7 +14,7 @@ from fmireach.arith.basis import basis
 from fmireach.arith.taylor_model import TaylorModel
 from fmireach.errors import DomainError
 from fmireach.sets import StructuredZonotope, Zonotope, to_taylor_model, to_zonotope
-from fmireach.sets.conversions import rows_to_zonotope
+from fmireach.sets.conversions import rows_to_zonotope, to_monomial_zonotope
 from sets_exact import floats, fr
 
 PAPER_CENTER = [2.0, 1.5]
@@ -188,3 +188,68 @@ def test_a_batch_converts_as_its_rows_do_bit_for_bit():
     za, zb = rows_to_zonotope(b, c, lo, hi), to_zonotope(objects)
     assert np.array_equal(za.center, zb.center) and np.array_equal(za.tracked, zb.tracked)
     assert np.array_equal(za.box_radius, zb.box_radius)
+
+
+def _symbols(lift, x) -> list:
+    """Return the generator symbols s_m(x) of ``lift`` at the exact point x: m(x), or 2 m(x) - 1 for even m."""
+    out = []
+    for col, even in zip(lift.columns, lift.even):
+        m = Fraction(1)
+        for xi, e in zip(x, lift.basis.exponents[col]):
+            m *= xi ** int(e)
+        out.append(2 * m - 1 if even else m)
+    return out
+
+
+@settings(max_examples=50, deadline=None)
+@given(
+    st.integers(1, 3),
+    st.integers(1, 4),
+    st.one_of(
+        st.lists(floats(-20, 20), min_size=3 * 40, max_size=3 * 40),
+        st.lists(floats(-1070, 100), min_size=3 * 40, max_size=3 * 40),
+    ),
+    st.lists(floats(-30, 0), min_size=6, max_size=6),
+    st.integers(0, 2**32 - 1),
+)
+def test_monomial_zonotope_contains_the_models_and_lifts_back(q, order, coeff_pool, rem_pool, seed):
+    """Every value p(x) + r lies in Z at the symbols s(x) (zero slack), and in the lifted models at x."""
+    size = basis(q, order).size
+    models = []
+    for j in range(3):
+        coeffs = np.array(coeff_pool[j * 40 : j * 40 + size])
+        if j == 2:
+            coeffs[1:] = 0.0  # a constant model: a row with no generator
+        lo, hi = sorted(rem_pool[2 * j : 2 * j + 2])
+        models.append(TaylorModel(coeffs, (lo, hi), q, order))
+    z, lift = to_monomial_zonotope(models)
+    assert z.q == lift.q and set(lift.columns) <= set(range(1, size))
+    back = lift.taylor_models(z)
+    for tm, b in zip(models, back):
+        # the lift reproduces every non-constant coefficient exactly, but a subnormal one whose halving was inexact
+        normal = np.abs(tm.coeffs[1:]) >= 2.0**-1021
+        assert np.array_equal(b.coeffs[1:][normal], tm.coeffs[1:][normal])
+    rng = np.random.default_rng(seed)
+    for x in _domain_points(rng, q, 10):
+        xf = fr(x)
+        s = _symbols(lift, xf)
+        assert all(abs(v) <= 1 for v in s)
+        for pick in (0, 1):
+            values = [_exact_value(tm, xf) + Fraction(float(tm.remainder.lo if pick == 0 else tm.remainder.hi))
+                      for tm in models]
+            assert _contained(z, s, values)
+            for v, b in zip(values, back):
+                p = _exact_value(b, xf)
+                assert p + Fraction(float(b.remainder.lo)) <= v <= p + Fraction(float(b.remainder.hi))
+
+
+def test_a_map_of_the_monomial_zonotope_keeps_the_square_with_its_sign():
+    """x^2 - x^2 through the zonotope's affine map cancels: the boxed conversion cannot (it boxes x^2)."""
+    p = TaylorModel([0.0, 1.0, 0.5], 0.0, 1, 2)  # x + x^2 / 2 over x in [-1, 1]
+    z, lift = to_monomial_zonotope([p, p])
+    diff = StructuredZonotope(z.center[:1] - z.center[1:], z.tracked[:1] - z.tracked[1:], [0.0])
+    (d,) = lift.taylor_models(diff)
+    # exact cancellation; the directed rounding of the zero constant leaves at most a few subnormal units
+    assert not np.any(d.coeffs) and float(d.remainder.mag()) < 1e-320
+    boxed = to_zonotope([p, p])
+    assert boxed.box_radius[0] > 0  # the boxed conversion's square is an independent interval per row
