@@ -388,6 +388,8 @@ class _Recording:
                          f"violates {w.get('spec', '?')} at t = {w.get('time', '?')}")
         if r.get("elapsed_s") is not None:
             lines.append(f"- elapsed: {float(r['elapsed_s']):.3g} s")
+        if r.get("mode_sequences") is not None:
+            lines += _mode_lines(r)
         lines += ["", "## Specifications", ""]
         lines += [f"{i + 1}. {s.describe()}" for i, s in enumerate(self.problem.specs)] or ["none"]
         if self.undrawn:
@@ -514,6 +516,23 @@ class _Simulations:
             t0, t1 = float(self.t[k, 0]), float(self.t[k, -1])
             strips = [np.array([[t0, self.u[m, k, j]], [t1, self.u[m, k, j]]]) for m in range(self.count)]
             yield t0, [s for s in strips if np.all(np.isfinite(s))]
+
+
+#: Mode sequences listed per cell in the verdict document; the report has them all.
+_SEQUENCES_SHOWN = 5
+
+
+def _mode_lines(report: Mapping) -> list[str]:
+    """Return the verdict document's section on a mode controller's branches: per cell its mode sequences."""
+    lines = ["", f"## Branches of the mode {report.get('mode', '?')}", "",
+             f"Most branches followed in one period, summed over cells: {report.get('branches', '?')}", ""]
+    for row in report["mode_sequences"]:
+        seqs = row.get("modes") or []
+        shown = [" ".join(m) for m in seqs[:_SEQUENCES_SHOWN]]
+        more = f" (and {len(seqs) - _SEQUENCES_SHOWN} more)" if len(seqs) > _SEQUENCES_SHOWN else ""
+        lines.append(f"- cell {row.get('cell')}: {row.get('branches')} branches; "
+                     + ("; ".join(shown) or "no period run") + more)
+    return lines
 
 
 def _part(name: str) -> str:

@@ -187,6 +187,10 @@ def test_the_report_records_the_branches_and_mode_sequences(tmp_path):
     assert report["mode"] == "adv" and report["branches"] >= 2
     sequences = report["mode_sequences"][0]["modes"]
     assert all(len(s) == 2 for s in sequences) and {s[0] for s in sequences} == {"COC", "CL1500"}
+    from fmireach.record.writer import _mode_lines
+
+    text = "\n".join(_mode_lines(report))
+    assert "## Branches of the mode adv" in text and "COC" in text and "CL1500" in text
 
 
 @pytest.mark.parametrize("change, message", [
