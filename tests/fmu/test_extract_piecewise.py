@@ -239,3 +239,30 @@ def test_an_exported_model_whose_events_reset_a_state_stays_hybrid(tmp_path):
     fmu = export_file(tmp_path / "Ball.mo", tmp_path / "Ball.fmu")
     with pytest.raises(HybridModelError, match=r"hybrid model: 1 event indicator"):
         extract(fmu)
+
+
+def test_exported_tables_with_constant_data_are_table_nodes(tmp_path):
+    """The exporter's tables: a breakpoint search unrolled into ternaries, then the segment's formula, in C."""
+    from fractions import Fraction
+
+    from fmireach.fmu.export import export_file
+    from fmireach.fmu.extract import cross_check, extract
+    from fmireach.fmu.modelica.tables import DEFINITIONS
+
+    source = ("model Valve\n" + "".join(DEFINITIONS.values())
+              + "  input Real u(start = 0.0, min = -2, max = 2);\n  Real h(start = 1.0);\nequation\n"
+              "  der(h) = fmireach_table1d_hold(u, {-1, 0, 1}, {-2, 0, 1})"
+              " - fmireach_table1d(h, {0, 0.5, 1, 2}, {0, 0.3, 0.5, 1.1});\nend Valve;\n")
+    (tmp_path / "Valve.mo").write_text(source)
+    fmu = export_file(tmp_path / "Valve.mo", tmp_path / "Valve.fmu")
+    ode = extract(fmu)
+    tables = {n.args[0].value: n.value for n in nodes.postorder([ode.derivatives["h"]]) if n.kind == "table"}
+    assert set(tables) == {"u", "h"} and not any(n.kind == "ite" for n in nodes.postorder([ode.derivatives["h"]]))
+    assert tables["u"] == nodes.make_table([-1, 0, 1], [-2, 0, 1], "hold")
+    # the level's table is the same real function as the one written (its outer breakpoints may differ)
+    written = nodes.make_table([0, 0.5, 1, 2], [0, 0.3, 0.5, 1.1])
+    grid = [Fraction(k, 8) for k in range(-16, 33)] + [Fraction(x) for x in written.xs]
+    assert all(tables["h"].at(x) == written.at(x) for x in grid)
+    assert tables["h"].xs[1:3] == written.xs[1:3]
+    result = cross_check(fmu, ode)
+    assert result.passed and result.surfaces == 5 and result.surface_points == 5 * 4 * 3

@@ -5,7 +5,8 @@ whose events change something, discrete-time variables) and FMUs without sources
 sources' text (Reference FMUs, OpenModelica, Dymola; anything else is a
 generic wrapper); parse the layout's translation units; run the layout's
 adapter over the symbolic interpreter; check that every derivative is a real
-expression over state, input and parameter names.
+expression over state, input and parameter names; turn the breakpoint
+searches of tables with constant data into ``table`` nodes (``tables``).
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from pathlib import Path
 from fmireach.errors import FMUError, HybridModelError
 from fmireach.expr import Expr, const
 from fmireach.fmu import archive, read_model_description
+from fmireach.fmu.extract.tables import recognise_tables
 from fmireach.fmu.extract.values import Opaque
 from fmireach.fmu.model_description import calculated_parameter_problem
 
@@ -230,6 +232,7 @@ def extract(path: str | Path, parameters: dict[str, float] | None = None) -> Ext
     allowed = set(info.states) | set(info.inputs) | set(values) | {"time"}
     for state, value in zip(info.states, results):
         derivatives[state] = _real_expression(path, state, value, allowed)
+    derivatives = dict(zip(derivatives, recognise_tables(derivatives.values())))
     conditions = interp.side_conditions
     return ExtractedODE(
         path=str(path), fmi_version=info.fmi_version, generation_tool=info.generation_tool,

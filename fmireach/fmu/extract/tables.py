@@ -1,0 +1,130 @@
+"""1-D tables in extracted code: breakpoint searches over constant data become ``table`` nodes.
+
+Generated and hand-written C reads a table with constant data by searching
+its breakpoints (a loop unrolled by the interpreter, or a chain of
+ternaries) and evaluating the segment's formula: the interpreter merges that
+into a tree of ``ite`` nodes comparing one argument ``u`` with constants,
+whose leaves are affine in ``u`` with constant coefficients.
+``recognise_tables`` replaces each such tree that is continuous (the pieces
+agree at every breakpoint) by the ``table`` node of the same real function:
+its breakpoints the constants where the piece changes, its values the pieces
+there; held end values where both end pieces are constant, else the end
+segments extended (with an end breakpoint one inner width further out). A
+tree whose pieces jump is a switch, not a table, and stays as it is.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+from fmireach.expr import Expr
+from fmireach.expr import nodes as _expr
+
+#: Most pieces a tree may have to be recognised (deeper trees stay ites).
+MAX_PIECES = 256
+
+
+def recognise_tables(exprs) -> list[Expr]:
+    """Return the expressions with every continuous piecewise-affine ``ite`` tree in one argument as a table (exact)."""
+    def rebuilt(node: Expr, args: tuple) -> Expr:
+        if node.kind == "ite":
+            found = as_table(node)
+            if found is not None:
+                return found
+        return node if node.kind in ("const", "var") else _expr.rebuild(node, args)
+
+    return _expr.transform(list(exprs), rebuilt)
+
+
+def as_table(node: Expr) -> Expr | None:
+    """Return the ``table`` node equal to the ``ite`` tree ``node``, or None where it is not one (exact)."""
+    l, r = node.args[:2]
+    if l.is_const == r.is_const:
+        return None
+    u = r if l.is_const else l
+    pieces = _pieces(node, u, None, None, {})
+    if pieces is None or len(pieces) > MAX_PIECES:
+        return None
+    merged = [pieces[0]]
+    for lo, hi, form in pieces[1:]:
+        if form == merged[-1][2]:
+            merged[-1] = (merged[-1][0], hi, form)
+        else:
+            merged.append((lo, hi, form))
+    if len(merged) < 2:
+        return None
+    cuts = [lo for lo, _, _ in merged[1:]]
+    if any(_at(merged[k][2], c) != _at(merged[k + 1][2], c) for k, c in enumerate(cuts)):
+        return None
+    if merged[0][2][1] == 0 and merged[-1][2][1] == 0 and len(cuts) >= 2:
+        xs = cuts
+        hold = "hold"
+    else:
+        first = cuts[1] - cuts[0] if len(cuts) > 1 else Fraction(1)
+        last = cuts[-1] - cuts[-2] if len(cuts) > 1 else Fraction(1)
+        xs = [cuts[0] - first, *cuts, cuts[-1] + last]
+        hold = "linear"
+    forms = [_piece_at(merged, x) for x in xs]
+    return _expr.table(u, _expr.make_table(xs, [_at(f, x) for f, x in zip(forms, xs)], hold))
+
+
+def _at(form: tuple[Fraction, Fraction], x: Fraction) -> Fraction:
+    return form[0] + form[1] * x
+
+
+def _piece_at(pieces: list, x: Fraction) -> tuple[Fraction, Fraction]:
+    """Return the affine form holding at ``x`` (the left one at a cut: both agree there)."""
+    for lo, hi, form in pieces:
+        if hi is None or x <= hi:
+            return form
+    return pieces[-1][2]
+
+
+def _pieces(e: Expr, u: Expr, lo: Fraction | None, hi: Fraction | None, memo: dict) -> list | None:
+    """Return [(lo, hi, (a, b))] covering (lo, hi) (None: unbounded) where ``e`` is a + b u, else None."""
+    if e.kind == "ite" and (e.args[0] is u and e.args[1].is_const or e.args[1] is u and e.args[0].is_const):
+        below_first = e.args[0] is u  # ite(u < c, A, B): A below c; ite(c < u, A, B): A above c
+        c = e.args[1].value if below_first else e.args[0].value
+        low, high = (e.args[2], e.args[3]) if below_first else (e.args[3], e.args[2])
+        if lo is not None and c <= lo:
+            return _pieces(high, u, lo, hi, memo)
+        if hi is not None and c >= hi:
+            return _pieces(low, u, lo, hi, memo)
+        left, right = _pieces(low, u, lo, c, memo), _pieces(high, u, c, hi, memo)
+        return None if left is None or right is None else left + right
+    form = _affine(e, u, memo)
+    return None if form is None else [(lo, hi, form)]
+
+
+def _affine(e: Expr, u: Expr, memo: dict) -> tuple[Fraction, Fraction] | None:
+    """Return (a, b) with ``e = a + b u`` exactly, where ``e`` is affine in ``u`` with constant coefficients."""
+    if id(e) in memo:
+        return memo[id(e)]
+    if e is u:
+        result = (Fraction(0), Fraction(1))
+    elif e.is_const:
+        result = (e.value, Fraction(0))
+    elif e.kind in ("add", "sub", "mul", "div", "neg"):
+        parts = [_affine(a, u, memo) for a in e.args]
+        result = None if any(p is None for p in parts) else _combine(e.kind, parts)
+    else:
+        result = None
+    memo[id(e)] = result
+    return result
+
+
+def _combine(kind: str, parts: list) -> tuple[Fraction, Fraction] | None:
+    if kind == "neg":
+        return -parts[0][0], -parts[0][1]
+    (a, b), (c, d) = parts
+    if kind == "add":
+        return a + c, b + d
+    if kind == "sub":
+        return a - c, b - d
+    if kind == "mul":
+        if b == 0:
+            return a * c, a * d
+        return (a * c, b * c) if d == 0 else None
+    if d != 0 or c == 0:
+        return None
+    return a / c, b / c
