@@ -17,6 +17,7 @@ import onnxruntime
 import pytest
 
 from fmireach.expr import postorder
+from fmireach.fmu.cache import ENV_CACHE_DIR
 from fmireach.fmu.extract import cross_check, extract
 from fmireach.fmu.simulate import OnnxController
 from fmireach.reach.falsify import replay
@@ -76,18 +77,20 @@ def test_the_problem_loads_against_its_fmu_and_network(path):
     assert _id(path) in (EXAMPLES / "README.md").read_text()
 
 
-@pytest.mark.parametrize("plant", ["FrictionCart", "TankValve"])
-def test_the_extracted_equations_are_piecewise_and_match_the_binary(plant):
-    # the saturation's min and max, and sign(v) or the tables' breakpoint searches as ite nodes
+@pytest.mark.parametrize(("plant", "kind"), [("FrictionCart", "ite"), ("TankValve", "table")])
+def test_the_extracted_equations_are_piecewise_and_match_the_binary(plant, kind):
+    # the saturation's min and max, and sign(v) as ite nodes or the valves' breakpoint searches as tables
     fmu = ROOT / "fmus" / f"{plant}.fmu"
     ode = extract(fmu)
-    assert {"min", "max", "ite"} <= {node.kind for node in postorder(ode.derivatives.values())}
+    assert {"min", "max", kind} <= {node.kind for node in postorder(ode.derivatives.values())}
     result = cross_check(fmu, ode)
     assert result.passed and result.max_rel_err == 0.0
 
 
 @pytest.mark.parametrize("path", PROBLEMS, ids=_id)
-def test_the_problem_gives_its_expected_verdict(path):
+def test_the_problem_gives_its_expected_verdict(path, tmp_path, monkeypatch):
+    # a cache of its own: an extraction cached by an earlier fmireach of the same version would not be this one's
+    monkeypatch.setenv(ENV_CACHE_DIR, str(tmp_path))
     problem = load_problem(path)
     solution = reach(problem, ReachOptions(jobs=1))
     assert solution.verdict == problem.expect, solution.reason
