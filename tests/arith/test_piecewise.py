@@ -197,31 +197,43 @@ def _sign(v):
     return 1 if v > 0 else -1 if v < 0 else 0
 
 
-# (text, exact truth over Fractions): every node, nested ones (clamp of a table, ite inside min), discontinuous ites
+Q = Fraction
+CLAMP_LEVELS = [Q(-1), Q(0), Q(1, 3), Q(1), Q(1, 4), Q(4, 9), Q(7, 9)]  # the breakpoints and where the table is -1/2, 1
+
+# (text, exact truth over Fractions, its switching surfaces as y = f(x), and as x = c): every node, nested ones
+# (clamp of a table, ite inside min), discontinuous ites
 CASES_2 = [
-    ("min(x, y)", lambda x, y: min(x, y)),
-    ("max(x * y, x - y)", lambda x, y: max(x * y, x - y)),
-    ("abs(x - y)", lambda x, y: abs(x - y)),
-    ("abs(abs(x) - y)", lambda x, y: abs(abs(x) - y)),
-    ("ite(x < y, x * y, x + 1)", lambda x, y: x * y if x < y else x + 1),
-    ("ite(x + y <= 1/4, x ** 2, y)", lambda x, y: x ** 2 if x + y <= Fraction(1, 4) else y),
-    ("ite(x > y, 1, 0) + ite(x >= y, 2, 0)", lambda x, y: (1 if x > y else 0) + (2 if x >= y else 0)),
-    ("sign(x - y / 2)", lambda x, y: _sign(x - y / 2)),
-    ("semilinear(x - y, 2, 1/2)", lambda x, y: 2 * (x - y) if x - y >= 0 else (x - y) / 2),
-    ("table(x + y, [-1, 0, 1/3, 1], [0, 1, -1, 2])", lambda x, y: CUTS.at(x + y)),
-    ("table_hold(x * y, [-1/2, 0, 1/2], [1, 0, 1])", lambda x, y: HOLD.at(x * y)),
+    ("min(x, y)", lambda x, y: min(x, y), [lambda x: x], []),
+    ("max(x * y, x - y)", lambda x, y: max(x * y, x - y), [lambda x: x / (x + 1)], []),
+    ("abs(x - y)", lambda x, y: abs(x - y), [lambda x: x], []),
+    ("abs(abs(x) - y)", lambda x, y: abs(abs(x) - y), [abs], [Q(0)]),
+    ("ite(x < y, x * y, x + 1)", lambda x, y: x * y if x < y else x + 1, [lambda x: x], []),
+    ("ite(x + y <= 1/4, x ** 2, y)", lambda x, y: x ** 2 if x + y <= Q(1, 4) else y, [lambda x: Q(1, 4) - x], []),
+    ("ite(x > y, 1, 0) + ite(x >= y, 2, 0)", lambda x, y: (1 if x > y else 0) + (2 if x >= y else 0),
+     [lambda x: x], []),
+    ("sign(x - y / 2)", lambda x, y: _sign(x - y / 2), [lambda x: 2 * x], []),
+    ("semilinear(x - y, 2, 1/2)", lambda x, y: 2 * (x - y) if x - y >= 0 else (x - y) / 2, [lambda x: x], []),
+    ("table(x + y, [-1, 0, 1/3, 1], [0, 1, -1, 2])", lambda x, y: CUTS.at(x + y),
+     [lambda x, b=b: b - x for b in CUTS.xs], []),
+    ("table_hold(x * y, [-1/2, 0, 1/2], [1, 0, 1])", lambda x, y: HOLD.at(x * y),
+     [lambda x, b=b: b / x for b in HOLD.xs], [Q(0)]),
     ("clamp(table(x + y, [-1, 0, 1/3, 1], [0, 1, -1, 2]), -1/2, 1)",
-     lambda x, y: _clamp(CUTS.at(x + y), Fraction(-1, 2), 1)),
-    ("min(ite(x < y, x, y ** 2), x / 2)", lambda x, y: min(x if x < y else y ** 2, x / 2)),
+     lambda x, y: _clamp(CUTS.at(x + y), Q(-1, 2), 1), [lambda x, c=c: c - x for c in CLAMP_LEVELS], []),
+    ("min(ite(x < y, x, y ** 2), x / 2)", lambda x, y: min(x if x < y else y ** 2, x / 2), [lambda x: x], [Q(0)]),
     ("max(x, 1/3) * min(y, x) - abs(x * y - 1/4)",
-     lambda x, y: max(x, Fraction(1, 3)) * min(y, x) - abs(x * y - Fraction(1, 4))),
+     lambda x, y: max(x, Q(1, 3)) * min(y, x) - abs(x * y - Q(1, 4)), [lambda x: x, lambda x: 1 / (4 * x)],
+     [Q(1, 3)]),
 ]
+# the same with z = f(x, y)
 CASES_3 = [
-    ("max(x, min(y, z))", lambda x, y, z: max(x, min(y, z))),
+    ("max(x, min(y, z))", lambda x, y, z: max(x, min(y, z)), [lambda x, y: y, lambda x, y: x]),
     ("ite(x * y < z, table(x + z, [-1, 0, 1/3, 1], [0, 1, -1, 2]), abs(y - z))",
-     lambda x, y, z: CUTS.at(x + z) if x * y < z else abs(y - z)),
-    ("clamp(x + y + z, -1/2, 1/2) - x", lambda x, y, z: _clamp(x + y + z, Fraction(-1, 2), Fraction(1, 2)) - x),
-    ("table_hold(min(x, y) + z, [-1/2, 0, 1/2], [1, 0, 1]) * y", lambda x, y, z: HOLD.at(min(x, y) + z) * y),
+     lambda x, y, z: CUTS.at(x + z) if x * y < z else abs(y - z),
+     [lambda x, y: x * y, lambda x, y: y] + [lambda x, y, b=b: b - x for b in CUTS.xs]),
+    ("clamp(x + y + z, -1/2, 1/2) - x", lambda x, y, z: _clamp(x + y + z, Q(-1, 2), Q(1, 2)) - x,
+     [lambda x, y: Q(-1, 2) - x - y, lambda x, y: Q(1, 2) - x - y]),
+    ("table_hold(min(x, y) + z, [-1/2, 0, 1/2], [1, 0, 1]) * y", lambda x, y, z: HOLD.at(min(x, y) + z) * y,
+     [lambda x, y, b=b: b - min(x, y) for b in HOLD.xs]),
 ]
 # dyadic boxes: Taylor models mid + rad*xi of them are exact (remainder 0); across the surfaces, on one side, tiny, points
 BOXES_2 = [
@@ -241,14 +253,36 @@ def grid(ends, m: int) -> list[tuple[Fraction, ...]]:
     return points
 
 
-def check_enclosure(text, truth, ends, order, m):
+def on_surfaces(ends, m, surfaces, planes=()) -> list[tuple[Fraction, ...]]:
+    """Exact points of the box on the switching surfaces: the last coordinate a function of the others (on a grid
+    of theirs), and the grid of the others on the planes x = c."""
+    inside = [(Fraction(lo), Fraction(hi)) for lo, hi in ends]
+    base = {p[:-1] for p in grid(ends, m)} | {(c,) + q[1:] for c in planes for q in {p[:-1] for p in grid(ends, m)}}
+    out = []
+    for p in base:
+        if not all(lo <= v <= hi for v, (lo, hi) in zip(p, inside)):
+            continue
+        for f in surfaces:
+            try:
+                last = Fraction(f(*p))
+            except ZeroDivisionError:
+                continue
+            if inside[-1][0] <= last <= inside[-1][1]:
+                out.append(p + (last,))
+    for c in planes:
+        if inside[0][0] <= c <= inside[0][1]:
+            out += [(c,) + p[1:] for p in grid(ends, m)]
+    return sorted(set(out))
+
+
+def check_enclosure(text, truth, ends, order, m, surfaces=(), planes=()):
     from fmireach.arith import Interval, TaylorModel
     from fmireach.expr import compile, parse
 
     names = ["x", "y", "z"][:len(ends)]
     program = compile([parse(text)], names)
     n = len(ends)
-    points = grid(ends, m)
+    points = grid(ends, m) + on_surfaces(ends, m, surfaces, planes)
     values = np.array([truth(*p) for p in points], dtype=object)
     # over the box as Intervals: every true value inside
     box = program.evaluate([Interval(lo, hi) for lo, hi in ends])[0]
@@ -270,18 +304,25 @@ def check_enclosure(text, truth, ends, order, m):
     return result
 
 
-@pytest.mark.parametrize("text, truth", CASES_2, ids=[c[0] for c in CASES_2])
+@pytest.mark.parametrize("text, truth, surfaces, planes", CASES_2, ids=[c[0] for c in CASES_2])
 @pytest.mark.parametrize("order", [1, 2, 3, 4])
-def test_nodes_enclose_every_true_value_in_two_variables(text, truth, order):
+def test_nodes_enclose_every_true_value_in_two_variables(text, truth, surfaces, planes, order):
     for ends in BOXES_2:
-        check_enclosure(text, truth, ends, order, m=24)
+        check_enclosure(text, truth, ends, order, 24, surfaces, planes)
 
 
-@pytest.mark.parametrize("text, truth", CASES_3, ids=[c[0] for c in CASES_3])
+@pytest.mark.parametrize("text, truth, surfaces", CASES_3, ids=[c[0] for c in CASES_3])
 @pytest.mark.parametrize("order", [1, 2, 3, 4])
-def test_nodes_enclose_every_true_value_in_three_variables(text, truth, order):
+def test_nodes_enclose_every_true_value_in_three_variables(text, truth, surfaces, order):
     for ends in BOXES_3:
-        check_enclosure(text, truth, ends, order, m=12)
+        check_enclosure(text, truth, ends, order, 12, surfaces)
+
+
+def test_the_surface_points_are_sampled():
+    ends = BOXES_2[0]
+    points = on_surfaces(ends, 24, CASES_2[9][2])  # table(x + y): x + y on every breakpoint
+    assert {x + y for x, y in points} == set(CUTS.xs)
+    assert len(on_surfaces(ends, 24, [], [Fraction(1, 3)])) == 25
 
 
 def test_decided_nodes_are_their_branch_and_a_table_in_one_segment_its_affine_piece():
