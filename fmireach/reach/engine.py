@@ -71,6 +71,9 @@ from fmireach.sets import to_taylor_model, to_zonotope
 MAX_STEPS_PER_PERIOD = 2000
 #: The independent variable, as the extracted equations name it.
 TIME = "time"
+#: Mode sequences a cell under a mode controller may carry into a period (each is kept for the report and the
+#: simulations' check); more stop its flowpipe there (unknown), and smaller cells (refinement) have fewer.
+MAX_MODE_SEQUENCES = 10_000
 
 
 @dataclass(frozen=True)
@@ -329,6 +332,12 @@ class Plant:
             t0, t1 = self._period(k)
             if check is not None:
                 check()
+            count = sum(len(b.histories) for b in branches)
+            if count > MAX_MODE_SEQUENCES:
+                status, when = UNKNOWN, t0
+                reason = (f"period {k} at t = {t0:g}: {count} mode sequences, more than {MAX_MODE_SEQUENCES}; "
+                          "smaller cells have fewer (split, max_cells)")
+                break
             children = []
             try:
                 for b in branches:

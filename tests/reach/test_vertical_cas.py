@@ -209,3 +209,14 @@ def test_bad_mode_controller_keys_name_the_file_and_key(tmp_path, change, messag
     with pytest.raises(ProblemFileError) as info:
         load_problem(path)
     assert str(info.value).startswith(str(path)) and message in str(info.value)
+
+
+def test_a_cell_with_too_many_mode_sequences_stops_unknown(tmp_path, monkeypatch):
+    from fmireach.reach import engine
+    from fmireach.reach.executor import plant
+
+    problem = load_problem(_variant(tmp_path, (-660.0, -640.0), 3))
+    monkeypatch.setattr(engine, "MAX_MODE_SEQUENCES", 1)
+    cell = plant(problem).reach_cell([-660.0, -19.5, 25.0], [-640.0, -19.5, 25.0])
+    assert cell.status == "unknown" and "mode sequences, more than 1" in cell.reason
+    assert max(t1 for _, t1, _, _ in cell.segments) == 1.0 and len(cell.modes) == 2
