@@ -439,6 +439,9 @@ def _load(path: Path, describe: Callable[[Path, Path | None], tuple[Any, Any]]) 
     c = onnx = None
     networks = None
     if "controller" in doc and isinstance(doc["controller"], dict) and "mode" in doc["controller"]:
+        for k, instead in (("onnx", "networks = [...] (one per mode)"), ("outputs", "[controller.rule] (per mode)")):
+            if k in doc["controller"]:
+                raise r.error(f"controller.{k}", f"a controller with mode takes {instead} instead")
         c = r.table(doc["controller"], "controller", _MODE_CONTROLLER)
         networks = _mode_networks(r, c)
         onnx = networks[0]

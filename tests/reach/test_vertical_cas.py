@@ -202,6 +202,7 @@ def test_the_report_records_the_branches_and_mode_sequences(tmp_path):
     (('at_steps = [1, 10]', 'at_steps = [1, 11]'), "at_steps: 11 is out of range; expected an integer in [1, 10]"),
     (('outputs = { a = "0" } }', 'outputs = { b = "0" } }'), "'b' is not an input of the FMU"),
     (('where = "60 * hdot0 <= 0"', 'where = "60 * hdot0 <= y"'), "unchanged.where"),
+    (('period = 1.0', 'period = 1.0\nonnx = "x.onnx"'), "controller.onnx: a controller with mode takes networks"),
 ])
 def test_bad_mode_controller_keys_name_the_file_and_key(tmp_path, change, message):
     path = _variant(tmp_path, (-133, -129), 10)
