@@ -220,11 +220,13 @@ def test_the_binary_computes_the_float_evaluation_on_both_sides_of_every_switch(
 
 
 def test_extraction_reads_the_exported_equations_back(fmus):
-    # the extracted right-hand side holds the piecewise nodes and computes what the binary computes
+    # the extracted right-hand side holds the piecewise nodes and computes what the binary computes, up to the
+    # rounding of a table's exact segment formulas against the C's float ones
     ode = extract(fmus["2"])
-    assert {"ite", "min", "max", "abs"} <= {node.kind for node in nodes.postorder(ode.derivatives.values())}
+    kinds = {node.kind for node in nodes.postorder(ode.derivatives.values())}
+    assert {"ite", "min", "max", "abs", "table"} <= kinds
     result = cross_check(fmus["2"], ode)
-    assert result.passed and result.max_rel_err == 0.0
+    assert result.passed and result.max_rel_err <= 1e-15
 
 
 def test_the_switching_points_are_sampled_on_both_sides():

@@ -467,21 +467,19 @@ class Parser:
 
     # logical ::= term {or term};  term ::= factor {and factor};  factor ::= [not] relation
     def logical(self) -> object:
-        first = self.peek()
-        result = self.logical_term()
-        while self.at("or"):
-            self.next()
-            right = self.peek()
-            result = Logical("or", self.boolean(first, result), self.boolean(right, self.logical_term()))
-        return result
+        return self.joined("or", self.logical_term)
 
     def logical_term(self) -> object:
+        return self.joined("and", self.logical_factor)
+
+    def joined(self, op: str, operand) -> object:
+        """Return ``operand {op operand}``, the conditions joined by ``and`` or ``or`` (one operand: as it is)."""
         first = self.peek()
-        result = self.logical_factor()
-        while self.at("and"):
+        result = operand()
+        while self.at(op):
             self.next()
             right = self.peek()
-            result = Logical("and", self.boolean(first, result), self.boolean(right, self.logical_factor()))
+            result = Logical(op, self.boolean(first, result), self.boolean(right, operand()))
         return result
 
     def logical_factor(self) -> object:
