@@ -28,8 +28,12 @@ docs/modelica.md has an example of every construct)::
 
 Expressions follow the Modelica grammar: ``[+|-] term {(+|-) term}``, terms of
 factors joined by ``*`` and ``/``, a factor is ``primary [^ primary]``, a
-primary a number, a name, a call of one of ``FUNCTIONS`` or a parenthesised
-expression. ``time`` is the built-in independent variable: any equation may
+primary a number, a name, a call of one of ``FUNCTIONS`` or ``BUILTINS``
+(``min max abs sign semiLinear``), of ``noEvent``/``smooth``, of a table
+function (``tables``) or a parenthesised expression; an equation's right side
+may be ``if c then a {elseif c then a} else b``, conditions being relations
+joined by ``and``, ``or``, ``not`` (``Model.relations`` lists those that
+generate events). ``time`` is the built-in independent variable: any equation may
 read it (``der(x) = -x + sin(time);``), none may declare or define it; in the
 generated C it is the instance's time. Comments ``//`` and ``/* */``. Every
 ``Real`` with a ``der(x)`` equation is a state; an equation holding one
@@ -56,7 +60,9 @@ keywords, string literals), ``parser`` (declarations and equations as
 written), ``refusals`` (the message for each construct outside the subset),
 ``solve`` (an equation linear in one der() solved for it), ``check`` (kinds,
 values and the order of equations; ``parse``, ``read``), over ``expr`` (the
-expression tree) and ``model`` (the ``Model`` it produces).
+expression tree), ``tables`` (the table functions a model declares) and
+``model`` (the ``Model`` it produces); ``symbolic`` gives the equations as
+fmireach expressions.
 """
 
 from fmireach.fmu.modelica.check import parse, read
