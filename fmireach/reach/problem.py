@@ -652,7 +652,16 @@ def _mode_controller(r: _Reader, c: dict, networks: list[Path], expr_names, fmu_
     others = r.others(expr_names)
     inputs = tuple(_substitute(r.expression(v, f"controller.inputs[{i}]", expr_names, others), values)
                    for i, v in enumerate(c["inputs"]))
-    table = r.table(c["rule"], "controller.rule", modes)
+    rules = _mode_rules(r, r.table(c["rule"], "controller.rule", modes), modes, expr_names, others, fmu_inputs,
+                        values)
+    start = modes.index(initial)
+    switch = ModeSwitch(name, modes, start, tuple(networks), rules)
+    return Controller(networks[start], period, inputs, dict(rules[start].outputs), switch)
+
+
+def _mode_rules(r: _Reader, table: dict, modes: tuple[str, ...], expr_names, others, fmu_inputs,
+                values) -> tuple[ModeRule, ...]:
+    """Return the rule of each mode from ``[controller.rule]`` (every mode present, each driving the same inputs)."""
     rules: list[ModeRule] = []
     order: list[str] = []
     for mode in modes:
@@ -684,9 +693,7 @@ def _mode_controller(r: _Reader, c: dict, networks: list[Path], expr_names, fmu_
                           "every mode to drive the same inputs")
         rules.append(ModeRule(tuple((k, outputs[k]) for k in order), where,
                               None if kept is None else tuple((k, kept[k]) for k in order)))
-    start = modes.index(initial)
-    switch = ModeSwitch(name, modes, start, tuple(networks), tuple(rules))
-    return Controller(networks[start], period, inputs, dict(rules[start].outputs), switch)
+    return tuple(rules)
 
 
 def _require(r: _Reader, table: dict, key: str, expected: dict[str, str]) -> None:
