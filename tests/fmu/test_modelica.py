@@ -392,7 +392,8 @@ _DOC_MODELS = re.findall(r"```modelica\n(.*?)```", (Path(__file__).parents[2] / 
 _VOCABULARY = ["(", ")", "{", "}", "[", "]", "=", ";", ",", ".", "der", "x", "time", "parameter", "constant", "input",
                "output", "Real", "SI.Length", "annotation", '"s"', "1", "-", "*", "/", "^", "if", "end", "equation",
                "import", "start", "min", "'q'", "protected", "within", ":=", "<", "and", "true", "1e999", "sin", "abs",
-               "fixed", "false", "StateSelect.prefer"]
+               "fixed", "false", "StateSelect.prefer", "then", "else", "elseif", "or", "not", ">=", "noEvent", "smooth",
+               "max", "sign", "semiLinear", "fmireach_table1d", "function", "algorithm", "while", "loop"]
 
 
 @settings(max_examples=300, deadline=None)
