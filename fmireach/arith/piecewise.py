@@ -341,17 +341,8 @@ def enclose_min(a, b):
 
 
 def enclose_max(a, b):
-    """Return Z with ``max(a, b) ∈ Z`` over the set: ``b + relu(a - b)`` over Taylor models, exact over Intervals."""
-    if not _has_tm(a, b):
-        (a_lo, a_hi), (b_lo, b_hi) = _ends(a), _ends(b)
-        return Interval._raw(np.maximum(a_lo, b_lo), np.maximum(a_hi, b_hi))
-    d = a - b
-    lo, hi = _scalar_ends(d)
-    if lo >= 0.0:
-        return a
-    if hi <= 0.0:
-        return b
-    return b + _relu_tm(d, lo, hi)
+    """Return Z with ``max(a, b) ∈ Z`` over the set: ``-min(-a, -b)``, i.e. ``a + relu(b - a)`` (exact negations)."""
+    return -enclose_min(-a, -b)
 
 
 def enclose_abs(a):

@@ -194,7 +194,16 @@ class FloatDomain(Domain):
 
 
 class RigorousDomain(Domain):
-    """Interval and Taylor-model evaluation: constants enclosed, never rounded."""
+    """Interval and Taylor-model evaluation: constants enclosed, never rounded.
+
+    A piecewise node is enclosed over the set: where the set decides which piece
+    applies (the relation of an ite, the side of min, max and abs, a table's
+    segment), that piece alone; where not, the values of every piece, so the
+    convex hull of the branches, which covers Filippov's convexification on a
+    switching surface (sliding modes). Over Taylor models the hull keeps the
+    linear dependence on the set's variables (relu and table relaxations,
+    ``fmireach.arith.piecewise``).
+    """
 
     def constant(self, value):
         """Return ``value`` as a float if exact, else the tight Interval around it (encloses the value)."""
@@ -217,31 +226,12 @@ class RigorousDomain(Domain):
             args = [Interval(a) for a in args]
         return super().apply(kind, args, value)
 
-    def ite(self, op, left, right, a, b):
-        """Return an enclosure of ``a`` where ``left op right`` holds and ``b`` elsewhere on the set.
-
-        Where the set decides the relation, that branch; where not, the convex
-        hull of the branches (over Taylor models: their midpoint plus half their
-        difference's bound), which also covers Filippov's convexification on the
-        switching surface (sliding modes).
-        """
-        return piecewise.enclose_ite(op, left, right, a, b)
-
-    def minimum(self, a, b):
-        """Return Z with ``min(a, b) ∈ Z`` (over Taylor models ``a - relu(a - b)``, relu relaxed where undecided)."""
-        return piecewise.enclose_min(a, b)
-
-    def maximum(self, a, b):
-        """Return Z with ``max(a, b) ∈ Z`` (over Taylor models ``b + relu(a - b)``)."""
-        return piecewise.enclose_max(a, b)
-
-    def absolute(self, a):
-        """Return Z with ``|a| ∈ Z`` (over Taylor models ``2 relu(a) - a``)."""
-        return piecewise.enclose_abs(a)
-
-    def table(self, x, data):
-        """Return Z with ``data.at(x) ∈ Z``: within one segment its affine piece, else the chord plus the deviations."""
-        return piecewise.enclose_table(x, data)
+    # The piecewise kinds: the branch the set decides, else an enclosure of every branch (fmireach.arith.piecewise)
+    ite = staticmethod(piecewise.enclose_ite)
+    minimum = staticmethod(piecewise.enclose_min)
+    maximum = staticmethod(piecewise.enclose_max)
+    absolute = staticmethod(piecewise.enclose_abs)
+    table = staticmethod(piecewise.enclose_table)
 
     def power(self, x, exponent):
         """Return an enclosure of ``x ** exponent``; a non-float exponent goes through exp(c * log(x))."""
