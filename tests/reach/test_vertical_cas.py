@@ -116,6 +116,12 @@ def test_simulations_of_held_instances_lie_in_segments_with_allowed_modes(path):
     assert not bad, f"{len(bad)} trajectories leave the flowpipe, first: {bad[0]}"
     assert check_modes(solution.cell_boxes, solution.mode_sequences, trajectories, solution.states,
                        problem.controller.modes.values) == trajectories.count
+    # the exact trajectories (rational update, onnxruntime's advisories) too, with zero slack
+    lo, hi = problem.initial["h"]
+    points = np.column_stack([np.linspace(lo, hi, 41), np.full(41, problem.initial["hdot0"][0]), np.full(41, 25.0)])
+    for (modes, samples), p in zip(_exact_runs(problem, points), points):
+        (cell,) = [r for c, r in solution.cells if c.lo[0] <= p[0] <= c.hi[0]][:1]
+        assert modes in cell.modes and not _enclosed(cell, samples)
 
 
 def _exact_runs(problem, points: np.ndarray, per_period: int = 20):
