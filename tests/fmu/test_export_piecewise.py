@@ -319,3 +319,31 @@ def test_docs_show_the_table_functions_as_the_exporter_checks_them():
     page = (Path(__file__).parents[2] / "docs" / "modelica.md").read_text(encoding="utf-8")
     for definition in tables.DEFINITIONS.values():
         assert f"```modelica\n{definition}```" in page
+
+
+def test_an_event_of_a_relation_changes_nothing(tmp_path):
+    # on the switching surface and on both sides of it the event update leaves the states, asks no other pass
+    fmu = export.export(modelica.parse(FALLING, "Falling.mo"), tmp_path / "Falling.fmu", "2")
+    info = read_model_description(fmu)
+    instance = FMU2Model(guid=info.guid, unzipDirectory=str(archive.extract(fmu, tmp_path / "x")),
+                         modelIdentifier="Falling", instanceName="event")
+    try:
+        instance.instantiate()
+        instance.setupExperiment(startTime=0.0)
+        instance.enterInitializationMode()
+        instance.exitInitializationMode()
+        for x in (np.nextafter(0.0, -1.0), 0.0, np.nextafter(0.0, 1.0), 0.3):
+            instance.enterContinuousTimeMode()
+            instance.setContinuousStates((ctypes.c_double * 2)(x, -1.0), 2)
+            instance.enterEventMode()
+            needed, terminate, _, changed, _, _ = instance.newDiscreteStates()
+            assert not (needed or terminate or changed)
+            states = (ctypes.c_double * 2)()
+            instance.getContinuousStates(states, 2)
+            assert list(states) == [x, -1.0]
+            z = (ctypes.c_double * 1)()
+            instance.getEventIndicators(z, 1)
+            assert z[0] == -x  # x > 0 holds where -x < 0
+        instance.terminate()
+    finally:
+        instance.freeInstance()
