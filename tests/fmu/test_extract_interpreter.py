@@ -152,10 +152,10 @@ def test_assertion_guard_is_a_side_condition(program):
     assert [c.to_string() for c, _ in interp.side_conditions] == ["x >= 0"]
 
 
-def test_return_from_one_side_of_a_symbolic_branch_is_refused(program):
-    with pytest.raises(FMUError, match=r"a return in one side of the symbolic condition x > 1 and no jump in the "
-                                       r"other: the two paths cannot be merged at prog.c:\d+"):
-        run(program, "branch", var("x"))
+def test_a_return_from_one_side_of_a_symbolic_branch_merges_with_the_rest(program):
+    from fmireach.expr import nodes
+
+    assert run(program, "branch", var("x"))[0] is nodes.ite(">", var("x"), 1, var("x"), 2 * var("x"))
 
 
 def test_parameter_branch_is_decided(program):

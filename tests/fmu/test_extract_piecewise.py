@@ -40,11 +40,24 @@ double flag(double x) { int on = x > 3; double k = on; return k * x + (on ? 1 : 
 double root(double x) { return x > 0 ? sqrt(x) : 0; }
 double guard(double x) { if (x < -5) { report_error("too small"); } return x > 0 ? x : 0; }
 double equality(double x) { return x == 1 ? 0 : x; }
-double broken(double x) {
-    double s = 0;
-    for (int i = 0; i < 3; i++) { if (x > i) break; s += 1; }
-    return s;
+double early(double x) { if (x > 1) return x; x = 3 * x; return 2 * x; }
+static const double xs[4] = {0, 0.5, 1, 2}, ys[4] = {0, 0.3, 0.5, 1.1};
+double lookup(double u) {
+    int i = 0;
+    while (i < 2 && u >= xs[i + 1]) i++;
+    return ys[i] + (ys[i + 1] - ys[i]) * (u - xs[i]) / (xs[i + 1] - xs[i]);
 }
+double lookup_break(double u) {
+    int i;
+    for (i = 0; i < 2; i++) { if (u < xs[i + 1]) break; }
+    return ys[i] + (ys[i + 1] - ys[i]) * (u - xs[i]) / (xs[i + 1] - xs[i]);
+}
+double newton(double u) {
+    double z = u;
+    for (int k = 0; k < 50; k++) { double r = z * z * z + z - u; if (fabs(r) < 1e-12) break; z -= r / (3 * z * z + 1); }
+    return z;
+}
+double skip(double x) { double s = 0; for (int i = 0; i < 3; i++) { if (x > i) continue; s += 1; } return s; }
 double iterate(double x) { double y = x; while (y > 1) y = y / 2; return y; }
 double parameter(double x, double p) { return p > 0 ? x : -x; }
 """
@@ -147,16 +160,48 @@ def test_equality_of_symbolic_reals_is_refused_where_it_is_used(program):
     assert "equality test x == 1 of symbolic reals" in result.reason and "prog.c:" in result.reason
 
 
-def test_break_out_of_one_side_is_refused(program):
-    with pytest.raises(FMUError, match=r"a break in one side of the symbolic condition x > 0 and no jump in the "
-                                       r"other: the two paths cannot be merged \(a loop left on a condition over "
-                                       r"states or inputs: .*\) at prog\.c:\d+"):
-        run(program, "broken", X)
+def test_a_return_from_one_side_rejoins_the_other_path_at_the_end_of_the_call(program):
+    result, _ = run(program, "early", X)
+    check(result, lambda x: x if x > 1 else 6 * x, [{"x": x} for x in around(1)])
 
 
-def test_loop_on_a_symbolic_condition_is_refused(program):
-    with pytest.raises(FMUError, match=r"iteration on the symbolic condition x > 1 .* at prog\.c:\d+"):
+@pytest.mark.parametrize("name", ["lookup", "lookup_break"])
+def test_a_breakpoint_search_over_constant_arrays_is_a_table(program, name):
+    """Plain C (no corpus FMU has one): the segment searched by a loop, its formula read at the index found."""
+    from fractions import Fraction
+
+    from fmireach.fmu.extract.tables import recognise_tables
+
+    result, _ = run(program, name, var("u"))
+    check(result, lambda u: _lookup(u), [{"u": u} for u in around(0, 0.5, 1, 2)])
+    table, = recognise_tables([result])
+    assert table.kind == "table" and table.args[0] is var("u")
+    written = nodes.make_table([0, 0.5, 1, 2], [0, 0.3, 0.5, 1.1])
+    assert table.value.xs[1:3] == written.xs[1:3] and table.value.extrapolation == "linear"
+    assert all(table.value.at(Fraction(k, 8)) == written.at(Fraction(k, 8)) for k in range(-16, 33))
+
+
+def _lookup(u):
+    xs, ys = [0, 0.5, 1, 2], [0, 0.3, 0.5, 1.1]
+    i = 0
+    while i < 2 and u >= xs[i + 1]:
+        i += 1
+    return ys[i] + (ys[i + 1] - ys[i]) * (u - xs[i]) / (xs[i + 1] - xs[i])
+
+
+def test_an_iteration_whose_exits_compare_changing_values_is_refused(program):
+    with pytest.raises(FMUError, match=r"iteration on the symbolic condition x / 2 > 1 \(a nonlinear algebraic "
+                                       r"loop solved numerically; a search compares one value with constants\) "
+                                       r"at prog\.c:\d+"):
         run(program, "iterate", X)
+    with pytest.raises(FMUError, match=r"nonlinear algebraic loop solved numerically.* at prog\.c:\d+"):
+        run(program, "newton", X)
+
+
+def test_continue_from_one_side_is_refused(program):
+    with pytest.raises(FMUError, match=r"a continue in one side of the symbolic condition x > 0 and no jump in the "
+                                       r"other: the two paths cannot be merged \(a loop left on .*\) at prog\.c:\d+"):
+        run(program, "skip", X)
 
 
 def test_state_dependent_branch_of_a_reference_fmu_is_an_ite_the_gate_checks(tmp_path):

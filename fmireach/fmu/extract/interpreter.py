@@ -40,7 +40,7 @@ from fmireach.fmu.extract.memory import Memory, Snapshot, convert
 from fmireach.fmu.extract.preprocess import TranslationUnit, where
 from fmireach.fmu.extract.prune import PrunedFunction
 from fmireach.fmu.extract.values import (
-    CONDITIONS, Aggregate, BoolOp, Expr, FuncRef, Obj, Opaque, Ptr, SymCond, Text, Unmergeable, arith, compare,
+    CONDITIONS, Aggregate, BoolOp, Choice, Expr, FuncRef, Obj, Opaque, Ptr, SymCond, Text, Unmergeable, arith, compare,
     concrete, const, evaluate_float, indicator, is_real, negate, select,
 )
 
@@ -50,6 +50,8 @@ DEFAULT_BUDGET = 20_000_000
 DECISION_MARGIN = 1e-9
 #: Deepest nesting of inlined calls (C recursion has no concrete bound here).
 MAX_CALL_DEPTH = 200
+#: Iterations a loop may run on a condition over states or inputs (a search over constant breakpoints).
+MAX_SEARCH = 512
 #: Names of functions whose call marks a branch as error reporting (assertion guards).
 ERROR_CALL = re.compile(r"error|assert|abort|throw|fatal|terminate|exit", re.IGNORECASE)
 
@@ -62,6 +64,21 @@ _INT_BINOPS = {
 
 class SymbolicBranch(FMUError):
     """A branch on a condition over states or inputs: ``truth`` cannot decide it (callers that merge catch it)."""
+
+
+class _Frame:
+    """A loop or a call being run: the exits (break, return) that some paths of a symbolic branch took.
+
+    ``pending`` holds (guard, value, memory) for each: the path's condition
+    since the frame began, the value returned, the memory it left. They are
+    merged where the frame ends. A loop's ``searched`` is the one value its
+    symbolic exits compare with constants (a search over constant breakpoints).
+    """
+
+    def __init__(self, kind: str, depth: int):
+        self.kind, self.depth = kind, depth
+        self.pending: list[tuple] = []
+        self.searched: Expr | None = None
 
 
 class _Break(Exception):
@@ -168,6 +185,9 @@ class Interpreter:
         self._scopes: list[dict[str, Obj]] = []
         self.node: c_ast.Node | None = None
         self._loops = 0
+        #: The conditions of the symbolic branches being run, outermost first, and the loops and calls open.
+        self._path: list = []
+        self._frames: list[_Frame] = []
         self._depth = 0
         #: Matrices being collected by a layout's linear-system builtin, by system address.
         self.linear_systems: dict = {}
@@ -277,6 +297,10 @@ class Interpreter:
         value = concrete(value)
         if isinstance(value, Expr):
             value = SymCond("!=", value, const(0))
+        if isinstance(value, Choice):
+            value = self._join(value.cond, self.settle(value.a, node), self.settle(value.b, node), node)
+            if isinstance(value, int):
+                return bool(value)
         if isinstance(value, BoolOp):
             left = self.settle(value.left, node)
             if isinstance(left, bool) and left == (value.op == "or"):
@@ -312,10 +336,8 @@ class Interpreter:
         memory.restore(before)
         second = self._outcome(otherwise, cond.negate())
         if first[0] != second[0]:
-            inside = (" (a loop left on a condition over states or inputs: a nonlinear algebraic loop solved "
-                      "numerically, or a search whose end the states decide)") if self._loops else ""
-            raise self.refuse(f"{_jump(first[0])} in one side of the symbolic condition {cond.to_string()} and "
-                              f"{_jump(second[0])} in the other: the two paths cannot be merged{inside}", node)
+            self._leave(cond, first, second, taken, node)
+            return None
         memory.merge(taken, lambda a, b: self._join(cond, a, b, node))
         kind, value = first[0], self._join(cond, first[1], second[1], node)
         if kind == "return":
@@ -328,9 +350,62 @@ class Interpreter:
             raise _Goto(kind[5:], node)
         return value
 
+    def _leave(self, cond: SymCond | BoolOp, first: tuple, second: tuple, taken: Snapshot, node: c_ast.Node) -> None:
+        """Let the path of a fork that breaks or returns leave (pending in its frame), the other go on.
+
+        Refused: other jumps out of one side only, a break out of a loop that
+        is no search (``_search``), a break whose innermost frame is a switch.
+        """
+        kinds = {first[0], second[0]}
+        jump = (kinds - {"value"}).pop() if "value" in kinds and len(kinds) == 2 else None
+        frame = None
+        if jump in ("break", "return"):
+            frame = next((f for f in reversed(self._frames) if f.kind in (("loop", "switch") if jump == "break"
+                                                                             else ("call",))), None)
+        if frame is None or frame.kind == "switch":
+            inside = (" (a loop left on a condition over states or inputs: a nonlinear algebraic loop solved "
+                      "numerically, or a search whose end the states decide)") if self._loops else ""
+            raise self.refuse(f"{_jump(first[0])} in one side of the symbolic condition {cond.to_string()} and "
+                              f"{_jump(second[0])} in the other: the two paths cannot be merged{inside}", node)
+        left = first[0] == jump
+        guard = cond if left else cond.negate()
+        if jump == "break":
+            self._search(frame, guard, node)
+        memory = self.memory
+        if left:
+            frame.pending.append((self._guard(frame, guard), first[1], taken))
+        else:
+            frame.pending.append((self._guard(frame, guard), second[1], memory.snapshot()))
+            memory.restore(taken)
+
+    def _guard(self, frame: _Frame, cond: SymCond | BoolOp) -> SymCond | BoolOp:
+        """Return ``cond`` and the conditions of the branches entered since ``frame`` began."""
+        guard = cond
+        for outer in reversed(self._path[frame.depth:]):
+            guard = BoolOp("and", outer, guard)
+        return guard
+
+    def _search(self, frame: _Frame, cond: SymCond | BoolOp, node: c_ast.Node) -> None:
+        """Refuse a symbolic exit of a loop unless it compares the one value the loop searches with a constant."""
+        parts = cond.comparisons() if isinstance(cond, BoolOp) else [cond]
+        for part in parts:
+            side = part.rhs if part.lhs.is_const else part.lhs if part.rhs.is_const else None
+            if side is None or (frame.searched is not None and side is not frame.searched):
+                raise self.refuse(f"iteration on the symbolic condition {cond.to_string()} (a nonlinear algebraic "
+                                  "loop solved numerically; a search compares one value with constants)", node)
+            frame.searched = side
+
+    def _close(self, frame: _Frame, result: object, node: c_ast.Node | None) -> object:
+        """Return ``result`` with the frame's pending exits merged in: their memory and values where they hold."""
+        for guard, value, memory in reversed(frame.pending):
+            self.memory.merge(memory, lambda a, b, guard=guard: self._join(guard, a, b, node or self.node))
+            result = self._join(guard, value, result, node or self.node)
+        return result
+
     def _outcome(self, run, cond: SymCond | BoolOp) -> tuple[str, object]:
         """Return how ``run()`` ends, ("value"/"return"/"break"/"continue"/"goto L", value); prune implied side conditions."""
         recorded = len(self.side_conditions)
+        self._path.append(cond)
         try:
             return "value", run()
         except _Return as ret:
@@ -342,6 +417,7 @@ class Interpreter:
         except _Goto as jump:
             return f"goto {jump.label}", None
         finally:
+            self._path.pop()
             known = cond.comparisons() if isinstance(cond, BoolOp) and cond.op == "and" else [cond]
             self.side_conditions[recorded:] = [(c, w) for c, w in self.side_conditions[recorded:]
                                                if not any(_implies(k, c) for k in known if isinstance(k, SymCond))]
@@ -463,6 +539,8 @@ class Interpreter:
         self._scopes = [scope]
         self._unit = self.program.home[id(fn)]
         self._depth += 1
+        frame = _Frame("call", len(self._path))
+        self._frames.append(frame)
         try:
             self.execute(fn.body)
             result = None
@@ -472,8 +550,10 @@ class Interpreter:
             raise self.refuse(f"unsupported C construct: goto {jump.label} into a nested statement (the label "
                               "is not in a block enclosing the goto)", jump.node) from None
         finally:
+            self._frames.pop()
             self._scopes, self._unit = saved, saved_unit
             self._depth -= 1
+        result = self._close(frame, result, node)
         t = self.types.resolve(fn.decl.type.type)
         return convert(result, t) if result is not None else None
 
@@ -576,17 +656,33 @@ class Interpreter:
         return (cond.lhs.variables() | cond.rhs.variables()) <= set(self.parameters)
 
     def _loop(self, cond: c_ast.Node | None, body: c_ast.Node, step: c_ast.Node | None, first: bool) -> None:
+        """Run a loop; a path that left it on a symbolic condition rejoins where the loop ends."""
         self._loops += 1
+        frame = _Frame("loop", len(self._path))
+        self._frames.append(frame)
         try:
-            self._iterate(cond, body, step, first)
+            self._iterate(cond, body, step, first, frame, 0)
+        except (_Return, _Goto, _Continue):
+            if frame.pending:
+                raise self.refuse("a jump out of a loop that other paths left on a symbolic condition", body)
+            raise
         finally:
+            self._frames.pop()
             self._loops -= 1
+        self._close(frame, None, body)
 
-    def _iterate(self, cond: c_ast.Node | None, body: c_ast.Node, step: c_ast.Node | None, first: bool) -> None:
+    def _iterate(self, cond: c_ast.Node | None, body: c_ast.Node, step: c_ast.Node | None, first: bool,
+                 frame: _Frame, done: int) -> None:
         while True:
-            if not first and cond is not None and not self.truth(self.eval(cond), cond):
-                return
+            if not first and cond is not None:
+                test = self.settle(self.eval(cond), cond)
+                if not isinstance(test, bool):
+                    self._search_on(test, cond, body, step, frame, done)
+                    return
+                if not test:
+                    return
             first = False
+            done += 1
             try:
                 self.execute(body)
             except _Break:
@@ -595,6 +691,26 @@ class Interpreter:
                 pass
             if step is not None:
                 self.eval(step)
+
+    def _search_on(self, test: SymCond | BoolOp, cond: c_ast.Node, body: c_ast.Node, step: c_ast.Node | None,
+                   frame: _Frame, done: int) -> None:
+        """Run the rest of a loop whose condition is symbolic: one path goes on, the other ends here."""
+        self._search(frame, test, cond)
+        if done >= MAX_SEARCH:
+            raise self.refuse(f"a search over more than {MAX_SEARCH} iterations on {test.to_string()}", cond)
+
+        def more() -> None:
+            try:
+                self.execute(body)
+            except _Break:
+                return
+            except _Continue:
+                pass
+            if step is not None:
+                self.eval(step)
+            self._iterate(cond, body, step, False, frame, done + 1)
+
+        self.fork(test, cond, more, lambda: None)
 
     def _s_For(self, stmt: c_ast.For) -> None:
         self._scopes.append({})
@@ -628,12 +744,15 @@ class Interpreter:
             start = next((i for i, item in enumerate(items) if isinstance(item, c_ast.Default)), None)
         if start is None:
             return
+        self._frames.append(_Frame("switch", len(self._path)))
         try:
             for item in items[start:]:
                 for s in item.stmts if isinstance(item, (c_ast.Case, c_ast.Default)) else [item]:
                     self.execute(s)
         except _Break:
             return
+        finally:
+            self._frames.pop()
 
     # -- expressions ---------------------------------------------------------
 
@@ -713,7 +832,20 @@ class Interpreter:
         return self.rvalue(*self.lvalue(node))
 
     def _e_ArrayRef(self, node: c_ast.ArrayRef) -> object:
-        return self.rvalue(*self.lvalue(node))
+        base = self.eval(node.name)
+        index = concrete(self.eval(node.subscript))
+        if isinstance(base, int) and isinstance(index, Ptr):
+            base, index = index, base
+        # a read at an index a search chose reads both elements and selects (a store there is refused)
+        return self._read_choice(base, index, node)
+
+    def _read_choice(self, base: object, index: object, node: c_ast.Node) -> object:
+        if isinstance(index, Choice):
+            return self._join(index.cond, self._read_choice(base, index.a, node),
+                              self._read_choice(base, index.b, node), node)
+        if not isinstance(index, int):
+            raise self.refuse(f"array index is not a concrete integer ({_describe(index)})", node)
+        return self.rvalue(*self.deref(self._offset(base, index, node), node))
 
     def _e_ExprList(self, node: c_ast.ExprList) -> object:
         value = None
@@ -741,6 +873,8 @@ class Interpreter:
     def _e_Cast(self, node: c_ast.Cast) -> object:
         value = self.eval(node.expr)
         t = self.types.resolve(node.to_type.type)
+        if isinstance(value, Choice):
+            return convert(value, t) if t[0] in ("int", "float") else value
         if t[0] == "int" and isinstance(value, Fraction):
             return int(value)
         return convert(value, t) if t[0] in ("int", "float") else value
@@ -784,6 +918,8 @@ class Interpreter:
         value = self.eval(node.expr)
         if op == "+":
             return value
+        if op == "-" and isinstance(value, Choice):
+            return self.binary("-", 0, value, node)
         if op == "-":
             value = concrete(value)
             if isinstance(value, int):
@@ -832,6 +968,10 @@ class Interpreter:
     def binary(self, op: str, a: object, b: object, node: c_ast.Node) -> object:
         """Return ``a op b`` with C semantics on integers and pointers, exact on reals."""
         a, b = concrete(a), concrete(b)
+        if isinstance(a, Choice):
+            return self._join(a.cond, self.binary(op, a.a, b, node), self.binary(op, a.b, b, node), node)
+        if isinstance(b, Choice):
+            return self._join(b.cond, self.binary(op, a, b.a, node), self.binary(op, a, b.b, node), node)
         for v in (a, b):
             if isinstance(v, Opaque):
                 return v
@@ -915,8 +1055,8 @@ def _describe(value: object) -> str:
         return f"unknown value: {value.reason}"
     if isinstance(value, Expr):
         return value.to_string()
-    if isinstance(value, CONDITIONS):
-        return value.to_string()
+    if isinstance(value, (*CONDITIONS, Choice)):
+        return spell(value)
     return repr(value)
 
 

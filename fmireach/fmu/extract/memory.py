@@ -19,7 +19,7 @@ from typing import NamedTuple
 import numpy as np
 
 from fmireach.fmu.extract import ctype
-from fmireach.fmu.extract.values import CONDITIONS, Aggregate, Expr, Obj, Opaque, Ptr, indicator
+from fmireach.fmu.extract.values import CONDITIONS, Aggregate, Choice, Expr, Obj, Opaque, Ptr, indicator, select
 
 
 class Memory:
@@ -166,6 +166,8 @@ def convert(value: object, t: tuple | None) -> object:
     """Return ``value`` converted as C converts on assignment to type ``t`` (exact for reals)."""
     if t is None:
         return value
+    if isinstance(value, Choice) and t[0] in ("int", "float"):
+        return select(value.cond, convert(value.a, t), convert(value.b, t))
     if t[0] == "float":
         if isinstance(value, CONDITIONS):
             value = indicator(value)

@@ -148,6 +148,19 @@ class BoolOp:
 CONDITIONS = (SymCond, BoolOp)
 
 
+@dataclass(frozen=True)
+class Choice:
+    """A value that is not a real, ``a`` where ``cond`` holds and ``b`` elsewhere (an index a search ends at).
+
+    Operations distribute over it (``Interpreter``), so ``ys[i]`` with ``i`` a
+    Choice of indices reads both elements and selects between them.
+    """
+
+    cond: "SymCond | BoolOp"
+    a: object
+    b: object
+
+
 class Unmergeable(ValueError):
     """Raised by ``select`` for a condition an ``ite`` cannot express; the message says why."""
 
@@ -156,10 +169,10 @@ def select(cond: SymCond | BoolOp, a: object, b: object) -> object:
     """Return the value that is ``a`` where ``cond`` holds and ``b`` elsewhere (exact).
 
     Reals give ``ite`` nodes; conditions the condition ``cond && a || !cond && b``;
-    the integers 1 and 0 (C's truth values) ``cond`` or its negation; equal
-    values themselves and an ``Opaque`` value itself. Other values that
-    differ (pointers, text) and equality tests of symbolic reals raise
-    ``Unmergeable``.
+    the integers 1 and 0 (C's truth values) ``cond`` or its negation; other
+    integers and pointers a ``Choice``; equal values themselves and an
+    ``Opaque`` value itself. Other values that differ (text, aggregates) and
+    equality tests of symbolic reals raise ``Unmergeable``.
     """
     a, b = concrete(a), concrete(b)
     if a is b or (type(a) is type(b) and not isinstance(a, Expr) and a == b):
@@ -183,17 +196,23 @@ def select(cond: SymCond | BoolOp, a: object, b: object) -> object:
             return BoolOp("or", BoolOp("and", cond, a), BoolOp("and", cond.negate(), b))
     elif isinstance(a, int) and isinstance(b, int) and {a, b} == {0, 1}:
         return cond if a else cond.negate()
-    elif isinstance(a, (int, Fraction, Expr)) and isinstance(b, (int, Fraction, Expr)):
+    elif isinstance(a, (Fraction, Expr)) and isinstance(b, (int, Fraction, Expr)) or \
+            isinstance(b, (Fraction, Expr)) and isinstance(a, int):
         return _expr.ite(cond.op, cond.lhs, cond.rhs, as_expr(a), as_expr(b))
-    raise Unmergeable(f"the values {_spell(a)} and {_spell(b)}, which differ between the branches "
+    elif isinstance(a, (int, Ptr, Choice)) and isinstance(b, (int, Ptr, Choice)):
+        return Choice(cond, a, b)
+    raise Unmergeable(f"the values {spell(a)} and {spell(b)}, which differ between the branches "
                       f"of {cond.to_string()}, are not reals")
 
 
-def _spell(v: object) -> str:
+def spell(v: object) -> str:
+    """Return a value as messages show it."""
     if isinstance(v, Ptr):
         return f"pointer to {v.describe()}"
     if isinstance(v, (Expr, SymCond, BoolOp)):
         return v.to_string()
+    if isinstance(v, Choice):
+        return f"({spell(v.a)} where {v.cond.to_string()}, else {spell(v.b)})"
     return repr(v)
 
 
