@@ -15,9 +15,13 @@ condition. A branch on a condition over states or inputs (``<``, ``<=``,
 them: a ternary's value and each memory cell either side writes become
 ``ite(cond, then, else)`` (``values.select``), and a ``return`` (``break``,
 ``continue``, ``goto``) that both sides take alike is taken with the merged
-value. Refused, naming the file:line: such a jump out of one side only, an
-equality of symbolic reals branched on, and a loop whose condition depends
-on states or inputs (a nonlinear algebraic loop solved by iteration).
+value. A ``return`` or ``break`` one side only takes leaves on its path,
+which rejoins the other where the call or loop ends. A loop on such a
+condition is a search: each iteration's exit is one path, and its exits must
+compare one value with constants (breakpoints). Refused, naming the
+file:line: a ``continue`` or ``goto`` out of one side only, an equality of
+symbolic reals branched on, and a loop whose exits compare changing values
+(a nonlinear algebraic loop solved by iteration).
 
 Divisions by, square roots and logarithms of symbolic values record their
 domain conditions as side conditions too. Every refusal is an ``FMUError``
@@ -325,7 +329,8 @@ class Interpreter:
 
         A jump (``return``, ``break``, ``continue``, ``goto``) that both sides
         take alike is taken after the merge (a return with the merged value);
-        one that only one side takes is refused. A side condition recorded in
+        a return or break only one side takes is left pending (``_leave``),
+        the other side going on. A side condition recorded in
         a side and implied by the side's condition is dropped (``x > 0 ?
         sqrt(x) : 0`` needs no ``x >= 0``); any other holds everywhere.
         """
