@@ -207,7 +207,13 @@ _RELATIONS = {"<": lambda a, b: a < b, "<=": lambda a, b: a <= b, ">": lambda a,
 
 
 def table_value(table: Table, u: float) -> float:
-    """Return the table's float value at ``u``, as the exported C computes it (breakpoint search, then the formula)."""
+    """Return the table's float value at ``u`` as the Modelica function computes it, and the exported C too.
+
+    The segment ``i`` is the last with ``xs[i] <= u`` (0 below ``xs[1]``, the
+    last one above ``xs[-2]``), the value ``ys[i] + (ys[i + 1] - ys[i]) * (u -
+    xs[i]) / (xs[i + 1] - xs[i])`` in that order; a hold table gives its end
+    values outside ``[xs[0], xs[-1]]``.
+    """
     xs, ys = table.xs, table.ys
     if table.hold and u < xs[0]:
         return ys[0]
