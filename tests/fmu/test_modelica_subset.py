@@ -231,6 +231,8 @@ def _nonsmooth(fmu, tmp_path):
 
 def _table(fmu, tmp_path):
     assert _indicators(fmu) == 0  # tables generate no events
+    shown = re.search(r"```c\n(.*?)```", DOC.read_text(encoding="utf-8"), re.DOTALL).group(1)
+    assert shown in archive.read_member(fmu, "sources/model.c").decode()  # the page shows the C as written
 
     def linear(h, xs, ys):
         i = max(0, min(len(xs) - 2, sum(1 for b in xs if b <= h) - 1))
