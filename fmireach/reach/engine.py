@@ -6,9 +6,11 @@ Per control period k, from the Taylor models ``TM_x`` of the states at
 1. pre-processing: the controller's input expressions evaluated on ``TM_x``
    (Taylor-model arithmetic, so affine ones are exact and non-affine ones keep
    their dependencies);
-2. ``to_zonotope`` (linear part exact, the rest boxed), the network's zonotope
-   propagation, ``structured(q)`` keeping the q columns of the domain variables;
-3. ``to_taylor_model`` in the *same* domain variables, then post-processing
+2. ``to_zonotope`` (linear part exact, the rest boxed; or, with
+   ``[analysis].network_monomials``, ``to_monomial_zonotope``: a generator per
+   monomial), the network's zonotope propagation, ``structured(q)`` keeping the
+   q tracked columns;
+3. back to Taylor models in the *same* domain variables, then post-processing
    (the output expressions of ``y[j]``) on those Taylor models: the controls
    keep their dependency on the states (the paper's point: the control set is
    never boxed);
@@ -64,7 +66,8 @@ from fmireach.reach import reasons
 from fmireach.reach.problem import WINDOW_ROUNDING, Problem
 from fmireach.reach.segments import REFINE_BUDGET, check as check_segment
 from fmireach.reach.spec import HOLDS, UNKNOWN, VIOLATED, SegmentCheck, Spec, SpecResult
-from fmireach.sets import to_taylor_model, to_zonotope
+from fmireach.sets import to_zonotope
+from fmireach.sets.conversions import LinearLift, to_monomial_zonotope
 
 
 #: Integration steps allowed per control period: a flowpipe that needs more is blowing up, so it ends unknown.
@@ -191,21 +194,31 @@ class Plant:
         periods' remainders, disturbances) feeds back with its sign instead of
         being boxed.
         """
-        z, q, order = self._network_input(x)
-        # bounded piecewise over the cell (analysis.network_pieces), joined into one enclosure over all q columns
-        out = propagate_pieces(self.network, z, q, self.problem.analysis.network_pieces, self.propagation)
-        y = to_taylor_model(out, order)
+        z, lift = self._network_input(x)
+        # bounded piecewise over the cell (analysis.network_pieces), joined into one enclosure over all tracked columns
+        out = propagate_pieces(self.network, z, lift.q, self.problem.analysis.network_pieces, self.propagation)
+        y = lift.taylor_models(out)
+        q, order = lift.basis.nvars, lift.basis.order
         u = [_as_tm(v, q, order) for v in self.post.evaluate(y, RIGOROUS)]
         return TMVector.from_taylor_models(u).fold(x.extra)
 
     def _network_input(self, x: TMVector):
-        """Return the network's input zonotope over ``x``'s variables (remainder coordinates included), with the
-        number of those variables and the Taylor models' order: returns Z such that pre(X) ⊆ Z."""
+        """Return ``(Z, lift)``: the network's input zonotope over ``x``'s variables (remainder coordinates
+        included), with pre(X) ⊆ Z, and the way from a zonotope over Z's tracked columns back to Taylor models
+        in those variables (``lift.taylor_models``; ``lift.basis`` their basis).
+
+        By default Z tracks the variables and boxes the non-linear part (``to_zonotope``); with
+        ``[analysis].network_monomials`` it tracks every monomial (``to_monomial_zonotope``), so the controls
+        keep the states' non-linear dependence on the cell with its sign.
+        """
         w = x.unfold()
         q, order = w.nvars, w.order
         n = len(self.states)
         tms = TaylorModel.rows(w.basis, w.coeffs[:n], w.lo[:n], w.hi[:n])
-        return to_zonotope([_as_tm(v, q, order) for v in self.pre.evaluate(tms, RIGOROUS)]), q, order
+        pre = [_as_tm(v, q, order) for v in self.pre.evaluate(tms, RIGOROUS)]
+        if self.problem.analysis.network_monomials:
+            return to_monomial_zonotope(pre)
+        return to_zonotope(pre), LinearLift(w.basis)
 
     def reach_cell(self, lo: Sequence[float], hi: Sequence[float],
                    check: Callable[[], None] | None = None) -> CellResult:
@@ -400,8 +413,10 @@ class Plant:
         """
         from fmireach.nn.modes import possible_modes
 
-        z, q, order = self._network_input(x)
-        out = propagate_pieces(self.networks[mode], z, q, self.problem.analysis.network_pieces, self.propagation)
+        z, lift = self._network_input(x)
+        out = propagate_pieces(self.networks[mode], z, lift.q, self.problem.analysis.network_pieces,
+                               self.propagation)
+        q, order = lift.basis.nvars, lift.basis.order
         w = x.unfold()
         tms = TaylorModel.rows(w.basis, w.coeffs, w.lo, w.hi)
 

@@ -94,6 +94,9 @@ KEYS: dict[str, Key] = {
     "network_max_generators": Key("integer", None, 1, None, "box the smallest generators of the network's "
                                   "zonotope beyond this many after each activation (default: keep them all)",
                                   "max_generators"),
+    "network_monomials": Key("boolean", False, None, None, "give every monomial of the states' Taylor models a "
+                             "generator of its own in the network's input, so the controls feed back the states' "
+                             "non-linear dependence on the cell with its sign (default: that part is boxed)"),
     "max_branches": Key("integer", 64, 1, 10**6, "branches of a cell with a mode controller (one per mode the "
                         "network may choose and per undecided rule condition) followed apart; beyond it the branches "
                         "of one mode are joined into their box hull"),
@@ -120,6 +123,8 @@ class AnalysisOptions:
       period, joined into one enclosure (``fmireach.nn.pieces``; 1: the whole cell at once);
     - ``network_tighten`` (True), ``network_max_generators`` (None): the network propagation's
       ``PropagationOptions.tighten`` and ``max_generators``;
+    - ``network_monomials`` (False): the network's input zonotope with a generator per monomial of the
+      states' Taylor models (``fmireach.sets.to_monomial_zonotope``), instead of their non-linear part boxed;
     - ``max_branches`` (64), ``join_branches`` (False): the branches of a mode controller kept apart up to
       that many, else (or always, with ``join_branches``) those of one mode joined;
     - ``samples`` (100): falsification simulations (corners first, then random points);
@@ -138,6 +143,7 @@ class AnalysisOptions:
     network_pieces: int = KEYS["network_pieces"].default
     network_tighten: bool = KEYS["network_tighten"].default
     network_max_generators: int | None = KEYS["network_max_generators"].default
+    network_monomials: bool = KEYS["network_monomials"].default
     max_branches: int = KEYS["max_branches"].default
     join_branches: bool = KEYS["join_branches"].default
     samples: int = KEYS["samples"].default

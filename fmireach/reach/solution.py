@@ -145,6 +145,10 @@ def reach(problem: Problem, options: ReachOptions = ReachOptions(),
                 "network_max_generators": a.network_max_generators, "samples": a.samples,
                 "seed": a.seed, "jobs": options.jobs, "scheduler": options.scheduler,
                 "falsify": options.falsify, "cell_timeout": options.cell_timeout, "timeout": options.timeout}
+    if a.network_monomials:  # reports of problems that do not set it keep their settings as they were
+        items = list(settings.items())
+        at = list(settings).index("samples")
+        settings = dict(items[:at] + [("network_monomials", True)] + items[at:])
     if problem.controller is not None and problem.controller.modes is not None:
         items = list(settings.items())
         at = list(settings).index("jobs")  # after the file's settings, before the command line's

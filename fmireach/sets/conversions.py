@@ -102,6 +102,22 @@ def to_taylor_model(z: Zonotope, order: int, q: int | None = None) -> list[Taylo
     return models
 
 
+class LinearLift:
+    """The way back from a zonotope that ``to_zonotope`` made: ``to_taylor_model`` in the same domain variables."""
+
+    def __init__(self, b):
+        self.basis = b
+
+    @property
+    def q(self) -> int:
+        """Return the number of tracked columns: the domain variables."""
+        return self.basis.nvars
+
+    def taylor_models(self, z: StructuredZonotope) -> list[TaylorModel]:
+        """Return ``to_taylor_model(z, order)``: exact."""
+        return to_taylor_model(z, self.basis.order)
+
+
 class MonomialLift:
     """The monomials of a batch of Taylor models as zonotope generators, and the way back (``to_monomial_zonotope``).
 
