@@ -74,3 +74,31 @@ def test_nonlinear_loop_is_refused(tmp_path):
     with pytest.raises(FMUError, match=r"nonlinear algebraic loop \(system 0, solve_nonlinear_system\).*"
                                        r"TwoMass_nonlinear.c:17"):
         extract(fmu)
+
+
+def test_library_tables_with_literal_data_are_table_nodes_through_the_gate(tmp_path):
+    """OpenModelica-style CombiTable1Ds (the corpus's tables are read from files, in a model without states)."""
+    from fmireach.expr import nodes, var
+    from models.builders import heater
+
+    fmu = heater(tmp_path)
+    ode = extract(fmu)
+    power = nodes.table(var("u"), nodes.make_table([0, 0.5, 1], [0, 0.8, 1.2], "hold"))
+    loss = nodes.table(var("T"), nodes.make_table([0, 20, 40, 60], [0, 0.5, 1.5, 3]))
+    assert ode.derivatives["T"] is (power - loss) / var("C")
+    result = cross_check(fmu, ode)
+    assert result.passed and result.surfaces == 3 + 2 and result.surface_points == 5 * 4 * 3
+
+
+def test_a_library_table_read_from_a_file_is_refused_naming_the_function(tmp_path):
+    from pathlib import Path
+
+    from models.builders import heater
+
+    text = (Path(__file__).parent / "models" / "openmodelica" / "Heater.c").read_text()
+    fmu = heater(tmp_path, binary=False, generated={"Heater.c": text.replace(
+        '(threadData, "NoName", "NoName", _OMC_LIT1', '(threadData, "loss", "loss.mat", _OMC_LIT1')})
+    with pytest.raises(FMUError, match=r"omc_Modelica_Blocks_Types_ExternalCombiTable1D_constructor: the table is "
+                                       r"read from the file 'loss\.mat' at run time; only tables with literal data "
+                                       r"are extracted at Heater\.c:\d+"):
+        extract(fmu)

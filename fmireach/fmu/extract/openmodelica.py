@@ -14,7 +14,14 @@ The runtime's entry points are builtins here: ``solve_linear_system`` collects
 A and b through the system's own ``setA``/``setb`` and solves symbolically
 (``linear.solve``); ``solve_nonlinear_system`` is refused (a nonlinear
 algebraic loop); the ``*StreamPrint`` loggers do nothing (``throw*`` are
-errors).
+errors). The library's 1-D tables (``CombiTable1D``, ``CombiTable1Ds``) are
+builtins too, in place of the model's own wrappers over ModelicaStandardTables:
+the external object's constructor reads the table's literal data (a
+``real_array`` of constants, the first column the breakpoints) and
+``getTable1DValue`` is the ``table`` node of the column asked for (linear
+segments; the end values held or the end segments extended). A table read
+from a file, or whose data or options are not constants here, is refused
+naming the function.
 """
 
 from __future__ import annotations
@@ -22,10 +29,12 @@ from __future__ import annotations
 from fractions import Fraction
 from pathlib import Path
 
-from fmireach.errors import FMUError
+from fmireach.errors import ExpressionError, FMUError
+from fmireach.expr import nodes as _expr
 from fmireach.fmu.extract import linear
 from fmireach.fmu.extract.interpreter import Interpreter
-from fmireach.fmu.extract.values import FuncRef, Opaque, Ptr, compare, is_real, var
+from fmireach.fmu.extract.preprocess import where
+from fmireach.fmu.extract.values import Aggregate, FuncRef, Opaque, Ptr, Text, as_expr, compare, concrete, is_real, var
 
 NAME = "openmodelica"
 #: Relations computed from the values they compare, discrete-time variables opaque
@@ -167,10 +176,101 @@ def _division(dividend: int, divisor: int):
     return run
 
 
+#: The library's table functions the adapter gives meaning to (the model defines them over ModelicaStandardTables).
+TABLE_CONSTRUCTOR = "omc_Modelica_Blocks_Types_ExternalCombiTable1D_constructor"
+TABLE_VALUES = tuple(f"omc_Modelica_Blocks_Tables_Internal_getTable1DValue{suffix}" for suffix in ("", "NoDer", "NoDer2"))
+#: Modelica.Blocks.Types.Extrapolation by number, as tables: HoldLastPoint, LastTwoPoints.
+_EXTRAPOLATION = {1: "hold", 2: "linear"}
+#: Modelica.Blocks.Types.Smoothness.LinearSegments: the only interpolation a table node is.
+_LINEAR_SEGMENTS = 1
+
+
+def _array_create(interp: Interpreter, args: list, node) -> None:
+    """``integer_array_create(&a, data, ndims, dims...)`` (and ``real_array_create``): the array's fields."""
+    dest, data, ndims = args[0], args[1], args[2]
+    if not isinstance(dest, Ptr) or not isinstance(ndims, int):
+        raise interp.refuse("an array created from values not known here", node)
+    sizes = interp.memory.new(f"dims@{where_of(interp, node)}", ("array", ("int", 8, True), ndims), zero=True)
+    for i, size in enumerate(args[3:3 + ndims]):
+        interp.memory.store(sizes, (i,), size)
+    interp.memory.store(dest.obj, dest.path + ("ndims",), ndims)
+    interp.memory.store(dest.obj, dest.path + ("dim_size",), Ptr(sizes, (0,)))
+    interp.memory.store(dest.obj, dest.path + ("data",), data)
+    return None
+
+
+def where_of(interp: Interpreter, node) -> str:
+    """Return the file:line of ``node`` (or of the node being interpreted), to name objects made there."""
+    return where(node or interp.node)
+
+
+def _array(interp: Interpreter, value: object, what: str, node) -> tuple[list[int], list]:
+    """Return the dimensions and the elements (row-major) of a runtime array passed by value."""
+    cells = dict(value.cells) if isinstance(value, Aggregate) else {}
+    ndims, sizes, data = (concrete(cells.get((f,))) for f in ("ndims", "dim_size", "data"))
+    if not isinstance(ndims, int) or not isinstance(sizes, Ptr) or not isinstance(data, Ptr):
+        raise interp.refuse(f"{TABLE_CONSTRUCTOR}: the {what} is not an array known here", node)
+    dims = [concrete(interp.memory.load(sizes.obj, sizes.offset(i).path)) for i in range(ndims)]
+    if not all(isinstance(d, int) for d in dims):
+        raise interp.refuse(f"{TABLE_CONSTRUCTOR}: the {what}'s size is not known here", node)
+    count = 1
+    for d in dims:
+        count *= d
+    return dims, [concrete(interp.memory.load(data.obj, data.offset(k).path)) for k in range(count)]
+
+
+def _tables():
+    """Return the builtins of the table constructor and lookups, sharing the tables constructed."""
+    tables: dict = {}
+
+    def construct(interp: Interpreter, args: list, node) -> Ptr:
+        file_name, table, columns, smoothness, extrapolation = (concrete(a) for a in args[2:7])
+        if not isinstance(file_name, Text) or file_name.value not in ("NoName", ""):
+            spelt = f"the file {file_name.value!r}" if isinstance(file_name, Text) else "a file"
+            raise interp.refuse(f"{TABLE_CONSTRUCTOR}: the table is read from {spelt} at run time; only tables "
+                                "with literal data are extracted", node)
+        if smoothness != _LINEAR_SEGMENTS or extrapolation not in _EXTRAPOLATION:
+            raise interp.refuse(f"{TABLE_CONSTRUCTOR}: smoothness {smoothness!r}, extrapolation {extrapolation!r}: "
+                                "only linear segments, held or linearly extended ends are tables here", node)
+        dims, data = _array(interp, table, "table", node)
+        _, picked = _array(interp, columns, "columns", node)
+        if len(dims) != 2 or dims[1] < 2 or not all(isinstance(v, (int, Fraction)) for v in data) or \
+                not all(isinstance(c, int) and 2 <= c <= dims[1] for c in picked):
+            raise interp.refuse(f"{TABLE_CONSTRUCTOR}: the table's data are not constants here (a {dims} matrix "
+                                f"of literals, columns {picked} among its value columns, are needed)", node)
+        rows, width = dims
+        xs = [data[r * width] for r in range(rows)]
+        try:
+            made = [_expr.make_table(xs, [data[r * width + c - 1] for r in range(rows)], _EXTRAPOLATION[extrapolation])
+                    for c in picked]
+        except ExpressionError as exc:
+            raise interp.refuse(f"{TABLE_CONSTRUCTOR}: {exc}", node) from None
+        handle = interp.memory.new(f"table@{where_of(interp, node)}", None)
+        tables[handle] = made
+        return Ptr(handle, ())
+
+    def lookup(name: str):
+        def value(interp: Interpreter, args: list, node) -> object:
+            handle, column, u = concrete(args[1]), concrete(args[2]), concrete(args[3])
+            if not isinstance(handle, Ptr) or handle.obj not in tables:
+                raise interp.refuse(f"{name}: a table not constructed from literal data here", node)
+            made = tables[handle.obj]
+            if not isinstance(column, int) or not 1 <= column <= len(made):
+                raise interp.refuse(f"{name}: column {column!r} of a table with {len(made)}", node)
+            if isinstance(u, Opaque):
+                return u
+            return concrete(_expr.table(as_expr(Fraction(u) if isinstance(u, int) else u), made[column - 1]))
+        return value
+
+    return {TABLE_CONSTRUCTOR: construct, **{name: lookup(name) for name in TABLE_VALUES}}
+
+
 def builtins() -> dict:
     """Return the OpenModelica runtime functions the adapter gives meaning to."""
     table = {"solve_linear_system": _solve_linear_system, "solve_nonlinear_system": _solve_nonlinear_system,
-             "fmireach_set_a_element": _set_a_element, "fmireach_set_b_element": _set_b_element}
+             "fmireach_set_a_element": _set_a_element, "fmireach_set_b_element": _set_b_element,
+             "integer_array_create": _array_create, "real_array_create": _array_create}
+    table.update(_tables())
     table.update({name: _division(a, b) for name, a, b in _DIVISIONS})
     table.update({name: _relation(op) for name, op in _RELATIONS.items()})
     table.update({name + "ZC": _relation(op) for name, op in _RELATIONS.items()})
@@ -263,6 +363,7 @@ def run(interp: Interpreter, info, symbols: list) -> list:
         raise FMUError(f"OpenModelica layout: no {ident}_functionODE in the sources")
     interp.builtins.update(builtins())
     interp.overrides.update(name for name, _, _ in _DIVISIONS)
+    interp.overrides.update((TABLE_CONSTRUCTOR, *TABLE_VALUES))
     params = ode.decl.type.args.params
     data_type = interp.types.resolve(params[0].type)
     thread_type = interp.types.resolve(params[1].type)

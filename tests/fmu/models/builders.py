@@ -25,3 +25,12 @@ def slider(dest, binary=True, replace=None):
                      ["Slider.c", "Slider_FMU.c", "omc_runtime.c", "fmi2Wrapper.c", "fmi2Unsupported.c"], dest,
                      identifier="Slider", headers=("simulation_data.h", "Slider_model.h", "model_api.h"),
                      binary=binary, defines=("MODEL_EVENTS",), replace=replace)
+
+
+def heater(dest, binary=True, generated=None):
+    """Return the path of the OpenModelica-style Heater FMU (FMI 2.0): two CombiTable1Ds with literal data."""
+    return build_fmu("openmodelica", "modelDescriptionHeater.xml",
+                     ["Heater.c", "Heater_functions.c", "Heater_FMU.c", "omc_runtime.c", "fmi2Wrapper.c",
+                      "fmi2Unsupported.c"], dest, identifier="Heater",
+                     headers=("simulation_data.h", "Heater_model.h", "Heater_literals.h", "model_api.h"),
+                     binary=binary, generated=generated)

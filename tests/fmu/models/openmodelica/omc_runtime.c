@@ -2,7 +2,9 @@
    solve_linear_system (Gaussian elimination with partial pivoting), the relations and the error reporters. */
 #include <math.h>
 #include <stdio.h>
+#include <stdarg.h>
 #include <stdlib.h>
+#include <string.h>
 #include "simulation_data.h"
 
 static void setAElement(int row, int col, double value, int nth, void *systemData, threadData_t *threadData) {
@@ -82,4 +84,54 @@ double division_error_equation_time(threadData_t *threadData, const int *equatio
     (void)threadData; (void)equation; (void)time;
     fprintf(stderr, "division by zero: %s\n", msg);
     abort();
+}
+
+void integer_array_create(integer_array *dest, int *data, int ndims, ...) {
+    va_list dims;
+    dest->ndims = ndims;
+    dest->dim_size = calloc((size_t)ndims, sizeof(_index_t));
+    va_start(dims, ndims);
+    for (int i = 0; i < ndims; i++) dest->dim_size[i] = va_arg(dims, _index_t);
+    va_end(dims);
+    dest->data = data;
+    dest->flexible = 0;
+}
+
+void *data_of_real_c89_array(const real_array *a) { return a->data; }
+void *data_of_integer_c89_array(const integer_array *a) { return a->data; }
+_index_t size_of_dimension_base_array(const base_array_t a, int i) { return a.dim_size[i - 1]; }
+
+/* Linear segments; extrapolation 1 holds the end values, 2 extends the end segments. */
+typedef struct {
+    double *table;
+    size_t nRow, nColumn;
+    int *columns;
+    int extrapolation;
+} Table1D;
+
+void *ModelicaStandardTables_CombiTable1D_init2(const char *fileName, const char *tableName, const double *table,
+                                                size_t nRow, size_t nColumn, const int *columns, size_t nCols,
+                                                int smoothness, int extrapolation, int verbose) {
+    (void)fileName; (void)tableName; (void)smoothness; (void)verbose;
+    Table1D *t = calloc(1, sizeof(Table1D));
+    t->table = malloc(nRow * nColumn * sizeof(double));
+    memcpy(t->table, table, nRow * nColumn * sizeof(double));
+    t->columns = malloc(nCols * sizeof(int));
+    memcpy(t->columns, columns, nCols * sizeof(int));
+    t->nRow = nRow;
+    t->nColumn = nColumn;
+    t->extrapolation = extrapolation;
+    return t;
+}
+
+double ModelicaStandardTables_CombiTable1D_getValue(void *tableID, int icol, double u) {
+    Table1D *t = tableID;
+    size_t n = t->nRow, w = t->nColumn, c = (size_t)t->columns[icol - 1] - 1;
+    const double *a = t->table;
+    if (t->extrapolation == 1 && u < a[0]) return a[c];
+    if (t->extrapolation == 1 && u > a[(n - 1) * w]) return a[(n - 1) * w + c];
+    size_t i = 0;
+    while (i < n - 2 && u >= a[(i + 1) * w]) i++;
+    double x0 = a[i * w], x1 = a[(i + 1) * w], y0 = a[i * w + c], y1 = a[(i + 1) * w + c];
+    return y0 + (y1 - y0) * (u - x0) / (x1 - x0);
 }

@@ -11,6 +11,19 @@ typedef signed char modelica_boolean;
 
 typedef struct threadData_s { int unused; } threadData_t;
 
+/* The runtime's arrays (real_array, integer_array), external objects and strings. */
+typedef long _index_t;
+typedef struct base_array_s {
+    int ndims;
+    _index_t *dim_size;
+    void *data;
+    modelica_boolean flexible;
+} base_array_t;
+typedef base_array_t real_array;
+typedef base_array_t integer_array;
+typedef void *modelica_complex;
+typedef const char *modelica_string;
+
 typedef struct LINEAR_SYSTEM_DATA {
     void (*setA)(void *data, threadData_t *threadData, void *systemData);
     void (*setb)(void *data, threadData_t *threadData, void *systemData);
@@ -57,6 +70,7 @@ typedef struct SIMULATION_INFO {
     modelica_boolean *relations;       /* the relations as last computed */
     modelica_boolean *relationsPre;    /* their values at the last event: what continuous-time calls read */
     modelica_boolean *storedRelations; /* their values before the event iteration: the hysteresis' side */
+    modelica_complex *extObjs;         /* external objects: the tables */
 } SIMULATION_INFO;
 
 typedef struct DATA {
@@ -116,6 +130,16 @@ static inline void relationhysteresis(DATA *data, modelica_boolean *res, double 
     info->relations[index] = *res;
   }
 }
+
+void integer_array_create(integer_array *dest, int *data, int ndims, ...);
+void *data_of_real_c89_array(const real_array *a);
+void *data_of_integer_c89_array(const integer_array *a);
+_index_t size_of_dimension_base_array(const base_array_t a, int i);
+/* ModelicaStandardTables' 1-D table: a matrix whose first column holds the breakpoints. */
+void *ModelicaStandardTables_CombiTable1D_init2(const char *fileName, const char *tableName, const double *table,
+                                                size_t nRow, size_t nColumn, const int *columns, size_t nCols,
+                                                int smoothness, int extrapolation, int verbose);
+double ModelicaStandardTables_CombiTable1D_getValue(void *tableID, int icol, double u);
 
 #define DIVISION_SIM(a, b, msg, equation) \
     (((b) != 0) ? ((a) / (b)) : division_error_equation_time(threadData, equation, data->localData[0]->timeValue, msg))
