@@ -38,7 +38,7 @@ from fmireach.fmu.extract.values import Aggregate, FuncRef, Opaque, Ptr, Text, a
 
 NAME = "openmodelica"
 #: Relations computed from the values they compare, discrete-time variables opaque
-#: (``_continuous_time_mode``, ``_place``): a derivative that reads either is refused by name.
+#: (``_continuous_time_mode``, ``_place``): a derivative that reads a discrete-time one is refused by name.
 EVENT_STATE_OPAQUE = True
 
 
@@ -285,12 +285,13 @@ def _continuous_time_mode(interp: Interpreter, data: Ptr) -> None:
     zero an error. In continuous-time mode a relation reads its value of the
     last event (``relationsPre``); the adapter runs the model as in an event
     iteration instead (``discreteCall``), where each relation is computed from
-    the current values, and that is the value of the last event wherever no
-    relation changes. A relation over states or inputs then is a symbolic
-    branch, refused naming where it is read (the model is hybrid there); one
-    over parameters is decided for them; one over time and parameters is
-    decided at the start, and its side condition says until when the model
-    keeps that branch: a time event ends the interval the equations are valid on.
+    the current values: the value the model has at the current point once an
+    event update there has decided its relations. A relation over states or
+    inputs is then the comparison itself and a branch on it an ``ite`` (the
+    gate compares after the binary's event update); one over parameters is
+    decided for them; one over time and parameters is decided at the start,
+    and its side condition says until when the model keeps that branch: a time
+    event ends the interval the equations are valid on.
     """
     info = _member(interp, data, "simulationInfo")
     fields = interp.types.fields(interp.memory.type_at(info.obj, info.path)[1])
