@@ -203,3 +203,26 @@ def test_a_reference_fmu_with_friction_and_saturation_passes_on_both_sides(tmp_p
     assert {"ite", "min", "max", "abs"} <= kinds
     result = cross_check(fmu, ode, region={"omega": (-0.2, 0.2), "u": (-1, 1)})
     assert result.passed and not result.event_updated and result.surfaces >= 5 and result.surface_points > 0
+
+
+def test_a_relation_of_time_decided_at_the_start_is_compared_where_it_holds(tmp_path, monkeypatch):
+    """The Slider's friction doubled until t = 0.1 (a time relation): the equations hold while time < 0.1."""
+    from pathlib import Path
+
+    from fmireach.fmu.extract import crosscheck
+    from models.builders import slider as build
+
+    folder = Path(__file__).parent / "models" / "openmodelica"
+    code = (folder / "Slider.c").read_text().replace(
+        "  data->localData[0]->realVars[5] /* Ff variable */ = (data->simulationInfo->realParameter[1]",
+        "  modelica_boolean tmp6;\n"
+        "  RELATIONHYSTERESIS(tmp6, data->localData[0]->timeValue, 0.1, 4, Less);\n"
+        "  data->localData[0]->realVars[5] /* Ff variable */ = (tmp6 ? 2.0 : 1.0) * (data->simulationInfo->realParameter[1]")
+    header = (folder / "Slider_model.h").read_text().replace("#define Slider_NRELATIONS 4", "#define Slider_NRELATIONS 5")
+    fmu = build(tmp_path, generated={"Slider.c": code, "Slider_model.h": header})
+    ode = extract(fmu)
+    assert "time < 0.1" in ode.side_conditions
+    assert cross_check(fmu, ode).passed
+    monkeypatch.setattr(crosscheck, "_within_time_conditions", lambda ode, times: times)
+    with pytest.raises(FMUError, match=r"cross-check failed: der\(v\)"):
+        cross_check(fmu, ode)

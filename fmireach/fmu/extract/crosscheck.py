@@ -26,7 +26,9 @@ compared there and at ``SURFACE_OFFSET`` (relative) to either side. Where the
 FMU has event indicators, each point is first given to the binary's event
 update (``fmi2EnterEventMode``, ``fmi2NewDiscreteStates`` until no new
 discrete states are needed, ``fmi2EnterContinuousTimeMode``), so that its
-relations are decided for that point, as the extracted ``ite`` decides them.
+relations are decided for that point, as the extracted ``ite`` decides them;
+a point's time is then the start time where a side condition over time (a
+relation of time decided at the start) fails at the time sampled.
 At a point within ``SURFACE_BAND`` (relative) of a surface, the model may take
 either piece (a relation's hysteresis, rounding): the binary's value is
 compared with every combination of the pieces meeting there and the closest
@@ -244,6 +246,8 @@ def cross_check(path: str | Path, ode: ExtractedODE, region: dict[str, tuple[flo
         near, near_times = _surface_points(ode, surfaces, rng, (lo, hi), (t_lo, t_hi))
         samples, times = np.concatenate([samples, near]), np.concatenate([times, near_times])
     update = bool(surfaces) and info.event_indicator_count > 0
+    if update:
+        times = _within_time_conditions(ode, times)
     with tempfile.TemporaryDirectory(prefix="fmireach-") as tmp:
         root = archive.extract(path, Path(tmp) / "fmu")
         compiled = provide_binary(path, info, root, cache_dir, cache_enabled)
@@ -315,6 +319,26 @@ def _evaluate(ode: ExtractedODE, samples: np.ndarray, times: np.ndarray, exprs=N
     with np.errstate(all="ignore"):
         out = program.evaluate([env[n] for n in inputs])
     return np.stack([np.broadcast_to(np.asarray(o, dtype=np.float64), (len(samples),)) for o in out], axis=1)
+
+
+def _within_time_conditions(ode: ExtractedODE, times: np.ndarray) -> np.ndarray:
+    """Return the times, those where a side condition over time and parameters fails moved to the start time.
+
+    Such a condition records a relation of time decided at the start (a time
+    event ends the interval where the equations hold); the binary's event
+    update decides it at the sampled time, so a point is only compared where
+    the equations hold. The start time satisfies every such condition.
+    """
+    from fmireach.fmu.extract.interpreter import START_TIME
+    from fmireach.fmu.extract.values import COMPARE
+
+    allowed = set(ode.parameters) | {"time"}
+    keep = np.ones(len(times), dtype=bool)
+    for op, g in ode.constraints:
+        if "time" in g.variables() and g.variables() <= allowed:
+            values = _evaluate(ode, np.zeros((len(times), len(ode.states + ode.inputs))), times, [g])[:, 0]
+            keep &= np.array([bool(COMPARE[op](float(v), 0.0)) for v in values])
+    return np.where(keep, times, START_TIME)
 
 
 def _surface_points(ode: ExtractedODE, surfaces: tuple[Surface, ...], rng, box: tuple[np.ndarray, np.ndarray],

@@ -19,12 +19,12 @@ def two_mass(dest, fmi=2, main="TwoMass.c", binary=True):
 
 
 
-def slider(dest, binary=True, replace=None):
+def slider(dest, binary=True, replace=None, generated=None):
     """Return the path of the OpenModelica-style Slider FMU (FMI 2.0): relations of states and inputs, with events."""
     return build_fmu("openmodelica", "modelDescriptionSlider.xml",
                      ["Slider.c", "Slider_FMU.c", "omc_runtime.c", "fmi2Wrapper.c", "fmi2Unsupported.c"], dest,
                      identifier="Slider", headers=("simulation_data.h", "Slider_model.h", "model_api.h"),
-                     binary=binary, defines=("MODEL_EVENTS",), replace=replace)
+                     binary=binary, defines=("MODEL_EVENTS",), replace=replace, generated=generated)
 
 
 def heater(dest, binary=True, generated=None):
