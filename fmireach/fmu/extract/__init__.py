@@ -16,8 +16,12 @@ What the extracted equations mean: the real-number function the C code
 denotes (literals exact, arithmetic exact), valid where every side condition
 holds (divisors non-zero, square-root and logarithm arguments in their domain,
 assertion guards, parameter-only branches as decided for the given
-parameters). Callers that rely on the equations over a set must check the side
-conditions over that set. What ties these reals to the binary is the gate.
+parameters). Where the code branches on states or inputs (ternaries, ``if``s,
+relations, ``fabs``/``fmin``/``fmax``, searches over constant breakpoints) the
+equations are piecewise: ``ite``, ``min``, ``max``, ``abs`` and ``table`` nodes,
+whose switching surfaces the gate samples on both sides (``surfaces``). Callers
+that rely on the equations over a set must check the side conditions over that
+set. What ties these reals to the binary is the gate.
 """
 
 from fmireach.fmu.extract.crosscheck import CrossCheckResult, cross_check
