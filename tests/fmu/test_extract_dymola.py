@@ -159,3 +159,31 @@ def test_parameters_the_model_reports_an_error_for_are_refused(extracted, parame
 def test_a_model_without_continuous_states_is_refused():
     with pytest.raises(FMUError, match="no continuous states"):
         extract(STIMULI)
+
+
+def test_a_noevent_branch_of_dsmodel_is_an_ite_through_the_gate(tmp_path):
+    """No Dymola FMU of the corpus branches in a derivative: the DC machine with one line of its DynamicsSection
+    edited here, its resistor's voltage piecewise in the current (noEvent, as dsmodel.c writes it), compiled here."""
+    import zipfile
+
+    from fmireach.expr import nodes, parse
+
+    edited = tmp_path / "emachine_noevent.fmu"
+    old = "DynamicsSection\r\nDYNX(W_,15) = DYNX(W_,3)*DYNX(X_,0);"
+    new = ("DynamicsSection\r\nDYNX(W_,15) = (noEvent(DYNX(X_,0) > 0.5) ? DYNX(W_,3)*DYNX(X_,0) : "
+           "DYNX(W_,3)*(0.5 + 2*(DYNX(X_,0) - 0.5)));")
+    with zipfile.ZipFile(EMACHINE) as zin, zipfile.ZipFile(edited, "w", zipfile.ZIP_DEFLATED) as zout:
+        for item in zin.infolist():
+            data = zin.read(item)
+            if item.filename == "sources/dsmodel.c":
+                assert data.count(old.encode()) == 1
+                data = data.replace(old.encode(), new.encode())
+            if not item.filename.startswith("binaries/"):
+                zout.writestr(item, data)
+    ode = extract(edited)
+    resistance = parse("resistor.R * (1 + resistor.alpha * (resistor.T - resistor.T_ref))")
+    i = parse("inductor.i")
+    drop = nodes.ite(">", i, 0.5, resistance * i, resistance * (0.5 + 2 * (i - 0.5)))
+    assert ode.derivatives["inductor.i"] is (parse("U") - drop - parse("emf.k * w")) / parse("inductor.L")
+    result = cross_check(edited, ode, cache_enabled=False)
+    assert result.passed and result.compiled and result.surfaces == 1 and result.surface_points == 12
