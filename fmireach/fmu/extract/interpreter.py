@@ -408,7 +408,10 @@ class Interpreter:
         return result
 
     def _outcome(self, run, cond: SymCond | BoolOp) -> tuple[str, object]:
-        """Return how ``run()`` ends, ("value"/"return"/"break"/"continue"/"goto L", value); prune implied side conditions."""
+        """Return how ``run()`` ends: ("value", "return", "break", "continue" or "goto L", value).
+
+        Side conditions it records that ``cond`` implies are dropped.
+        """
         recorded = len(self.side_conditions)
         self._path.append(cond)
         try:
@@ -688,14 +691,20 @@ class Interpreter:
                     return
             first = False
             done += 1
-            try:
-                self.execute(body)
-            except _Break:
+            if not self._pass(body, step):
                 return
-            except _Continue:
-                pass
-            if step is not None:
-                self.eval(step)
+
+    def _pass(self, body: c_ast.Node, step: c_ast.Node | None) -> bool:
+        """Run one iteration's body and step; return False where the body breaks out of the loop."""
+        try:
+            self.execute(body)
+        except _Break:
+            return False
+        except _Continue:
+            pass
+        if step is not None:
+            self.eval(step)
+        return True
 
     def _search_on(self, test: SymCond | BoolOp, cond: c_ast.Node, body: c_ast.Node, step: c_ast.Node | None,
                    frame: _Frame, done: int) -> None:
@@ -705,15 +714,8 @@ class Interpreter:
             raise self.refuse(f"a search over more than {MAX_SEARCH} iterations on {test.to_string()}", cond)
 
         def more() -> None:
-            try:
-                self.execute(body)
-            except _Break:
-                return
-            except _Continue:
-                pass
-            if step is not None:
-                self.eval(step)
-            self._iterate(cond, body, step, False, frame, done + 1)
+            if self._pass(body, step):
+                self._iterate(cond, body, step, False, frame, done + 1)
 
         self.fork(test, cond, more, lambda: None)
 
@@ -986,10 +988,12 @@ class Interpreter:
             cond, other = (a, b) if isinstance(a, CONDITIONS) else (b, a)
             if op in ("==", "!=") and isinstance(other, int) and other in (0, 1):
                 return cond if (other == 1) == (op == "==") else cond.negate()
-            if op in ("+", "-", "*", "/", "<", "<=", ">", ">=") and isinstance(other, (int, Fraction, Expr, *CONDITIONS)):
+            numeric = isinstance(other, (int, Fraction, Expr, *CONDITIONS))
+            if op in ("+", "-", "*", "/", "<", "<=", ">", ">=") and numeric:
                 # a C truth value in arithmetic is the integer 1 or 0
                 a, b = (indicator(v) if isinstance(v, CONDITIONS) else v for v in (a, b))
-        if isinstance(a, (*CONDITIONS, Aggregate, FuncRef, Text)) or isinstance(b, (*CONDITIONS, Aggregate, FuncRef, Text)):
+        non_numbers = (*CONDITIONS, Aggregate, FuncRef, Text)
+        if isinstance(a, non_numbers) or isinstance(b, non_numbers):
             raise self.refuse(f"unsupported operands of {op} ({_describe(a)}, {_describe(b)})", node)
         if isinstance(a, int) and isinstance(b, int):
             if op == "/":
@@ -1036,7 +1040,7 @@ def _jump(kind: str) -> str:
 
 
 def _implies(known: SymCond, cond: SymCond) -> bool:
-    """Return whether ``known`` implies ``cond`` by their normal forms alone (``g > 0`` implies ``g >= 0``, ``g != 0``)."""
+    """Return whether ``known`` implies ``cond`` by their normal forms alone (``g > 0``: ``g >= 0``, ``g != 0``)."""
     op, g = known.normalised()
     other, h = cond.normalised()
     return g is h and (op == other or (op == ">" and other in (">=", "!=")))

@@ -178,7 +178,8 @@ def _division(dividend: int, divisor: int):
 
 #: The library's table functions the adapter gives meaning to (the model defines them over ModelicaStandardTables).
 TABLE_CONSTRUCTOR = "omc_Modelica_Blocks_Types_ExternalCombiTable1D_constructor"
-TABLE_VALUES = tuple(f"omc_Modelica_Blocks_Tables_Internal_getTable1DValue{suffix}" for suffix in ("", "NoDer", "NoDer2"))
+TABLE_VALUES = tuple(f"omc_Modelica_Blocks_Tables_Internal_getTable1DValue{suffix}"
+                     for suffix in ("", "NoDer", "NoDer2"))
 #: Modelica.Blocks.Types.Extrapolation by number, as tables: HoldLastPoint, LastTwoPoints.
 _EXTRAPOLATION = {1: "hold", 2: "linear"}
 #: Modelica.Blocks.Types.Smoothness.LinearSegments: the only interpolation a table node is.

@@ -1,4 +1,4 @@
-"""The switching surfaces of a piecewise right-hand side: where its ``ite``, ``min``, ``max``, ``abs`` and tables switch.
+"""The switching surfaces of a piecewise right-hand side: where its ``ite``, ``min``, ``max``, ``abs``, tables switch.
 
 A surface is the zero set of one real function ``g`` of the model's
 variables: ``l - r`` for ``ite(l < r, ...)``, ``a - b`` for ``min(a, b)`` and
@@ -39,7 +39,7 @@ class Surface:
 
 
 def switching_surfaces(exprs) -> tuple[Surface, ...]:
-    """Return the switching surfaces of the expressions, each once, in the order their nodes are first reached (exact)."""
+    """Return the switching surfaces of the expressions, each once, in the order their nodes are reached (exact)."""
     found: list[Surface] = []
     seen: set = set()
     for node in _expr.postorder(list(exprs)):

@@ -5,7 +5,7 @@ from __future__ import annotations
 from models.fmubuild import build_fmu
 
 MODEL_SOURCES = ["TwoMass.c", "TwoMass_03lsy.c", "TwoMass_06inz.c", "TwoMass_FMU.c", "omc_runtime.c"]
-HEADERS = ("simulation_data.h", "TwoMass_model.h", "model_api.h")
+HEADERS = ("simulation_data.h", "TwoMass_model.h", "model_api.h", "omc_glue.h")
 
 
 def two_mass(dest, fmi=2, main="TwoMass.c", binary=True):
@@ -23,7 +23,7 @@ def slider(dest, binary=True, replace=None, generated=None):
     """Return the path of the OpenModelica-style Slider FMU (FMI 2.0): relations of states and inputs, with events."""
     return build_fmu("openmodelica", "modelDescriptionSlider.xml",
                      ["Slider.c", "Slider_FMU.c", "omc_runtime.c", "fmi2Wrapper.c", "fmi2Unsupported.c"], dest,
-                     identifier="Slider", headers=("simulation_data.h", "Slider_model.h", "model_api.h"),
+                     identifier="Slider", headers=("simulation_data.h", "Slider_model.h", "model_api.h", "omc_glue.h"),
                      binary=binary, defines=("MODEL_EVENTS",), replace=replace, generated=generated)
 
 
@@ -32,5 +32,5 @@ def heater(dest, binary=True, generated=None):
     return build_fmu("openmodelica", "modelDescriptionHeater.xml",
                      ["Heater.c", "Heater_functions.c", "Heater_FMU.c", "omc_runtime.c", "fmi2Wrapper.c",
                       "fmi2Unsupported.c"], dest, identifier="Heater",
-                     headers=("simulation_data.h", "Heater_model.h", "Heater_literals.h", "model_api.h"),
+                     headers=("simulation_data.h", "Heater_model.h", "Heater_literals.h", "model_api.h", "omc_glue.h"),
                      binary=binary, generated=generated)
