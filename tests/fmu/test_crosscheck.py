@@ -226,3 +226,13 @@ def test_a_relation_of_time_decided_at_the_start_is_compared_where_it_holds(tmp_
     monkeypatch.setattr(crosscheck, "_within_time_conditions", lambda ode, times: times)
     with pytest.raises(FMUError, match=r"cross-check failed: der\(v\)"):
         cross_check(fmu, ode)
+
+
+def test_on_a_surface_the_binarys_hysteresis_may_keep_either_piece(slider, monkeypatch):
+    """At v = -4e-27 the Slider's binary keeps v > 0 from the point before (its hysteresis): both pieces count there."""
+    from fmireach.fmu.extract import crosscheck
+
+    fmu, ode = slider
+    monkeypatch.setattr(crosscheck, "SURFACE_BAND", 0.0)
+    with pytest.raises(FMUError, match=r"cross-check failed: der\(v\) .* v=-?\d(\.\d+)?e-\d\d"):
+        cross_check(fmu, ode)

@@ -215,8 +215,9 @@ class _Binary:
         self.model.freeLibrary()
 
 
-def _errors(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    scale = np.sqrt(np.mean(b * b, axis=0))
+def _errors(a: np.ndarray, b: np.ndarray, scale: np.ndarray | None = None) -> np.ndarray:
+    """Return the relative errors of ``a`` against ``b`` (see the module text); ``scale`` defaults to b's RMS."""
+    scale = np.sqrt(np.mean(b * b, axis=0)) if scale is None else scale
     denominator = np.maximum(np.maximum(np.abs(a), np.abs(b)), scale)
     with np.errstate(invalid="ignore", divide="ignore"):
         err = np.where(a == b, 0.0, np.abs(a - b) / denominator)
@@ -429,11 +430,8 @@ def _on_surfaces(ode: ExtractedODE, surfaces: tuple[Surface, ...], samples: np.n
         shared = [s for s, hit in zip(surfaces, on[row]) if hit][:_MAX_SHARED]
         best = err[row]
         for variant in _variants(ode, shared):
-            value = _evaluate(ode, samples[row:row + 1], times[row:row + 1], variant)[0]
-            denominator = np.maximum(np.maximum(np.abs(value), np.abs(found[row])), scale)
-            with np.errstate(invalid="ignore", divide="ignore"):
-                e = np.where(value == found[row], 0.0, np.abs(value - found[row]) / denominator)
-            best = np.minimum(best, np.where(np.isnan(e), np.inf, e))
+            value = _evaluate(ode, samples[row:row + 1], times[row:row + 1], variant)
+            best = np.minimum(best, _errors(value, found[row:row + 1], scale)[0])
         err[row] = best
     return err
 
@@ -467,8 +465,6 @@ def _variants(ode: ExtractedODE, shared: list[Surface]):
             return node if node.kind in ("const", "var") else _expr.rebuild(node, tuple(args))
 
         yield _expr.transform([ode.derivatives[s] for s in ode.states], rebuilt)
-
-
 
 
 def _jacobians(binary: _Binary, ode: ExtractedODE, samples: np.ndarray, times: np.ndarray,
