@@ -311,3 +311,22 @@ def test_exported_tables_with_constant_data_are_table_nodes(tmp_path):
     assert tables["h"].xs[1:3] == written.xs[1:3]
     result = cross_check(fmu, ode)
     assert result.passed and result.surfaces == 5 and result.surface_points == 5 * 4 * 3
+
+
+@pytest.mark.parametrize(("plant", "surfaces", "met"), [("FrictionCart", 4, 2), ("TankValve", 10, 7)])
+def test_the_piecewise_plants_of_fmus_pass_the_gate_beside_their_surfaces(plant, surfaces, met):
+    """fmus/FrictionCart (saturation and Coulomb friction) and fmus/TankValve (two 6-breakpoint valve tables).
+
+    ``met``: the surfaces that cross the default sampling box (the force's saturation lies outside it).
+    """
+    from pathlib import Path
+
+    from fmireach.fmu.extract import cross_check, extract
+    from fmireach.fmu.extract.surfaces import switching_surfaces
+
+    fmu = Path(__file__).resolve().parents[2] / "fmus" / f"{plant}.fmu"
+    ode = extract(fmu)
+    assert len(switching_surfaces(ode.derivatives.values())) == surfaces
+    result = cross_check(fmu, ode)
+    assert result.passed and result.max_rel_err == 0.0
+    assert result.surfaces == surfaces and result.surface_points == met * 4 * 3
