@@ -184,8 +184,11 @@ def test_the_reference_lists_every_key():
     doc = (REPO / "docs" / "reference.md").read_text(encoding="utf-8")
     section = doc.split("\n## fmireach inspect\n")[1].split("\n## ")[0]
     report, hybrid = map(_documented, re.findall(r"((?:^\|.*\|\n)+)", section, re.M))
-    # the ODE's report has derivatives and cross_check where a hybrid model's has refusal and hybrid
-    assert set(report) == REPORT_KEYS | {"derivatives", "cross_check"}
+    # the ODE's report has derivatives and cross_check where a hybrid model's has refusal and hybrid, a piecewise
+    # ODE's switching_surfaces too
+    assert set(report) == REPORT_KEYS | {"derivatives", "cross_check", "switching_surfaces"}
+    assert {"count", "relations", "event_indicators"} <= report["switching_surfaces"]
+    assert {"surface_points", "event_updated", "jacobian_checked"} <= report["cross_check"]
     assert set(hybrid) == HYBRID_KEYS
     for key, fields in [("modes", MODE_KEYS), ("transitions", TRANSITION_KEYS), ("refusals", REFUSAL_KEYS),
                         ("cross_check", GATE_KEYS)]:
