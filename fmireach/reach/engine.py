@@ -71,7 +71,6 @@ from fmireach.sets.conversions import LinearLift, to_monomial_zonotope
 
 
 #: Integration steps allowed per control period: a flowpipe that needs more is blowing up, so it ends unknown.
-MAX_STEPS_PER_PERIOD = 2000
 #: The independent variable, as the extracted equations name it.
 TIME = "time"
 #: Mode sequences a cell under a mode controller may carry into a period (each is kept for the report and the
@@ -160,7 +159,7 @@ class Plant:
         self.options = IntegratorOptions(order_t=a.taylor_order, order_q=a.space_order, abs_tol=a.abs_tol,
                                          max_step=a.max_step or self.period,
                                          min_step=min(a.min_step, a.max_step or self.period),
-                                         max_steps=MAX_STEPS_PER_PERIOD, keep_coordinates=True)
+                                         max_steps=a.max_steps, keep_coordinates=True)
         self.propagation = PropagationOptions(tighten=a.network_tighten, max_generators=a.network_max_generators)
         self.modes = c.modes if c is not None else None
         if self.modes is not None:
@@ -255,6 +254,9 @@ class Plant:
                                  check=check, lagrange=lagrange)
             except (DomainError, ValidationError, ZeroDivisionError) as exc:
                 status, when, reason = UNKNOWN, t0, f"period {k} at t = {t0:g}: {exc}"
+                diverged = reasons.divergence(self.states, segments)
+                if diverged is not None:
+                    reason = f"{reason}; {diverged}"
                 break
             for s in pipe.segments:
                 segments.append((s.t[0], s.t[1], s.lo[:shown].tolist(), s.hi[:shown].tolist()))
@@ -269,6 +271,9 @@ class Plant:
             if pipe.status != "ok":
                 status, when, reason = UNKNOWN, pipe.segments[-1].t[1] if pipe.segments else t0, \
                     f"period {k}: {pipe.reason}"
+                diverged = reasons.divergence(self.states, segments)
+                if diverged is not None:  # say what blew up, not only which limit it hit
+                    reason = f"{reason}; {diverged}"
                 break
             lagrange = pipe.lagrange()
             f = pipe.final

@@ -85,6 +85,8 @@ KEYS: dict[str, Key] = {
                     "the horizon without a controller)", "max_step", open_lo=True),
     "min_step": Key("number", 1e-9, 0, None, "smallest integration step in seconds (at most `max_step`); a step "
                     "that cannot be validated at this size ends the cell as unknown", "min_step", open_lo=True),
+    "max_steps": Key("integer", 2000, 1, 10**7, "integration steps allowed in one control period (the horizon "
+                     "without a controller); a period that needs more ends the cell as unknown", "max_steps"),
     "max_cells": Key("integer", 1, 1, 10**6, "budget of cells: unknown cells are bisected while the budget allows "
                      "(`--max-cells` overrides; never fewer than the `split` grid)"),
     "network_pieces": Key("integer", 1, 1, 4096, "pieces of a cell over which the network is bounded in each "
@@ -117,6 +119,7 @@ class AnalysisOptions:
     - ``abs_tol`` (1e-10): absolute tolerance of the adaptive step (TaylorModels.jl ``abstol``);
     - ``max_step`` (None: the control period or the horizon): largest integration step;
     - ``min_step`` (1e-9): below it a step that cannot be validated ends as unknown;
+    - ``max_steps`` (2000): integration steps allowed per control period;
     - ``split`` ({}): initial-set cells per state, e.g. ``{x1 = 4}``;
     - ``max_cells`` (1): budget of cells for automatic refinement of unknown cells;
     - ``network_pieces`` (1): pieces of a cell over which the controller network is bounded in each
@@ -138,6 +141,7 @@ class AnalysisOptions:
     abs_tol: float = KEYS["abs_tol"].default
     max_step: float | None = KEYS["max_step"].default
     min_step: float = KEYS["min_step"].default
+    max_steps: int = KEYS["max_steps"].default
     split: dict[str, int] = field(default_factory=dict)
     max_cells: int = KEYS["max_cells"].default
     network_pieces: int = KEYS["network_pieces"].default

@@ -191,6 +191,35 @@ def stopped_flowpipe(reason: str, when: float | None, scores: dict, analysis, ce
             "shares": None, "suggestions": out + _orders(analysis)}
 
 
+#: A state's enclosure that grew at least this many times from its narrowest is called diverged in a reason.
+DIVERGED = 100.0
+
+
+def divergence(states: Sequence[str], segments: Sequence) -> str | None:
+    """Return how the enclosure blew up before a flowpipe stopped, or None when no state's width grew ``DIVERGED``
+    times: the state whose segment width grew most from its narrowest to the last segment, both widths and times,
+    and the doubling time of that growth. ``segments`` are the cell's ``(t0, t1, lo, hi)`` in time order."""
+    if len(segments) < 2:
+        return None
+    t_end = segments[-1][1]
+    widths = np.array([[h - l for l, h in zip(seg[2], seg[3])] for seg in segments], dtype=np.float64)
+    best = None
+    for j, name in enumerate(states):
+        w = widths[:, j]
+        i = len(w) - 2 - int(np.argmin(w[-2::-1]))  # the last of the narrowest: where the growth starts
+        if not (w[i] > 0 and np.isfinite(w[-1])):
+            continue
+        ratio = w[-1] / w[i]
+        if ratio >= DIVERGED and (best is None or ratio > best[0]):
+            best = (ratio, name, w[i], segments[i][1], w[-1])
+    if best is None:
+        return None
+    ratio, name, w0, t0, w1 = best
+    doubling = (t_end - t0) * math.log(2.0) / math.log(ratio)
+    return (f"the enclosure diverged: the width of {name} grew from {w0:.3g} at t = {t0:.6g} to {w1:.3g} at "
+            f"t = {t_end:.6g} (x{ratio:.3g}, doubling every {doubling:.3g} s)")
+
+
 def _split_knob(analysis, state: str, pieces: int, why: str) -> dict:
     """Return the suggestion of ``[analysis].split`` with ``pieces`` times the pieces along ``state``."""
     value = dict(analysis.split)

@@ -26,7 +26,7 @@ import numpy as np
 from fmireach.reach import executor as ex
 from fmireach.reach.cells import Cell, grid, refine
 from fmireach.reach.engine import CellResult
-from fmireach.reach.problem import Problem, load_problem  # noqa: F401 (the loader, beside reach)
+from fmireach.reach.problem import KEYS, Problem, load_problem  # noqa: F401 (the loader, beside reach)
 from fmireach.reach.spec import HOLDS, UNKNOWN, VIOLATED
 from fmireach.sets.tube import Tube
 
@@ -145,10 +145,12 @@ def reach(problem: Problem, options: ReachOptions = ReachOptions(),
                 "network_max_generators": a.network_max_generators, "samples": a.samples,
                 "seed": a.seed, "jobs": options.jobs, "scheduler": options.scheduler,
                 "falsify": options.falsify, "cell_timeout": options.cell_timeout, "timeout": options.timeout}
-    if a.network_monomials:  # reports of problems that do not set it keep their settings as they were
+    # keys that reports show only where a problem sets them, so that the others' settings stay as they were
+    extra = [(k, getattr(a, k)) for k in ("max_steps", "network_monomials") if getattr(a, k) != KEYS[k].default]
+    if extra:
         items = list(settings.items())
         at = list(settings).index("samples")
-        settings = dict(items[:at] + [("network_monomials", True)] + items[at:])
+        settings = dict(items[:at] + extra + items[at:])
     if problem.controller is not None and problem.controller.modes is not None:
         items = list(settings.items())
         at = list(settings).index("jobs")  # after the file's settings, before the command line's

@@ -232,3 +232,26 @@ def test_the_dominant_cause_orders_the_suggestions():
     # the linear part alone crosses: no split is offered
     e = explain(s, 0, check, dict(shares, centre=0.1), None, a)
     assert [k["knob"] for k in e["suggestions"]] == ["space_order", "taylor_order"]
+
+
+def test_a_diverging_enclosure_says_which_state_grew_how_much_and_how_fast():
+    from fmireach.reach.reasons import divergence
+
+    # b's width doubles every 0.1 s from t = 1 (after narrowing to 1e-3), a's stays at 0.5
+    segs = [(0.1 * i, 0.1 * (i + 1), [0.0, 0.0], [0.5, 0.01 * 2.0 ** max(i - 10, -3.3)]) for i in range(25)]
+    text = divergence(("a", "b"), segs)
+    assert text is not None and "the width of b grew from" in text
+    ratio = segs[-1][3][1] / min(s[3][1] for s in segs[:-1])
+    assert f"x{ratio:.3g}" in text and "at t = 0.7 " in text  # the growth starts after the last narrowest
+    doubling = float(re.search(r"doubling every ([0-9.e+-]+) s", text).group(1))
+    assert 0.09 <= doubling <= 0.11
+    assert divergence(("a", "b"), [(0.1 * i, 0.1 * (i + 1), [0.0, 0.0], [0.5, 1.0 + i]) for i in range(25)]) is None
+
+
+def test_max_steps_is_a_setting_and_its_limit_ends_the_cell_as_unknown(plant):
+    text = PROBLEM.replace("steps = 20", "steps = 20\nmax_steps = 3")
+    s = reach(load_problem(_problem(plant, "few_steps.toml", text)), ReachOptions(jobs=1, falsify=False))
+    assert s.verdict == UNKNOWN and "the step limit max_steps = 3 was reached" in s.reason
+    assert s.settings["max_steps"] == 3
+    assert "max_steps" not in reach(load_problem(_problem(plant, "default_steps.toml", PROBLEM)),
+                                    ReachOptions(jobs=1, falsify=False)).settings
