@@ -57,6 +57,8 @@ double newton(double u) {
     for (int k = 0; k < 50; k++) { double r = z * z * z + z - u; if (fabs(r) < 1e-12) break; z -= r / (3 * z * z + 1); }
     return z;
 }
+static int inside(double u) { int i; for (i = 0; i < 3; i++) { if (u < xs[i + 1]) break; } return !(i == 3); }
+double pick(double u) { return inside(u) ? 1.0 : 2.0; }
 double skip(double x) { double s = 0; for (int i = 0; i < 3; i++) { if (x > i) continue; s += 1; } return s; }
 double iterate(double x) { double y = x; while (y > 1) y = y / 2; return y; }
 double parameter(double x, double p) { return p > 0 ? x : -x; }
@@ -179,6 +181,11 @@ def test_a_breakpoint_search_over_constant_arrays_is_a_table(program, name):
     written = nodes.make_table([0, 0.5, 1, 2], [0, 0.3, 0.5, 1.1])
     assert table.value.xs[1:3] == written.xs[1:3] and table.value.extrapolation == "linear"
     assert all(table.value.at(Fraction(k, 8)) == written.at(Fraction(k, 8)) for k in range(-16, 33))
+
+
+def test_an_index_a_search_ends_at_is_compared_and_negated_as_c_does(program):
+    result, _ = run(program, "pick", var("u"))
+    check(result, lambda u: 1.0 if u < 2 else 2.0, [{"u": u} for u in around(0.5, 1, 2)])
 
 
 def _lookup(u):

@@ -942,7 +942,8 @@ class Interpreter:
                 return SymCond("==", value, const(0))
             if isinstance(value, Opaque):
                 return value
-            return int(not self.truth(value, node))
+            settled = self.settle(value, node)
+            return int(not settled) if isinstance(settled, bool) else settled.negate()
         if op == "~":
             if isinstance(value, int):
                 return ~value
