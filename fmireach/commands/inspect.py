@@ -54,8 +54,9 @@ def _text(report: dict, path: str) -> str:
                      f"model{located})")
         lines += [f"  {relation}" for relation in surfaces["relations"]]
     jacobian = ", directional derivatives too" if c["jacobian_checked"] else ""
-    near = (f", and at {c['surface_points']} points on and beside the switching surfaces"
-            + (" after the binary's event update" if c["event_updated"] else "")) if surfaces else ""
+    near = (f", and at {c['surface_points']} points on and beside {c['surfaces_met']} of the {surfaces['count']} "
+            "switching surfaces (those the sampling box meets)"
+            + (", each after the binary's event update" if c["event_updated"] else "")) if surfaces else ""
     lines.append(f"cross-check: {'passed' if c['passed'] else 'FAILED'} at {c['points']} points{near} against the "
                  f"{_binary(report)}{jacobian}, largest relative error {c['max_rel_err']:.3g}")
     return "\n".join(lines)

@@ -74,7 +74,8 @@ def inspect_fmu(path: str, points: int = MIN_POINTS) -> Inspection:
     if surfaces:
         report["switching_surfaces"] = {"count": len(surfaces), "relations": [s.relation for s in surfaces],
                                         "event_indicators": info.event_indicator_count}
-        report["cross_check"].update(surface_points=check.surface_points, event_updated=check.event_updated)
+        report["cross_check"].update(surfaces_met=check.surfaces_met, surface_points=check.surface_points,
+                                     event_updated=check.event_updated)
     return Inspection(report)
 
 

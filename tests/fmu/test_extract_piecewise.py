@@ -336,4 +336,4 @@ def test_the_piecewise_plants_of_fmus_pass_the_gate_beside_their_surfaces(plant,
     assert len(switching_surfaces(ode.derivatives.values())) == surfaces
     result = cross_check(fmu, ode)
     assert result.passed and result.max_rel_err == 0.0
-    assert result.surfaces == surfaces and result.surface_points == met * 4 * 3
+    assert result.surfaces == surfaces and result.surfaces_met == met and result.surface_points == met * 4 * 3

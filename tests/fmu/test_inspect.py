@@ -136,12 +136,14 @@ def test_a_piecewise_model_with_event_indicators_shows_its_switching_surfaces_no
     assert report["switching_surfaces"] == {"count": 4, "relations": ["u < -Fmax", "Fmax < u", "v < 0", "0 < v"],
                                             "event_indicators": 4}
     assert report["cross_check"]["event_updated"] is True and report["cross_check"]["surface_points"] == 48
+    assert report["cross_check"]["surfaces_met"] == 4
     assert parse(report["derivatives"]["v"]) is extract(fmu).derivatives["v"]
     assert main(["inspect", str(fmu)]) == 0
     text = capsys.readouterr().out
     assert "switching surfaces: 4 (a piecewise right-hand side, not a hybrid model; the FMU's 4 event " \
            "indicator(s) locate them)\n  u < -Fmax\n  Fmax < u\n  v < 0\n  0 < v\n" in text
-    assert "and at 48 points on and beside the switching surfaces after the binary's event update" in text
+    assert ("cross-check: passed at 100 points, and at 48 points on and beside 4 of the 4 switching surfaces (those "
+            "the sampling box meets), each after the binary's event update against the shipped binary") in text
 
 
 def test_a_smooth_model_reports_no_switching_surfaces(fmu, capsys):

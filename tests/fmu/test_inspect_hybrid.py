@@ -188,7 +188,7 @@ def test_the_reference_lists_every_key():
     # ODE's switching_surfaces too
     assert set(report) == REPORT_KEYS | {"derivatives", "cross_check", "switching_surfaces"}
     assert {"count", "relations", "event_indicators"} <= report["switching_surfaces"]
-    assert {"surface_points", "event_updated", "jacobian_checked"} <= report["cross_check"]
+    assert {"surfaces_met", "surface_points", "event_updated", "jacobian_checked"} <= report["cross_check"]
     assert set(hybrid) == HYBRID_KEYS
     for key, fields in [("modes", MODE_KEYS), ("transitions", TRANSITION_KEYS), ("refusals", REFUSAL_KEYS),
                         ("cross_check", GATE_KEYS)]:

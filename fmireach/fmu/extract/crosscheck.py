@@ -83,8 +83,9 @@ class CrossCheckResult:
     passed: bool
     compiled: bool
     jacobian_checked: bool
-    #: Switching surfaces of the right-hand side, and the points compared on and beside them.
+    #: Switching surfaces of the right-hand side, those that cross the sampling box, and the points on and beside them.
     surfaces: int = 0
+    surfaces_met: int = 0
     surface_points: int = 0
     #: Whether each point went through the binary's event update first.
     event_updated: bool = False
@@ -243,8 +244,9 @@ def cross_check(path: str | Path, ode: ExtractedODE, region: dict[str, tuple[flo
     t_lo, t_hi = box.get("time", (0.0, 1.0))
     times = t_lo + (t_hi - t_lo) * rng.random(points)
     surfaces = switching_surfaces(ode.derivatives[s] for s in ode.states)
+    met = 0
     if surfaces:
-        near, near_times = _surface_points(ode, surfaces, rng, (lo, hi), (t_lo, t_hi))
+        near, near_times, met = _surface_points(ode, surfaces, rng, (lo, hi), (t_lo, t_hi))
         samples, times = np.concatenate([samples, near]), np.concatenate([times, near_times])
     update = bool(surfaces) and info.event_indicator_count > 0
     if update:
@@ -296,7 +298,7 @@ def cross_check(path: str | Path, ode: ExtractedODE, region: dict[str, tuple[flo
         max_err = max(max_err, float(jac[row, column]))
     return CrossCheckResult(points=points, max_rel_err=max_err, passed=True, compiled=compiled,
                             jacobian_checked=jac is not None, surfaces=len(surfaces),
-                            surface_points=len(samples) - points, event_updated=update)
+                            surfaces_met=met, surface_points=len(samples) - points, event_updated=update)
 
 
 def _point(names: tuple[str, ...], values: np.ndarray) -> str:
@@ -343,8 +345,8 @@ def _within_time_conditions(ode: ExtractedODE, times: np.ndarray) -> np.ndarray:
 
 
 def _surface_points(ode: ExtractedODE, surfaces: tuple[Surface, ...], rng, box: tuple[np.ndarray, np.ndarray],
-                    time: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
-    """Return points on every surface met in the box and ``SURFACE_OFFSET`` to either side of it, with their times.
+                    time: tuple[float, float]) -> tuple[np.ndarray, np.ndarray, int]:
+    """Return points on every surface met in the box and ``SURFACE_OFFSET`` to either side, their times, surfaces met.
 
     For each surface, ``SURFACE_POINTS`` random points each have one of g's
     states, inputs or time (the first whose range holds a sign change of g)
@@ -353,7 +355,9 @@ def _surface_points(ode: ExtractedODE, surfaces: tuple[Surface, ...], rng, box: 
     lo, hi = box
     names = ode.states + ode.inputs
     rows, stamps = [], []
+    met = 0
     for surface in surfaces:
+        before = len(rows)
         movable = [v for v in sorted(surface.g.variables()) if v in names or v == "time"]
         for _ in range(SURFACE_POINTS):
             point = lo + (hi - lo) * rng.random(len(names))
@@ -373,9 +377,10 @@ def _surface_points(ode: ExtractedODE, surfaces: tuple[Surface, ...], rng, box: 
                     rows.append(moved)
                     stamps.append(when)
                 break
+        met += len(rows) > before
     if not rows:
-        return np.zeros((0, len(names))), np.zeros(0)
-    return np.array(rows), np.array(stamps)
+        return np.zeros((0, len(names))), np.zeros(0), met
+    return np.array(rows), np.array(stamps), met
 
 
 def _crossing(ode: ExtractedODE, g, point: np.ndarray, t: float, name: str, span: tuple[float, float],
