@@ -16,9 +16,11 @@ EXAMPLES = REPO / "examples"
 BENCHMARKS = Path(os.environ.get("FMIREACH_BENCHMARKS", REPO.parent / "shared" / "benchmarks"))
 # the benchmark instances; examples/ode (an ODE), examples/pipeline (a CI how-to), examples/vertical_cas (a mode
 # controller: networks per mode, tests/reach/test_vertical_cas.py) and the piecewise plants' examples friction_cart
-# and tank_valve (tests/examples/test_piecewise_examples.py) are tested on their own
+# and tank_valve (tests/examples/test_piecewise_examples.py), and the 2024 benchmarks nav and cartpole
+# (tests/examples/test_nav_cartpole.py: instances whose verdicts are not all known) are tested on their own
 FILES = sorted(p for p in EXAMPLES.glob("*/problem*.toml")
-               if p.parent.name not in ("ode", "pipeline", "vertical_cas", "friction_cart", "tank_valve"))
+               if p.parent.name not in ("ode", "pipeline", "vertical_cas", "friction_cart", "tank_valve", "nav",
+                                        "cartpole"))
 FOLDERS = sorted({p.parent.name for p in FILES})
 
 
