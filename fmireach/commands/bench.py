@@ -32,6 +32,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from fmireach.errors import FmireachError, InputError
 
 #: POLAR (ARCH-COMP 2022 configurations) whole-process wall times, seconds, measured on a 2-core, 24 GiB
@@ -98,7 +100,7 @@ def run(args) -> int:
 
     root = args.examples or default_examples()
     rows, misses = [], 0
-    header = "| instance | expected | got | time (s) | cells | POLAR (s) | ratio |"
+    header = "| instance | expected | got | time (s) | cells | POLAR (s) | ratio | tube/sims end | tube/sims worst |"
     print(header, flush=True)
     for path in instances(root, args.names):
         key = f"{path.parent.name}/{path.name}"
@@ -107,21 +109,54 @@ def run(args) -> int:
             problem = load_problem(path)
             solution = reach(problem, ReachOptions(jobs=args.jobs))
             got, cells, expected = solution.verdict, len(solution.cells), problem.expect or "-"
+            factors = tube_factors(solution)
         except FmireachError as exc:
-            got, cells, expected = f"error: {exc}", 0, "-"
+            got, cells, expected, factors = f"error: {exc}", 0, "-", None
         elapsed = time.perf_counter() - start
         polar = POLAR_S.get(key)
         ratio = f"{elapsed / polar:.2f}" if polar else "-"
-        miss = got != expected
+        miss = expected != "-" and got != expected  # a problem without `expect` is measured, not judged
         misses += miss
+        shown = ("-", "-") if factors is None else (f"{factors[0]:.3g}", f"{factors[1]:.3g}")
         row = (f"| {key} | {expected} | {got}{' (miss)' if miss else ''} | {elapsed:.2f} | {cells} | "
-               f"{polar if polar is not None else '-'} | {ratio} |")
+               f"{polar if polar is not None else '-'} | {ratio} | {shown[0]} | {shown[1]} |")
         rows.append(row)
         print(row, flush=True)
     print(f"{len(rows) - misses} of {len(rows)} as expected", file=sys.stderr)
     if args.out is not None:
-        _write_table(args.out, [header, "|---|---|---|---|---|---|---|", *rows])
+        _write_table(args.out, [header, "|---|---|---|---|---|---|---|---|---|", *rows])
     return 0 if misses == 0 else 1
+
+
+def tube_factors(solution) -> tuple[float, float] | None:
+    """Return how many times wider the tube is than the simulations, at the last period end the tube covers and
+    the worst over the period ends before it; None without simulations or segments.
+
+    At each period end ``t``: the hull over every cell of the segment that ends at ``t``, against the hull of
+    the falsifier's simulations over the same window (the segment's time interval, their samples in it); per
+    state the ratio of the widths, the largest over the states whose simulations spread at all.
+    """
+    sims, tube = solution.simulations, solution.tube
+    if sims is None or tube is None or not len(tube):
+        return None
+    times, samples = sims.times(), sims.samples()
+    ratios = []
+    for t in sims.t[:, -1]:
+        rows = np.flatnonzero(tube.t[:, 1] == t)
+        if rows.size == 0:
+            break  # a cell's flowpipe stopped: the tube promises nothing from here
+        t0 = float(np.min(tube.t[rows, 0]))
+        inside = (times >= t0) & (times <= t)
+        x = samples[:, inside, :].reshape(-1, samples.shape[2])
+        x = x[np.all(np.isfinite(x), axis=1)]
+        if x.size == 0:
+            continue
+        spread = np.max(x, axis=0) - np.min(x, axis=0)
+        width = np.max(tube.hi[rows], axis=0) - np.min(tube.lo[rows], axis=0)
+        keep = spread > 0
+        if keep.any():
+            ratios.append(float(np.max(width[keep] / spread[keep])))
+    return (ratios[-1], max(ratios)) if ratios else None
 
 
 def _write_table(path: Path, lines: list[str]) -> None:

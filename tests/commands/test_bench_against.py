@@ -1,9 +1,10 @@
-"""``fmireach bench --against``: the peer table's format, its errors, and the columns of the whole-process table."""
+"""``fmireach bench``: the peer table's format, its errors, the columns of the whole-process table, the tube factor."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from fmireach.cli import main
@@ -103,3 +104,25 @@ def test_one_tiny_instance_one_run(tmp_path, capsys):
     assert float(cells[8]) == pytest.approx(wall / 0.5, abs=0.011)
     assert "median of 1 whole processes" in lines[-1] and "POLAR: a test, 2026-12-18" in lines[-1]
     assert capsys.readouterr().out.splitlines()[1] == lines[2]
+
+
+def test_the_tube_factor_compares_the_segments_ending_at_a_period_with_the_simulations_over_them():
+    from types import SimpleNamespace
+
+    from fmireach.commands.bench import tube_factors
+    from fmireach.fmu.simulate import Trajectories
+    from fmireach.sets.tube import Tube
+
+    # two periods of 1 s, 3 samples each; x spreads over [0, 1] at the start and [0, 0.5] over the second period
+    t = np.array([[0.0, 0.5, 1.0], [1.0, 1.5, 2.0]])
+    x = np.zeros((2, 2, 3, 1))
+    x[1, 0, :, 0] = [1.0, 0.75, 0.5]
+    x[1, 1, :, 0] = [0.5, 0.5, 0.5]
+    sims = Trajectories(("x",), (), t, x, np.zeros((2, 2, 0)), (None, None))
+    # one cell: [0, 1] over the first period (1x the spread), [0, 2] over the second (4x its spread 0.5)
+    tube = Tube(np.array([0, 0]), np.array([[0.0, 1.0], [1.0, 2.0]]), np.array([[0.0], [0.0]]),
+                np.array([[1.0], [2.0]]))
+    assert tube_factors(SimpleNamespace(simulations=sims, tube=tube)) == (4.0, 4.0)
+    short = Tube(np.array([0]), np.array([[0.0, 1.0]]), np.array([[0.0]]), np.array([[2.0]]))
+    assert tube_factors(SimpleNamespace(simulations=sims, tube=short)) == (2.0, 2.0)  # the tube stops after 1 s
+    assert tube_factors(SimpleNamespace(simulations=None, tube=tube)) is None
