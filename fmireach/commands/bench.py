@@ -140,11 +140,11 @@ def tube_factors(solution) -> tuple[float, float] | None:
     if sims is None or tube is None or not len(tube):
         return None
     times, samples = sims.times(), sims.samples()
-    ratios = []
+    ratios, cells = [], np.unique(tube.cell)
     for t in sims.t[:, -1]:
         rows = np.flatnonzero(tube.t[:, 1] == t)
-        if rows.size == 0:
-            break  # a cell's flowpipe stopped: the tube promises nothing from here
+        if np.unique(tube.cell[rows]).size < cells.size:
+            break  # a cell's flowpipe stopped: the tube is not whole from here
         t0 = float(np.min(tube.t[rows, 0]))
         inside = (times >= t0) & (times <= t)
         x = samples[:, inside, :].reshape(-1, samples.shape[2])
