@@ -490,17 +490,20 @@ class _Stepper:
         if clock is not None:
             rows[clock] = False
         xl, xh = tm.bound(self.b, self.c, self.lo, self.hi)
-        tol = np.maximum(opt.abs_tol, SWITCH_GROWTH * sub_down(xh, xl))[rows]
+        x_width = sub_down(xh, xl)[rows]
         try:
             jc, jl, jh = run_jet(f.plan, self.b, self.c, self.lo, self.hi, f.dynamic, f.outputs, 1, clock)
             width = sub_up(jh[:, 1], jl[:, 1])[rows]
+            gl, gh = tm.bound(self.b, jc[:, 1], jl[:, 1], jh[:, 1])
+            spread = sub_down(gh, gl)[rows]
         except (DomainError, ValidationError):
-            width = np.zeros(int(rows.sum()))
+            width = spread = np.zeros(int(rows.sum()))
         h = min(opt.max_step, opt.fixed_step or opt.max_step)
+        tol = np.maximum(opt.abs_tol, SWITCH_GROWTH * x_width)
         if np.any(width > 0):
             h = min(h, 0.9 * float(np.min(tol[width > 0] / width[width > 0])))
         h = max(h, opt.min_step)
-        cause = "its relaxation is too wide"
+        cause = f"its relaxation stayed wider than the tolerance over {SWITCH_TRIES} step sizes"
         for _ in range(SWITCH_TRIES):
             t_next = stop if t + h >= stop else float(t + h)
             hl, hh = _enclose_length(t, t_next)
@@ -511,9 +514,13 @@ class _Stepper:
                                      f.dynamic, f.outputs, 1, clock)
                 tm.check_finite(jc, jl, jh, "the field over a switching step")
                 grow = mul_up(sub_up(jh[:, 1], jl[:, 1])[rows], hh)
-                if np.all(grow <= tol):
+                # relative to the state's width and the spread its field gives it over the step anyway
+                tol = np.maximum(opt.abs_tol, SWITCH_GROWTH * (x_width + hh * spread))
+                if np.all(grow <= tol) or h <= opt.min_step:  # the width bounds quality, not soundness
                     break
-                h = min(0.5 * h, 0.9 * h * float(np.min(tol / grow)))
+                # towards the estimate, by at most 8 per try: a shorter step may leave the relaxation out entirely
+                h = max(min(0.5 * h, max(0.9 * h * float(np.min(tol / grow)), 0.125 * h)), opt.min_step)
+                continue
             except (DomainError, ValidationError) as exc:
                 cause = str(exc)
                 h = 0.5 * min(h, t_next - t)

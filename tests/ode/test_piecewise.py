@@ -1,0 +1,215 @@
+"""Right-hand sides with piecewise nodes: true solutions, through switching surfaces and sliding modes, lie in the
+segment covering their time (closed forms with zero slack; elsewhere a reference solve whose error is measured)."""
+
+import dataclasses
+from fractions import Fraction
+
+import mpmath
+import numpy as np
+import pytest
+from ode_reference import sample_box
+from scipy.integrate import solve_ivp
+
+from fmireach.expr import var
+from fmireach.expr.nodes import absolute, clamp, make_table, sign, table
+from fmireach.ode import IntegratorOptions, TMVector, VectorField, integrate, reach_ode
+
+mpmath.mp.dps = 50
+
+OPTS = IntegratorOptions(order_t=6, order_q=4, abs_tol=1e-10, max_step=0.25)
+
+x, y, v, u = var("x"), var("y"), var("v"), var("u")
+
+#: The drift of the sliding mode (exact in binary): x' = -sign(x) + 1/8 slides on x = 0.
+DRIFT = 0.125
+
+
+def _sign_closed_form(x0: float, t: float) -> Fraction:
+    """Return the Filippov solution of x' = -sign(x) + DRIFT at t: to 0 at speed 1 -+ DRIFT, then sliding at 0."""
+    x0, t, d = Fraction(x0), Fraction(t), Fraction(DRIFT)
+    if x0 > 0:
+        return max(x0 - (1 - d) * t, Fraction(0))
+    return min(x0 + (1 + d) * t, Fraction(0))
+
+
+def _abs_closed_form(x0: float, t: float):
+    """Return the solution of x' = 1 - |x| at t: x' = 1 + x below 0 (up to 0 at t* = -log(1 + x0)), then 1 - x."""
+    x0, t = mpmath.mpf(x0), mpmath.mpf(t)
+    if x0 >= 0:
+        return 1 - (1 - x0) * mpmath.exp(-t)
+    hit = -mpmath.log(1 + x0)
+    if t <= hit:
+        return -1 + (1 + x0) * mpmath.exp(t)
+    return 1 - mpmath.exp(-(t - hit))
+
+
+# Coulomb and viscous friction with a constant force u below the static limit: v' = u - C sign(v) - B v, x' = v
+C, B = 1.0, 0.5
+
+
+def _friction_closed_form(x0: float, v0: float, force: float, t: float):
+    """Return (x, v) at t: v relaxes towards (u -+ C) / B until it stops at 0, where it sticks (|u| < C)."""
+    x0, v0, uu, t = (mpmath.mpf(a) for a in (x0, v0, force, t))
+    if v0 == 0:
+        return x0, mpmath.mpf(0)
+    limit = (uu - C) / B if v0 > 0 else (uu + C) / B  # of the opposite sign: v stops
+    stop = mpmath.log((v0 - limit) / (-limit)) / B
+    s = min(t, stop)
+    vs = limit + (v0 - limit) * mpmath.exp(-B * s)
+    xs = x0 + limit * s + (v0 - limit) * (1 - mpmath.exp(-B * s)) / B
+    return xs, (vs if t < stop else mpmath.mpf(0))
+
+
+def _contains(lo, hi, value) -> bool:
+    if isinstance(value, Fraction):
+        return Fraction(float(lo)) <= value <= Fraction(float(hi))
+    return mpmath.mpf(float(lo)) <= value <= mpmath.mpf(float(hi))
+
+
+def _times(seg, n=3):
+    t0, t1 = seg.t
+    return [t0, t1] + [float(t) for t in np.linspace(t0, t1, n + 2)[1:-1] if t0 < t < t1]
+
+
+def _check_closed_form(pipe, points, solution):
+    """Return the number of checks; assert every ``solution(point, t)`` (a tuple per state) lies in the hull of
+    the segment covering t and in the segment's Taylor models at t (at both ends and inside), zero slack."""
+    assert pipe.segments
+    checked = 0
+    for seg in pipe.segments:
+        for t in _times(seg):
+            lo, hi = seg.at(t).bounds()
+            for p in points:
+                exact = solution(p, t)
+                for i, value in enumerate(exact):
+                    assert _contains(seg.lo[i], seg.hi[i], value), (seg.t, t, p, i, float(value), seg.lo, seg.hi)
+                    assert _contains(lo[i], hi[i], value), (seg.t, t, p, i, float(value), lo, hi)
+                    checked += 1
+    return checked
+
+
+SIGN_BOXES = {"straddling": (-0.3, 0.2), "positive": (0.3, 0.5), "negative": (-0.6, -0.45), "on the surface": (0, 0)}
+
+
+@pytest.mark.parametrize("name", sorted(SIGN_BOXES))
+def test_sliding_mode_of_a_sign_closed_form_zero_slack(name):
+    lo, hi = SIGN_BOXES[name]
+    pipe = reach_ode({"x": -sign(x) + DRIFT}, {"x": (lo, hi)}, 1.5, options=OPTS)
+    assert pipe.status == "ok", pipe.reason
+    points = sample_box([lo], [hi], 30, seed=1)[:, 0]
+    assert _check_closed_form(pipe, points, lambda p, t: (_sign_closed_form(p, t),)) > 0
+
+
+@pytest.mark.parametrize("box", [(-0.5, 0.5), (-0.6, -0.3), (0.2, 0.4)])
+def test_abs_closed_form_zero_slack(box):
+    pipe = reach_ode({"x": 1 - absolute(x)}, {"x": box}, 2.0, options=OPTS)
+    assert pipe.status == "ok", pipe.reason
+    points = sample_box([box[0]], [box[1]], 20, seed=2)[:, 0]
+    assert _check_closed_form(pipe, points, lambda p, t: (_abs_closed_form(p, t),)) > 0
+
+
+@pytest.mark.parametrize("box", [((0.0, 0.3), (0.5, 1.0)), ((-0.2, 0.2), (-0.1, 0.1)), ((1.0, 1.0), (2.0, 2.0))])
+def test_coulomb_friction_closed_form_zero_slack(box):
+    force = 0.5
+    eqs = {"x": v, "v": force - C * sign(v) - B * v}
+    pipe = reach_ode(eqs, {"x": box[0], "v": box[1]}, 3.0, options=OPTS)
+    assert pipe.status == "ok", pipe.reason
+    points = sample_box([box[0][0], box[1][0]], [box[0][1], box[1][1]], 20, seed=3)
+    assert _check_closed_form(pipe, points, lambda p, t: _friction_closed_form(p[0], p[1], force, t)) > 0
+
+
+#: Slack beyond the hulls for the reference solves of continuous piecewise fields (DOP853, rtol = atol = 1e-13):
+#: each test measures the solve's error as its distance from a solve at rtol = atol = 1e-12 (which errs more) and
+#: asserts that distance below a tenth of this.
+SLACK = 1e-8
+
+
+def _reference(rhs, points, times):
+    """Return the trajectories (states x points x times) and the measured distance between two tolerances."""
+    n = points.shape[1]
+    out = []
+    for tol in (1e-13, 1e-12):
+        traj = np.empty((n, len(points), len(times)))
+        for j, p in enumerate(points):
+            sol = solve_ivp(rhs, (times[0], times[-1]), p, method="DOP853", rtol=tol, atol=tol, t_eval=times)
+            assert sol.success, sol.message
+            traj[:, j] = sol.y
+        out.append(traj)
+    return out[0], float(np.max(np.abs(out[0] - out[1])))
+
+
+def _check_reference(pipe, points, rhs):
+    times = np.unique(np.concatenate([_times(s) for s in pipe.segments]))
+    traj, error = _reference(rhs, points, times)
+    assert error < SLACK / 10, f"the reference solve's error estimate {error} is not below the slack"
+    checked = 0
+    for seg in pipe.segments:
+        idx = np.flatnonzero((times >= seg.t[0]) & (times <= seg.t[1]))
+        z = traj[:, :, idx]
+        assert np.all(z >= seg.lo[:, None, None] - SLACK) and np.all(z <= seg.hi[:, None, None] + SLACK), seg.t
+        for k in (idx[0], idx[-1]):  # the Taylor models at the step's ends
+            lo, hi = seg.at(float(times[k])).bounds()
+            assert np.all(traj[:, :, k] >= lo[:, None] - SLACK) and np.all(traj[:, :, k] <= hi[:, None] + SLACK)
+        checked += z.size
+    return checked
+
+
+SATURATION_BOXES = {"saturated": ((0.8, 1.0), (-0.1, 0.1)), "across": ((0.2, 0.5), (-0.2, 0.0)),
+                    "linear": ((0.05, 0.1), (-0.05, 0.05))}
+
+
+@pytest.mark.parametrize("name", sorted(SATURATION_BOXES))
+def test_saturated_feedback_contains_the_reference(name):
+    bx, by = SATURATION_BOXES[name]
+    pipe = reach_ode({"x": y, "y": clamp(-2 * x - 3 * y, -1, 1)}, {"x": bx, "y": by}, 4.0, options=OPTS)
+    assert pipe.status == "ok", pipe.reason
+    points = sample_box([bx[0], by[0]], [bx[1], by[1]], 12, seed=4)
+    assert _check_reference(pipe, points, lambda t, z: [z[1], min(max(-2 * z[0] - 3 * z[1], -1.0), 1.0)]) > 0
+
+
+XS, YS = (-2, -1, 0, 0.5, 2), (-1.5, -0.75, 0, 0.5, 0.75)
+
+
+@pytest.mark.parametrize("extrapolation", ["linear", "hold"])
+@pytest.mark.parametrize("box", [(-2.5, -1.5), (-0.3, 0.8), (1.0, 1.2)])
+def test_table_field_contains_the_reference(extrapolation, box):
+    data = make_table(XS, YS, extrapolation)
+    pipe = reach_ode({"x": -table(x, data)}, {"x": box}, 3.0, options=OPTS)
+    assert pipe.status == "ok", pipe.reason
+    points = sample_box([box[0]], [box[1]], 12, seed=5)
+
+    def rhs(t, z):
+        return [-float(data.at(Fraction(float(z[0]))))]
+
+    assert _check_reference(pipe, points, rhs) > 0
+
+
+def _steps_and_width(eqs, box, t_end):
+    pipe = reach_ode(eqs, {"x": box}, t_end)
+    assert pipe.status == "ok", pipe.reason
+    return len(pipe.segments), float(pipe.segments[-1].hi[0] - pipe.segments[-1].lo[0])
+
+
+def test_steps_across_a_switching_surface_stay_few():
+    """A box crossing x = 0 under x' = 1 - |x| (x' = 1 + x below, 1 - x above) against each smooth side alone."""
+    crossing = _steps_and_width({"x": 1 - absolute(x)}, (-0.3, -0.2), 3.0)
+    below = _steps_and_width({"x": 1 + x}, (-0.3, -0.2), 3.0)
+    above = _steps_and_width({"x": 1 - x}, (0.2, 0.3), 3.0)
+    print(f"\nsteps, final width: crossing {crossing}, smooth below {below}, smooth above {above}")
+    assert crossing[0] <= 3 * max(below[0], above[0]) + 40
+
+
+def test_a_held_input_through_kept_coordinates_across_periods():
+    """The closed loop's way: periods of 0.5 with the force held (a constant of the field, its own domain variable),
+    the final Taylor models and their remainder coordinates handed to the next period; closed forms inside."""
+    opts = dataclasses.replace(OPTS, keep_coordinates=True)
+    field = VectorField.from_equations({"x": v, "v": u - C * sign(v) - B * v}, constants=("u",))
+    lo, hi = [0.0, 0.6, 0.3], [0.2, 0.9, 0.5]
+    state = TMVector.from_box(lo, hi, opts.order_q)
+    points = sample_box(lo, hi, 12, seed=6)
+    for k in range(6):
+        pipe = integrate(field, state, 0.5 * k, 0.5 * (k + 1), opts, states=["x", "v"])
+        assert pipe.status == "ok", pipe.reason
+        assert pipe.final.extra == 6  # two coordinates per framed variable persist
+        _check_closed_form(pipe, points, lambda p, t: _friction_closed_form(p[0], p[1], p[2], t))
+        state = pipe.final
