@@ -128,13 +128,17 @@ def run(args) -> int:
     return 0 if misses == 0 else 1
 
 
+#: A state's simulations spread when their hull is wider than this, relative to the state's magnitude (1 + |x|).
+SPREAD = 1e-6
+
+
 def tube_factors(solution) -> tuple[float, float] | None:
     """Return how many times wider the tube is than the simulations, at the last period end the tube covers and
     the worst over the period ends before it; None without simulations or segments.
 
     At each period end ``t``: the hull over every cell of the segment that ends at ``t``, against the hull of
     the falsifier's simulations over the same window (the segment's time interval, their samples in it); per
-    state the ratio of the widths, the largest over the states whose simulations spread at all.
+    state the ratio of the widths, the largest over the states whose simulations spread (``SPREAD``).
     """
     sims, tube = solution.simulations, solution.tube
     if sims is None or tube is None or not len(tube):
@@ -153,7 +157,7 @@ def tube_factors(solution) -> tuple[float, float] | None:
             continue
         spread = np.max(x, axis=0) - np.min(x, axis=0)
         width = np.max(tube.hi[rows], axis=0) - np.min(tube.lo[rows], axis=0)
-        keep = spread > 0
+        keep = spread > SPREAD * (1.0 + np.max(np.abs(x), axis=0))  # not the simulations' own rounding
         if keep.any():
             ratios.append(float(np.max(width[keep] / spread[keep])))
     return (ratios[-1], max(ratios)) if ratios else None
