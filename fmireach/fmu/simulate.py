@@ -107,6 +107,10 @@ class ClosedLoop:
     #: each trajectory's mode runs, the argmax of its outputs is the new mode and the switch's rule gives
     #: ``controller_outputs``'s inputs; None: ``onnx`` and ``controller_outputs`` are the controller.
     modes: object | None = None
+    #: The network as an evaluator in place of onnxruntime (``evaluate(x)`` of shape (N, inputs) -> (N, outputs),
+    #: ``n_inputs``, ``n_outputs``; ``fmireach.nn.Network`` given from above), for searches that need many
+    #: evaluations and no onnxruntime session; a loop without it runs onnxruntime. Not part of the loop's identity.
+    network: object | None = field(default=None, compare=False)
 
 
 @dataclass(frozen=True)
@@ -217,10 +221,11 @@ def sample_times(loop: ClosedLoop, points_per_period: int) -> np.ndarray:
 
 
 class LoopController:
-    """The controller of a ``ClosedLoop`` over ``states``: pre-processing, the network in onnxruntime, post-processing."""
+    """The controller of a ``ClosedLoop`` over ``states``: pre-processing, the network (in onnxruntime, or the
+    loop's ``network``), post-processing."""
 
     def __init__(self, loop: ClosedLoop, states: Sequence[str]):
-        self.network = OnnxController(loop.onnx)
+        self.network = loop.network if loop.network is not None else OnnxController(loop.onnx)
         if len(loop.controller_inputs) != self.network.n_inputs:
             raise ONNXError(f"{loop.onnx}: the network takes {self.network.n_inputs} inputs, "
                             f"the loop gives {len(loop.controller_inputs)}")

@@ -12,7 +12,9 @@ spec inside its window (no later period can undo that), so a run that finds a
 violation covers only the periods up to it. A violation counts
 only once it has been replayed from scratch, a fresh FMU instance and a fresh
 onnxruntime session, with the same initial state and inputs: the replayed
-trajectory is the witness.
+trajectory is the witness. The search itself evaluates the network with the
+loader's ``Network`` where it has one (onnxruntime's values up to rounding),
+so a run that finds nothing never starts onnxruntime.
 """
 
 from __future__ import annotations
@@ -99,9 +101,17 @@ def closed_loop(problem: Problem) -> ClosedLoop:
     return ClosedLoop(problem.fmu, c.period, problem.steps, c.onnx, c.inputs, dict(c.outputs), problem.parameters)
 
 
-def open_simulator(problem: Problem, points_per_period: int = 20) -> Simulator:
-    """Return a new ``Simulator`` of the problem's closed loop (with the model description the loader kept)."""
-    return Simulator(closed_loop(problem), points_per_period, problem.model_info)
+def open_simulator(problem: Problem, points_per_period: int = 20, search: bool = False) -> Simulator:
+    """Return a new ``Simulator`` of the problem's closed loop (with the model description the loader kept).
+
+    With ``search`` the network the loader read evaluates the controller (``Network.evaluate``, in the
+    network's own precision: onnxruntime's values up to its rounding) instead of an onnxruntime session, which
+    a search does not need: every violation it finds is replayed in onnxruntime (``replay``) before it counts.
+    """
+    loop = closed_loop(problem)
+    if search and problem.network is not None and loop.onnx is not None and loop.modes is None:
+        loop = dataclasses.replace(loop, network=problem.network)
+    return Simulator(loop, points_per_period, problem.model_info)
 
 
 def initial_points(problem: Problem, samples: int, seed: int, steps: int,
@@ -196,13 +206,14 @@ def falsify(problem: Problem, options: FalsificationOptions = FalsificationOptio
     a violation at a corner (the usual case) costs the corners alone.
     ``simulator`` (a ``Simulator`` of ``closed_loop(problem)`` at
     ``options.points_per_period``, left open) runs the search, so that several
-    searches of one run share one FMU instance and one onnxruntime session; by
-    default one is opened and closed here. The replay is always a fresh one.
+    searches of one run share one FMU instance and one network evaluator; by
+    default one is opened and closed here (``open_simulator(..., search=True)``).
+    The replay is always a fresh one, in onnxruntime.
     """
     loop = closed_loop(problem)
     if simulator is not None and (simulator.loop != loop or simulator.points != options.points_per_period):
         raise ValueError("falsify: the simulator given runs another loop or sample grid")
-    with (open_simulator(problem, options.points_per_period) if simulator is None
+    with (open_simulator(problem, options.points_per_period, search=True) if simulator is None
           else contextlib.nullcontext(simulator)) as simulator:
         x0, inputs = initial_points(problem, options.samples, options.seed, loop.steps, options.max_corners)
         corners = len(x0) - options.samples

@@ -235,7 +235,7 @@ def _conclude(solution: Solution) -> None:
 
 
 class _Search:
-    """The falsification searches of one run, sharing one ``Simulator`` (FMU instance, onnxruntime session).
+    """The falsification searches of one run, sharing one ``Simulator`` (FMU instance, network evaluator).
 
     The simulator is opened by the first search and closed by ``close``; each
     witness is still replayed from scratch (``fmireach.reach.falsify.replay``).
@@ -253,7 +253,7 @@ class _Search:
         options = FalsificationOptions(samples=samples, seed=seed, budget=budget, deadline=deadline)
         try:
             if self.simulator is None:
-                self.simulator = open_simulator(s.problem, options.points_per_period)
+                self.simulator = open_simulator(s.problem, options.points_per_period, search=True)
             found = falsify(s.problem, options, self.simulator)
         finally:
             s.falsification_s += time.perf_counter() - t

@@ -187,3 +187,24 @@ def test_the_searches_of_one_run_share_one_simulator(monkeypatch):
     assert len(opened) == 1 and solution.simulations.count == 18  # 16 corners and 2 samples, the second search's
     with Counted(closed_loop(problem), 20) as simulator, pytest.raises(ValueError, match="another loop"):
         falsify(problem, FalsificationOptions(points_per_period=10), simulator)
+
+
+def test_the_search_evaluates_the_loaded_network_as_onnxruntime_does_and_a_proved_run_never_starts_it():
+    import subprocess
+    import sys
+
+    from fmireach.reach.falsify import open_simulator
+
+    problem = load_problem(EXAMPLES / "tora_heterogeneous" / "problem.toml")
+    x0, inputs = initial_points(problem, 20, 3, problem.steps)
+    with open_simulator(problem, search=True) as ours, Simulator(closed_loop(problem)) as theirs:
+        assert ours.loop == theirs.loop and ours.loop.network is problem.network and theirs.loop.network is None
+        a, b = ours.run(x0, inputs), theirs.run(x0, inputs)
+    # the same controls up to the evaluators' rounding, so the same trajectories up to the integrator's tolerance
+    np.testing.assert_allclose(a.u, b.u, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(a.x, b.x, rtol=1e-8, atol=1e-10)
+    code = ("import sys; from fmireach.cli import main; "
+            f"main(['verify', {str(EXAMPLES / 'tora_heterogeneous' / 'problem.toml')!r}]); "
+            "print('onnxruntime' in sys.modules)")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.strip().splitlines()[-1] == "False"
