@@ -287,7 +287,25 @@ def _relu(b: tm.Basis, d, rng):
     return _affine(b, d, lam, lam, 0.0, mu_lo, mu_hi)
 
 
-def _piecewise(b: tm.Basis, kind: str, x: list, value, within: list):
+def _step_relaxation(dl: float, dh: float, up: float, down: float, zero: float):
+    """Return ``(lam, mu_lo, mu_hi)`` with ``phi(d) - lam*d ∈ [mu_lo, mu_hi]`` for every ``d ∈ [dl, dh]``, ``phi`` the
+    step that is ``up`` where ``d > 0``, ``down`` where ``d < 0`` and ``zero`` at 0 (``dl <= 0 <= dh``).
+
+    ``lam`` is the chord's slope (any float is sound); the deviation's extremes are at the ends and on either
+    side of 0, evaluated in interval arithmetic.
+    """
+    lam = (up - down) / (dh - dl) if dh > dl else 0.0
+    lam = lam if np.isfinite(lam) else 0.0
+    slope = Interval(lam)
+    values = [Interval(zero)]
+    if dh > 0.0:
+        values += [Interval(up), Interval(up) - slope * Interval(dh)]
+    if dl < 0.0:
+        values += [Interval(down), Interval(down) - slope * Interval(dl)]
+    return lam, min(float(v.lo) for v in values), max(float(v.hi) for v in values)
+
+
+def _piecewise(b: tm.Basis, kind: str, x: list, value, within: list, step=None):
     """Return ``(model, decision)``: the Taylor model of a piecewise op at order 0 (enclosure) and its branch.
 
     ``x`` holds the arguments' models, ``within`` their interval enclosures
@@ -314,6 +332,9 @@ def _piecewise(b: tm.Basis, kind: str, x: list, value, within: list):
                 return x[2], 0
             if dh < 0.0:
                 return x[3], 1
+            if step is not None and np.isfinite(dl) and np.isfinite(dh):
+                lam, mu_lo, mu_hi = _step_relaxation(dl, dh, *step)
+                return _affine(b, d, lam, lam, 0.0, mu_lo, mu_hi), None
             return _either(b, x[2], x[3], within[2], within[3]), None
         if dh <= 0.0:  # a <= b
             return (x[0], 0) if kind == "min" else (x[1], 1)
@@ -483,6 +504,32 @@ class _Jet:
         r = self.ranges.get(s)
         return None if r is None else (float(r.lo), float(r.hi))
 
+    def _step(self, kind, args, value):
+        """Return ``(up, down, zero)`` when the op is a step of ``d = r - l`` between float constants (``ite(l < r,
+        a, b)``, or ``ite(l < r, a, ite(r < l, b, c))`` as ``sign`` is built): its values where ``d > 0``, ``d < 0``
+        and ``d = 0``; None otherwise."""
+        if kind != "ite" or self.b.nvars == 0:
+            return None
+        l, r, a, other = args
+        up = self._constant(a)
+        inner = self.ops[other - self.n_inputs] if other >= self.n_inputs else None
+        if inner is not None and inner[0] == "ite" and inner[1][:2] == (r, l):
+            down, middle = self._constant(inner[1][2]), self._constant(inner[1][3])
+            zero = up if value == "<=" else down if inner[2] == "<=" else middle
+        else:
+            down = zero = self._constant(other)
+            zero = up if value == "<=" else down
+        if up is None or down is None or zero is None:
+            return None
+        return up, down, zero
+
+    def _constant(self, slot):
+        """Return the float value of a slot that is an exact constant, else None."""
+        if slot < self.n_inputs:
+            return None
+        kind, _, value = self.ops[slot - self.n_inputs]
+        return value[0] if kind == "const" and value[0] == value[1] else None
+
     def _degree(self, kind, args) -> int:
         d = [int(self.deg[a]) for a in args]
         if kind == "const":
@@ -500,7 +547,7 @@ class _Jet:
                 raise ExpressionError(f"{self.labels.get(s, f'slot {s}')}: a piecewise node ({kind}) reached order "
                                       f"{k} of a jet; the integrator resolves such nodes to their branch first")
             r, self.decisions[s] = _piecewise(b, kind, [self.get(x, 0) for x in args], value,
-                                              [self.within(x) for x in args])
+                                              [self.within(x) for x in args], self._step(kind, args, value))
             return r
         if kind == "const":
             return tm.constant(b, *value)
