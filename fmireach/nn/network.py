@@ -47,14 +47,23 @@ def load(path, cached: bool = False, cache_dir=None) -> "Network":
     return Network(path, cached, cache_dir)
 
 
+#: The sources (files and folders under fmireach/) of the code that turns an ONNX file into a cache entry:
+#: ``loader.parse``, the operators, and what they import from fmireach (tests/nn/test_network_cache.py checks
+#: that the list is closed under their imports), besides this module (the entry's format).
+LOADER_SOURCES = ("nn/loader.py", "nn/ops", "nn/bounds.py", "nn/network.py", "arith/rounding.py", "errors.py",
+                  "version.py")
+
+
 @lru_cache(maxsize=1)
 def _loader_digest() -> str:
-    """Return the SHA-256 of fmireach's sources, among them all code that turned an ONNX file into a cached entry."""
+    """Return the SHA-256 of ``LOADER_SOURCES``: all code that turned an ONNX file into a cached entry."""
     root = Path(__file__).resolve().parents[1]
     digest = hashlib.sha256()
-    for source in sorted(root.rglob("*.py")):
-        digest.update(source.relative_to(root).as_posix().encode() + b"\0")
-        digest.update(source.read_bytes())
+    for name in LOADER_SOURCES:
+        path = root / name
+        for source in sorted(path.rglob("*.py")) if path.is_dir() else [path]:
+            digest.update(source.relative_to(root).as_posix().encode() + b"\0")
+            digest.update(source.read_bytes())
     return digest.hexdigest()
 
 
