@@ -29,6 +29,18 @@ Times are float64; a step ends exactly on the next requested time point. A
 step whose length ``t1 - t0`` is not a float is handled as the enclosing
 interval of lengths, so segment times are exact.
 
+A field with piecewise nodes (``fmireach.ode.switching``: ite, min, max, abs,
+tables) has a Taylor series in time only where its branches stay. Each step
+decides the nodes over the range of its starting Taylor models; where that
+resolves the field to a smooth one, steps 1-3 run on it, and the step is kept
+only if the proved enclosure ``N`` decides the nodes alike (an ite strictly:
+the field is then that smooth one on a neighbourhood of ``N``, and the
+solutions are unique), else halved up to ``DECISION_HALVINGS`` times. Where
+the start or those halvings leave a node undecided, a switching step encloses
+the differential inclusion at first order (``_Stepper.switching_step``): the
+nodes undecided over a set enclose every branch, Filippov's convex hull, so
+sliding modes are covered.
+
 A non-autonomous field ``x' = f(x, t)`` is integrated as the autonomous
 ``(x, t)' = (f(x, t), 1)``, with the time kept exact rather than enclosed: at
 each step from ``t0`` its Taylor model is the constant ``t0`` (no remainder,
@@ -123,6 +135,14 @@ class VectorField:
 def _outputs(plan: Plan, field: VectorField) -> tuple[int, ...]:
     """Return the derivative slot of every variable: the plan's outputs for the equations, -1 for the others."""
     return tuple(plan.outputs) + (-1,) * (len(field.names) - len(plan.outputs))
+
+
+def _inflate(bl, bh, nl, nh, inflation: float):
+    """Return the a-priori box ``[bl, bh]`` grown to hold ``[nl, nh]``, padded by ``inflation`` times its width
+    (plus ``1e-12`` relative, so that a point can grow)."""
+    w = np.maximum(sub_down(nh, nl), 0.0)
+    pad = up(inflation * w + 1e-12 * (1.0 + np.maximum(np.abs(nl), np.abs(nh))))
+    return sub_down(np.minimum(bl, nl), pad), add_up(np.maximum(bh, nh), pad)
 
 
 def _enclose_length(t0: float, t1: float) -> tuple[float, float]:
@@ -390,10 +410,7 @@ class _Stepper:
             if ((bl <= nl) & (nh <= bh)).all():
                 self.last_lagrange = np.maximum(np.abs(el), np.abs(eh))
                 return (nl, nh), (el, eh)
-            w = np.maximum(sub_down(nh, nl), 0.0)
-            pad = up(self.opt.inflation * w + 1e-12 * (1.0 + np.maximum(np.abs(nl), np.abs(nh))))
-            bl = sub_down(np.minimum(bl, nl), pad)
-            bh = add_up(np.maximum(bh, nh), pad)
+            bl, bh = _inflate(bl, bh, nl, nh, self.opt.inflation)
         raise ValidationError("the Picard inclusion of the a-priori enclosure failed "
                               f"after {self.opt.picard_tries} inflations")
 
@@ -465,10 +482,7 @@ class _Stepper:
             inside = np.where(strict, (bl < nl) & (nh < bh), (bl <= nl) & (nh <= bh))
             if inside.all():
                 return (nl, nh), (fl, fh)
-            w = np.maximum(sub_down(nh, nl), 0.0)
-            pad = up(self.opt.inflation * w + 1e-12 * (1.0 + np.maximum(np.abs(nl), np.abs(nh))))
-            bl = sub_down(np.minimum(bl, nl), pad)
-            bh = add_up(np.maximum(bh, nh), pad)
+            bl, bh = _inflate(bl, bh, nl, nh, self.opt.inflation)
         raise ValidationError("the first-order enclosure of a switching step failed "
                               f"after {self.opt.picard_tries} inflations")
 

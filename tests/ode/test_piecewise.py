@@ -10,6 +10,7 @@ import pytest
 from ode_reference import sample_box
 from scipy.integrate import solve_ivp
 
+from fmireach.errors import ExpressionError
 from fmireach.expr import var
 from fmireach.expr.nodes import absolute, clamp, make_table, sign, table
 from fmireach.ode import IntegratorOptions, TMVector, VectorField, integrate, reach_ode
@@ -184,19 +185,38 @@ def test_table_field_contains_the_reference(extrapolation, box):
     assert _check_reference(pipe, points, rhs) > 0
 
 
-def _steps_and_width(eqs, box, t_end):
-    pipe = reach_ode(eqs, {"x": box}, t_end)
+def _steps_and_width(eqs, boxes, t_end):
+    pipe = reach_ode(eqs, boxes, t_end)
     assert pipe.status == "ok", pipe.reason
-    return len(pipe.segments), float(pipe.segments[-1].hi[0] - pipe.segments[-1].lo[0])
+    return len(pipe.segments), (pipe.segments[-1].hi - pipe.segments[-1].lo).round(4).tolist()
 
 
 def test_steps_across_a_switching_surface_stay_few():
-    """A box crossing x = 0 under x' = 1 - |x| (x' = 1 + x below, 1 - x above) against each smooth side alone."""
-    crossing = _steps_and_width({"x": 1 - absolute(x)}, (-0.3, -0.2), 3.0)
-    below = _steps_and_width({"x": 1 + x}, (-0.3, -0.2), 3.0)
-    above = _steps_and_width({"x": 1 - x}, (0.2, 0.3), 3.0)
-    print(f"\nsteps, final width: crossing {crossing}, smooth below {below}, smooth above {above}")
-    assert crossing[0] <= 3 * max(below[0], above[0]) + 40
+    """Boxes crossing a switching surface take about the steps of a smooth field (default options): x' = 1 - |x|
+    from below 0 against each side's linear field alone, saturated feedback entering its linear zone against
+    the feedback without saturation (measured: 20 against 23 and 16; 33 and 49 against 31 and 35)."""
+    crossing = _steps_and_width({"x": 1 - absolute(x)}, {"x": (-0.3, -0.2)}, 3.0)
+    below = _steps_and_width({"x": 1 + x}, {"x": (-0.3, -0.2)}, 3.0)
+    above = _steps_and_width({"x": 1 - x}, {"x": (0.2, 0.3)}, 3.0)
+    print(f"\nsteps, final widths: 1 - |x| across 0 {crossing}; 1 + x {below}; 1 - x {above}")
+    assert crossing[0] <= 2 * min(below[0], above[0])
+    for bx, by in (((0.2, 0.5), (-0.2, 0.0)), ((0.8, 1.0), (-0.1, 0.1))):
+        saturated = _steps_and_width({"x": y, "y": clamp(-2 * x - 3 * y, -1, 1)}, {"x": bx, "y": by}, 4.0)
+        linear = _steps_and_width({"x": y, "y": -2 * x - 3 * y}, {"x": bx, "y": by}, 4.0)
+        print(f"steps, final widths from {bx} x {by}: saturated {saturated}; linear {linear}")
+        assert saturated[0] <= 2 * linear[0]
+
+
+def test_a_piecewise_node_never_reaches_a_jet_of_higher_order():
+    """The set-valued plan is order 0 only: a jet of order 2 on it stops naming the equation and the node."""
+    field = VectorField.from_equations({"x": y, "y": clamp(-2 * x - 3 * y, -1, 1)})
+    assert field.switching is not None
+    state = TMVector.from_box([0.0, 0.0], [1.0, 1.0], 2)
+    from fmireach.ode.jet import run_jet
+
+    with pytest.raises(ExpressionError, match=r"equation for 'y', node .*max.*reached order 1"):
+        run_jet(field.plan, state.basis, state.coeffs, state.lo, state.hi, field.dynamic, field.outputs, 2)
+    assert VectorField.from_equations({"x": "y", "y": "-x"}).switching is None
 
 
 def test_a_held_input_through_kept_coordinates_across_periods():
