@@ -119,6 +119,30 @@ def test_coulomb_friction_closed_form_zero_slack(box):
     assert _check_closed_form(pipe, points, lambda p, t: _friction_closed_form(p[0], p[1], force, t)) > 0
 
 
+def test_a_time_switch_and_a_semilinear_field_closed_forms_zero_slack():
+    """x' = 1 until time 0.5, then -x (the switch is in the time, which the steps keep exact); and
+    x' = semiLinear(-x, 2, 1/2), x' = -2x below 0 and -x/2 above, from a box across its switching surface."""
+    from fmireach.expr.nodes import ite, semilinear
+
+    half = mpmath.mpf(1) / 2
+
+    def switched(p, t):
+        p, t = mpmath.mpf(p), mpmath.mpf(t)
+        return (p + t,) if t < half else ((p + half) * mpmath.exp(-(t - half)),)
+
+    pipe = reach_ode({"x": ite("<", var("time"), 0.5, 1, -x)}, {"x": (0.0, 0.2)}, 1.5, options=OPTS)
+    assert pipe.status == "ok", pipe.reason
+    assert _check_closed_form(pipe, sample_box([0.0], [0.2], 10, seed=7)[:, 0], switched) > 0
+
+    def relaxing(p, t):
+        p, t = mpmath.mpf(p), mpmath.mpf(t)
+        return (p * mpmath.exp(-(2 if p <= 0 else half) * t),)
+
+    pipe = reach_ode({"x": semilinear(-x, 2, 0.5)}, {"x": (-0.3, 0.4)}, 2.0, options=OPTS)
+    assert pipe.status == "ok", pipe.reason
+    assert _check_closed_form(pipe, sample_box([-0.3], [0.4], 20, seed=8)[:, 0], relaxing) > 0
+
+
 #: Slack beyond the hulls for the reference solves of continuous piecewise fields (DOP853, rtol = atol = 1e-13):
 #: each test measures the solve's error as its distance from a solve at rtol = atol = 1e-12 (which errs more) and
 #: asserts that distance below a tenth of this.
