@@ -66,6 +66,7 @@ class Plan:
     """
 
     def __init__(self, program, where: str = "right-hand side", labels=None):
+        self.where = where
         self.n_inputs = len(program.inputs)
         self.inputs = tuple(program.inputs)
         self.ops: list[tuple[str, tuple[int, ...], object]] = []
@@ -452,6 +453,9 @@ class _Jet:
         self.ranges: dict[int, Interval] = {}
         #: the branch each piecewise slot took at order 0 (``_piecewise``), None where it is undecided
         self.decisions: dict[int, int | None] = {}
+        #: with piecewise ops, the slots undefined over the set (a domain error: a square root of a negative
+        #: range, say) and why, which only an ite's branch it does not take may read; None: a domain error raises
+        self.undefined: dict[int, str] | None = None
         self.labels: dict[int, str] = {}
         nxt = n_slots
         for i, (kind, _, _) in enumerate(ops):
@@ -491,13 +495,35 @@ class _Jet:
                 self.deg[s] = self._degree(kind, args)
             elif k > self.deg[s]:
                 continue
-            if track:
-                self.ranges[s] = _op_range(kind, [self.ranges[a] for a in args], value, args)
-            self.put(s, k, self._coefficient(b, kind, args, value, s, k))
-            if track:
-                own = tm.bound(b, *self.get(s, 0))
-                r = self.ranges[s]
-                self.ranges[s] = Interval(float(np.fmax(r.lo, own[0])), float(np.fmin(r.hi, own[1])))
+            if self.undefined is None:
+                self._op(b, kind, args, value, s, k, track)
+            elif self._defined(kind, args):
+                try:
+                    self._op(b, kind, args, value, s, k, track)
+                except DomainError as exc:
+                    self._undefine(s, str(exc))
+            else:
+                self._undefine(s, next(self.undefined[a] for a in args if a in self.undefined))
+
+    def _op(self, b, kind, args, value, s, k, track):
+        if track:
+            self.ranges[s] = _op_range(kind, [self.ranges[a] for a in args], value, args)
+        self.put(s, k, self._coefficient(b, kind, args, value, s, k))
+        if track:
+            own = tm.bound(b, *self.get(s, 0))
+            r = self.ranges[s]
+            self.ranges[s] = Interval(float(np.fmax(r.lo, own[0])), float(np.fmin(r.hi, own[1])))
+
+    def _defined(self, kind, args) -> bool:
+        """Return whether an op can be evaluated: its arguments defined, an ite's branches aside (checked once
+        its condition is decided)."""
+        return not any(a in self.undefined for a in (args[:2] if kind == "ite" else args))
+
+    def _undefine(self, s, cause: str):
+        self.undefined[s] = cause
+        self.decisions[s] = None
+        if self.b.nvars > 0:
+            self.ranges[s] = _UNBOUNDED
 
     def within(self, s):
         """Return the ``(lo, hi)`` enclosure of slot ``s``'s order-0 values, or None without domain variables."""
@@ -548,6 +574,12 @@ class _Jet:
                                       f"{k} of a jet; the integrator resolves such nodes to their branch first")
             r, self.decisions[s] = _piecewise(b, kind, [self.get(x, 0) for x in args], value,
                                               [self.within(x) for x in args], self._step(kind, args, value))
+            if kind == "ite" and self.undefined:
+                taken = args[2:] if self.decisions[s] is None else (args[2 + self.decisions[s]],)
+                for a in taken:
+                    if a in self.undefined:
+                        raise DomainError(f"{self.labels.get(s, f'slot {s}')}: a branch it takes is undefined "
+                                          f"over the set ({self.undefined[a]})")
             return r
         if kind == "const":
             return tm.constant(b, *value)
@@ -680,6 +712,8 @@ def run_jet(plan: Plan, b: tm.Basis, c0, lo0, hi0, dynamic, outputs, n: int, clo
     """
     jet = _Jet(plan.ops, plan.n_inputs, b, n)
     jet.labels = plan.labels
+    if plan.labels:
+        jet.undefined = {}
     jet.c[: plan.n_inputs, 0] = c0
     jet.lo[: plan.n_inputs, 0] = lo0
     jet.hi[: plan.n_inputs, 0] = hi0
@@ -691,6 +725,10 @@ def run_jet(plan: Plan, b: tm.Basis, c0, lo0, hi0, dynamic, outputs, n: int, clo
     jet.deg[dyn] = n
     for k in range(n):
         jet.order(k)
+        for i, d in zip(dyn.tolist(), derivative.tolist()):
+            if jet.undefined and d in jet.undefined:
+                raise DomainError(f"{plan.where}: the derivative of {plan.inputs[i]!r} is undefined over the set "
+                                  f"({jet.undefined[d]})")
         if dyn.size:  # all inputs at once: the kernels work row by row
             jet.put(dyn, k + 1, tm.div_int(*jet.get(derivative, k), k + 1))
     ni = plan.n_inputs

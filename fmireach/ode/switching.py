@@ -79,6 +79,7 @@ class Switching:
         """Return the branch of every node over the set of states ``(c, lo, hi)`` (None where undecided)."""
         jet = _Jet(self.plan.ops, self.plan.n_inputs, b, 0)
         jet.labels = self.plan.labels
+        jet.undefined = {}
         jet.c[: self.plan.n_inputs, 0] = c
         jet.lo[: self.plan.n_inputs, 0] = lo
         jet.hi[: self.plan.n_inputs, 0] = hi

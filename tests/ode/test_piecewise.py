@@ -143,6 +143,22 @@ def test_a_time_switch_and_a_semilinear_field_closed_forms_zero_slack():
     assert _check_closed_form(pipe, sample_box([-0.3], [0.4], 20, seed=8)[:, 0], relaxing) > 0
 
 
+def test_a_branch_undefined_over_the_set_is_left_out_where_it_is_not_taken():
+    """x' = sqrt(-x) where x < 0, else -x, from x > 0: the square root of a negative range is never taken (a guard,
+    as models write it), the flowpipe is x0 exp(-t); from a box reaching x < 0 it ends "unknown" naming the node."""
+    from fmireach.expr import call
+    from fmireach.expr.nodes import ite
+
+    eqs = {"x": ite("<", x, 0, call("sqrt", -x), -x)}
+    pipe = reach_ode(eqs, {"x": (0.5, 1.0)}, 2.0, options=OPTS)
+    assert pipe.status == "ok", pipe.reason
+    exact = lambda p, t: (mpmath.mpf(p) * mpmath.exp(-mpmath.mpf(t)),)  # noqa: E731
+    assert _check_closed_form(pipe, sample_box([0.5], [1.0], 10, seed=9)[:, 0], exact) > 0
+    pipe = reach_ode(eqs, {"x": (-0.5, 1.0)}, 2.0, options=OPTS)
+    assert pipe.status == "unknown"
+    assert "equation for 'x', node ite(x < 0, sqrt(-x), -x)" in pipe.reason and "sqrt" in pipe.reason, pipe.reason
+
+
 #: Slack beyond the hulls for the reference solves of continuous piecewise fields (DOP853, rtol = atol = 1e-13):
 #: each test measures the solve's error as its distance from a solve at rtol = atol = 1e-12 (which errs more) and
 #: asserts that distance below a tenth of this.
