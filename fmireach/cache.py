@@ -12,6 +12,7 @@ a changed file never matches an old entry.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import pickle
@@ -44,6 +45,21 @@ def file_digest(path) -> str:
     with open(path, "rb") as fh:
         for block in iter(lambda: fh.read(1 << 20), b""):
             digest.update(block)
+    return digest.hexdigest()
+
+
+@functools.lru_cache(maxsize=None)
+def source_digest(names: tuple[str, ...]) -> str:
+    """Return the SHA-256 of fmireach's own files ``names`` (paths under the package; a folder: every file in it but
+    bytecode), names and bytes: the code whose output an entry holds, so that changed code never reads an old entry."""
+    root = Path(__file__).resolve().parent
+    digest = hashlib.sha256()
+    for name in names:
+        path = root / name
+        files = sorted(f for f in path.rglob("*") if f.is_file() and f.suffix != ".pyc") if path.is_dir() else [path]
+        for f in files:
+            digest.update(f.relative_to(root).as_posix().encode() + b"\0")
+            digest.update(f.read_bytes())
     return digest.hexdigest()
 
 

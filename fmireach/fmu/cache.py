@@ -1,8 +1,9 @@
 """Cache of equation extraction, cross-check and compiled binaries keyed by the FMU's content: unchanged FMUs skip them.
 
 The key is the SHA-256 of the FMU file's bytes, the parameter overrides, the
-cross-check region and number of points, and the fmireach version (a new
-version may extract differently). It is computed from the bytes on every call,
+cross-check region and number of points, the fmireach version and the digest
+of the extractor's own sources (``EXTRACTOR_SOURCES``: changed extraction code
+never reads an entry an older one wrote). It is computed from the bytes on every call,
 so a changed FMU never matches an old entry; the bytes are hashed again after
 a computation and the result is stored only if they did not change meanwhile.
 Entries live in the ``extract`` folder of the store :mod:`fmireach.cache`
@@ -10,7 +11,7 @@ Entries live in the ``extract`` folder of the store :mod:`fmireach.cache`
 an analysis); an entry that cannot be read back as the expected pair is ignored
 and rewritten. The binary compiled here for an FMU that ships none for this
 platform (:mod:`fmireach.fmu.build`) is kept the same way, in the ``binary``
-folder, keyed by the FMU's bytes, the compiler flags and the fmireach version.
+folder, keyed by the FMU's bytes, the compiler flags, the fmireach version and the same sources.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from pathlib import Path
 from typing import Callable
 
 from fmireach.cache import (ENV_CACHE_DIR, ENV_NO_CACHE, default_cache_dir, enabled_by_environment, entry_path,
-                            file_digest, read_entry, write_entry)
+                            file_digest, read_entry, source_digest, write_entry)
 from fmireach.errors import FMUError
 from fmireach.fmu.extract import CrossCheckResult, ExtractedODE, cross_check, extract
 from fmireach.fmu.extract.crosscheck import MIN_POINTS
@@ -32,6 +33,12 @@ __all__ = ["ENV_CACHE_DIR", "ENV_NO_CACHE", "cache_key", "compiled_binary", "con
 
 #: Bumped when the layout of an entry changes.
 _FORMAT = 2
+#: The code an entry's extraction, cross-check and compiled binary come from (``fmireach.cache.source_digest``):
+#: the FMU readers, extraction with its C headers and gate, the build, the expressions they build and evaluate
+#: (with the arithmetic of their evaluation)
+#: (tests/fmu/test_cache.py checks that the list is closed under their imports from fmireach).
+EXTRACTOR_SOURCES = ("fmu/extract", "fmu/__init__.py", "fmu/archive.py", "fmu/model_description.py", "fmu/build.py",
+                     "fmu/sandbox.py", "fmu/cache.py", "expr", "arith", "cache.py", "errors.py", "version.py")
 
 
 def content_hash(path) -> str:
@@ -46,7 +53,7 @@ def cache_key(fmu_hash: str, parameters: dict | None, region: dict | None, point
     """Return the entry key of an FMU content hash with these parameter overrides, region and points (hex SHA-256)."""
     params = sorted((str(k), float(v).hex()) for k, v in (parameters or {}).items())
     box = sorted((str(k), float(lo).hex(), float(hi).hex()) for k, (lo, hi) in (region or {}).items())
-    text = repr((_FORMAT, __version__, fmu_hash, params, box, int(points)))
+    text = repr((_FORMAT, __version__, source_digest(EXTRACTOR_SOURCES), fmu_hash, params, box, int(points)))
     return hashlib.sha256(text.encode()).hexdigest()
 
 
@@ -100,7 +107,8 @@ def compiled_binary(path, build: Callable[[], bytes], variant: str, cache_dir=No
     if not enabled:
         return build()
     fmu_hash = content_hash(path)
-    key = hashlib.sha256(repr((_FORMAT, __version__, "binary", fmu_hash, variant)).encode()).hexdigest()
+    key = hashlib.sha256(repr((_FORMAT, __version__, source_digest(EXTRACTOR_SOURCES), "binary", fmu_hash,
+                               variant)).encode()).hexdigest()
     entry = entry_path(cache_dir, "binary", key)
     parts = read_entry(entry, key, 1)
     if parts is not None and isinstance(parts[0], bytes):

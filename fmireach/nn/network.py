@@ -54,17 +54,9 @@ LOADER_SOURCES = ("nn/loader.py", "nn/ops", "nn/bounds.py", "nn/network.py", "ar
                   "version.py")
 
 
-@lru_cache(maxsize=1)
 def _loader_digest() -> str:
     """Return the SHA-256 of ``LOADER_SOURCES``: all code that turned an ONNX file into a cached entry."""
-    root = Path(__file__).resolve().parents[1]
-    digest = hashlib.sha256()
-    for name in LOADER_SOURCES:
-        path = root / name
-        for source in sorted(path.rglob("*.py")) if path.is_dir() else [path]:
-            digest.update(source.relative_to(root).as_posix().encode() + b"\0")
-            digest.update(source.read_bytes())
-    return digest.hexdigest()
+    return cache.source_digest(LOADER_SOURCES)
 
 
 def _entry_key(path) -> str | None:

@@ -90,7 +90,7 @@ def test_the_same_model_in_different_bytes_misses_the_cache(tmp_path, counted):
     _same(ode, extract(PENDULUM))
 
 
-@pytest.mark.parametrize("change", ["parameters", "region", "points", "version"])
+@pytest.mark.parametrize("change", ["parameters", "region", "points", "version", "sources"])
 def test_the_key_covers_parameters_region_points_and_version(tmp_path, counted, monkeypatch, change):
     fmu = tmp_path / "P.fmu"
     shutil.copy(PENDULUM, fmu)
@@ -98,6 +98,8 @@ def test_the_key_covers_parameters_region_points_and_version(tmp_path, counted, 
     cache.extract_cached(fmu, cache_dir=tmp_path / "c", **base)
     if change == "version":
         monkeypatch.setattr(cache, "__version__", fmireach.__version__ + ".post1")  # the version the key reads
+    elif change == "sources":  # changed extraction code: an older entry is not served
+        monkeypatch.setattr(cache, "source_digest", lambda names: "another extractor")
     else:
         base[change] = {"parameters": {"g": 2.0}, "region": {"theta": (-0.5, 0.5)}, "points": 101}[change]
     ode, check = cache.extract_cached(fmu, cache_dir=tmp_path / "c", **base)
@@ -264,3 +266,31 @@ def test_extract_cached_keeps_the_binary_its_cross_check_compiled(tmp_path):
     _, check = cache.extract_cached(fmu, cache_dir=tmp_path / "c")
     assert check.compiled and check.passed
     assert len(list((tmp_path / "c" / "binary").glob("*.pickle"))) == 1
+
+
+def test_the_key_covers_every_module_extraction_imports_from_fmireach():
+    """The extractor's sources are closed under the imports of extraction, the gate and the build."""
+    import ast
+
+    root = Path(cache.__file__).resolve().parents[1]
+    covered = set()
+    for name in cache.EXTRACTOR_SOURCES:
+        path = root / name
+        covered |= set(path.rglob("*.py")) if path.is_dir() else {path}
+
+    def target(module: str) -> Path:
+        path = root.joinpath(*module.split(".")[1:])
+        return path / "__init__.py" if path.is_dir() else path.with_suffix(".py")
+
+    todo, seen = [root / "fmu" / "cache.py", root / "fmu" / "extract" / "__init__.py"], set()
+    while todo:
+        path = todo.pop()
+        if path in seen:
+            continue
+        seen.add(path)
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("fmireach"):
+                if node.module != "fmireach":
+                    todo.append(target(node.module))
+                todo += [t for a in node.names if (t := target(f"{node.module}.{a.name}")).is_file()]
+    assert seen <= covered, sorted(str(p.relative_to(root)) for p in seen - covered)
