@@ -674,6 +674,8 @@ def _smooth_step(stepper: _Stepper, t: float, stop: float, field: VectorField | 
             cause = str(exc)
         h = 0.5 * min(h, t_next - t)
         if h < opt.min_step:
+            if broken:
+                return None
             raise _Stuck(f"no step of at least min_step = {opt.min_step} could be validated ({cause}); the "
                          "solution may blow up or leave the domain of the right-hand side")
     try:
