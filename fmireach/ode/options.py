@@ -33,6 +33,9 @@ class IntegratorOptions:
     - ``order_q = 6``: total degree of the coefficients in the domain variables.
     - ``abs_tol = 1e-9``: target size of the last Taylor term on a step; the
       step is ``0.9 * min_i (abs_tol / |x_i,k|) ** (1 / k)`` over ``k = order_t - 1, order_t``.
+      A switching step of a piecewise field (first order, across a switching
+      surface) keeps ``h`` times the width of its relaxed derivative within
+      ``max(abs_tol, 0.1 * the state's width)`` instead (``fmireach.ode.integrator``).
     - ``fixed_step = None``: a step to take instead of the adaptive one (still
       halved when it cannot be validated).
     - ``max_step = 1.0``, ``min_step = 1e-8``: bounds of the step; a step that cannot be
