@@ -270,27 +270,6 @@ def test_extract_cached_keeps_the_binary_its_cross_check_compiled(tmp_path):
 
 def test_the_key_covers_every_module_extraction_imports_from_fmireach():
     """The extractor's sources are closed under the imports of extraction, the gate and the build."""
-    import ast
+    from source_closure import uncovered
 
-    root = Path(cache.__file__).resolve().parents[1]
-    covered = set()
-    for name in cache.EXTRACTOR_SOURCES:
-        path = root / name
-        covered |= set(path.rglob("*.py")) if path.is_dir() else {path}
-
-    def target(module: str) -> Path:
-        path = root.joinpath(*module.split(".")[1:])
-        return path / "__init__.py" if path.is_dir() else path.with_suffix(".py")
-
-    todo, seen = [root / "fmu" / "cache.py", root / "fmu" / "extract" / "__init__.py"], set()
-    while todo:
-        path = todo.pop()
-        if path in seen:
-            continue
-        seen.add(path)
-        for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("fmireach"):
-                if node.module != "fmireach":
-                    todo.append(target(node.module))
-                todo += [t for a in node.names if (t := target(f"{node.module}.{a.name}")).is_file()]
-    assert seen <= covered, sorted(str(p.relative_to(root)) for p in seen - covered)
+    assert uncovered(cache.EXTRACTOR_SOURCES, ["fmu/cache.py", "fmu/extract/__init__.py"]) == []

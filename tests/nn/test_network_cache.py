@@ -112,26 +112,6 @@ def test_a_hit_does_not_import_onnx(tmp_path):
 
 def test_the_key_covers_every_module_the_loader_imports_from_fmireach():
     """The digest's sources are closed under the imports of the code that parses (a new import must join them)."""
-    import ast
+    from source_closure import uncovered
 
-    root = REPO / "fmireach"
-    covered = set()
-    for name in network.LOADER_SOURCES:
-        path = root / name
-        covered |= set(path.rglob("*.py")) if path.is_dir() else {path}
-
-    def target(module: str) -> Path:
-        path = root.joinpath(*module.split(".")[1:])
-        return path / "__init__.py" if path.is_dir() else path.with_suffix(".py")
-
-    todo, seen = [root / "nn" / "loader.py", root / "nn" / "ops" / "__init__.py"], set()
-    while todo:
-        path = todo.pop()
-        if path in seen:
-            continue
-        seen.add(path)
-        for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("fmireach."):
-                todo.append(target(node.module))
-                todo += [t for a in node.names if (t := target(f"{node.module}.{a.name}")).is_file()]
-    assert seen <= covered, sorted(str(p.relative_to(root)) for p in seen - covered)
+    assert uncovered(network.LOADER_SOURCES, ["nn/loader.py", "nn/ops/__init__.py"]) == []
