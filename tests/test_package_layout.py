@@ -60,3 +60,12 @@ def test_imports_run_down_the_layout_table():
     upward = sorted(f"{unit} imports {target}" for unit, targets in _imports().items() for target in targets
                     if rank[target] <= rank[unit] and target != unit)
     assert upward == [], "imports that do not run down the README's Layout table:\n" + "\n".join(upward)
+
+
+def test_test_modules_have_unique_names():
+    """pytest imports test modules by their basename (the folders are not packages): two alike fail collection."""
+    names = {}
+    for path in sorted((ROOT / "tests").rglob("*.py")):
+        if path.name != "conftest.py" and "__pycache__" not in path.parts:
+            names.setdefault(path.name, []).append(str(path.relative_to(ROOT)))
+    assert {n: p for n, p in names.items() if len(p) > 1} == {}
