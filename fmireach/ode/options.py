@@ -82,4 +82,6 @@ class IntegratorOptions:
         )
         for name, ok, expected in checks:
             if not ok:
-                raise InputError(f"integrator option {name} = {getattr(self, name)!r}: expected {expected}")
+                exc = InputError(f"integrator option {name} = {getattr(self, name)!r}: expected {expected}")
+                exc.option, exc.expected = name, expected  # a file's reader names its own key with them
+                raise exc

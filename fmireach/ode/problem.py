@@ -122,7 +122,12 @@ def load_problem(path: str | Path) -> dict:
             raise ProblemFileError(f"{path}: [equations] {key} = {rhs!r}: expected an expression string")
     try:
         options = IntegratorOptions(**analysis)
-    except (InputError, TypeError) as exc:
+    except InputError as exc:
+        if getattr(exc, "option", None) in analysis:  # the file's key, as every other error names it
+            raise ProblemFileError(f"{path}: analysis.{exc.option} = {analysis[exc.option]!r}: expected "
+                                   f"{exc.expected}") from None
+        raise ProblemFileError(f"{path}: [analysis]: {exc}") from None
+    except TypeError as exc:
         raise ProblemFileError(f"{path}: [analysis]: {exc}") from None
     return {"name": str(data.get("name", path.stem)), "equations": data["equations"], "initial": data["initial"],
             "parameters": data.get("parameters"), "t_end": float(t_end), "options": options}

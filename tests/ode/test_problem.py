@@ -57,7 +57,10 @@ def _write(tmp_path, text):
     ("[equations]\nx = '-x'\n[initial]\nx = [0, 1]\n[analysis]\nt_end = 1\nstep = 2\n", "step.*unknown"),
     ("[equations]\nx = 3\n[initial]\nx = [0, 1]\n[analysis]\nt_end = 1\n", "expected an expression string"),
     ("[equations\n", "not valid TOML"),
-    ("[equations]\nx = '-x'\n[initial]\nx = [0, 1]\n[analysis]\nt_end = 1\norder_q = 0\n", "order_q"),
+    ("[equations]\nx = '-x'\n[initial]\nx = [0, 1]\n[analysis]\nt_end = 1\norder_q = 0\n",
+     r"p\.toml: analysis\.order_q = 0: expected an integer in 1\.\.20$"),
+    ("[equations]\nx = '-x'\n[initial]\nx = [0, 1]\n[analysis]\nt_end = 1\nmin_step = 2\nmax_step = 1\n",
+     r"p\.toml: analysis\.min_step = 2: expected a positive number not above max_step$"),
 ])
 def test_problem_file_errors_name_the_file_and_key(tmp_path, text, match):
     with pytest.raises(ProblemFileError, match=match):
