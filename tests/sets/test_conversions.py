@@ -49,6 +49,16 @@ def _contained(z: StructuredZonotope, x, values) -> bool:
     return True
 
 
+def _models(q, order, coeff_pool, rem_pool) -> list[TaylorModel]:
+    """Return three Taylor models in q variables of ``order`` from a pool of 3 * 40 coefficients and 6 remainder ends."""
+    size = basis(q, order).size
+    models = []
+    for j in range(3):
+        lo, hi = sorted(rem_pool[2 * j : 2 * j + 2])
+        models.append(TaylorModel(np.array(coeff_pool[j * 40 : j * 40 + size]), (lo, hi), q, order))
+    return models
+
+
 def _domain_points(rng, q, count):
     corners = np.array(np.meshgrid(*[[-1.0, 0.0, 1.0]] * q)).reshape(q, -1).T
     return np.vstack([corners, rng.uniform(-1.0, 1.0, size=(count, q))])
@@ -98,12 +108,7 @@ def test_paper_example_zonotope_to_taylor_model_and_back():
     st.integers(0, 2**32 - 1),
 )
 def test_to_zonotope_contains_the_models_range(q, order, coeff_pool, rem_pool, seed):
-    size = basis(q, order).size
-    models = []
-    for j in range(3):
-        coeffs = np.array(coeff_pool[j * 40 : j * 40 + size])
-        lo, hi = sorted(rem_pool[2 * j : 2 * j + 2])
-        models.append(TaylorModel(coeffs, (lo, hi), q, order))
+    models = _models(q, order, coeff_pool, rem_pool)
     try:
         z = to_zonotope(models)
     except DomainError:
@@ -215,13 +220,8 @@ def _symbols(lift, x) -> list:
 def test_monomial_zonotope_contains_the_models_and_lifts_back(q, order, coeff_pool, rem_pool, seed):
     """Every value p(x) + r lies in Z at the symbols s(x) (zero slack), and in the lifted models at x."""
     size = basis(q, order).size
-    models = []
-    for j in range(3):
-        coeffs = np.array(coeff_pool[j * 40 : j * 40 + size])
-        if j == 2:
-            coeffs[1:] = 0.0  # a constant model: a row with no generator
-        lo, hi = sorted(rem_pool[2 * j : 2 * j + 2])
-        models.append(TaylorModel(coeffs, (lo, hi), q, order))
+    models = _models(q, order, coeff_pool, rem_pool)
+    models[2] = TaylorModel(np.r_[models[2].coeffs[:1], np.zeros(size - 1)], models[2].remainder, q, order)  # constant
     z, lift = to_monomial_zonotope(models)
     assert z.q == lift.q and set(lift.columns) <= set(range(1, size))
     back = lift.taylor_models(z)
