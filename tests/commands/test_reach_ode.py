@@ -1,11 +1,17 @@
 """The reach-ode command: output, JSON report and exit codes."""
 
+import itertools
 import json
+from pathlib import Path
 
 import mpmath
 import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
 
 from fmireach.cli import main
+from fmireach.expr import FLOAT, compile, parse
+from fmireach.ode.problem import load_problem
 
 
 def _write(tmp_path, text):
@@ -50,3 +56,26 @@ def test_command_integrates_a_non_autonomous_ode(tmp_path, capsys):
     assert all(len(s["lo"]) == 1 for s in data["segments"])
     lo, hi = data["final"]["lo"][0], data["final"]["hi"][0]
     assert mpmath.mpf(lo) <= mpmath.sin(2) and mpmath.sin(2) + 1 <= mpmath.mpf(hi) and hi - lo < 1 + 1e-6
+
+
+ODE_EXAMPLES = sorted((Path(__file__).parents[2] / "examples" / "ode").glob("*.toml"))
+
+
+@pytest.mark.parametrize("path", ODE_EXAMPLES, ids=lambda p: p.name)
+def test_every_ode_example_finishes_and_its_final_box_holds_accurate_solutions(path, tmp_path):
+    """Each examples/ode file reaches its horizon (exit 0); DOP853 solutions from the box's corners and centre end
+    inside the final box (their error, below 1e-9 at rtol 1e-12, is the only slack)."""
+    report = tmp_path / "r.json"
+    assert main(["reach-ode", str(path), "--report", str(report)]) == 0
+    final = json.loads(report.read_text())["final"]
+    spec = load_problem(path)
+    states = list(spec["equations"])
+    params = {k: (v if isinstance(v, (int, float)) else v[0]) for k, v in (spec["parameters"] or {}).items()}
+    program = compile([parse(spec["equations"][s]).substitute(params) for s in states], states + ["time"])
+    boxes = [spec["initial"][s] if isinstance(spec["initial"][s], list) else [spec["initial"][s]] * 2 for s in states]
+    starts = [list(c) for c in itertools.product(*boxes)] + [[(lo + hi) / 2 for lo, hi in boxes]]
+    for x0 in starts:
+        sol = solve_ivp(lambda t, x: [float(v) for v in program.evaluate(list(x) + [t], FLOAT)],
+                        (0.0, spec["t_end"]), x0, method="DOP853", rtol=1e-12, atol=1e-13)
+        for i, v in enumerate(sol.y[:, -1]):
+            assert final["lo"][i] - 1e-9 <= v <= final["hi"][i] + 1e-9, (path.name, x0, states[i], v)
