@@ -49,6 +49,15 @@ def _contained(z: StructuredZonotope, x, values) -> bool:
     return True
 
 
+def _model_pools(top: int) -> tuple:
+    """Return the strategies of ``_models``' arguments and a seed: q, order, coefficients (binary exponents from -20
+    to 20, or from -1070 to ``top``), remainder ends."""
+    return (st.integers(1, 3), st.integers(1, 4),
+            st.one_of(st.lists(floats(-20, 20), min_size=3 * 40, max_size=3 * 40),
+                      st.lists(floats(-1070, top), min_size=3 * 40, max_size=3 * 40)),
+            st.lists(floats(-30, 0), min_size=6, max_size=6), st.integers(0, 2**32 - 1))
+
+
 def _models(q, order, coeff_pool, rem_pool) -> list[TaylorModel]:
     """Return three Taylor models in q variables of ``order`` from a pool of 3 * 40 coefficients and 6 remainder ends."""
     size = basis(q, order).size
@@ -97,16 +106,7 @@ def test_paper_example_zonotope_to_taylor_model_and_back():
 
 
 @settings(max_examples=50, deadline=None)
-@given(
-    st.integers(1, 3),
-    st.integers(1, 4),
-    st.one_of(
-        st.lists(floats(-20, 20), min_size=3 * 40, max_size=3 * 40),
-        st.lists(floats(-1070, 1000), min_size=3 * 40, max_size=3 * 40),
-    ),
-    st.lists(floats(-30, 0), min_size=6, max_size=6),
-    st.integers(0, 2**32 - 1),
-)
+@given(*_model_pools(1000))
 def test_to_zonotope_contains_the_models_range(q, order, coeff_pool, rem_pool, seed):
     models = _models(q, order, coeff_pool, rem_pool)
     try:
@@ -207,16 +207,7 @@ def _symbols(lift, x) -> list:
 
 
 @settings(max_examples=50, deadline=None)
-@given(
-    st.integers(1, 3),
-    st.integers(1, 4),
-    st.one_of(
-        st.lists(floats(-20, 20), min_size=3 * 40, max_size=3 * 40),
-        st.lists(floats(-1070, 100), min_size=3 * 40, max_size=3 * 40),
-    ),
-    st.lists(floats(-30, 0), min_size=6, max_size=6),
-    st.integers(0, 2**32 - 1),
-)
+@given(*_model_pools(100))
 def test_monomial_zonotope_contains_the_models_and_lifts_back(q, order, coeff_pool, rem_pool, seed):
     """Every value p(x) + r lies in Z at the symbols s(x) (zero slack), and in the lifted models at x."""
     size = basis(q, order).size
