@@ -254,9 +254,7 @@ class Plant:
                                  check=check, lagrange=lagrange)
             except (DomainError, ValidationError, ZeroDivisionError) as exc:
                 status, when, reason = UNKNOWN, t0, f"period {k} at t = {t0:g}: {exc}"
-                diverged = reasons.divergence(self.states, segments)
-                if diverged is not None:
-                    reason = f"{reason}; {diverged}"
+                reason = reasons.with_divergence(reason, self.states, segments)
                 break
             for s in pipe.segments:
                 segments.append((s.t[0], s.t[1], s.lo[:shown].tolist(), s.hi[:shown].tolist()))
@@ -271,9 +269,7 @@ class Plant:
             if pipe.status != "ok":
                 status, when, reason = UNKNOWN, pipe.segments[-1].t[1] if pipe.segments else t0, \
                     f"period {k}: {pipe.reason}"
-                diverged = reasons.divergence(self.states, segments)
-                if diverged is not None:  # say what blew up, not only which limit it hit
-                    reason = f"{reason}; {diverged}"
+                reason = reasons.with_divergence(reason, self.states, segments)  # what blew up, not only the limit
                 break
             lagrange = pipe.lagrange()
             f = pipe.final

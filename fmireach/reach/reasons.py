@@ -220,6 +220,12 @@ def divergence(states: Sequence[str], segments: Sequence) -> str | None:
             f"t = {t_end:.6g} (x{ratio:.3g}, doubling every {doubling:.3g} s)")
 
 
+def with_divergence(reason: str, states: Sequence[str], segments: Sequence) -> str:
+    """Return ``reason`` followed by ``divergence``'s account of the enclosure blowing up, where it did."""
+    diverged = divergence(states, segments)
+    return reason if diverged is None else f"{reason}; {diverged}"
+
+
 def _split_knob(analysis, state: str, pieces: int, why: str) -> dict:
     """Return the suggestion of ``[analysis].split`` with ``pieces`` times the pieces along ``state``."""
     value = dict(analysis.split)
